@@ -1,0 +1,51 @@
+// Shared by every SAO pass: the uniform block and the helpers that turn a
+// linear-depth texel into a camera-space position. Prepended to each pass's
+// own file by the Rust side; it validates on its own too.
+
+// Camera-space z written for sky pixels: finite, far behind any real geometry.
+const SKY_Z: f32 = -1.0e30;
+// Real geometry is clamped to |z| <= Z_MAX, so `is_sky` cannot misfire.
+const Z_MAX: f32 = 1.0e29;
+
+struct Params {
+    // z = (a*d + b) / (c*d + e) for a non-sky raw depth d.
+    depth_coef: vec4<f32>,
+    // Camera-space xy of a pixel centre p: (p * proj_info.xy + proj_info.zw) * s,
+    // with s = -z for a perspective camera and s = 1 for an orthographic one.
+    proj_info: vec4<f32>,
+    // x: projScale (pixels per world unit at unit depth; per world unit if ortho),
+    // y: 1 for perspective, 0 for orthographic,
+    // z: raw depth of the sky (clear value), w: +1 standard depth, -1 reversed-Z.
+    camera: vec4<f32>,
+    // x: radius r (world units), y: 1/r, z: intensity sigma, w: bias beta.
+    ao: vec4<f32>,
+    // x: epsilon (fraction of r^2), y: contrast k, z: quad-smoothing depth
+    // threshold (world units), w: z_key_far (negative).
+    ao2: vec4<f32>,
+    // x: sample count s, y: log2 q, z: highest mip level, w: estimator (0 paper, 1 reference).
+    counts: vec4<i32>,
+    // x: blur radius R (taps each side), y: blur stride, z: width, w: height.
+    counts2: vec4<i32>,
+    // x: edge sharpness; y: normal-buffer encoding (0 signed, 1 unorm); z: largest disk radius in px.
+    blur: vec4<f32>,
+    // Normalised Gaussian weights g[0..16), four per vec4.
+    blur_weights: array<vec4<f32>, 4>,
+    // Spiral taps at phi = 0: xy = unit direction, z = alpha = (i + 0.5) / s.
+    taps: array<vec4<f32>, 99>,
+}
+
+@group(0) @binding(0) var<uniform> P: Params;
+
+fn is_sky(z: f32) -> bool {
+    return z <= 0.5 * SKY_Z;
+}
+
+fn image_size() -> vec2<i32> {
+    return P.counts2.zw;
+}
+
+// Camera-space position of the point at pixel centre `pc` (pixels, y down) and depth z.
+fn view_pos(pc: vec2<f32>, z: f32) -> vec3<f32> {
+    let s = mix(1.0, -z, P.camera.y);
+    return vec3<f32>((pc * P.proj_info.xy + P.proj_info.zw) * s, z);
+}

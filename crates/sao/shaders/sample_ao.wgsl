@@ -1,0 +1,175 @@
+// Pass 3: the SAO estimator. Reads the z pyramid (and, when enabled, a
+// view-space normal buffer); writes (visibility A, blur key) per pixel.
+// s spiral taps in a screen-space disk of radius r' = projScale * r / -z,
+// tap i read from mip m_i = clamp(floor(log2 h_i) - log2 q, 0, max_mip).
+
+// The normal comes from a normal buffer instead of neighbouring depths.
+override USE_NORMAL_BUFFER: bool = false;
+
+// Disks smaller than this many pixels give A = 1; A fades in over the next pixel.
+const MIN_DISK_PX: f32 = 3.0;
+// Tau is the number of spiral turns; the rotation phi is the reference's pixel
+// hash, taken mod 2^16 so the angle is exact in f32. 10 / (2 pi):
+const PHI_TURNS_PER_HASH: f32 = 1.5915494;
+const TWO_PI: f32 = 6.2831853;
+const PAPER: i32 = 0;
+
+@group(0) @binding(1) var z_pyramid: texture_2d<f32>;
+@group(0) @binding(2) var normals_in: texture_2d<f32>;
+@group(0) @binding(3) var ao_out: texture_storage_2d<rg32float, write>;
+
+var<workgroup> tile_a: array<f32, 64>;
+var<workgroup> tile_z: array<f32, 64>;
+
+fn load_z(p: vec2<i32>, m: i32) -> f32 {
+    let dims = vec2<i32>(textureDimensions(z_pyramid, m));
+    return textureLoad(z_pyramid, clamp(p, vec2<i32>(0), dims - 1), m).x;
+}
+
+// Depth difference to the neighbour at `p + dir`; sky neighbours lose.
+fn neighbour_dz(p: vec2<i32>, dir: vec2<i32>, z: f32) -> f32 {
+    let q = p + dir;
+    let size = image_size();
+    if (any(q < vec2<i32>(0)) || any(q >= size)) {
+        return 3.0e38;
+    }
+    let zq = load_z(q, 0);
+    return select(zq - z, 3.0e38, is_sky(zq));
+}
+
+// Camera-space step to one neighbour along an axis, picking the side with the
+// smaller depth difference (no black lines at silhouettes).
+fn tangent(p: vec2<i32>, axis: vec2<i32>, z: f32) -> vec3<f32> {
+    let d_fwd = neighbour_dz(p, axis, z);
+    let d_back = neighbour_dz(p, -axis, z);
+    let fwd = abs(d_fwd) <= abs(d_back);
+    var dz = select(-d_back, d_fwd, fwd);
+    if (abs(dz) > 1.0e38) {
+        dz = 0.0;
+    }
+    let pc = vec2<f32>(p) + 0.5;
+    let step = vec2<f32>(axis);
+    // Both forms are "position one pixel forward minus position here".
+    let here = view_pos(pc, z);
+    let there = select(
+        here - view_pos(pc - step, z - dz),
+        view_pos(pc + step, z + dz) - here,
+        fwd,
+    );
+    return there;
+}
+
+fn safe_normalize(v: vec3<f32>, fallback: vec3<f32>) -> vec3<f32> {
+    let len2 = dot(v, v);
+    if (len2 > 1.0e-36) {
+        return v * inverseSqrt(len2);
+    }
+    return fallback;
+}
+
+fn surface_normal(p: vec2<i32>, c: vec3<f32>) -> vec3<f32> {
+    let toward_eye = safe_normalize(-c, vec3<f32>(0.0, 0.0, 1.0));
+    if (USE_NORMAL_BUFFER) {
+        let dims = vec2<i32>(textureDimensions(normals_in));
+        var n = textureLoad(normals_in, clamp(p, vec2<i32>(0), dims - 1), 0).xyz;
+        n = select(n, n * 2.0 - 1.0, P.blur.y > 0.5);
+        return safe_normalize(n, toward_eye);
+    }
+    // Pixel y grows downwards, so dy points to -y: cross(dy, dx) faces the eye.
+    let dx = tangent(p, vec2<i32>(1, 0), c.z);
+    let dy = tangent(p, vec2<i32>(0, 1), c.z);
+    return safe_normalize(cross(dy, dx), toward_eye);
+}
+
+fn disk_radius_px(z: f32) -> f32 {
+    let r_px = P.camera.x * P.ao.x / mix(1.0, -z, P.camera.y);
+    return min(r_px, P.blur.z);
+}
+
+// Visibility at a non-sky pixel, before the 2x2 smoothing.
+fn visibility(p: vec2<i32>, z: f32) -> f32 {
+    let r_px = disk_radius_px(z);
+    if (r_px <= MIN_DISK_PX) {
+        return 1.0;
+    }
+    let c = view_pos(vec2<f32>(p) + 0.5, z);
+    let n = surface_normal(p, c);
+    let hash = u32((3 * p.x) ^ (p.y + p.x * p.y)) & 0xffffu;
+    let phi = TWO_PI * fract(f32(hash) * PHI_TURNS_PER_HASH);
+    let rot = vec2<f32>(cos(phi), sin(phi));
+    let size = image_size();
+    let inv_r = P.ao.y;
+    let bias = P.ao.w;
+    let eps = P.ao2.x;
+    let s = P.counts.x;
+    var sum = 0.0;
+    for (var i = 0; i < s; i += 1) {
+        let t = P.taps[i];
+        let dir = vec2<f32>(t.x * rot.x - t.y * rot.y, t.x * rot.y + t.y * rot.x);
+        let h = t.z * r_px;
+        let q = clamp(p + vec2<i32>(dir * h), vec2<i32>(0), size - 1);
+        let m = clamp(firstLeadingBit(i32(h)) - P.counts.y, 0, P.counts.z);
+        let zq = load_z(q >> vec2<u32>(u32(m)), m);
+        if (is_sky(zq)) {
+            continue;
+        }
+        let v = (view_pos(vec2<f32>(q) + 0.5, zq) - c) * inv_r;
+        let vv = dot(v, v);
+        let vn = dot(v, n);
+        if (P.counts.w == PAPER) {
+            sum += max(0.0, vn + z * inv_r * bias) / (vv + eps);
+        } else {
+            let f = max(1.0 - vv, 0.0);
+            sum += f * f * f * max(vn - bias, 0.0) / (vv + eps);
+        }
+    }
+    let sigma = P.ao.z;
+    // Paper: A = max(0, 1 - 2 sigma / s * sum)^k; reference: max(0, 1 - 5 sigma / s * sum)^k.
+    let scale = select(5.0, 2.0, P.counts.w == PAPER) * sigma / f32(s);
+    let base = max(0.0, 1.0 - scale * sum);
+    // pow(0, k) would go through log2(0): keep it out of the builtin.
+    let a = select(0.0, pow(base, P.ao2.y), base > 0.0);
+    // Small-disk fade: r' <= 3 px gives 1, full strength one pixel later.
+    return mix(1.0, clamp(a, 0.0, 1.0), clamp(r_px - MIN_DISK_PX, 0.0, 1.0));
+}
+
+@compute @workgroup_size(8, 8)
+fn main(
+    @builtin(global_invocation_id) gid: vec3<u32>,
+    @builtin(local_invocation_index) li: u32,
+) {
+    let size = image_size();
+    let p = vec2<i32>(gid.xy);
+    let inside = all(p < size);
+    let pc = min(p, size - 1);
+    let z = load_z(pc, 0);
+    let open = inside && !is_sky(z);
+    var a = 1.0;
+    if (open) {
+        a = visibility(pc, z);
+    }
+
+    // 2x2 depth-aware smoothing, the compute form of the paper's quad trick
+    // A -= dA/dx * ((x & 1) - 0.5): average with the quad neighbour on each axis
+    // (x first, then y on the x-smoothed values) where depth is continuous.
+    let thr = P.ao2.z;
+    tile_a[li] = a;
+    tile_z[li] = z;
+    workgroupBarrier();
+    let nx = li ^ 1u;
+    if (open && (p.x ^ 1) < size.x && abs(tile_z[nx] - z) < thr) {
+        a = 0.5 * (a + tile_a[nx]);
+    }
+    workgroupBarrier();
+    tile_a[li] = a;
+    workgroupBarrier();
+    let ny = li ^ 8u;
+    if (open && (p.y ^ 1) < size.y && abs(tile_z[ny] - z) < thr) {
+        a = 0.5 * (a + tile_a[ny]);
+    }
+
+    if (inside) {
+        let key = clamp(z / P.ao2.w, 0.0, 1.0);
+        textureStore(ao_out, p, vec4<f32>(a, key, 0.0, 0.0));
+    }
+}

@@ -1,0 +1,171 @@
+//! The camera the depth buffer was rendered with, and the host-side constants
+//! derived from it in f64 (cast to f32 only when written to the uniform).
+
+use crate::SaoError;
+use glam::DMat4;
+use glam::dcamera::rh::proj::directx as proj;
+
+/// How the projection maps view space to the screen.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Projection {
+    /// A symmetric perspective frustum. `fov_y`: full vertical field of view in
+    /// radians, in (0, π).
+    Perspective {
+        /// Full vertical field of view, radians, in (0, π).
+        fov_y: f64,
+    },
+    /// An orthographic box. `height`: the view's height in world units (> 0);
+    /// the width follows from the target's aspect ratio.
+    Orthographic {
+        /// Height of the view volume in world units, > 0.
+        height: f64,
+    },
+}
+
+/// Which depth value is near.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum DepthConvention {
+    /// Near plane at depth 0, far (and the sky's clear value) at 1.
+    #[default]
+    Standard,
+    /// Near plane at depth 1, far (and the sky's clear value) at 0.
+    ReversedZ,
+}
+
+/// The camera the depth buffer was rendered with. Right-handed view space,
+/// looking down -z, WebGPU depth range [0, 1].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SaoCamera {
+    /// Perspective or orthographic.
+    pub projection: Projection,
+    /// Distance to the near plane, world units, finite and > 0.
+    pub near: f64,
+    /// Distance to the far plane, world units, > near; `f64::INFINITY` for an
+    /// infinite far plane (perspective only).
+    pub far: f64,
+    /// Standard or reversed-Z depth.
+    pub depth: DepthConvention,
+}
+
+impl SaoCamera {
+    /// A perspective camera. See the field docs for valid ranges.
+    pub fn perspective(fov_y: f64, near: f64, far: f64, depth: DepthConvention) -> Self {
+        Self { projection: Projection::Perspective { fov_y }, near, far, depth }
+    }
+
+    /// An orthographic camera `height` world units tall.
+    pub fn orthographic(height: f64, near: f64, far: f64, depth: DepthConvention) -> Self {
+        Self { projection: Projection::Orthographic { height }, near, far, depth }
+    }
+
+    /// Checks the camera's parameters.
+    pub fn validate(&self) -> Result<(), SaoError> {
+        let bad = |reason: &'static str| Err(SaoError::InvalidCamera { reason });
+        if !(self.near.is_finite() && self.near > 0.0) {
+            return bad("near must be finite and > 0");
+        }
+        if self.far.is_nan() || self.far <= self.near {
+            return bad("far must be > near (or +infinity)");
+        }
+        match self.projection {
+            Projection::Perspective { fov_y } => {
+                if !(fov_y.is_finite() && fov_y > 0.0 && fov_y < std::f64::consts::PI) {
+                    return bad("perspective fov_y must be in (0, pi) radians");
+                }
+            }
+            Projection::Orthographic { height } => {
+                if !(height.is_finite() && height > 0.0) {
+                    return bad("orthographic height must be finite and > 0");
+                }
+                if self.far.is_infinite() {
+                    return bad("an orthographic camera needs a finite far plane");
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The projection matrix (f64) this camera describes for a `width` x
+    /// `height` target: what a depth prepass should render with.
+    pub fn projection_matrix(&self, width: u32, height: u32) -> DMat4 {
+        let aspect = f64::from(width.max(1)) / f64::from(height.max(1));
+        let (n, f) = (self.near, self.far);
+        let reversed = self.depth == DepthConvention::ReversedZ;
+        match self.projection {
+            Projection::Perspective { fov_y } => match (reversed, f.is_infinite()) {
+                (false, false) => proj::perspective(fov_y, aspect, n, f),
+                (false, true) => proj::perspective_infinite(fov_y, aspect, n),
+                (true, false) => proj::perspective(fov_y, aspect, f, n),
+                (true, true) => proj::perspective_infinite_reverse(fov_y, aspect, n),
+            },
+            Projection::Orthographic { height: h } => {
+                let (hw, hh) = (0.5 * h * aspect, 0.5 * h);
+                if reversed {
+                    proj::orthographic(-hw, hw, -hh, hh, f, n)
+                } else {
+                    proj::orthographic(-hw, hw, -hh, hh, n, f)
+                }
+            }
+        }
+    }
+}
+
+/// Host constants, f64 until the uniform is written.
+pub(crate) struct CameraConstants {
+    /// z = (a d + b) / (c d + e).
+    pub depth_coef: [f64; 4],
+    /// Camera-space xy = (pixel centre * xy + zw) * (perspective ? -z : 1).
+    pub proj_info: [f64; 4],
+    /// Pixels per world unit at unit depth (perspective) or per world unit (ortho).
+    pub proj_scale: f64,
+    pub perspective: bool,
+    /// Raw depth of the sky and +1 / -1 for standard / reversed.
+    pub sky_depth: f64,
+    pub sky_sign: f64,
+    pub far: f64,
+}
+
+impl CameraConstants {
+    pub fn new(cam: &SaoCamera, width: u32, height: u32) -> Self {
+        let (w, h) = (f64::from(width), f64::from(height));
+        let (n, f) = (cam.near, cam.far);
+        let n_over_f = if f.is_infinite() { 0.0 } else { n / f };
+        let reversed = cam.depth == DepthConvention::ReversedZ;
+        let (depth_coef, proj_info, proj_scale, perspective) = match cam.projection {
+            Projection::Perspective { fov_y } => {
+                // Normalised by f so that f = infinity is the limit, not a special case.
+                let coef = if reversed {
+                    [0.0, -n, 1.0 - n_over_f, n_over_f]
+                } else {
+                    [0.0, n, 1.0 - n_over_f, -1.0]
+                };
+                let p11 = 1.0 / (0.5 * fov_y).tan();
+                let p00 = p11 * h / w;
+                // x_ndc = 2 (px + .5)/w - 1, y_ndc = 1 - 2 (py + .5)/h (WebGPU y down);
+                // X = x_ndc * (-z) / P00, Y = y_ndc * (-z) / P11.
+                let info = [2.0 / (w * p00), -2.0 / (h * p11), -1.0 / p00, 1.0 / p11];
+                (coef, info, 0.5 * h * p11, true)
+            }
+            Projection::Orthographic { height: oh } => {
+                let ow = oh * w / h;
+                let coef = if reversed { [f - n, -f, 0.0, 1.0] } else { [-(f - n), -n, 0.0, 1.0] };
+                let info = [ow / w, -oh / h, -0.5 * ow, 0.5 * oh];
+                (coef, info, h / oh, false)
+            }
+        };
+        Self {
+            depth_coef,
+            proj_info,
+            proj_scale,
+            perspective,
+            sky_depth: if reversed { 0.0 } else { 1.0 },
+            sky_sign: if reversed { -1.0 } else { 1.0 },
+            far: f,
+        }
+    }
+
+    /// Disk radius in pixels for a point at view depth `z` (< 0).
+    pub fn disk_radius_px(&self, radius: f64, z: f64) -> f64 {
+        if self.perspective { self.proj_scale * radius / -z } else { self.proj_scale * radius }
+    }
+}

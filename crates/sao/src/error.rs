@@ -1,0 +1,71 @@
+//! The crate's one error type.
+
+/// Everything that can go wrong when building or preparing a [`crate::SaoNode`].
+/// Nothing in this crate panics on user input; every bad input maps here.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum SaoError {
+    /// The depth input is 0 pixels in some dimension or larger than the
+    /// device's `max_texture_dimension_2d`.
+    #[error("input size {width}x{height} is invalid: each side must be 1..={max}")]
+    InvalidSize {
+        /// Input width in pixels.
+        width: u32,
+        /// Input height in pixels.
+        height: u32,
+        /// The device's largest 2D texture side.
+        max: u32,
+    },
+    /// The depth texture's format is not one the linear-depth pass can read.
+    #[error("depth format {0:?} is not supported (use Depth16Unorm, Depth24Plus, Depth24PlusStencil8, Depth32Float or Depth32FloatStencil8)")]
+    UnsupportedDepthFormat(wgpu::TextureFormat),
+    /// The normal texture's format cannot be read as float.
+    #[error("normal format {0:?} is not supported (it must be a float-sampleable color format)")]
+    UnsupportedNormalFormat(wgpu::TextureFormat),
+    /// An input texture lacks a usage the node needs (always `TEXTURE_BINDING`).
+    #[error("the {input} texture lacks usage {missing:?}")]
+    MissingUsage {
+        /// "depth" or "normal".
+        input: &'static str,
+        /// The usages it must also have.
+        missing: wgpu::TextureUsages,
+    },
+    /// An input texture is multisampled; resolve it (or render a 1x depth prepass) first.
+    #[error("the {input} texture has {sample_count} samples; only single-sampled input is supported")]
+    Multisampled {
+        /// "depth" or "normal".
+        input: &'static str,
+        /// Its sample count.
+        sample_count: u32,
+    },
+    /// The normal texture's size differs from the depth texture's.
+    #[error("normal texture is {normal:?}, depth is {depth:?}: they must match")]
+    SizeMismatch {
+        /// Depth size (width, height).
+        depth: (u32, u32),
+        /// Normal size (width, height).
+        normal: (u32, u32),
+    },
+    /// A settings field is out of its documented range (or NaN / infinite).
+    #[error("setting `{name}` = {value} is out of range (valid: {valid})")]
+    InvalidSetting {
+        /// The field's name in [`crate::SaoSettings`].
+        name: &'static str,
+        /// The rejected value.
+        value: f64,
+        /// The documented valid range.
+        valid: &'static str,
+    },
+    /// The camera is unusable (near <= 0, far <= near, non-finite values...).
+    #[error("invalid camera: {reason}")]
+    InvalidCamera {
+        /// What is wrong with it.
+        reason: &'static str,
+    },
+    /// The adapter or device lacks something the node needs.
+    #[error("unsupported adapter or device: {0}")]
+    Unsupported(String),
+    /// Reading the GPU timestamps back failed.
+    #[error("timestamp readback failed: {0}")]
+    Readback(String),
+}

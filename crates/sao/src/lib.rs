@@ -1,0 +1,135 @@
+//! Scalable Ambient Obscurance (McGuire, Mara, Luebke, HPG 2012) as a wgpu node.
+//!
+//! From a depth buffer alone the node computes, per pixel, how much of the
+//! surrounding hemisphere is open: visibility A in [0, 1]. Its cost stays flat
+//! as the radius grows because distant taps read a mip pyramid of depth.
+//!
+//! Passes (each a module named after its WGSL file, all compute):
+//! 1. [`SaoPass::LinearDepth`]: hardware depth to camera-space z (mip 0).
+//! 2. [`SaoPass::MipPyramid`]: rotated-grid point-sampled z mips.
+//! 3. [`SaoPass::Sampling`]: spiral taps, the estimator, 2x2 smoothing.
+//! 4. [`SaoPass::BlurHorizontal`], [`SaoPass::BlurVertical`]: bilateral reconstruction.
+//!
+//! ```no_run
+//! # fn frame(device: &wgpu::Device, queue: &wgpu::Queue, depth: &wgpu::Texture) -> Result<(), sao::SaoError> {
+//! use sao::{DepthConvention, SaoCamera, SaoDescriptor, SaoInputs, SaoNode, SaoSettings};
+//! let mut node = SaoNode::new(device, &SaoDescriptor::default())?; // once
+//! let camera = SaoCamera::perspective(1.0, 0.1, f64::INFINITY, DepthConvention::ReversedZ);
+//! let settings = SaoSettings { radius: 1.5, ..Default::default() };
+//! // every frame: prepare uploads / reallocates, encode only records
+//! node.prepare(device, queue, &SaoInputs { depth, normals: None }, &camera, &settings)?;
+//! let mut encoder = device.create_command_encoder(&Default::default());
+//! node.encode(&mut encoder);
+//! queue.submit([encoder.finish()]);
+//! let visibility: &wgpu::TextureView = node.output(); // Rg32Float, .r = A
+//! # let _ = visibility; Ok(()) }
+//! ```
+//!
+//! To schedule it in your own render graph: it reads the depth texture (and the
+//! optional normal texture) you pass to `prepare`, writes only its own textures,
+//! and `encode` may be called into any encoder after your depth prepass and
+//! before the pass that reads [`SaoNode::output`].
+
+mod bilateral_blur;
+mod camera;
+mod error;
+mod gpu;
+mod linear_depth;
+mod mip_downsample;
+mod node;
+mod sample_ao;
+mod settings;
+mod timing;
+mod uniforms;
+
+pub use camera::{DepthConvention, Projection, SaoCamera};
+pub use error::SaoError;
+pub use node::SaoNode;
+pub use settings::{Estimator, Quality, SaoSettings, spiral_turns_for};
+
+/// Options fixed when the node is built.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct SaoDescriptor {
+    /// Write a GPU timestamp at the start and end of every pass (read with
+    /// [`SaoNode::read_timings`]). Needs `Features::TIMESTAMP_QUERY` on the
+    /// device. Default false.
+    pub timestamps: bool,
+}
+
+/// The textures one frame's AO is computed from.
+#[derive(Clone, Copy, Debug)]
+pub struct SaoInputs<'a> {
+    /// The engine's depth buffer: Depth16Unorm, Depth24Plus,
+    /// Depth24PlusStencil8, Depth32Float or Depth32FloatStencil8;
+    /// single-sampled, with `TEXTURE_BINDING` usage. Its size is the output's.
+    pub depth: &'a wgpu::Texture,
+    /// Optional view-space normals (same size as `depth`, a float-sampleable
+    /// color format such as Rgba16Float or Rgba8Unorm, `TEXTURE_BINDING`).
+    /// `None`: normals are reconstructed from depth.
+    pub normals: Option<NormalInput<'a>>,
+}
+
+/// A normal buffer and how its texels encode a unit vector.
+#[derive(Clone, Copy, Debug)]
+pub struct NormalInput<'a> {
+    /// The normal texture (xyz = view-space normal).
+    pub texture: &'a wgpu::Texture,
+    /// How xyz maps to [-1, 1].
+    pub encoding: NormalEncoding,
+}
+
+/// How a normal texture stores components in [-1, 1].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum NormalEncoding {
+    /// Stored as is (float or snorm formats).
+    #[default]
+    Signed,
+    /// Stored as `n * 0.5 + 0.5` (unorm formats).
+    Unorm,
+}
+
+/// One of the node's passes, in recording order.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum SaoPass {
+    /// Hardware depth to camera-space z.
+    LinearDepth = 0,
+    /// The z mip pyramid (skipped when no tap needs a mip above 0).
+    MipPyramid = 1,
+    /// Spiral sampling and the estimator.
+    Sampling = 2,
+    /// Horizontal bilateral blur (skipped when blur is off).
+    BlurHorizontal = 3,
+    /// Vertical bilateral blur (skipped when blur is off).
+    BlurVertical = 4,
+}
+
+impl SaoPass {
+    /// Every pass, in recording order.
+    pub const ALL: [SaoPass; 5] =
+        [Self::LinearDepth, Self::MipPyramid, Self::Sampling, Self::BlurHorizontal, Self::BlurVertical];
+
+    /// The debug label its compute pass carries.
+    pub fn label(self) -> &'static str {
+        match self {
+            Self::LinearDepth => "sao linear depth",
+            Self::MipPyramid => "sao mip pyramid",
+            Self::Sampling => "sao sampling",
+            Self::BlurHorizontal => "sao blur horizontal",
+            Self::BlurVertical => "sao blur vertical",
+        }
+    }
+}
+
+/// GPU time of each pass recorded in the last frame.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SaoTimings {
+    /// (pass, milliseconds), in recording order.
+    pub passes: Vec<(SaoPass, f64)>,
+}
+
+impl SaoTimings {
+    /// Sum of the passes, milliseconds.
+    pub fn total_ms(&self) -> f64 {
+        self.passes.iter().map(|p| p.1).sum()
+    }
+}

@@ -1,0 +1,178 @@
+//! The public settings ([`SaoSettings`]) and their validation. The GPU never
+//! sees this struct: `uniforms.rs` turns it into the private uniform block.
+
+use crate::SaoError;
+
+/// Which published obscurance estimator the sampling pass evaluates.
+///
+/// Both are evaluated with tap vectors measured in units of the radius `r`, so
+/// a scene scaled by any factor (with `radius` scaled alike) gives the same
+/// picture; at `r = 1` world unit both equal the published formulas.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Estimator {
+    /// The paper's equation: `A = max(0, 1 - 2σ/s Σ max(0, v·n + z_C β) / (v·v + ε))^k`.
+    /// No falloff: taps anywhere in the disk count fully.
+    Paper,
+    /// The authors' reference shader (default): each tap is weighted by
+    /// `(r² - v·v)³`, so occlusion falls smoothly to zero at the radius, and
+    /// `A = max(0, 1 - 5σ/s Σ f³ max(0, v·n - β) / (v·v + ε))^k`. Default because it is
+    /// bounded at `r` (matches a ray-traced reference with the same falloff) and
+    /// is what the authors shipped.
+    #[default]
+    Reference,
+}
+
+/// A named set of settings. [`SaoSettings::preset`] builds one;
+/// [`SaoSettings::quality`] tells which preset a settings value matches.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Quality {
+    /// 6 taps, blur radius 2: the cheapest picture that still reads as AO.
+    Low,
+    /// 11 taps, blur radius 4 (the paper's setting; the default).
+    Medium,
+    /// 20 taps, blur radius 4.
+    High,
+    /// 40 taps, blur radius 6, stride 1.
+    Ultra,
+    /// Anything else: the fields were set by hand.
+    Custom,
+}
+
+/// Everything that tunes the effect. Every field is validated by
+/// [`crate::SaoNode::prepare`]; a value out of range gives
+/// [`SaoError::InvalidSetting`] naming the field.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SaoSettings {
+    /// World-space sampling radius `r`, in the same units as the camera's near
+    /// and far planes. Default 1.0; finite and > 0.
+    pub radius: f32,
+    /// Taps per pixel `s`. Default 11; 1..=99.
+    pub samples: u32,
+    /// Spiral turns `τ`. `None` (default) takes the minimum-discrepancy table
+    /// entry for `samples` ([`spiral_turns_for`]); `Some(t)`: 1..=1000.
+    pub spiral_turns: Option<u32>,
+    /// Intensity `σ`. Default 1.0; finite, 0..=100.
+    pub intensity: f32,
+    /// Bias `β` against self-occlusion, dimensionless. Reference estimator: in
+    /// units of `r` (subtracted from `v·n / r`); paper estimator: multiplies the
+    /// view depth, as in the paper. Default 0.01; finite, 0..1.
+    pub bias: f32,
+    /// Contrast exponent `k`. Default 1.0; finite, 0.1..=10.
+    pub contrast: f32,
+    /// `ε` in the estimator's denominator, as a fraction of `r²` (the
+    /// radius-relative form, so no world unit is baked in). Default 0.01; finite, 1e-6..=1.
+    pub epsilon: f32,
+    /// `log2 q`: taps at a screen distance `h` read mip `floor(log2 h) - log2 q`.
+    /// Default 3 (the reference); 3..=5.
+    pub log2_q: u32,
+    /// Highest mip level the pyramid may have (the reference uses 5). Fewer are
+    /// built when the largest possible disk does not reach them. Default 5; 0..=12.
+    pub max_mip_level: u32,
+    /// Read taps from the mip pyramid (the point of SAO). `false` reads every
+    /// tap from mip 0 and records no pyramid pass: the naive baseline.
+    /// Default true.
+    pub mip_pyramid: bool,
+    /// Which estimator to evaluate. Default [`Estimator::Reference`].
+    pub estimator: Estimator,
+    /// Run the two bilateral reconstruction passes. `false` records neither.
+    /// Default true.
+    pub blur: bool,
+    /// Blur taps on each side of the centre, `R`. Default 4; 1..=15.
+    pub blur_radius: u32,
+    /// Pixels between blur taps. Default 2 (the reference; 3 leaves a faint
+    /// checkerboard); 1..=8.
+    pub blur_stride: u32,
+    /// How strongly the blur stops at depth edges (reference `EDGE_SHARPNESS`).
+    /// Default 1.0; finite, 0..=100 (0 ignores depth).
+    pub edge_sharpness: f32,
+}
+
+impl Default for SaoSettings {
+    fn default() -> Self {
+        Self::preset(Quality::Medium)
+    }
+}
+
+/// The minimum-discrepancy spiral turns for `s` taps (G3D's table; 5779 above 99).
+pub fn spiral_turns_for(samples: u32) -> u32 {
+    const TAU: [u8; 100] = [
+        1, 1, 1, 2, 3, 2, 5, 2, 3, 2, 3, 3, 5, 5, 3, 4, 7, 5, 5, 7, 9, 8, 5, 5, 7, 7, 7, 8, 5, 8,
+        11, 12, 7, 10, 13, 8, 11, 8, 7, 14, 11, 11, 13, 12, 13, 19, 17, 13, 11, 18, 19, 11, 11,
+        14, 17, 21, 15, 16, 17, 18, 13, 17, 11, 17, 19, 18, 25, 18, 19, 19, 29, 21, 19, 27, 31,
+        29, 21, 18, 17, 29, 31, 31, 23, 18, 25, 26, 25, 23, 19, 34, 19, 27, 21, 25, 39, 29, 17,
+        21, 27, 29,
+    ];
+    TAU.get(samples as usize).map_or(5779, |&t| u32::from(t))
+}
+
+impl SaoSettings {
+    /// The settings of a named preset. `Quality::Custom` gives the defaults.
+    pub fn preset(quality: Quality) -> Self {
+        let (samples, blur_radius, blur_stride) = match quality {
+            Quality::Low => (6, 2, 2),
+            Quality::Medium | Quality::Custom => (11, 4, 2),
+            Quality::High => (20, 4, 2),
+            Quality::Ultra => (40, 6, 1),
+        };
+        Self {
+            radius: 1.0,
+            samples,
+            spiral_turns: None,
+            intensity: 1.0,
+            bias: 0.01,
+            contrast: 1.0,
+            epsilon: 0.01,
+            log2_q: 3,
+            max_mip_level: 5,
+            mip_pyramid: true,
+            estimator: Estimator::Reference,
+            blur: true,
+            blur_radius,
+            blur_stride,
+            edge_sharpness: 1.0,
+        }
+    }
+
+    /// Which preset these settings are, ignoring `radius` (a scene property);
+    /// [`Quality::Custom`] if none.
+    pub fn quality(&self) -> Quality {
+        [Quality::Low, Quality::Medium, Quality::High, Quality::Ultra]
+            .into_iter()
+            .find(|&q| Self { radius: self.radius, ..Self::preset(q) } == *self)
+            .unwrap_or(Quality::Custom)
+    }
+
+    /// The spiral turns actually used: the explicit value or the table's.
+    pub fn turns(&self) -> u32 {
+        self.spiral_turns.unwrap_or_else(|| spiral_turns_for(self.samples))
+    }
+
+    /// Checks every field against its documented range.
+    pub fn validate(&self) -> Result<(), SaoError> {
+        fn float(name: &'static str, v: f32, lo: f32, hi: f32, lo_open: bool, valid: &'static str) -> Result<(), SaoError> {
+            let ok = v.is_finite() && v <= hi && if lo_open { v > lo } else { v >= lo };
+            if ok { Ok(()) } else { Err(SaoError::InvalidSetting { name, value: f64::from(v), valid }) }
+        }
+        fn int(name: &'static str, v: u32, lo: u32, hi: u32, valid: &'static str) -> Result<(), SaoError> {
+            if (lo..=hi).contains(&v) { Ok(()) } else { Err(SaoError::InvalidSetting { name, value: f64::from(v), valid }) }
+        }
+        float("radius", self.radius, 0.0, f32::MAX, true, "finite and > 0")?;
+        int("samples", self.samples, 1, 99, "1..=99")?;
+        if let Some(t) = self.spiral_turns {
+            int("spiral_turns", t, 1, 1000, "1..=1000")?;
+        }
+        float("intensity", self.intensity, 0.0, 100.0, false, "0..=100")?;
+        float("bias", self.bias, 0.0, 1.0, false, "0..1")?;
+        if self.bias >= 1.0 {
+            return Err(SaoError::InvalidSetting { name: "bias", value: f64::from(self.bias), valid: "0..1" });
+        }
+        float("contrast", self.contrast, 0.1, 10.0, false, "0.1..=10")?;
+        float("epsilon", self.epsilon, 1e-6, 1.0, false, "1e-6..=1")?;
+        int("log2_q", self.log2_q, 3, 5, "3..=5")?;
+        int("max_mip_level", self.max_mip_level, 0, 12, "0..=12")?;
+        int("blur_radius", self.blur_radius, 1, 15, "1..=15")?;
+        int("blur_stride", self.blur_stride, 1, 8, "1..=8")?;
+        float("edge_sharpness", self.edge_sharpness, 0.0, 100.0, false, "0..=100")?;
+        Ok(())
+    }
+}
