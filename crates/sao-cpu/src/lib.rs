@@ -1,1 +1,343 @@
+//! A plain-Rust f64 implementation of the `sao` crate's four passes, written
+//! from the formulas (not from the shaders' code paths) so tests can check
+//! the GPU against it pass by pass. Slow and simple on purpose.
 
+use sao::{DepthConvention, Estimator, Projection, SaoCamera, SaoSettings};
+
+/// Camera-space z written for sky pixels (the GPU's sentinel).
+pub const SKY_Z: f64 = -1.0e30;
+
+/// True for the sky sentinel.
+pub fn is_sky(z: f64) -> bool {
+    z <= 0.5 * SKY_Z
+}
+
+/// One image of f64 values, row-major, y down.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Image {
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+    /// width * height values.
+    pub data: Vec<f64>,
+}
+
+impl Image {
+    /// The value at (x, y).
+    pub fn at(&self, x: i64, y: i64) -> f64 {
+        self.data[(y * i64::from(self.width) + x) as usize]
+    }
+    fn from_fn(width: u32, height: u32, f: impl Fn(i64, i64) -> f64) -> Self {
+        let data = (0..i64::from(height)).flat_map(|y| (0..i64::from(width)).map(move |x| (x, y))).map(|(x, y)| f(x, y)).collect();
+        Self { width, height, data }
+    }
+}
+
+/// The camera quantities every pass needs, in f64.
+#[derive(Clone, Copy, Debug)]
+pub struct Frame {
+    /// Image size.
+    pub width: u32,
+    /// Image size.
+    pub height: u32,
+    /// Pixels per world unit at unit depth (perspective) or per world unit (ortho).
+    pub proj_scale: f64,
+    perspective: bool,
+    /// Half extents of the view at unit depth (perspective) or absolute (ortho).
+    half: (f64, f64),
+    near: f64,
+    far: f64,
+    reversed: bool,
+}
+
+impl Frame {
+    /// Derives the frame of a `width` x `height` image seen by `camera`.
+    pub fn new(camera: &SaoCamera, width: u32, height: u32) -> Self {
+        let aspect = f64::from(width) / f64::from(height);
+        let (proj_scale, perspective, half) = match camera.projection {
+            Projection::Perspective { fov_y } => {
+                let t = (0.5 * fov_y).tan();
+                (0.5 * f64::from(height) / t, true, (t * aspect, t))
+            }
+            Projection::Orthographic { height: oh } => (f64::from(height) / oh, false, (0.5 * oh * aspect, 0.5 * oh)),
+        };
+        Self {
+            width,
+            height,
+            proj_scale,
+            perspective,
+            half,
+            near: camera.near,
+            far: camera.far,
+            reversed: camera.depth == DepthConvention::ReversedZ,
+        }
+    }
+
+    /// Camera-space z of raw depth `d`, or [`SKY_Z`] at the clear value.
+    pub fn linearize(&self, d: f64) -> f64 {
+        let (n, f) = (self.near, self.far);
+        // Depth of the point at distance t along -z, inverted analytically.
+        let sky = if self.reversed { d <= 0.0 } else { d >= 1.0 };
+        if sky {
+            return SKY_Z;
+        }
+        let t = if self.perspective {
+            // Standard: d = f (t - n) / (t (f - n)); reversed: d = n (f - t) / (t (f - n)).
+            if f.is_infinite() {
+                if self.reversed { n / d } else { n / (1.0 - d) }
+            } else if self.reversed {
+                n * f / (d * (f - n) + n)
+            } else {
+                n * f / (f - d * (f - n))
+            }
+        } else if self.reversed {
+            f - d * (f - n)
+        } else {
+            n + d * (f - n)
+        };
+        -t.min(1.0e29)
+    }
+
+    /// Camera-space position of pixel centre (px, py) (pixels, y down) at depth z.
+    pub fn position(&self, px: f64, py: f64, z: f64) -> [f64; 3] {
+        let ndc_x = 2.0 * px / f64::from(self.width) - 1.0;
+        let ndc_y = 1.0 - 2.0 * py / f64::from(self.height);
+        let s = if self.perspective { -z } else { 1.0 };
+        [ndc_x * self.half.0 * s, ndc_y * self.half.1 * s, z]
+    }
+
+    /// Screen-space disk radius in pixels at depth z, capped at the larger image side.
+    pub fn disk_px(&self, radius: f64, z: f64) -> f64 {
+        let r = if self.perspective { self.proj_scale * radius / -z } else { self.proj_scale * radius };
+        r.min(f64::from(self.width.max(self.height)))
+    }
+
+    /// Depth at which the blur key reaches 1.
+    pub fn key_far(&self, radius: f64) -> f64 {
+        if self.perspective { -self.far.min(self.proj_scale * radius) } else { -self.far }
+    }
+
+    /// Highest mip level the pyramid holds for these settings.
+    pub fn max_mip(&self, s: &SaoSettings) -> u32 {
+        let disk = self.disk_px(f64::from(s.radius), -self.near);
+        if !s.mip_pyramid || disk < 1.0 {
+            return 0;
+        }
+        let by_disk = (disk.log2().floor() - f64::from(s.log2_q)).max(0.0) as u32;
+        let by_size = f64::from(self.width.max(self.height)).log2().floor() as u32;
+        by_disk.min(by_size).min(s.max_mip_level)
+    }
+}
+
+/// Pass 1: raw depth (row-major) to camera-space z.
+pub fn linear_depth(frame: &Frame, raw: &[f32]) -> Image {
+    Image::from_fn(frame.width, frame.height, |x, y| frame.linearize(f64::from(raw[(y * i64::from(frame.width) + x) as usize])))
+}
+
+/// Pass 2: levels 0..=max_mip, level m+1 point-sampled from level m.
+pub fn pyramid(level0: Image, max_mip: u32) -> Vec<Image> {
+    let mut levels = vec![level0];
+    for _ in 0..max_mip {
+        let src = levels.last().expect("level 0");
+        let (w, h) = ((src.width / 2).max(1), (src.height / 2).max(1));
+        let next = Image::from_fn(w, h, |x, y| {
+            let sx = (2 * x + ((y & 1) ^ 1)).min(i64::from(src.width) - 1);
+            let sy = (2 * y + ((x & 1) ^ 1)).min(i64::from(src.height) - 1);
+            src.at(sx, sy)
+        });
+        levels.push(next);
+    }
+    levels
+}
+
+fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+}
+fn normalize(v: [f64; 3], fallback: [f64; 3]) -> [f64; 3] {
+    let l = dot(v, v).sqrt();
+    if l > 1e-18 { [v[0] / l, v[1] / l, v[2] / l] } else { fallback }
+}
+
+/// Camera-space normal at (x, y) from neighbouring depths: on each axis the
+/// side with the smaller depth difference; sky or off-image neighbours lose.
+pub fn normal_from_depth(frame: &Frame, z: &Image, x: i64, y: i64) -> [f64; 3] {
+    let zc = z.at(x, y);
+    let step = |dx: i64, dy: i64| -> [f64; 3] {
+        let dz = |sx: i64, sy: i64| {
+            let (qx, qy) = (x + sx, y + sy);
+            if qx < 0 || qy < 0 || qx >= i64::from(z.width) || qy >= i64::from(z.height) || is_sky(z.at(qx, qy)) {
+                None
+            } else {
+                Some(z.at(qx, qy) - zc)
+            }
+        };
+        let (fwd, back) = (dz(dx, dy), dz(-dx, -dy));
+        let use_fwd = match (fwd, back) {
+            (Some(f), Some(b)) => f.abs() <= b.abs(),
+            (None, Some(_)) => false,
+            _ => true,
+        };
+        let (px, py) = (x as f64 + 0.5, y as f64 + 0.5);
+        let here = frame.position(px, py, zc);
+        if use_fwd {
+            sub(frame.position(px + dx as f64, py + dy as f64, zc + fwd.unwrap_or(0.0)), here)
+        } else {
+            sub(here, frame.position(px - dx as f64, py - dy as f64, zc + back.unwrap_or(0.0)))
+        }
+    };
+    let c = frame.position(x as f64 + 0.5, y as f64 + 0.5, zc);
+    let eye = normalize([-c[0], -c[1], -c[2]], [0.0, 0.0, 1.0]);
+    normalize(cross(step(0, 1), step(1, 0)), eye)
+}
+
+/// The per-pixel spiral rotation, in turns: the reference's hash mod 2^16,
+/// times 10 / (2 pi), fractional part, in f32 as the GPU computes it.
+pub fn rotation_turns(x: i64, y: i64) -> f64 {
+    let (x32, y32) = (x as i32, y as i32);
+    let hash = ((3i32.wrapping_mul(x32)) ^ (y32.wrapping_add(x32.wrapping_mul(y32)))) as u32 & 0xffff;
+    f64::from((hash as f32 * 1.591_549_4_f32).fract())
+}
+
+/// Pass 3 before the 2x2 smoothing: visibility at one non-sky pixel.
+pub fn visibility(frame: &Frame, s: &SaoSettings, levels: &[Image], normal: [f64; 3], x: i64, y: i64) -> f64 {
+    let z0 = &levels[0];
+    let zc = z0.at(x, y);
+    let r = f64::from(s.radius);
+    let r_px = frame.disk_px(r, zc);
+    if r_px <= 3.0 {
+        return 1.0;
+    }
+    let c = frame.position(x as f64 + 0.5, y as f64 + 0.5, zc);
+    let phi = std::f64::consts::TAU * rotation_turns(x, y);
+    let turns = f64::from(s.turns());
+    let n_taps = f64::from(s.samples);
+    let (bias, eps) = (f64::from(s.bias), f64::from(s.epsilon));
+    let max_mip = (levels.len() - 1) as i64;
+    let mut sum = 0.0;
+    for i in 0..s.samples {
+        let alpha = (f64::from(i) + 0.5) / n_taps;
+        let theta = std::f64::consts::TAU * alpha * turns + phi;
+        let h = alpha * r_px;
+        let qx = (x + (theta.cos() * h).trunc() as i64).clamp(0, i64::from(frame.width) - 1);
+        let qy = (y + (theta.sin() * h).trunc() as i64).clamp(0, i64::from(frame.height) - 1);
+        let m = (h.floor().max(1.0).log2().floor() as i64 - i64::from(s.log2_q)).clamp(0, max_mip);
+        let m = if h < 1.0 { 0 } else { m };
+        let lvl = &levels[m as usize];
+        let zq = lvl.at((qx >> m).min(i64::from(lvl.width) - 1), (qy >> m).min(i64::from(lvl.height) - 1));
+        if is_sky(zq) {
+            continue;
+        }
+        let q = frame.position(qx as f64 + 0.5, qy as f64 + 0.5, zq);
+        let v = sub(q, c).map(|e| e / r);
+        let (vv, vn) = (dot(v, v), dot(v, normal));
+        sum += match s.estimator {
+            Estimator::Paper => (vn + zc / r * bias).max(0.0) / (vv + eps),
+            Estimator::Reference => (1.0 - vv).max(0.0).powi(3) * (vn - bias).max(0.0) / (vv + eps),
+        };
+    }
+    let scale = match s.estimator {
+        Estimator::Paper => 2.0,
+        Estimator::Reference => 5.0,
+    } * f64::from(s.intensity)
+        / n_taps;
+    let a = (1.0 - scale * sum).max(0.0).powf(f64::from(s.contrast)).clamp(0.0, 1.0);
+    let fade = (r_px - 3.0).clamp(0.0, 1.0);
+    1.0 + (a - 1.0) * fade
+}
+
+/// Pass 3: (visibility, key) images from the pyramid; `normals` replaces the
+/// depth-derived normals when given (camera space, row-major).
+pub fn sample(frame: &Frame, s: &SaoSettings, levels: &[Image], normals: Option<&[[f64; 3]]>) -> (Image, Image) {
+    let z = &levels[0];
+    let (w, h) = (frame.width, frame.height);
+    let raw = Image::from_fn(w, h, |x, y| {
+        if is_sky(z.at(x, y)) {
+            return 1.0;
+        }
+        let n = match normals {
+            Some(ns) => ns[(y * i64::from(w) + x) as usize],
+            None => normal_from_depth(frame, z, x, y),
+        };
+        visibility(frame, s, levels, n, x, y)
+    });
+    // 2x2 smoothing: pairs (x, x^1) then (y, y^1) where depth differs by less
+    // than 0.02 m per 1.5 m of radius and neither pixel is sky.
+    let thr = 0.02 / 1.5 * f64::from(s.radius);
+    let pair = |img: &Image, x: i64, y: i64, ox: i64, oy: i64| {
+        let (nx, ny) = (x ^ ox, y ^ oy);
+        let zc = z.at(x, y);
+        if is_sky(zc) || nx >= i64::from(w) || ny >= i64::from(h) || (z.at(nx, ny) - zc).abs() >= thr {
+            img.at(x, y)
+        } else {
+            0.5 * (img.at(x, y) + img.at(nx, ny))
+        }
+    };
+    let ax = Image::from_fn(w, h, |x, y| pair(&raw, x, y, 1, 0));
+    let a = Image::from_fn(w, h, |x, y| pair(&ax, x, y, 0, 1));
+    let kf = frame.key_far(f64::from(s.radius));
+    let key = Image::from_fn(w, h, |x, y| (z.at(x, y) / kf).clamp(0.0, 1.0));
+    (a, key)
+}
+
+/// Normalised Gaussian weights g[0..=R], sigma = 0.75 R.
+pub fn gaussian(radius: u32) -> Vec<f64> {
+    let sigma = 0.75 * f64::from(radius);
+    let g: Vec<f64> = (0..=radius).map(|k| (-f64::from(k * k) / (2.0 * sigma * sigma)).exp()).collect();
+    let total: f64 = g[0] + 2.0 * g[1..].iter().sum::<f64>();
+    g.into_iter().map(|v| v / total).collect()
+}
+
+/// Pass 4, one axis (0 horizontal, 1 vertical): returns the blurred visibility.
+pub fn blur(s: &SaoSettings, a: &Image, key: &Image, axis: u32) -> Image {
+    let g = gaussian(s.blur_radius);
+    let stride = i64::from(s.blur_stride);
+    let sharp = f64::from(s.edge_sharpness) * 2000.0;
+    Image::from_fn(a.width, a.height, |x, y| {
+        let k0 = key.at(x, y);
+        if k0 >= 1.0 {
+            return a.at(x, y);
+        }
+        let (mut sum, mut total) = (a.at(x, y) * g[0], g[0]);
+        for k in 1..=i64::from(s.blur_radius) {
+            for side in [-1, 1] {
+                let d = k * stride * side;
+                let (qx, qy) = if axis == 0 { (x + d, y) } else { (x, y + d) };
+                if qx < 0 || qy < 0 || qx >= i64::from(a.width) || qy >= i64::from(a.height) {
+                    continue;
+                }
+                let wgt = (0.3 + g[k as usize]) * (1.0 - sharp * (key.at(qx, qy) - k0).abs()).max(0.0);
+                sum += a.at(qx, qy) * wgt;
+                total += wgt;
+            }
+        }
+        (sum / total).clamp(0.0, 1.0)
+    })
+}
+
+/// Every intermediate of a full CPU run.
+pub struct Output {
+    /// The z pyramid (level 0 = linear depth).
+    pub levels: Vec<Image>,
+    /// Visibility after sampling and 2x2 smoothing, before blur.
+    pub raw: Image,
+    /// The blur key.
+    pub key: Image,
+    /// The final visibility (equals `raw` when blur is off).
+    pub visibility: Image,
+}
+
+/// All four passes from raw depth.
+pub fn run(camera: &SaoCamera, s: &SaoSettings, width: u32, height: u32, raw_depth: &[f32]) -> Output {
+    let frame = Frame::new(camera, width, height);
+    let levels = pyramid(linear_depth(&frame, raw_depth), frame.max_mip(s));
+    let (raw, key) = sample(&frame, s, &levels, None);
+    let visibility = if s.blur { blur(s, &blur(s, &raw, &key, 0), &key, 1) } else { raw.clone() };
+    Output { levels, raw, key, visibility }
+}

@@ -1,1 +1,147 @@
+//! Scenes for the `sao` crate's examples, tests, benches and viewer:
+//! triangle meshes in world space with named objects ([`Scene`]), procedural
+//! test scenes ([`procedural`]), glTF loading ([`load_gltf`]), and a wgpu
+//! depth (+ optional view-space normal) prepass and a shading composite
+//! ([`gpu`]).
 
+pub mod gpu;
+mod gltf_load;
+pub mod procedural;
+
+pub use gltf_load::load_gltf;
+
+use glam::{DMat4, DVec3, Vec3};
+use std::path::PathBuf;
+
+/// One named object: its triangles in world space.
+#[derive(Clone, Debug, Default)]
+pub struct Object {
+    /// Name (the glTF node's name, or "node N" when it has none).
+    pub name: String,
+    /// Index of the parent object in [`Scene::objects`], if any (glTF node tree).
+    pub parent: Option<usize>,
+    /// World-space vertex positions.
+    pub positions: Vec<Vec3>,
+    /// World-space unit normals, one per position.
+    pub normals: Vec<Vec3>,
+    /// Triangle list indices into `positions`.
+    pub indices: Vec<u32>,
+}
+
+/// A static scene: objects plus the view a user should see first.
+#[derive(Clone, Debug, Default)]
+pub struct Scene {
+    /// Scene name (file stem or procedural name).
+    pub name: String,
+    /// Objects; an object may have no triangles (a grouping node).
+    pub objects: Vec<Object>,
+    /// Suggested view.
+    pub view: View,
+    /// Suggested AO radius in the scene's world units.
+    pub ao_radius: f32,
+}
+
+/// A camera placement (world space, right-handed, y up).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct View {
+    /// Eye position.
+    pub eye: DVec3,
+    /// Point looked at.
+    pub target: DVec3,
+    /// Vertical field of view in radians.
+    pub fov_y: f64,
+    /// Near plane distance.
+    pub near: f64,
+    /// Far plane distance (may be infinite).
+    pub far: f64,
+}
+
+impl Default for View {
+    fn default() -> Self {
+        Self { eye: DVec3::new(0.0, 1.0, 5.0), target: DVec3::ZERO, fov_y: 1.0, near: 0.1, far: 100.0 }
+    }
+}
+
+impl View {
+    /// World to view matrix.
+    pub fn view_matrix(&self) -> DMat4 {
+        glam::dcamera::rh::view::look_at_mat4(self.eye, self.target, DVec3::Y)
+    }
+}
+
+/// What can go wrong loading a scene.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum SceneError {
+    /// The glTF file could not be read or parsed.
+    #[error("cannot load glTF {path}: {source}")]
+    Gltf {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        source: gltf::Error,
+    },
+    /// The file parsed but holds no triangles.
+    #[error("{path} has no triangle geometry")]
+    NoGeometry {
+        /// The file.
+        path: PathBuf,
+    },
+    /// A mesh holds NaN or infinite positions, or indices out of range.
+    #[error("{path}: mesh `{mesh}` is malformed: {reason}")]
+    BadMesh {
+        /// The file.
+        path: PathBuf,
+        /// The mesh or node name.
+        mesh: String,
+        /// What is wrong.
+        reason: String,
+    },
+    /// No procedural scene has that name.
+    #[error("unknown procedural scene `{0}` (known: {known})", known = procedural::NAMES.join(", "))]
+    UnknownScene(String),
+}
+
+impl Scene {
+    /// Axis-aligned bounds of every vertex, or None for an empty scene.
+    pub fn bounds(&self) -> Option<(Vec3, Vec3)> {
+        let mut it = self.objects.iter().flat_map(|o| o.positions.iter().copied());
+        let first = it.next()?;
+        Some(it.fold((first, first), |(lo, hi), p| (lo.min(p), hi.max(p))))
+    }
+
+    /// Total triangle count.
+    pub fn triangle_count(&self) -> usize {
+        self.objects.iter().map(|o| o.indices.len() / 3).sum()
+    }
+
+    /// A view that frames the bounds from the front-right, above.
+    pub fn framing_view(&self) -> View {
+        let (lo, hi) = self.bounds().unwrap_or((Vec3::splat(-1.0), Vec3::splat(1.0)));
+        let (lo, hi) = (lo.as_dvec3(), hi.as_dvec3());
+        let centre = 0.5 * (lo + hi);
+        let extent = (hi - lo).length().max(1e-6);
+        let dir = DVec3::new(0.55, 0.45, 1.0).normalize();
+        View {
+            eye: centre + dir * extent * 1.1,
+            target: centre,
+            fov_y: 0.9,
+            near: extent * 0.01,
+            far: extent * 10.0,
+        }
+    }
+}
+
+/// Area-weighted vertex normals for a triangle list (zero-area triangles add nothing;
+/// vertices with no area get +y).
+pub fn vertex_normals(positions: &[Vec3], indices: &[u32]) -> Vec<Vec3> {
+    let mut n = vec![Vec3::ZERO; positions.len()];
+    for t in indices.chunks_exact(3) {
+        let [a, b, c] = [t[0], t[1], t[2]].map(|i| i as usize);
+        let face = (positions[b] - positions[a]).cross(positions[c] - positions[a]);
+        for i in [a, b, c] {
+            n[i] += face;
+        }
+    }
+    n.into_iter().map(|v| v.try_normalize().unwrap_or(Vec3::Y)).collect()
+}
