@@ -205,6 +205,14 @@ pub fn rotation_turns(x: i64, y: i64) -> f64 {
     f64::from((hash as f32 * 1.591_549_4_f32).fract())
 }
 
+/// The level-0 pixel whose depth the pyramid copied into texel (x, y) of level m.
+pub fn source_pixel(levels: &[Image], x: i64, y: i64, m: usize) -> (i64, i64) {
+    (1..=m).rev().fold((x, y), |(x, y), k| {
+        let below = &levels[k - 1];
+        ((2 * x + ((y & 1) ^ 1)).min(i64::from(below.width) - 1), (2 * y + ((x & 1) ^ 1)).min(i64::from(below.height) - 1))
+    })
+}
+
 /// Pass 3 before the 2x2 smoothing: visibility at one non-sky pixel.
 pub fn visibility(frame: &Frame, s: &SaoSettings, levels: &[Image], normal: [f64; 3], x: i64, y: i64) -> f64 {
     let z0 = &levels[0];
@@ -230,11 +238,14 @@ pub fn visibility(frame: &Frame, s: &SaoSettings, levels: &[Image], normal: [f64
         let m = (h.floor().max(1.0).log2().floor() as i64 - i64::from(s.log2_q)).clamp(0, max_mip);
         let m = if h < 1.0 { 0 } else { m };
         let lvl = &levels[m as usize];
-        let zq = lvl.at((qx >> m).min(i64::from(lvl.width) - 1), (qy >> m).min(i64::from(lvl.height) - 1));
+        let (tx, ty) = ((qx >> m).min(i64::from(lvl.width) - 1), (qy >> m).min(i64::from(lvl.height) - 1));
+        let zq = lvl.at(tx, ty);
         if is_sky(zq) {
             continue;
         }
-        let q = frame.position(qx as f64 + 0.5, qy as f64 + 0.5, zq);
+        // The mip-0 pixel that texel's depth came from (point-sampled pyramid).
+        let (sx, sy) = source_pixel(levels, tx, ty, m as usize);
+        let q = frame.position(sx as f64 + 0.5, sy as f64 + 0.5, zq);
         let v = sub(q, c).map(|e| e / r);
         let (vv, vn) = (dot(v, v), dot(v, normal));
         sum += match s.estimator {

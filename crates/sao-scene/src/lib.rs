@@ -65,7 +65,10 @@ impl Default for View {
 impl View {
     /// World to view matrix.
     pub fn view_matrix(&self) -> DMat4 {
-        glam::dcamera::rh::view::look_at_mat4(self.eye, self.target, DVec3::Y)
+        let dir = (self.target - self.eye).normalize_or(DVec3::NEG_Z);
+        // Looking straight up or down: y cannot be the up vector.
+        let up = if dir.cross(DVec3::Y).length_squared() < 1e-12 { DVec3::NEG_Z } else { DVec3::Y };
+        glam::dcamera::rh::view::look_at_mat4(self.eye, self.target, up)
     }
 }
 

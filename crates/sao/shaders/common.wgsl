@@ -8,14 +8,14 @@ const SKY_Z: f32 = -1.0e30;
 const Z_MAX: f32 = 1.0e29;
 
 struct Params {
-    // z = (a*d + b) / (c*d + e) for a non-sky raw depth d.
+    // x: near n, y: n / f (0 for an infinite far plane), z: f - n, w: 1 if reversed-Z.
     depth_coef: vec4<f32>,
     // Camera-space xy of a pixel centre p: (p * proj_info.xy + proj_info.zw) * s,
     // with s = -z for a perspective camera and s = 1 for an orthographic one.
     proj_info: vec4<f32>,
     // x: projScale (pixels per world unit at unit depth; per world unit if ortho),
     // y: 1 for perspective, 0 for orthographic,
-    // z: raw depth of the sky (clear value), w: +1 standard depth, -1 reversed-Z.
+    // z, w: unused.
     camera: vec4<f32>,
     // x: radius r (world units), y: 1/r, z: intensity sigma, w: bias beta.
     ao: vec4<f32>,

@@ -1,20 +1,28 @@
 // Pass 1: hardware depth -> camera-space z (negative), written to mip 0 of the
-// z pyramid. Sky pixels get the finite sentinel SKY_Z; nothing here divides by zero.
+// z pyramid. Sky pixels (depth at the far / clear value) get the finite
+// sentinel SKY_Z; nothing here divides by zero.
 
 @group(0) @binding(1) var depth_in: texture_depth_2d;
 @group(0) @binding(2) var z_out: texture_storage_2d<r32float, write>;
 
 fn linearize(d: f32) -> f32 {
-    // Sky: the clear value (1 standard, 0 reversed-Z) or beyond it.
-    if ((d - P.camera.z) * P.camera.w >= 0.0) {
+    let reversed = P.depth_coef.w > 0.5;
+    // u: 1 at the near plane, 0 at the far plane / sky; w = 1 - u. Each is
+    // computed from d directly, so neither loses precision near its zero.
+    let u = select(1.0 - d, d, reversed);
+    let w = select(d, 1.0 - d, reversed);
+    if (u <= 0.0) {
         return SKY_Z;
     }
-    let num = P.depth_coef.x * d + P.depth_coef.y;
-    let den = P.depth_coef.z * d + P.depth_coef.w;
-    // Keep |num / den| <= Z_MAX without ever dividing by zero.
-    let min_den = abs(num) / Z_MAX;
-    let safe_den = select(-1.0, 1.0, den >= 0.0) * max(abs(den), max(min_den, 1.0e-30));
-    return clamp(num / safe_den, -Z_MAX, 0.0);
+    let n = P.depth_coef.x;
+    if (P.camera.y < 0.5) {
+        // Orthographic: z = -(n + w (f - n)).
+        return max(-(n + w * P.depth_coef.z), -Z_MAX);
+    }
+    // Perspective: z = -n / (u + w n / f). Both terms are >= 0: no cancellation,
+    // and the denominator is kept >= n / Z_MAX so z stays finite.
+    let den = u + w * P.depth_coef.y;
+    return -n / max(den, n / Z_MAX);
 }
 
 @compute @workgroup_size(8, 8)

@@ -21,6 +21,22 @@ const PAPER: i32 = 0;
 var<workgroup> tile_a: array<f32, 64>;
 var<workgroup> tile_z: array<f32, 64>;
 
+// Size of pyramid level m: floor(size / 2^m), at least 1 (wgpu's mip sizes).
+fn level_size(m: i32) -> vec2<i32> {
+    return max(image_size() >> vec2<u32>(u32(m)), vec2<i32>(1));
+}
+
+// The mip-0 pixel whose depth the mip pass copied into `texel` of level m:
+// the downsample's rotated-grid pick applied m times, clamped like the pass.
+fn source_pixel(texel: vec2<i32>, m: i32) -> vec2<i32> {
+    var p = texel;
+    for (var k = m; k > 0; k -= 1) {
+        let pick = vec2<i32>(2 * p.x + ((p.y & 1) ^ 1), 2 * p.y + ((p.x & 1) ^ 1));
+        p = min(pick, level_size(k - 1) - 1);
+    }
+    return p;
+}
+
 fn load_z(p: vec2<i32>, m: i32) -> f32 {
     let dims = vec2<i32>(textureDimensions(z_pyramid, m));
     return textureLoad(z_pyramid, clamp(p, vec2<i32>(0), dims - 1), m).x;
@@ -109,11 +125,14 @@ fn visibility(p: vec2<i32>, z: f32) -> f32 {
         let h = t.z * r_px;
         let q = clamp(p + vec2<i32>(dir * h), vec2<i32>(0), size - 1);
         let m = clamp(firstLeadingBit(i32(h)) - P.counts.y, 0, P.counts.z);
-        let zq = load_z(q >> vec2<u32>(u32(m)), m);
+        let texel = clamp(q >> vec2<u32>(u32(m)), vec2<i32>(0), level_size(m) - 1);
+        let zq = textureLoad(z_pyramid, texel, m).x;
         if (is_sky(zq)) {
             continue;
         }
-        let v = (view_pos(vec2<f32>(q) + 0.5, zq) - c) * inv_r;
+        // Reconstruct at the full-resolution pixel this texel was point-sampled
+        // from, so the tap's xy and z describe the same surface point.
+        let v = (view_pos(vec2<f32>(source_pixel(texel, m)) + 0.5, zq) - c) * inv_r;
         let vv = dot(v, v);
         let vn = dot(v, n);
         if (P.counts.w == PAPER) {

@@ -112,16 +112,13 @@ impl SaoCamera {
 
 /// Host constants, f64 until the uniform is written.
 pub(crate) struct CameraConstants {
-    /// z = (a d + b) / (c d + e).
+    /// (near, near / far, far - near, reversed ? 1 : 0): see `linear_depth.wgsl`.
     pub depth_coef: [f64; 4],
     /// Camera-space xy = (pixel centre * xy + zw) * (perspective ? -z : 1).
     pub proj_info: [f64; 4],
     /// Pixels per world unit at unit depth (perspective) or per world unit (ortho).
     pub proj_scale: f64,
     pub perspective: bool,
-    /// Raw depth of the sky and +1 / -1 for standard / reversed.
-    pub sky_depth: f64,
-    pub sky_sign: f64,
     pub far: f64,
 }
 
@@ -131,35 +128,27 @@ impl CameraConstants {
         let (n, f) = (cam.near, cam.far);
         let n_over_f = if f.is_infinite() { 0.0 } else { n / f };
         let reversed = cam.depth == DepthConvention::ReversedZ;
-        let (depth_coef, proj_info, proj_scale, perspective) = match cam.projection {
+        let (proj_info, proj_scale, perspective) = match cam.projection {
             Projection::Perspective { fov_y } => {
-                // Normalised by f so that f = infinity is the limit, not a special case.
-                let coef = if reversed {
-                    [0.0, -n, 1.0 - n_over_f, n_over_f]
-                } else {
-                    [0.0, n, 1.0 - n_over_f, -1.0]
-                };
                 let p11 = 1.0 / (0.5 * fov_y).tan();
                 let p00 = p11 * h / w;
                 // x_ndc = 2 (px + .5)/w - 1, y_ndc = 1 - 2 (py + .5)/h (WebGPU y down);
                 // X = x_ndc * (-z) / P00, Y = y_ndc * (-z) / P11.
                 let info = [2.0 / (w * p00), -2.0 / (h * p11), -1.0 / p00, 1.0 / p11];
-                (coef, info, 0.5 * h * p11, true)
+                (info, 0.5 * h * p11, true)
             }
             Projection::Orthographic { height: oh } => {
                 let ow = oh * w / h;
-                let coef = if reversed { [f - n, -f, 0.0, 1.0] } else { [-(f - n), -n, 0.0, 1.0] };
                 let info = [ow / w, -oh / h, -0.5 * ow, 0.5 * oh];
-                (coef, info, h / oh, false)
+                (info, h / oh, false)
             }
         };
+        let f_minus_n = if f.is_infinite() { 0.0 } else { f - n };
         Self {
-            depth_coef,
+            depth_coef: [n, n_over_f, f_minus_n, if reversed { 1.0 } else { 0.0 }],
             proj_info,
             proj_scale,
             perspective,
-            sky_depth: if reversed { 0.0 } else { 1.0 },
-            sky_sign: if reversed { -1.0 } else { 1.0 },
             far: f,
         }
     }

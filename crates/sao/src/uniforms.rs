@@ -84,7 +84,7 @@ pub(crate) fn derive(
     let params = GpuParams {
         depth_coef: cam.depth_coef.map(f),
         proj_info: cam.proj_info.map(f),
-        camera: [f(cam.proj_scale), if cam.perspective { 1.0 } else { 0.0 }, f(cam.sky_depth), f(cam.sky_sign)],
+        camera: [f(cam.proj_scale), if cam.perspective { 1.0 } else { 0.0 }, 0.0, 0.0],
         ao: [s.radius, f(1.0 / r), s.intensity, s.bias],
         ao2: [s.epsilon, s.contrast, f(QUAD_DZ_PER_RADIUS * r), f(key_far(cam, r))],
         counts: [

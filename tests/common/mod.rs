@@ -1,0 +1,134 @@
+//! Shared by the GPU tests: one device per test binary, and a helper that
+//! renders a procedural scene's depth and runs the node over it.
+#![allow(dead_code)]
+
+use glam::{DMat4, DVec3, DVec4};
+use sao::{DepthConvention, SaoCamera, SaoSettings};
+use sao_scene::{Scene, View};
+use sao_suite::{Gpu, SceneRun};
+use std::sync::OnceLock;
+
+/// The device every test in a binary shares. Panics (fails the test) with the
+/// lavapipe install hint when there is no adapter: GPU tests never skip.
+pub fn gpu() -> &'static Gpu {
+    static GPU: OnceLock<Gpu> = OnceLock::new();
+    GPU.get_or_init(Gpu::expect)
+}
+
+/// Everything one GPU run produced, read back.
+pub struct Frame {
+    pub width: u32,
+    pub height: u32,
+    pub camera: SaoCamera,
+    pub view: View,
+    /// Raw depth as rendered (Depth32Float).
+    pub depth: Vec<f32>,
+    /// z pyramid levels as the GPU wrote them.
+    pub levels: Vec<Vec<f32>>,
+    /// (visibility, key) pairs of the output.
+    pub ao: Vec<[f32; 2]>,
+    /// View-space normals from the prepass (xyz, w = coverage), when rendered.
+    pub normals: Option<Vec<[f32; 4]>>,
+    /// Passes recorded.
+    pub passes: Vec<sao::SaoPass>,
+}
+
+impl Frame {
+    pub fn visibility(&self) -> Vec<f32> {
+        self.ao.iter().map(|a| a[0]).collect()
+    }
+
+    /// World-space position of pixel (x, y), None on sky.
+    pub fn world_pos(&self, x: u32, y: u32) -> Option<DVec3> {
+        let f = sao_cpu::Frame::new(&self.camera, self.width, self.height);
+        let z = f64::from(self.levels[0][(y * self.width + x) as usize]);
+        if sao_cpu::is_sky(z) {
+            return None;
+        }
+        let p = f.position(f64::from(x) + 0.5, f64::from(y) + 0.5, z);
+        let inv: DMat4 = self.view.view_matrix().inverse();
+        Some((inv * DVec4::new(p[0], p[1], p[2], 1.0)).truncate())
+    }
+}
+
+/// Renders `scene` from `view` into Depth32Float and runs the node.
+pub fn run(scene: &Scene, view: View, camera: SaoCamera, settings: &SaoSettings, w: u32, h: u32) -> Frame {
+    run_with(scene, view, camera, settings, w, h, wgpu::TextureFormat::Depth32Float, false)
+}
+
+#[allow(clippy::too_many_arguments)]
+pub fn run_with(
+    scene: &Scene,
+    view: View,
+    camera: SaoCamera,
+    settings: &SaoSettings,
+    w: u32,
+    h: u32,
+    format: wgpu::TextureFormat,
+    use_normals: bool,
+) -> Frame {
+    let gpu = gpu();
+    let mut r = SceneRun::new(gpu, scene, view, camera, format, use_normals, w, h, false).expect("node");
+    r.render(gpu, settings, use_normals).expect("render");
+    let depth = if format == wgpu::TextureFormat::Depth32Float {
+        gpu.read_f32(&r.targets.depth, 0, 1)
+    } else {
+        Vec::new()
+    };
+    let levels = (0..r.node.mip_levels()).map(|m| gpu.read_f32(r.node.linear_depth(), m, 1)).collect();
+    let ao = gpu.read_f32(r.node.output_texture(), 0, 2).chunks_exact(2).map(|c| [c[0], c[1]]).collect();
+    let normals = r.targets.normals.as_ref().map(|t| {
+        let half: Vec<half_f16::F16> = bytemuck_cast(&gpu.read_texture(t, 0, 8));
+        half.chunks_exact(4).map(|c| [c[0].to_f32(), c[1].to_f32(), c[2].to_f32(), c[3].to_f32()]).collect()
+    });
+    Frame { width: w, height: h, camera, view, depth, levels, ao, normals, passes: r.node.passes() }
+}
+
+fn bytemuck_cast(bytes: &[u8]) -> Vec<half_f16::F16> {
+    bytes.chunks_exact(2).map(|b| half_f16::F16(u16::from_le_bytes([b[0], b[1]]))).collect()
+}
+
+/// Minimal IEEE half decoding (the prepass writes Rgba16Float normals).
+pub mod half_f16 {
+    #[derive(Clone, Copy)]
+    pub struct F16(pub u16);
+    impl F16 {
+        pub fn to_f32(self) -> f32 {
+            let h = u32::from(self.0);
+            let sign = if h >> 15 == 1 { -1.0 } else { 1.0 };
+            let (exp, mant) = ((h >> 10) & 0x1f, h & 0x3ff);
+            match exp {
+                0 => sign * mant as f32 * 2f32.powi(-24),
+                31 => f32::NAN,
+                _ => sign * (1.0 + mant as f32 / 1024.0) * 2f32.powi(exp as i32 - 15),
+            }
+        }
+    }
+}
+
+/// The camera of a scene view with a depth convention.
+pub fn camera(view: &View, depth: DepthConvention) -> SaoCamera {
+    SaoCamera::perspective(view.fov_y, view.near, view.far, depth)
+}
+
+/// A view of the plane y = 0 from `distance` away at `angle_deg` between the
+/// view direction and the plane's normal.
+pub fn plane_view(angle_deg: f64, distance: f64) -> View {
+    let a = angle_deg.to_radians();
+    View {
+        eye: DVec3::new(0.0, distance * a.cos(), distance * a.sin()),
+        target: DVec3::ZERO,
+        fov_y: 1.0,
+        near: 0.05,
+        far: 5000.0,
+    }
+}
+
+/// Largest per-pixel |a - b| and how many pixels exceed `tol`.
+pub fn compare(a: &[f64], b: &[f64], tol: f64) -> (f64, usize) {
+    assert_eq!(a.len(), b.len());
+    a.iter().zip(b).fold((0.0f64, 0usize), |(m, n), (x, y)| {
+        let d = (x - y).abs();
+        (m.max(d), n + usize::from(d > tol))
+    })
+}

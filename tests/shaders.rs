@@ -1,0 +1,51 @@
+//! Every WGSL file parses and validates with naga. Needs no GPU.
+
+use std::path::Path;
+
+fn validate(name: &str, source: &str) {
+    let module = naga::front::wgsl::parse_str(source).unwrap_or_else(|e| panic!("{name}: {}", e.emit_to_string(source)));
+    naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::empty())
+        .validate(&module)
+        .unwrap_or_else(|e| panic!("{name}: {e:?}"));
+}
+
+#[test]
+fn every_sao_shader_validates() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("shaders");
+    let common = std::fs::read_to_string(dir.join("common.wgsl")).expect("common.wgsl");
+    validate("common.wgsl", &common);
+    let mut passes = 0;
+    for entry in std::fs::read_dir(&dir).expect("shaders/") {
+        let path = entry.expect("entry").path();
+        let name = path.file_name().unwrap().to_string_lossy().into_owned();
+        if name == "common.wgsl" || path.extension().is_none_or(|e| e != "wgsl") {
+            continue;
+        }
+        let src = std::fs::read_to_string(&path).expect("read");
+        validate(&name, &format!("{common}\n{src}"));
+        passes += 1;
+    }
+    assert_eq!(passes, 4, "one WGSL file per pass: linear depth, mip downsample, sampling, blur");
+}
+
+#[test]
+fn scene_shaders_validate() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("crates/sao-scene/src");
+    for name in ["prepass.wgsl", "shade.wgsl"] {
+        validate(name, &std::fs::read_to_string(dir.join(name)).expect("read"));
+    }
+}
+
+#[test]
+fn shaders_never_test_for_nan_or_inf() {
+    // WGSL lets compilers assume no inf/NaN exists, so such tests are optimized away:
+    // the passes must keep both out instead.
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("shaders");
+    for entry in std::fs::read_dir(&dir).expect("shaders/") {
+        let path = entry.expect("entry").path();
+        let src = std::fs::read_to_string(&path).expect("read");
+        for banned in ["isNan", "isInf", "x != x"] {
+            assert!(!src.contains(banned), "{} uses {banned}", path.display());
+        }
+    }
+}
