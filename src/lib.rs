@@ -2,6 +2,8 @@
 //! headless device, texture readback, and one call that renders a scene's
 //! depth prepass and runs the SAO node over it.
 
+pub mod bench;
+
 use glam::DMat4;
 use sao::{DepthConvention, SaoCamera, SaoDescriptor, SaoInputs, SaoNode, SaoSettings};
 use sao_scene::gpu::{GpuScene, Prepass, PrepassTargets};

@@ -125,7 +125,7 @@ impl Frame {
             return 0;
         }
         let by_disk = (disk.log2().floor() - f64::from(s.log2_q)).max(0.0) as u32;
-        let by_size = f64::from(self.width.max(self.height)).log2().floor() as u32;
+        let by_size = f64::from(self.width.min(self.height)).log2().floor() as u32;
         by_disk.min(by_size).min(s.max_mip_level)
     }
 }

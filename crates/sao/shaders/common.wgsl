@@ -22,7 +22,7 @@ struct Params {
     // x: epsilon (fraction of r^2), y: contrast k, z: quad-smoothing depth
     // threshold (world units), w: z_key_far (negative).
     ao2: vec4<f32>,
-    // x: sample count s, y: log2 q, z: highest mip level, w: estimator (0 paper, 1 reference).
+    // x: sample count s, y: log2 q, z: highest mip level, w: unused.
     counts: vec4<i32>,
     // x: blur radius R (taps each side), y: blur stride, z: width, w: height.
     counts2: vec4<i32>,

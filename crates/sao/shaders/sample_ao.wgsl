@@ -12,7 +12,9 @@ const MIN_DISK_PX: f32 = 3.0;
 // hash, taken mod 2^16 so the angle is exact in f32. 10 / (2 pi):
 const PHI_TURNS_PER_HASH: f32 = 1.5915494;
 const TWO_PI: f32 = 6.2831853;
-const PAPER: i32 = 0;
+// 0: the paper's estimator, 1: the reference's falloff estimator.
+override ESTIMATOR: u32 = 1u;
+const PAPER: u32 = 0u;
 
 @group(0) @binding(1) var z_pyramid: texture_2d<f32>;
 @group(0) @binding(2) var normals_in: texture_2d<f32>;
@@ -21,20 +23,19 @@ const PAPER: i32 = 0;
 var<workgroup> tile_a: array<f32, 64>;
 var<workgroup> tile_z: array<f32, 64>;
 
-// Size of pyramid level m: floor(size / 2^m), at least 1 (wgpu's mip sizes).
-fn level_size(m: i32) -> vec2<i32> {
-    return max(image_size() >> vec2<u32>(u32(m)), vec2<i32>(1));
-}
-
-// The mip-0 pixel whose depth the mip pass copied into `texel` of level m:
-// the downsample's rotated-grid pick applied m times, clamped like the pass.
-fn source_pixel(texel: vec2<i32>, m: i32) -> vec2<i32> {
-    var p = texel;
-    for (var k = m; k > 0; k -= 1) {
-        let pick = vec2<i32>(2 * p.x + ((p.y & 1) ^ 1), 2 * p.y + ((p.x & 1) ^ 1));
-        p = min(pick, level_size(k - 1) - 1);
-    }
-    return p;
+// The mip-0 pixel whose depth the mip pass copied into `texel` of level m.
+// Unrolling the pass's pick (2x + ((y & 1) ^ 1), 2y + ((x & 1) ^ 1)) m times
+// appends m bits that alternate between two values fixed by the texel's
+// parities: x0 = x << m + (1 - py) E + px O, y0 = y << m + (1 - px) E + py O,
+// with E = floor(2^(m+1) / 3) and O = 2^m - 1 - E, the m-bit patterns
+// 1010... and 0101.... The pick never clamps because the host caps the
+// pyramid at log2 of the smaller image side (every level >= 2 texels wide).
+fn source_pixel(texel: vec2<i32>, m: u32) -> vec2<i32> {
+    let e = i32((0xaaaaaaaau >> (31u - m)) >> 1u);
+    let o = i32((0x55555555u >> (31u - m)) >> 1u);
+    let px = texel.x & 1;
+    let py = texel.y & 1;
+    return vec2<i32>((texel.x << m) + (1 - py) * e + px * o, (texel.y << m) + (1 - px) * e + py * o);
 }
 
 fn load_z(p: vec2<i32>, m: i32) -> f32 {
@@ -118,15 +119,18 @@ fn visibility(p: vec2<i32>, z: f32) -> f32 {
     let bias = P.ao.w;
     let eps = P.ao2.x;
     let s = P.counts.x;
+    let log_q = P.counts.y;
+    let max_mip = P.counts.z;
     var sum = 0.0;
     for (var i = 0; i < s; i += 1) {
         let t = P.taps[i];
         let dir = vec2<f32>(t.x * rot.x - t.y * rot.y, t.x * rot.y + t.y * rot.x);
         let h = t.z * r_px;
         let q = clamp(p + vec2<i32>(dir * h), vec2<i32>(0), size - 1);
-        let m = clamp(firstLeadingBit(i32(h)) - P.counts.y, 0, P.counts.z);
-        let texel = clamp(q >> vec2<u32>(u32(m)), vec2<i32>(0), level_size(m) - 1);
-        let zq = textureLoad(z_pyramid, texel, m).x;
+        let m = u32(clamp(firstLeadingBit(i32(h)) - log_q, 0, max_mip));
+        // Level m is floor(size / 2^m) >= 2 texels on each side (host cap).
+        let texel = min(q >> vec2<u32>(m), (size >> vec2<u32>(m)) - 1);
+        let zq = textureLoad(z_pyramid, texel, i32(m)).x;
         if (is_sky(zq)) {
             continue;
         }
@@ -135,7 +139,7 @@ fn visibility(p: vec2<i32>, z: f32) -> f32 {
         let v = (view_pos(vec2<f32>(source_pixel(texel, m)) + 0.5, zq) - c) * inv_r;
         let vv = dot(v, v);
         let vn = dot(v, n);
-        if (P.counts.w == PAPER) {
+        if (ESTIMATOR == PAPER) {
             sum += max(0.0, vn + z * inv_r * bias) / (vv + eps);
         } else {
             let f = max(1.0 - vv, 0.0);
@@ -144,10 +148,13 @@ fn visibility(p: vec2<i32>, z: f32) -> f32 {
     }
     let sigma = P.ao.z;
     // Paper: A = max(0, 1 - 2 sigma / s * sum)^k; reference: max(0, 1 - 5 sigma / s * sum)^k.
-    let scale = select(5.0, 2.0, P.counts.w == PAPER) * sigma / f32(s);
+    let scale = select(5.0, 2.0, ESTIMATOR == PAPER) * sigma / f32(s);
     let base = max(0.0, 1.0 - scale * sum);
+    var a = base;
     // pow(0, k) would go through log2(0): keep it out of the builtin.
-    let a = select(0.0, pow(base, P.ao2.y), base > 0.0);
+    if (P.ao2.y != 1.0 && base > 0.0) {
+        a = pow(base, P.ao2.y);
+    }
     // Small-disk fade: r' <= 3 px gives 1, full strength one pixel later.
     return mix(1.0, clamp(a, 0.0, 1.0), clamp(r_px - MIN_DISK_PX, 0.0, 1.0));
 }

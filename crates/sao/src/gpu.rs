@@ -39,10 +39,6 @@ impl Kernel {
         slots: &[Slot],
         constants: &[(&str, f64)],
     ) -> Self {
-        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some(label),
-            source: wgpu::ShaderSource::Wgsl(shader_source(source).into()),
-        });
         let entries: Vec<_> = slots
             .iter()
             .enumerate()
@@ -78,12 +74,34 @@ impl Kernel {
             label: Some(label),
             entries: &entries,
         });
+        let pipeline = Self::pipeline(device, label, &layout, source, constants);
+        Self { pipeline, layout, label }
+    }
+
+    /// The same kernel compiled with other override constants; it shares this
+    /// kernel's bind-group layout, so bind groups work with either.
+    pub fn variant(&self, device: &wgpu::Device, label: &'static str, source: &str, constants: &[(&str, f64)]) -> Self {
+        let pipeline = Self::pipeline(device, label, &self.layout, source, constants);
+        Self { pipeline, layout: self.layout.clone(), label }
+    }
+
+    fn pipeline(
+        device: &wgpu::Device,
+        label: &'static str,
+        layout: &wgpu::BindGroupLayout,
+        source: &str,
+        constants: &[(&str, f64)],
+    ) -> wgpu::ComputePipeline {
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some(label),
+            source: wgpu::ShaderSource::Wgsl(shader_source(source).into()),
+        });
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some(label),
-            bind_group_layouts: &[Some(&layout)],
+            bind_group_layouts: &[Some(layout)],
             immediate_size: 0,
         });
-        let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+        device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
             label: Some(label),
             layout: Some(&pipeline_layout),
             module: &module,
@@ -93,8 +111,7 @@ impl Kernel {
                 zero_initialize_workgroup_memory: false,
             },
             cache: None,
-        });
-        Self { pipeline, layout, label }
+        })
     }
 
     /// A bind group whose binding i is `resources[i]`.

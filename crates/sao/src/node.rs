@@ -19,7 +19,7 @@ const Z_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Float;
 pub struct SaoNode {
     linear: Kernel,
     mip: Kernel,
-    sample: [Kernel; 2],
+    sample: sample_ao::Sampling,
     blur: [Kernel; 2],
     uniform: wgpu::Buffer,
     no_normals: wgpu::TextureView,
@@ -71,6 +71,7 @@ struct Bound {
     sample: wgpu::BindGroup,
     blur: [wgpu::BindGroup; 2],
     use_normals: bool,
+    estimator: crate::Estimator,
     run_mips: bool,
     run_blur: bool,
 }
@@ -156,7 +157,7 @@ impl SaoNode {
         Ok(Self {
             linear: linear_depth::kernel(device),
             mip: mip_downsample::kernel(device),
-            sample: sample_ao::kernels(device),
+            sample: sample_ao::Sampling::new(device),
             blur: bilateral_blur::kernels(device),
             uniform,
             no_normals,
@@ -221,6 +222,7 @@ impl SaoNode {
         }
         let bound = self.bound.as_mut().expect("bound above");
         bound.run_mips = derived.max_mip > 0;
+        bound.estimator = settings.estimator;
         bound.run_blur = settings.blur;
         Ok(())
     }
@@ -241,7 +243,7 @@ impl SaoNode {
             .map(|pair| self.mip.bind(device, &[u.clone(), R::TextureView(&pair[0]), R::TextureView(&pair[1])]))
             .collect();
         let use_normals = normal_view.is_some();
-        let sample = self.sample[usize::from(use_normals)].bind(
+        let sample = self.sample.kernel(use_normals, crate::Estimator::Reference).bind(
             device,
             &[
                 u.clone(),
@@ -253,7 +255,18 @@ impl SaoNode {
         let blur = [(0, 1), (1, 0)].map(|(src, dst)| {
             self.blur[src].bind(device, &[u.clone(), R::TextureView(&t.ao_views[src]), R::TextureView(&t.ao_views[dst])])
         });
-        Bound { depth: depth.clone(), normals, linear, mips, sample, blur, use_normals, run_mips: false, run_blur: false }
+        Bound {
+            depth: depth.clone(),
+            normals,
+            linear,
+            mips,
+            sample,
+            blur,
+            use_normals,
+            estimator: crate::Estimator::Reference,
+            run_mips: false,
+            run_blur: false,
+        }
     }
 
     /// The passes the next `encode` records, in order.
@@ -272,27 +285,44 @@ impl SaoNode {
     /// Records the passes into `encoder`. Never allocates, never submits;
     /// records nothing before the first successful `prepare`.
     pub fn encode(&self, encoder: &mut wgpu::CommandEncoder) {
+        for pass in self.passes() {
+            self.encode_pass(encoder, pass);
+        }
+        self.resolve_timestamps(encoder);
+    }
+
+    /// Records one pass (for engines that interleave their own work, and for
+    /// timing each pass in its own submission). A pass not in
+    /// [`Self::passes`] records nothing. Call [`Self::resolve_timestamps`]
+    /// after the last pass of a frame when timestamps are on.
+    pub fn encode_pass(&self, encoder: &mut wgpu::CommandEncoder, pass: SaoPass) {
         let Some(b) = &self.bound else { return };
+        if !self.passes().contains(&pass) {
+            return;
+        }
         let t = &self.targets;
         let (w, h) = (t.width, t.height);
-        for pass in self.passes() {
-            let mut cpass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                label: Some(pass.label()),
-                timestamp_writes: self.timestamps.as_ref().map(|ts| ts.writes(pass)),
-            });
-            match pass {
-                SaoPass::LinearDepth => self.linear.dispatch(&mut cpass, &b.linear, w, h),
-                SaoPass::MipPyramid => {
-                    for (m, bg) in b.mips.iter().enumerate() {
-                        let m = m as u32 + 1;
-                        self.mip.dispatch(&mut cpass, bg, (w >> m).max(1), (h >> m).max(1));
-                    }
+        let mut cpass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+            label: Some(pass.label()),
+            timestamp_writes: self.timestamps.as_ref().map(|ts| ts.writes(pass)),
+        });
+        match pass {
+            SaoPass::LinearDepth => self.linear.dispatch(&mut cpass, &b.linear, w, h),
+            SaoPass::MipPyramid => {
+                for (m, bg) in b.mips.iter().enumerate() {
+                    let m = m as u32 + 1;
+                    self.mip.dispatch(&mut cpass, bg, (w >> m).max(1), (h >> m).max(1));
                 }
-                SaoPass::Sampling => self.sample[usize::from(b.use_normals)].dispatch(&mut cpass, &b.sample, w, h),
-                SaoPass::BlurHorizontal => self.blur[0].dispatch(&mut cpass, &b.blur[0], w, h),
-                SaoPass::BlurVertical => self.blur[1].dispatch(&mut cpass, &b.blur[1], w, h),
             }
+            SaoPass::Sampling => self.sample.kernel(b.use_normals, b.estimator).dispatch(&mut cpass, &b.sample, w, h),
+            SaoPass::BlurHorizontal => self.blur[0].dispatch(&mut cpass, &b.blur[0], w, h),
+            SaoPass::BlurVertical => self.blur[1].dispatch(&mut cpass, &b.blur[1], w, h),
         }
+    }
+
+    /// Copies the timestamps written so far to the node's readback buffer
+    /// (no-op without timestamps). [`Self::encode`] calls it.
+    pub fn resolve_timestamps(&self, encoder: &mut wgpu::CommandEncoder) {
         if let Some(ts) = &self.timestamps {
             ts.resolve(encoder);
         }

@@ -2,7 +2,7 @@
 //! built from the public settings and camera. Layout must match the WGSL.
 
 use crate::camera::CameraConstants;
-use crate::{Estimator, NormalEncoding, SaoSettings};
+use crate::{NormalEncoding, SaoSettings};
 
 /// Largest blur radius the uniform has weights for (`blur_weights`: 16 floats).
 pub(crate) const MAX_BLUR_RADIUS: u32 = 15;
@@ -33,12 +33,14 @@ pub(crate) struct Derived {
 
 /// Highest pyramid level any tap can read: taps at h px read floor(log2 h) - log2 q,
 /// and h never exceeds the largest disk (capped at the larger image side).
+/// Also capped at log2 of the smaller side, so every level is at least 2
+/// texels wide (the sampling pass relies on it to locate a texel's source pixel).
 pub(crate) fn needed_max_mip(s: &SaoSettings, largest_disk_px: f64, width: u32, height: u32) -> u32 {
     if !s.mip_pyramid || largest_disk_px < 1.0 {
         return 0;
     }
     let by_disk = (largest_disk_px.log2().floor() as i64 - i64::from(s.log2_q)).max(0) as u32;
-    let by_size = 31 - width.max(height).leading_zeros();
+    let by_size = 31 - width.min(height).leading_zeros();
     by_disk.min(by_size).min(s.max_mip_level)
 }
 
@@ -91,10 +93,7 @@ pub(crate) fn derive(
             s.samples as i32,
             s.log2_q as i32,
             max_mip as i32,
-            match s.estimator {
-                Estimator::Paper => 0,
-                Estimator::Reference => 1,
-            },
+            0,
         ],
         counts2: [s.blur_radius as i32, s.blur_stride as i32, width as i32, height as i32],
         blur: [
