@@ -20,9 +20,6 @@ const PAPER: u32 = 0u;
 @group(0) @binding(2) var normals_in: texture_2d<f32>;
 @group(0) @binding(3) var ao_out: texture_storage_2d<rg32float, write>;
 
-var<workgroup> tile_a: array<f32, 64>;
-var<workgroup> tile_z: array<f32, 64>;
-
 // The mip-0 pixel whose depth the mip pass copied into `texel` of level m.
 // Unrolling the pass's pick (2x + ((y & 1) ^ 1), 2y + ((x & 1) ^ 1)) m times
 // appends m bits that alternate between two values fixed by the texel's
@@ -43,22 +40,27 @@ fn load_z(p: vec2<i32>, m: i32) -> f32 {
     return textureLoad(z_pyramid, clamp(p, vec2<i32>(0), dims - 1), m).x;
 }
 
-// Depth difference to the neighbour at `p + dir`; sky neighbours lose.
-fn neighbour_dz(p: vec2<i32>, dir: vec2<i32>, z: f32) -> f32 {
-    let q = p + dir;
-    let size = image_size();
-    if (any(q < vec2<i32>(0)) || any(q >= size)) {
-        return 3.0e38;
-    }
-    let zq = load_z(q, 0);
+// The workgroup's 8x8 pixels plus a 1-pixel apron of mip-0 depth; texels
+// outside the image hold SKY_Z. Index (ly + 1) * 10 + (lx + 1).
+var<workgroup> tile_z: array<f32, 100>;
+// Visibility before smoothing, for the 2x2 quad exchange.
+var<workgroup> tile_a: array<f32, 64>;
+
+fn tile_at(l: vec2<i32>) -> f32 {
+    return tile_z[(l.y + 1) * 10 + l.x + 1];
+}
+
+// Depth difference to the neighbour at local `l + dir`; sky / outside loses.
+fn neighbour_dz(l: vec2<i32>, dir: vec2<i32>, z: f32) -> f32 {
+    let zq = tile_at(l + dir);
     return select(zq - z, 3.0e38, is_sky(zq));
 }
 
 // Camera-space step to one neighbour along an axis, picking the side with the
 // smaller depth difference (no black lines at silhouettes).
-fn tangent(p: vec2<i32>, axis: vec2<i32>, z: f32) -> vec3<f32> {
-    let d_fwd = neighbour_dz(p, axis, z);
-    let d_back = neighbour_dz(p, -axis, z);
+fn tangent(p: vec2<i32>, l: vec2<i32>, axis: vec2<i32>, z: f32) -> vec3<f32> {
+    let d_fwd = neighbour_dz(l, axis, z);
+    let d_back = neighbour_dz(l, -axis, z);
     let fwd = abs(d_fwd) <= abs(d_back);
     var dz = select(-d_back, d_fwd, fwd);
     if (abs(dz) > 1.0e38) {
@@ -68,12 +70,7 @@ fn tangent(p: vec2<i32>, axis: vec2<i32>, z: f32) -> vec3<f32> {
     let step = vec2<f32>(axis);
     // Both forms are "position one pixel forward minus position here".
     let here = view_pos(pc, z);
-    let there = select(
-        here - view_pos(pc - step, z - dz),
-        view_pos(pc + step, z + dz) - here,
-        fwd,
-    );
-    return there;
+    return select(here - view_pos(pc - step, z - dz), view_pos(pc + step, z + dz) - here, fwd);
 }
 
 fn safe_normalize(v: vec3<f32>, fallback: vec3<f32>) -> vec3<f32> {
@@ -84,7 +81,7 @@ fn safe_normalize(v: vec3<f32>, fallback: vec3<f32>) -> vec3<f32> {
     return fallback;
 }
 
-fn surface_normal(p: vec2<i32>, c: vec3<f32>) -> vec3<f32> {
+fn surface_normal(p: vec2<i32>, l: vec2<i32>, c: vec3<f32>) -> vec3<f32> {
     let toward_eye = safe_normalize(-c, vec3<f32>(0.0, 0.0, 1.0));
     if (USE_NORMAL_BUFFER) {
         let dims = vec2<i32>(textureDimensions(normals_in));
@@ -93,8 +90,8 @@ fn surface_normal(p: vec2<i32>, c: vec3<f32>) -> vec3<f32> {
         return safe_normalize(n, toward_eye);
     }
     // Pixel y grows downwards, so dy points to -y: cross(dy, dx) faces the eye.
-    let dx = tangent(p, vec2<i32>(1, 0), c.z);
-    let dy = tangent(p, vec2<i32>(0, 1), c.z);
+    let dx = tangent(p, l, vec2<i32>(1, 0), c.z);
+    let dy = tangent(p, l, vec2<i32>(0, 1), c.z);
     return safe_normalize(cross(dy, dx), toward_eye);
 }
 
@@ -104,13 +101,13 @@ fn disk_radius_px(z: f32) -> f32 {
 }
 
 // Visibility at a non-sky pixel, before the 2x2 smoothing.
-fn visibility(p: vec2<i32>, z: f32) -> f32 {
+fn visibility(p: vec2<i32>, l: vec2<i32>, z: f32) -> f32 {
     let r_px = disk_radius_px(z);
     if (r_px <= MIN_DISK_PX) {
         return 1.0;
     }
     let c = view_pos(vec2<f32>(p) + 0.5, z);
-    let n = surface_normal(p, c);
+    let n = surface_normal(p, l, c);
     let hash = u32((3 * p.x) ^ (p.y + p.x * p.y)) & 0xffffu;
     let phi = TWO_PI * fract(f32(hash) * PHI_TURNS_PER_HASH);
     let rot = vec2<f32>(cos(phi), sin(phi));
@@ -159,40 +156,54 @@ fn visibility(p: vec2<i32>, z: f32) -> f32 {
     return mix(1.0, clamp(a, 0.0, 1.0), clamp(r_px - MIN_DISK_PX, 0.0, 1.0));
 }
 
+// Averages with a quad neighbour where depth is continuous and both are geometry.
+fn pair(a: f32, za: f32, b: f32, zb: f32, thr: f32) -> f32 {
+    return select(a, 0.5 * (a + b), !is_sky(za) && !is_sky(zb) && abs(zb - za) < thr);
+}
+
 @compute @workgroup_size(8, 8)
 fn main(
     @builtin(global_invocation_id) gid: vec3<u32>,
+    @builtin(workgroup_id) wid: vec3<u32>,
+    @builtin(local_invocation_id) lid: vec3<u32>,
     @builtin(local_invocation_index) li: u32,
 ) {
     let size = image_size();
+    let origin = vec2<i32>(wid.xy) * 8 - 1;
+    for (var j = i32(li); j < 100; j += 64) {
+        let q = origin + vec2<i32>(j % 10, j / 10);
+        var zq = SKY_Z;
+        if (all(q >= vec2<i32>(0)) && all(q < size)) {
+            zq = textureLoad(z_pyramid, q, 0).x;
+        }
+        tile_z[j] = zq;
+    }
+    workgroupBarrier();
+
     let p = vec2<i32>(gid.xy);
+    let l = vec2<i32>(lid.xy);
     let inside = all(p < size);
-    let pc = min(p, size - 1);
-    let z = load_z(pc, 0);
-    let open = inside && !is_sky(z);
+    let z = tile_at(l);
     var a = 1.0;
-    if (open) {
-        a = visibility(pc, z);
+    if (inside && !is_sky(z)) {
+        a = visibility(p, l, z);
     }
 
     // 2x2 depth-aware smoothing, the compute form of the paper's quad trick
-    // A -= dA/dx * ((x & 1) - 0.5): average with the quad neighbour on each axis
-    // (x first, then y on the x-smoothed values) where depth is continuous.
+    // A -= dA/dx * ((x & 1) - 0.5), then the same in y on the x-smoothed
+    // values. One exchange of raw A suffices: the y partner's x-smoothed value
+    // needs only it and the diagonal pixel. Outside texels are sky, so they
+    // never pair.
+    tile_a[li] = a;
+    workgroupBarrier();
     let thr = P.ao2.z;
-    tile_a[li] = a;
-    tile_z[li] = z;
-    workgroupBarrier();
-    let nx = li ^ 1u;
-    if (open && (p.x ^ 1) < size.x && abs(tile_z[nx] - z) < thr) {
-        a = 0.5 * (a + tile_a[nx]);
-    }
-    workgroupBarrier();
-    tile_a[li] = a;
-    workgroupBarrier();
-    let ny = li ^ 8u;
-    if (open && (p.y ^ 1) < size.y && abs(tile_z[ny] - z) < thr) {
-        a = 0.5 * (a + tile_a[ny]);
-    }
+    let lx = l ^ vec2<i32>(1, 0);
+    let ly = l ^ vec2<i32>(0, 1);
+    let ld = l ^ vec2<i32>(1, 1);
+    let a_y = tile_a[u32(ly.y * 8 + ly.x)];
+    let a_self = pair(a, z, tile_a[u32(lx.y * 8 + lx.x)], tile_at(lx), thr);
+    let a_other = pair(a_y, tile_at(ly), tile_a[u32(ld.y * 8 + ld.x)], tile_at(ld), thr);
+    a = pair(a_self, z, a_other, tile_at(ly), thr);
 
     if (inside) {
         let key = clamp(z / P.ao2.w, 0.0, 1.0);

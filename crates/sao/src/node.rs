@@ -315,8 +315,11 @@ impl SaoNode {
                 }
             }
             SaoPass::Sampling => self.sample.kernel(b.use_normals, b.estimator).dispatch(&mut cpass, &b.sample, w, h),
-            SaoPass::BlurHorizontal => self.blur[0].dispatch(&mut cpass, &b.blur[0], w, h),
-            SaoPass::BlurVertical => self.blur[1].dispatch(&mut cpass, &b.blur[1], w, h),
+            SaoPass::BlurHorizontal | SaoPass::BlurVertical => {
+                let i = usize::from(pass == SaoPass::BlurVertical);
+                let (gx, gy) = bilateral_blur::GROUP[i];
+                self.blur[i].dispatch_groups(&mut cpass, &b.blur[i], w.div_ceil(gx), h.div_ceil(gy));
+            }
         }
     }
 

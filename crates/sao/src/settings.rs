@@ -80,7 +80,7 @@ pub struct SaoSettings {
     /// Blur taps on each side of the centre, `R`. Default 4; 1..=15.
     pub blur_radius: u32,
     /// Pixels between blur taps. Default 2 (the reference; 3 leaves a faint
-    /// checkerboard); 1..=8.
+    /// checkerboard); 1..=8, and `blur_radius * blur_stride` at most 64.
     pub blur_stride: u32,
     /// How strongly the blur stops at depth edges (reference `EDGE_SHARPNESS`).
     /// Default 1.0; finite, 0..=100 (0 ignores depth).
@@ -172,6 +172,13 @@ impl SaoSettings {
         int("max_mip_level", self.max_mip_level, 0, 12, "0..=12")?;
         int("blur_radius", self.blur_radius, 1, 15, "1..=15")?;
         int("blur_stride", self.blur_stride, 1, 8, "1..=8")?;
+        if self.blur_radius * self.blur_stride > 64 {
+            return Err(SaoError::InvalidSetting {
+                name: "blur_stride",
+                value: f64::from(self.blur_stride),
+                valid: "1..=8 with blur_radius * blur_stride <= 64",
+            });
+        }
         float("edge_sharpness", self.edge_sharpness, 0.0, 100.0, false, "0..=100")?;
         Ok(())
     }
