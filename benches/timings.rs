@@ -31,14 +31,32 @@ struct Args {
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args = Args::parse();
     let gpu = Gpu::new()?;
-    if !gpu.device.features().contains(wgpu::Features::TIMESTAMP_QUERY) {
+    if !gpu
+        .device
+        .features()
+        .contains(wgpu::Features::TIMESTAMP_QUERY)
+    {
         return Err("this adapter has no TIMESTAMP_QUERY; per-pass timings need it".into());
     }
     let scene = sao_scene::procedural::courtyard();
     let camera = SceneRun::camera_for(&scene.view, DepthConvention::ReversedZ);
     let (w, h) = (args.width, args.height);
-    let mut run = SceneRun::new(&gpu, &scene, scene.view, camera, wgpu::TextureFormat::Depth32Float, false, w, h, true)?;
-    let settings = SaoSettings { radius: args.radius, samples: args.samples, ..Default::default() };
+    let mut run = SceneRun::new(
+        &gpu,
+        &scene,
+        scene.view,
+        camera,
+        wgpu::TextureFormat::Depth32Float,
+        false,
+        w,
+        h,
+        true,
+    )?;
+    let settings = SaoSettings {
+        radius: args.radius,
+        samples: args.samples,
+        ..Default::default()
+    };
     run.render(&gpu, &settings, false)?; // prepass once; the node re-runs on the same depth
     let floor = CopyFloor::new(&gpu, w, h);
 
@@ -46,21 +64,35 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     // Mode 2: each pass in its own submission, timed by wall clock and timestamp
     // (lavapipe's timestamps are only trustworthy around a lone pass).
     let passes = run.node.passes();
-    let mut per_pass: Vec<(SaoPass, Vec<f64>, Vec<f64>)> = passes.iter().map(|&p| (p, Vec::new(), Vec::new())).collect();
-    let (mut totals, mut walls, mut floors, mut floor_walls) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    let mut per_pass: Vec<(SaoPass, Vec<f64>, Vec<f64>)> = passes
+        .iter()
+        .map(|&p| (p, Vec::new(), Vec::new()))
+        .collect();
+    let (mut totals, mut walls, mut floors, mut floor_walls) =
+        (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     for i in 0..args.warmup + args.runs {
         let mut encoder = gpu.device.create_command_encoder(&Default::default());
         run.node.encode(&mut encoder);
         let wall = time_submission(&gpu, encoder);
-        let t = run.node.read_timings(&gpu.device)?.expect("timestamps enabled");
+        let t = run
+            .node
+            .read_timings(&gpu.device)?
+            .expect("timestamps enabled");
         let mut alone = Vec::new();
         for &pass in &passes {
             let mut encoder = gpu.device.create_command_encoder(&Default::default());
             run.node.encode_pass(&mut encoder, pass);
             run.node.resolve_timestamps(&mut encoder);
             let pass_wall = time_submission(&gpu, encoder);
-            let ts = run.node.read_timings(&gpu.device)?.expect("timestamps enabled");
-            let ms = ts.passes.iter().find(|(p, _)| *p == pass).map_or(f64::NAN, |x| x.1);
+            let ts = run
+                .node
+                .read_timings(&gpu.device)?
+                .expect("timestamps enabled");
+            let ms = ts
+                .passes
+                .iter()
+                .find(|(p, _)| *p == pass)
+                .map_or(f64::NAN, |x| x.1);
             alone.push((pass_wall, ms));
         }
         let (f_gpu, f_wall) = floor.run(&gpu);
@@ -82,12 +114,18 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         "scene: courtyard, {w}x{h}, s = {}, r = {} m, {} runs after {} warm-up, medians (min..max)\n",
         args.samples, args.radius, args.runs, args.warmup
     );
-    println!("| pass | wall ms, own submission | GPU timestamp ms | x copy floor (wall) |\n|---|---|---|---|");
+    println!(
+        "| pass | wall ms, own submission | GPU timestamp ms | x copy floor (wall) |\n|---|---|---|---|"
+    );
     let floor_wall = Stats::of(&floor_walls).median;
     let row = |name: &str, w: Stats, g: Stats| {
         println!(
             "| {name} | {:.2} ({:.2}..{:.2}) | {:.2} | {:.2} |",
-            w.median, w.min, w.max, g.median, w.median / floor_wall
+            w.median,
+            w.min,
+            w.max,
+            g.median,
+            w.median / floor_wall
         )
     };
     let mut sum = 0.0;
@@ -95,8 +133,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         row(pass.label(), Stats::of(w), Stats::of(g));
         sum += Stats::of(w).median;
     }
-    println!("| **sum of passes** | {sum:.2} | | {:.2} |", sum / floor_wall);
-    row("copy floor (R32Float)", Stats::of(&floor_walls), Stats::of(&floors));
+    println!(
+        "| **sum of passes** | {sum:.2} | | {:.2} |",
+        sum / floor_wall
+    );
+    row(
+        "copy floor (R32Float)",
+        Stats::of(&floor_walls),
+        Stats::of(&floors),
+    );
     let (t, wl) = (Stats::of(&totals).median, Stats::of(&walls).median);
     println!(
         "\nwhole node in one submission: wall {wl:.2} ms = {:.2}x the floor; its timestamps sum to {t:.2} ms ({:.0}% of wall)",

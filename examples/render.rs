@@ -36,7 +36,9 @@ struct Args {
 }
 
 fn sibling(out: &Path, suffix: &str) -> PathBuf {
-    let stem = out.file_stem().map_or_else(|| "ao".into(), |s| s.to_string_lossy().into_owned());
+    let stem = out
+        .file_stem()
+        .map_or_else(|| "ao".into(), |s| s.to_string_lossy().into_owned());
     out.with_file_name(format!("{stem}_{suffix}.png"))
 }
 
@@ -48,7 +50,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     };
     let gpu = Gpu::new()?;
     println!("adapter: {}", gpu.describe());
-    println!("scene: {} ({} triangles)", scene.name, scene.triangle_count());
+    println!(
+        "scene: {} ({} triangles)",
+        scene.name,
+        scene.triangle_count()
+    );
     let settings = SaoSettings {
         radius: args.radius.unwrap_or(scene.ao_radius),
         samples: args.samples,
@@ -56,14 +62,28 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     };
     let camera = SceneRun::camera_for(&scene.view, DepthConvention::ReversedZ);
     let (w, h) = (args.width, args.height);
-    let mut run = SceneRun::new(&gpu, &scene, scene.view, camera, wgpu::TextureFormat::Depth32Float, true, w, h, false)?;
+    let mut run = SceneRun::new(
+        &gpu,
+        &scene,
+        scene.view,
+        camera,
+        wgpu::TextureFormat::Depth32Float,
+        true,
+        w,
+        h,
+        false,
+    )?;
     run.render(&gpu, &settings, false)?;
     write_grey_png(&args.out, w, h, &run.visibility(&gpu))?;
 
     let shader = Shader::new(&gpu.device);
     let color = gpu.device.create_texture(&wgpu::TextureDescriptor {
         label: Some("shaded"),
-        size: wgpu::Extent3d { width: w, height: h, depth_or_array_layers: 1 },
+        size: wgpu::Extent3d {
+            width: w,
+            height: h,
+            depth_or_array_layers: 1,
+        },
         mip_level_count: 1,
         sample_count: 1,
         dimension: wgpu::TextureDimension::D2,
@@ -71,17 +91,41 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         usage: wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::COPY_SRC,
         view_formats: &[],
     });
-    let normals = run.targets.normals.as_ref().expect("normal prepass").create_view(&Default::default());
+    let normals = run
+        .targets
+        .normals
+        .as_ref()
+        .expect("normal prepass")
+        .create_view(&Default::default());
     let sun = (run.view.view_matrix().as_mat4()).transform_vector3(glam::Vec3::new(0.4, 0.8, 0.3));
-    for (mode, suffix) in [(ShadeMode::WithAo, "shaded"), (ShadeMode::WithoutAo, "no_ao")] {
+    for (mode, suffix) in [
+        (ShadeMode::WithAo, "shaded"),
+        (ShadeMode::WithoutAo, "no_ao"),
+    ] {
         let mut encoder = gpu.device.create_command_encoder(&Default::default());
-        shader.encode(&gpu.device, &gpu.queue, &mut encoder, &normals, run.node.output(), &color, sun, mode);
+        shader.encode(
+            &gpu.device,
+            &gpu.queue,
+            &mut encoder,
+            &normals,
+            run.node.output(),
+            &color,
+            sun,
+            mode,
+        );
         gpu.queue.submit([encoder.finish()]);
         let rgba = gpu.read_texture(&color, 0, 4);
         let path = sibling(&args.out, suffix);
-        image::RgbaImage::from_raw(w, h, rgba).expect("size matches").save(&path)?;
+        image::RgbaImage::from_raw(w, h, rgba)
+            .expect("size matches")
+            .save(&path)?;
         println!("wrote {}", path.display());
     }
-    println!("wrote {} (radius {} world units, {} taps)", args.out.display(), settings.radius, settings.samples);
+    println!(
+        "wrote {} (radius {} world units, {} taps)",
+        args.out.display(),
+        settings.radius,
+        settings.samples
+    );
     Ok(())
 }

@@ -21,8 +21,16 @@ impl Stats {
         let mut v = values.to_vec();
         v.sort_by(f64::total_cmp);
         let n = v.len();
-        let median = if n % 2 == 1 { v[n / 2] } else { 0.5 * (v[n / 2 - 1] + v[n / 2]) };
-        Self { median, min: v[0], max: v[n - 1] }
+        let median = if n % 2 == 1 {
+            v[n / 2]
+        } else {
+            0.5 * (v[n / 2 - 1] + v[n / 2])
+        };
+        Self {
+            median,
+            min: v[0],
+            max: v[n - 1],
+        }
     }
 }
 
@@ -44,7 +52,11 @@ impl CopyFloor {
         let tex = |usage| {
             d.create_texture(&wgpu::TextureDescriptor {
                 label: Some("copy floor"),
-                size: wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
+                size: wgpu::Extent3d {
+                    width,
+                    height,
+                    depth_or_array_layers: 1,
+                },
                 mip_level_count: 1,
                 sample_count: 1,
                 dimension: wgpu::TextureDimension::D2,
@@ -73,19 +85,34 @@ impl CopyFloor {
             entries: &[
                 wgpu::BindGroupEntry {
                     binding: 0,
-                    resource: wgpu::BindingResource::TextureView(&src.create_view(&Default::default())),
+                    resource: wgpu::BindingResource::TextureView(
+                        &src.create_view(&Default::default()),
+                    ),
                 },
                 wgpu::BindGroupEntry {
                     binding: 1,
-                    resource: wgpu::BindingResource::TextureView(&dst.create_view(&Default::default())),
+                    resource: wgpu::BindingResource::TextureView(
+                        &dst.create_view(&Default::default()),
+                    ),
                 },
             ],
         });
-        let buffer = |usage| d.create_buffer(&wgpu::BufferDescriptor { label: None, size: 16, usage, mapped_at_creation: false });
+        let buffer = |usage| {
+            d.create_buffer(&wgpu::BufferDescriptor {
+                label: None,
+                size: 16,
+                usage,
+                mapped_at_creation: false,
+            })
+        };
         Self {
             pipeline,
             bind_group,
-            queries: d.create_query_set(&wgpu::QuerySetDescriptor { label: None, ty: wgpu::QueryType::Timestamp, count: 2 }),
+            queries: d.create_query_set(&wgpu::QuerySetDescriptor {
+                label: None,
+                ty: wgpu::QueryType::Timestamp,
+                count: 2,
+            }),
             resolve: buffer(wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC),
             readback: buffer(wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST),
             size: (width, height),
@@ -111,11 +138,19 @@ impl CopyFloor {
         encoder.resolve_query_set(&self.queries, 0..2, &self.resolve, 0);
         encoder.copy_buffer_to_buffer(&self.resolve, 0, &self.readback, 0, None);
         let wall = time_submission(gpu, encoder);
-        self.readback.slice(..).map_async(wgpu::MapMode::Read, |r| r.expect("map"));
-        gpu.device.poll(wgpu::PollType::wait_indefinitely()).expect("poll");
-        let ticks: Vec<u64> = bytemuck::pod_collect_to_vec(&self.readback.slice(..).get_mapped_range().expect("range"));
+        self.readback
+            .slice(..)
+            .map_async(wgpu::MapMode::Read, |r| r.expect("map"));
+        gpu.device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .expect("poll");
+        let ticks: Vec<u64> = bytemuck::pod_collect_to_vec(
+            &self.readback.slice(..).get_mapped_range().expect("range"),
+        );
         self.readback.unmap();
-        let gpu_ms = ticks[1].saturating_sub(ticks[0]) as f64 * f64::from(gpu.queue.get_timestamp_period()) * 1e-6;
+        let gpu_ms = ticks[1].saturating_sub(ticks[0]) as f64
+            * f64::from(gpu.queue.get_timestamp_period())
+            * 1e-6;
         (gpu_ms, wall)
     }
 }
@@ -124,6 +159,8 @@ impl CopyFloor {
 pub fn time_submission(gpu: &Gpu, encoder: wgpu::CommandEncoder) -> f64 {
     let start = Instant::now();
     gpu.queue.submit([encoder.finish()]);
-    gpu.device.poll(wgpu::PollType::wait_indefinitely()).expect("poll");
+    gpu.device
+        .poll(wgpu::PollType::wait_indefinitely())
+        .expect("poll");
     start.elapsed().as_secs_f64() * 1e3
 }

@@ -28,9 +28,11 @@ impl Gpu {
     /// The first adapter (backend from WGPU_BACKEND, else all compiled in),
     /// with TIMESTAMP_QUERY when it has it. Errors say how to install lavapipe.
     pub fn new() -> Result<Self, String> {
-        let instance = wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
-        let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions::default()))
-            .map_err(|e| format!("{NO_ADAPTER_HELP} ({e})"))?;
+        let instance =
+            wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
+        let adapter =
+            pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions::default()))
+                .map_err(|e| format!("{NO_ADAPTER_HELP} ({e})"))?;
         SaoNode::check_support(&adapter).map_err(|e| e.to_string())?;
         let optional = wgpu::Features::TIMESTAMP_QUERY | wgpu::Features::DEPTH32FLOAT_STENCIL8;
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
@@ -43,8 +45,14 @@ impl Gpu {
             ..Default::default()
         }))
         .map_err(|e| format!("request_device failed: {e}"))?;
-        device.on_uncaptured_error(std::sync::Arc::new(|e: wgpu::Error| panic!("wgpu validation error: {e}")));
-        Ok(Self { adapter, device, queue })
+        device.on_uncaptured_error(std::sync::Arc::new(|e: wgpu::Error| {
+            panic!("wgpu validation error: {e}")
+        }));
+        Ok(Self {
+            adapter,
+            device,
+            queue,
+        })
     }
 
     /// Like [`Gpu::new`] but panics with the install hint (for tests).
@@ -55,13 +63,24 @@ impl Gpu {
     /// "name (driver, backend)".
     pub fn describe(&self) -> String {
         let i = self.adapter.get_info();
-        format!("{} ({} {}, {:?})", i.name, i.driver, i.driver_info, i.backend)
+        format!(
+            "{} ({} {}, {:?})",
+            i.name, i.driver, i.driver_info, i.backend
+        )
     }
 
     /// Copies mip `level` of a texture with `bytes_per_texel` bytes per texel
     /// (depth aspect for depth formats) and returns it tightly packed.
-    pub fn read_texture(&self, texture: &wgpu::Texture, level: u32, bytes_per_texel: u32) -> Vec<u8> {
-        let (w, h) = ((texture.width() >> level).max(1), (texture.height() >> level).max(1));
+    pub fn read_texture(
+        &self,
+        texture: &wgpu::Texture,
+        level: u32,
+        bytes_per_texel: u32,
+    ) -> Vec<u8> {
+        let (w, h) = (
+            (texture.width() >> level).max(1),
+            (texture.height() >> level).max(1),
+        );
         let row = (w * bytes_per_texel).div_ceil(256) * 256;
         let buffer = self.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("readback"),
@@ -76,16 +95,33 @@ impl Gpu {
             wgpu::TextureAspect::All
         };
         encoder.copy_texture_to_buffer(
-            wgpu::TexelCopyTextureInfo { texture, mip_level: level, origin: wgpu::Origin3d::ZERO, aspect },
+            wgpu::TexelCopyTextureInfo {
+                texture,
+                mip_level: level,
+                origin: wgpu::Origin3d::ZERO,
+                aspect,
+            },
             wgpu::TexelCopyBufferInfo {
                 buffer: &buffer,
-                layout: wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(row), rows_per_image: None },
+                layout: wgpu::TexelCopyBufferLayout {
+                    offset: 0,
+                    bytes_per_row: Some(row),
+                    rows_per_image: None,
+                },
             },
-            wgpu::Extent3d { width: w, height: h, depth_or_array_layers: 1 },
+            wgpu::Extent3d {
+                width: w,
+                height: h,
+                depth_or_array_layers: 1,
+            },
         );
         self.queue.submit([encoder.finish()]);
-        buffer.slice(..).map_async(wgpu::MapMode::Read, |r| r.expect("map readback"));
-        self.device.poll(wgpu::PollType::wait_indefinitely()).expect("poll");
+        buffer
+            .slice(..)
+            .map_async(wgpu::MapMode::Read, |r| r.expect("map readback"));
+        self.device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .expect("poll");
         let mapped = buffer.slice(..).get_mapped_range().expect("mapped range");
         let mut out = Vec::with_capacity((w * h * bytes_per_texel) as usize);
         for y in 0..h {
@@ -131,11 +167,22 @@ impl SceneRun {
         height: u32,
         timestamps: bool,
     ) -> Result<Self, sao::SaoError> {
-        let prepass =
-            Prepass::new(&gpu.device, depth_format, with_normals, camera.depth == DepthConvention::ReversedZ);
+        let prepass = Prepass::new(
+            &gpu.device,
+            depth_format,
+            with_normals,
+            camera.depth == DepthConvention::ReversedZ,
+        );
         let targets = prepass.targets(&gpu.device, width, height);
         let node = SaoNode::new(&gpu.device, &SaoDescriptor { timestamps })?;
-        Ok(Self { gpu_scene: GpuScene::new(&gpu.device, scene), prepass, targets, node, camera, view })
+        Ok(Self {
+            gpu_scene: GpuScene::new(&gpu.device, scene),
+            prepass,
+            targets,
+            node,
+            camera,
+            view,
+        })
     }
 
     /// The camera for a scene view with the given depth convention.
@@ -145,20 +192,42 @@ impl SceneRun {
 
     /// The projection matrix the prepass uses.
     pub fn projection(&self) -> DMat4 {
-        self.camera.projection_matrix(self.targets.depth.width(), self.targets.depth.height())
+        self.camera
+            .projection_matrix(self.targets.depth.width(), self.targets.depth.height())
     }
 
     /// Renders the prepass and the SAO passes in one submission. `use_normals`
     /// feeds the prepass normals to the node (requires a normal prepass).
-    pub fn render(&mut self, gpu: &Gpu, settings: &SaoSettings, use_normals: bool) -> Result<(), sao::SaoError> {
-        let normals = if use_normals { self.targets.normals.as_ref() } else { None };
+    pub fn render(
+        &mut self,
+        gpu: &Gpu,
+        settings: &SaoSettings,
+        use_normals: bool,
+    ) -> Result<(), sao::SaoError> {
+        let normals = if use_normals {
+            self.targets.normals.as_ref()
+        } else {
+            None
+        };
         let inputs = SaoInputs {
             depth: &self.targets.depth,
-            normals: normals.map(|texture| sao::NormalInput { texture, encoding: sao::NormalEncoding::Signed }),
+            normals: normals.map(|texture| sao::NormalInput {
+                texture,
+                encoding: sao::NormalEncoding::Signed,
+            }),
         };
-        self.node.prepare(&gpu.device, &gpu.queue, &inputs, &self.camera, settings)?;
+        self.node
+            .prepare(&gpu.device, &gpu.queue, &inputs, &self.camera, settings)?;
         let mut encoder = gpu.device.create_command_encoder(&Default::default());
-        self.prepass.encode(&gpu.queue, &mut encoder, &self.gpu_scene, &self.targets, &self.view, self.projection(), &[]);
+        self.prepass.encode(
+            &gpu.queue,
+            &mut encoder,
+            &self.gpu_scene,
+            &self.targets,
+            &self.view,
+            self.projection(),
+            &[],
+        );
         self.node.encode(&mut encoder);
         gpu.queue.submit([encoder.finish()]);
         Ok(())
@@ -166,12 +235,25 @@ impl SceneRun {
 
     /// The node's visibility channel, row-major.
     pub fn visibility(&self, gpu: &Gpu) -> Vec<f32> {
-        gpu.read_f32(self.node.output_texture(), 0, 2).chunks_exact(2).map(|c| c[0]).collect()
+        gpu.read_f32(self.node.output_texture(), 0, 2)
+            .chunks_exact(2)
+            .map(|c| c[0])
+            .collect()
     }
 }
 
 /// Writes a grey PNG of values in [0, 1].
-pub fn write_grey_png(path: &std::path::Path, width: u32, height: u32, values: &[f32]) -> image::ImageResult<()> {
-    let bytes: Vec<u8> = values.iter().map(|v| (v.clamp(0.0, 1.0) * 255.0).round() as u8).collect();
-    image::GrayImage::from_raw(width, height, bytes).expect("size matches").save(path)
+pub fn write_grey_png(
+    path: &std::path::Path,
+    width: u32,
+    height: u32,
+    values: &[f32],
+) -> image::ImageResult<()> {
+    let bytes: Vec<u8> = values
+        .iter()
+        .map(|v| (v.clamp(0.0, 1.0) * 255.0).round() as u8)
+        .collect();
+    image::GrayImage::from_raw(width, height, bytes)
+        .expect("size matches")
+        .save(path)
 }

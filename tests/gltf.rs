@@ -13,7 +13,11 @@ fn scenes() -> PathBuf {
     let dir = std::env::var_os("SAO_SCENES")
         .map(PathBuf::from)
         .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/scenes"));
-    assert!(dir.join("SOURCES.md").exists(), "shared scenes not found at {} (set SAO_SCENES)", dir.display());
+    assert!(
+        dir.join("SOURCES.md").exists(),
+        "shared scenes not found at {} (set SAO_SCENES)",
+        dir.display()
+    );
     dir
 }
 
@@ -23,11 +27,24 @@ fn the_cornell_box_loads_and_renders() {
     assert_eq!(scene.triangle_count(), 32, "SOURCES.md lists 32 triangles");
     assert!(scene.objects.iter().all(|o| !o.name.is_empty()));
     let view = scene.view;
-    let s = SaoSettings { radius: scene.ao_radius, ..Default::default() };
-    let f = common::run(&scene, view, common::camera(&view, DepthConvention::ReversedZ), &s, 96, 96);
+    let s = SaoSettings {
+        radius: scene.ao_radius,
+        ..Default::default()
+    };
+    let f = common::run(
+        &scene,
+        view,
+        common::camera(&view, DepthConvention::ReversedZ),
+        &s,
+        96,
+        96,
+    );
     let covered = f.ao.iter().filter(|a| a[1] < 1.0).count();
     assert!(covered > 96 * 96 / 4, "the box covers {covered} px");
-    assert!(f.ao.iter().all(|a| a[0].is_finite() && (0.0..=1.0).contains(&a[0])));
+    assert!(
+        f.ao.iter()
+            .all(|a| a[0].is_finite() && (0.0..=1.0).contains(&a[0]))
+    );
     // Corners of a box room are occluded somewhere.
     assert!(f.ao.iter().any(|a| a[1] < 1.0 && a[0] < 0.8));
 }
@@ -36,29 +53,51 @@ fn the_cornell_box_loads_and_renders() {
 fn the_medical_body_keeps_one_named_node_per_organ() {
     let scene = load_gltf(scenes().join("medical/hra_vh_male_organs.glb")).expect("load");
     assert_eq!(scene.triangle_count(), 1_021_248, "SOURCES.md's count");
-    let organs: Vec<&str> = scene.objects.iter().filter(|o| o.parent.is_none()).map(|o| o.name.as_str()).collect();
+    let organs: Vec<&str> = scene
+        .objects
+        .iter()
+        .filter(|o| o.parent.is_none())
+        .map(|o| o.name.as_str())
+        .collect();
     // The file's JSON lists 340 nodes, 23 of them roots (one per organ or organ
     // system; SOURCES.md rounds this to "24 organs").
     assert_eq!(scene.objects.len(), 340);
     assert_eq!(organs.len(), 23, "{organs:?}");
     assert!(organs.iter().all(|n| n.starts_with("VH_M_")), "{organs:?}");
-    assert!(organs.contains(&"VH_M_heart") && organs.contains(&"VH_M_colon"), "{organs:?}");
+    assert!(
+        organs.contains(&"VH_M_heart") && organs.contains(&"VH_M_colon"),
+        "{organs:?}"
+    );
     // Children point at earlier objects (parents come first).
-    assert!(scene.objects.iter().enumerate().all(|(i, o)| o.parent.is_none_or(|p| p < i)));
+    assert!(
+        scene
+            .objects
+            .iter()
+            .enumerate()
+            .all(|(i, o)| o.parent.is_none_or(|p| p < i))
+    );
 }
 
 #[test]
 fn bad_files_name_the_file_and_the_reason() {
     let missing = PathBuf::from("/nonexistent/scene.glb");
     match load_gltf(&missing) {
-        Err(e @ SceneError::Gltf { .. }) => assert!(e.to_string().contains("/nonexistent/scene.glb"), "{e}"),
+        Err(e @ SceneError::Gltf { .. }) => {
+            assert!(e.to_string().contains("/nonexistent/scene.glb"), "{e}")
+        }
         other => panic!("expected Gltf error, got {other:?}"),
     }
     let junk = std::env::temp_dir().join(format!("sao-junk-{}.glb", std::process::id()));
     std::fs::write(&junk, b"this is not a glTF file").unwrap();
     let err = load_gltf(&junk).expect_err("junk must not load");
-    assert!(err.to_string().contains(&junk.display().to_string()), "{err}");
+    assert!(
+        err.to_string().contains(&junk.display().to_string()),
+        "{err}"
+    );
     std::fs::remove_file(&junk).ok();
     let err = sao_scene::procedural::by_name("atrium").expect_err("unknown name");
-    assert!(err.to_string().contains("atrium") && err.to_string().contains("courtyard"), "{err}");
+    assert!(
+        err.to_string().contains("atrium") && err.to_string().contains("courtyard"),
+        "{err}"
+    );
 }

@@ -21,7 +21,11 @@ const W: u32 = 64;
 const H: u32 = 48;
 
 fn image(w: u32, h: u32, v: &[f32]) -> Image {
-    Image { width: w, height: h, data: v.iter().map(|&x| f64::from(x)).collect() }
+    Image {
+        width: w,
+        height: h,
+        data: v.iter().map(|&x| f64::from(x)).collect(),
+    }
 }
 
 struct Case {
@@ -35,26 +39,65 @@ struct Case {
 fn cases() -> Vec<Case> {
     use DepthConvention::*;
     let mut out = Vec::new();
-    let base = SaoSettings { blur: false, ..Default::default() };
-    for scene_name in ["courtyard", "box_on_plane", "sphere_on_plane", "inside_corner"] {
+    let base = SaoSettings {
+        blur: false,
+        ..Default::default()
+    };
+    for scene_name in [
+        "courtyard",
+        "box_on_plane",
+        "sphere_on_plane",
+        "inside_corner",
+    ] {
         let scene = sao_scene::procedural::by_name(scene_name).unwrap();
         let v = scene.view;
-        let settings = SaoSettings { radius: scene.ao_radius, ..base };
+        let settings = SaoSettings {
+            radius: scene.ao_radius,
+            ..base
+        };
         for (name, camera) in [
-            ("standard", SaoCamera::perspective(v.fov_y, v.near, v.far, Standard)),
-            ("reversed", SaoCamera::perspective(v.fov_y, v.near, v.far, ReversedZ)),
-            ("infinite", SaoCamera::perspective(v.fov_y, v.near, f64::INFINITY, Standard)),
-            ("reversed_infinite", SaoCamera::perspective(v.fov_y, v.near, f64::INFINITY, ReversedZ)),
-            ("ortho", SaoCamera::orthographic(6.0, v.near, v.far, Standard)),
-            ("ortho_reversed", SaoCamera::orthographic(6.0, v.near, v.far, ReversedZ)),
+            (
+                "standard",
+                SaoCamera::perspective(v.fov_y, v.near, v.far, Standard),
+            ),
+            (
+                "reversed",
+                SaoCamera::perspective(v.fov_y, v.near, v.far, ReversedZ),
+            ),
+            (
+                "infinite",
+                SaoCamera::perspective(v.fov_y, v.near, f64::INFINITY, Standard),
+            ),
+            (
+                "reversed_infinite",
+                SaoCamera::perspective(v.fov_y, v.near, f64::INFINITY, ReversedZ),
+            ),
+            (
+                "ortho",
+                SaoCamera::orthographic(6.0, v.near, v.far, Standard),
+            ),
+            (
+                "ortho_reversed",
+                SaoCamera::orthographic(6.0, v.near, v.far, ReversedZ),
+            ),
         ] {
-            out.push(Case { name, scene: scene.clone(), camera, settings, normals: false });
+            out.push(Case {
+                name,
+                scene: scene.clone(),
+                camera,
+                settings,
+                normals: false,
+            });
         }
         out.push(Case {
             name: "paper_estimator",
             scene: scene.clone(),
             camera: SaoCamera::perspective(v.fov_y, v.near, v.far, ReversedZ),
-            settings: SaoSettings { estimator: Estimator::Paper, samples: 20, ..settings },
+            settings: SaoSettings {
+                estimator: Estimator::Paper,
+                samples: 20,
+                ..settings
+            },
             normals: false,
         });
         out.push(Case {
@@ -75,53 +118,114 @@ fn every_pass_matches_the_cpu_reference() {
     for case in cases() {
         let label = format!("{}/{}", case.scene.name, case.name);
         let g = run_with(
-            &case.scene, case.scene.view, case.camera, &case.settings, W, H,
-            wgpu::TextureFormat::Depth32Float, case.normals,
+            &case.scene,
+            case.scene.view,
+            case.camera,
+            &case.settings,
+            W,
+            H,
+            wgpu::TextureFormat::Depth32Float,
+            case.normals,
         );
         let frame = Frame::new(&case.camera, W, H);
 
         // Pass 1: linear depth from the same raw depth.
         let z_cpu = sao_cpu::linear_depth(&frame, &g.depth);
-        let rel = z_cpu.data.iter().zip(&g.levels[0]).map(|(c, &gz)| {
-            if sao_cpu::is_sky(*c) { if sao_cpu::is_sky(f64::from(gz)) { 0.0 } else { 1.0 } }
-            else { (c - f64::from(gz)).abs() / c.abs().max(1e-30) }
-        }).fold(0.0f64, f64::max);
-        if rel > 1e-5 { failures.push(format!("{label}: linear depth rel err {rel:e}")); }
+        let rel = z_cpu
+            .data
+            .iter()
+            .zip(&g.levels[0])
+            .map(|(c, &gz)| {
+                if sao_cpu::is_sky(*c) {
+                    if sao_cpu::is_sky(f64::from(gz)) {
+                        0.0
+                    } else {
+                        1.0
+                    }
+                } else {
+                    (c - f64::from(gz)).abs() / c.abs().max(1e-30)
+                }
+            })
+            .fold(0.0f64, f64::max);
+        if rel > 1e-5 {
+            failures.push(format!("{label}: linear depth rel err {rel:e}"));
+        }
 
         // Pass 2: the pyramid from the GPU's own mip 0, exactly.
-        assert_eq!(g.levels.len() as u32, frame.max_mip(&case.settings) + 1, "{label}: mip count");
+        assert_eq!(
+            g.levels.len() as u32,
+            frame.max_mip(&case.settings) + 1,
+            "{label}: mip count"
+        );
         let cpu_levels = sao_cpu::pyramid(image(W, H, &g.levels[0]), frame.max_mip(&case.settings));
         for (m, (c, gl)) in cpu_levels.iter().zip(&g.levels).enumerate() {
             let same = c.data.iter().zip(gl).all(|(a, &b)| *a == f64::from(b));
-            if !same { failures.push(format!("{label}: mip {m} differs")); }
+            if !same {
+                failures.push(format!("{label}: mip {m} differs"));
+            }
         }
 
         // Pass 3: sampling on the GPU's pyramid.
-        let gpu_levels: Vec<Image> = g.levels.iter().enumerate()
-            .map(|(m, l)| image((W >> m).max(1), (H >> m).max(1), l)).collect();
-        let normals: Option<Vec<[f64; 3]>> = g.normals.as_ref().filter(|_| case.normals)
-            .map(|n| n.iter().map(|v| [f64::from(v[0]), f64::from(v[1]), f64::from(v[2])]).collect());
-        let (a_cpu, key_cpu) = sao_cpu::sample(&frame, &case.settings, &gpu_levels, normals.as_deref());
+        let gpu_levels: Vec<Image> = g
+            .levels
+            .iter()
+            .enumerate()
+            .map(|(m, l)| image((W >> m).max(1), (H >> m).max(1), l))
+            .collect();
+        let normals: Option<Vec<[f64; 3]>> = g.normals.as_ref().filter(|_| case.normals).map(|n| {
+            n.iter()
+                .map(|v| [f64::from(v[0]), f64::from(v[1]), f64::from(v[2])])
+                .collect()
+        });
+        let (a_cpu, key_cpu) =
+            sao_cpu::sample(&frame, &case.settings, &gpu_levels, normals.as_deref());
         let a_gpu: Vec<f64> = g.ao.iter().map(|a| f64::from(a[0])).collect();
         let key_gpu: Vec<f64> = g.ao.iter().map(|a| f64::from(a[1])).collect();
         let (max_err, over) = compare(&a_cpu.data, &a_gpu, 1e-3);
         let (key_err, _) = compare(&key_cpu.data, &key_gpu, 1e-6);
         let flip_bound = 2.0 / f64::from(case.settings.samples);
         let n = (W * H) as usize;
-        report.push(format!("{label}: sampling max {max_err:.2e}, {over}/{n} over 1e-3, key {key_err:.1e}"));
-        if over * 100 > n || max_err > flip_bound { failures.push(format!("{label}: sampling max {max_err:e}, {over} px over 1e-3")); }
-        if key_err > 1e-6 { failures.push(format!("{label}: key err {key_err:e}")); }
+        report.push(format!(
+            "{label}: sampling max {max_err:.2e}, {over}/{n} over 1e-3, key {key_err:.1e}"
+        ));
+        if over * 100 > n || max_err > flip_bound {
+            failures.push(format!(
+                "{label}: sampling max {max_err:e}, {over} px over 1e-3"
+            ));
+        }
+        if key_err > 1e-6 {
+            failures.push(format!("{label}: key err {key_err:e}"));
+        }
 
         // Pass 4: both blur axes on the GPU's own sampling output.
-        let blurred = SaoSettings { blur: true, ..case.settings };
-        let g2 = run_with(&case.scene, case.scene.view, case.camera, &blurred, W, H, wgpu::TextureFormat::Depth32Float, case.normals);
+        let blurred = SaoSettings {
+            blur: true,
+            ..case.settings
+        };
+        let g2 = run_with(
+            &case.scene,
+            case.scene.view,
+            case.camera,
+            &blurred,
+            W,
+            H,
+            wgpu::TextureFormat::Depth32Float,
+            case.normals,
+        );
         let a_in = image(W, H, &a_gpu.iter().map(|&v| v as f32).collect::<Vec<_>>());
         let k_in = image(W, H, &key_gpu.iter().map(|&v| v as f32).collect::<Vec<_>>());
-        let b_cpu = sao_cpu::blur(&blurred, &sao_cpu::blur(&blurred, &a_in, &k_in, 0), &k_in, 1);
+        let b_cpu = sao_cpu::blur(
+            &blurred,
+            &sao_cpu::blur(&blurred, &a_in, &k_in, 0),
+            &k_in,
+            1,
+        );
         let b_gpu: Vec<f64> = g2.ao.iter().map(|a| f64::from(a[0])).collect();
         let (blur_err, _) = compare(&b_cpu.data, &b_gpu, 2e-3);
         report.push(format!("{label}: blur max {blur_err:.2e}"));
-        if blur_err > 2e-3 { failures.push(format!("{label}: blur err {blur_err:e}")); }
+        if blur_err > 2e-3 {
+            failures.push(format!("{label}: blur err {blur_err:e}"));
+        }
     }
     println!("{}", report.join("\n"));
     assert!(failures.is_empty(), "{}", failures.join("\n"));

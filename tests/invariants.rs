@@ -10,7 +10,10 @@ use sao::{DepthConvention, SaoCamera, SaoPass, SaoSettings};
 use sao_scene::procedural;
 
 fn non_sky_min(f: &common::Frame) -> f32 {
-    f.ao.iter().filter(|a| a[1] < 1.0).map(|a| a[0]).fold(1.0, f32::min)
+    f.ao.iter()
+        .filter(|a| a[1] < 1.0)
+        .map(|a| a[0])
+        .fold(1.0, f32::min)
 }
 
 #[test]
@@ -21,13 +24,33 @@ fn a_flat_plane_is_open_at_every_view_angle_up_to_85_degrees() {
         for normals in [false, true] {
             for angle in [0.0, 20.0, 45.0, 60.0, 70.0, 75.0, 80.0, 85.0] {
                 let view = plane_view(angle, 4.0);
-                let settings = SaoSettings { radius: 1.0, ..Default::default() };
-                let f = run_with(&scene, view, camera(&view, depth), &settings, 160, 120, wgpu::TextureFormat::Depth32Float, normals);
+                let settings = SaoSettings {
+                    radius: 1.0,
+                    ..Default::default()
+                };
+                let f = run_with(
+                    &scene,
+                    view,
+                    camera(&view, depth),
+                    &settings,
+                    160,
+                    120,
+                    wgpu::TextureFormat::Depth32Float,
+                    normals,
+                );
                 let covered = f.ao.iter().filter(|a| a[1] < 1.0).count();
-                assert!(covered > 1000, "{angle} deg: the plane covers only {covered} px");
+                assert!(
+                    covered > 1000,
+                    "{angle} deg: the plane covers only {covered} px"
+                );
                 let min = non_sky_min(&f);
-                report.push(format!("{depth:?} normals={normals} {angle} deg: min {min:.4}"));
-                assert!(min >= 0.99, "{depth:?}, normal buffer {normals}, {angle} deg: min visibility {min}");
+                report.push(format!(
+                    "{depth:?} normals={normals} {angle} deg: min {min:.4}"
+                ));
+                assert!(
+                    min >= 0.99,
+                    "{depth:?}, normal buffer {normals}, {angle} deg: min visibility {min}"
+                );
             }
         }
     }
@@ -38,8 +61,18 @@ fn a_flat_plane_is_open_at_every_view_angle_up_to_85_degrees() {
 fn a_box_on_a_plane_darkens_the_contact_and_nothing_beyond_the_radius() {
     let scene = procedural::box_on_plane();
     let view = scene.view;
-    let settings = SaoSettings { radius: 0.5, ..Default::default() };
-    let f = run(&scene, view, camera(&view, DepthConvention::ReversedZ), &settings, 256, 192);
+    let settings = SaoSettings {
+        radius: 0.5,
+        ..Default::default()
+    };
+    let f = run(
+        &scene,
+        view,
+        camera(&view, DepthConvention::ReversedZ),
+        &settings,
+        256,
+        192,
+    );
     let (mut near, mut far) = (Vec::new(), Vec::new());
     for y in 0..f.height {
         for x in 0..f.width {
@@ -48,7 +81,8 @@ fn a_box_on_a_plane_darkens_the_contact_and_nothing_beyond_the_radius() {
                 continue; // not on the ground
             }
             // Distance in the ground plane to the box footprint [-0.5, 0.5]^2.
-            let d = glam::DVec2::new((p.x.abs() - 0.5).max(0.0), (p.z.abs() - 0.5).max(0.0)).length();
+            let d =
+                glam::DVec2::new((p.x.abs() - 0.5).max(0.0), (p.z.abs() - 0.5).max(0.0)).length();
             let v = f.ao[(y * f.width + x) as usize][0];
             if d < 0.05 {
                 near.push(v);
@@ -57,13 +91,21 @@ fn a_box_on_a_plane_darkens_the_contact_and_nothing_beyond_the_radius() {
             }
         }
     }
-    assert!(near.len() > 50 && far.len() > 1000, "near {} far {}", near.len(), far.len());
+    assert!(
+        near.len() > 50 && far.len() > 1000,
+        "near {} far {}",
+        near.len(),
+        far.len()
+    );
     near.sort_by(f32::total_cmp);
     let median = near[near.len() / 2];
     let far_min = far.iter().copied().fold(1.0, f32::min);
     println!("contact median {median}, beyond radius min {far_min}");
     assert!(median < 0.8, "contact band median visibility {median}");
-    assert!(far_min >= 0.99, "ground beyond the radius has visibility {far_min}");
+    assert!(
+        far_min >= 0.99,
+        "ground beyond the radius has visibility {far_min}"
+    );
 }
 
 #[test]
@@ -78,18 +120,32 @@ fn outputs_are_finite_in_unit_range_and_sky_is_exactly_one() {
             SaoCamera::orthographic(8.0, v.near, v.far, ReversedZ),
         ] {
             for (w, h) in [(97, 61), (1, 1), (3, 5), (7, 1)] {
-                let s = SaoSettings { radius: scene.ao_radius, ..Default::default() };
+                let s = SaoSettings {
+                    radius: scene.ao_radius,
+                    ..Default::default()
+                };
                 let f = run(&scene, v, cam, &s, w, h);
                 for (i, a) in f.ao.iter().enumerate() {
-                    assert!(a[0].is_finite() && (0.0..=1.0).contains(&a[0]), "{name} {w}x{h} px {i}: A = {}", a[0]);
-                    assert!(a[1].is_finite() && (0.0..=1.0).contains(&a[1]), "{name} px {i}: key = {}", a[1]);
+                    assert!(
+                        a[0].is_finite() && (0.0..=1.0).contains(&a[0]),
+                        "{name} {w}x{h} px {i}: A = {}",
+                        a[0]
+                    );
+                    assert!(
+                        a[1].is_finite() && (0.0..=1.0).contains(&a[1]),
+                        "{name} px {i}: key = {}",
+                        a[1]
+                    );
                     let sky = sao_cpu::is_sky(f64::from(f.levels[0][i]));
                     if sky {
                         assert_eq!(a[0], 1.0, "{name} {w}x{h}: sky pixel {i} has A = {}", a[0]);
                     }
                 }
                 for level in &f.levels {
-                    assert!(level.iter().all(|z| z.is_finite() && *z <= 0.0), "{name}: linear depth not finite / negative");
+                    assert!(
+                        level.iter().all(|z| z.is_finite() && *z <= 0.0),
+                        "{name}: linear depth not finite / negative"
+                    );
                 }
             }
         }
@@ -113,23 +169,72 @@ fn only_the_requested_work_is_recorded() {
     let scene = procedural::box_on_plane();
     let v = scene.view;
     let cam = camera(&v, DepthConvention::ReversedZ);
-    let all = vec![SaoPass::LinearDepth, SaoPass::MipPyramid, SaoPass::Sampling, SaoPass::BlurHorizontal, SaoPass::BlurVertical];
+    let all = vec![
+        SaoPass::LinearDepth,
+        SaoPass::MipPyramid,
+        SaoPass::Sampling,
+        SaoPass::BlurHorizontal,
+        SaoPass::BlurVertical,
+    ];
     let f = run(&scene, v, cam, &SaoSettings::default(), 128, 96);
     assert_eq!(f.passes, all);
-    let f = run(&scene, v, cam, &SaoSettings { blur: false, ..Default::default() }, 128, 96);
-    assert_eq!(f.passes, vec![SaoPass::LinearDepth, SaoPass::MipPyramid, SaoPass::Sampling]);
-    let f = run(&scene, v, cam, &SaoSettings { mip_pyramid: false, ..Default::default() }, 128, 96);
+    let f = run(
+        &scene,
+        v,
+        cam,
+        &SaoSettings {
+            blur: false,
+            ..Default::default()
+        },
+        128,
+        96,
+    );
+    assert_eq!(
+        f.passes,
+        vec![SaoPass::LinearDepth, SaoPass::MipPyramid, SaoPass::Sampling]
+    );
+    let f = run(
+        &scene,
+        v,
+        cam,
+        &SaoSettings {
+            mip_pyramid: false,
+            ..Default::default()
+        },
+        128,
+        96,
+    );
     assert!(!f.passes.contains(&SaoPass::MipPyramid));
     assert_eq!(f.levels.len(), 1);
     // An orthographic camera's disk is r * h / height px everywhere: 0.5 * 96 / 8 = 6 px
     // reads mip floor(log2 6) - 3 < 0, so no pyramid at all.
     let ortho = SaoCamera::orthographic(8.0, 0.1, 50.0, DepthConvention::Standard);
-    let f = run(&scene, v, ortho, &SaoSettings { radius: 0.5, ..Default::default() }, 128, 96);
+    let f = run(
+        &scene,
+        v,
+        ortho,
+        &SaoSettings {
+            radius: 0.5,
+            ..Default::default()
+        },
+        128,
+        96,
+    );
     assert_eq!(f.levels.len(), 1);
     assert!(!f.passes.contains(&SaoPass::MipPyramid));
     // A 64 px disk reads mips up to floor(log2 64) - 3 = 3.
     let ortho_big = SaoCamera::orthographic(1.5, 0.1, 50.0, DepthConvention::Standard);
-    let f = run(&scene, v, ortho_big, &SaoSettings { radius: 1.0, ..Default::default() }, 128, 96);
+    let f = run(
+        &scene,
+        v,
+        ortho_big,
+        &SaoSettings {
+            radius: 1.0,
+            ..Default::default()
+        },
+        128,
+        96,
+    );
     assert_eq!(f.levels.len(), 4, "levels 0..=3");
 }
 
@@ -140,7 +245,11 @@ fn bad_input_gives_typed_errors_and_keeps_the_last_frame() {
     let tex = |format, usage, w, h, samples| {
         g.device.create_texture(&wgpu::TextureDescriptor {
             label: None,
-            size: wgpu::Extent3d { width: w, height: h, depth_or_array_layers: 1 },
+            size: wgpu::Extent3d {
+                width: w,
+                height: h,
+                depth_or_array_layers: 1,
+            },
             mip_level_count: 1,
             sample_count: samples,
             dimension: wgpu::TextureDimension::D2,
@@ -154,25 +263,114 @@ fn bad_input_gives_typed_errors_and_keeps_the_last_frame() {
     let cam = SaoCamera::perspective(1.0, 0.1, 10.0, DepthConvention::Standard);
     let s = SaoSettings::default();
     let mut node = SaoNode::new(&g.device, &Default::default()).unwrap();
-    let ok = SaoInputs { depth: &depth, normals: None };
-    node.prepare(&g.device, &g.queue, &ok, &cam, &s).expect("valid input");
+    let ok = SaoInputs {
+        depth: &depth,
+        normals: None,
+    };
+    node.prepare(&g.device, &g.queue, &ok, &cam, &s)
+        .expect("valid input");
     let color = tex(wgpu::TextureFormat::Rgba8Unorm, tb, 16, 16, 1);
-    let no_binding = tex(wgpu::TextureFormat::Depth32Float, wgpu::TextureUsages::RENDER_ATTACHMENT, 16, 16, 1);
+    let no_binding = tex(
+        wgpu::TextureFormat::Depth32Float,
+        wgpu::TextureUsages::RENDER_ATTACHMENT,
+        16,
+        16,
+        1,
+    );
     let msaa = tex(wgpu::TextureFormat::Depth32Float, tb, 16, 16, 4);
     let small_normals = tex(wgpu::TextureFormat::Rgba16Float, tb, 8, 8, 1);
     let int_normals = tex(wgpu::TextureFormat::Rgba8Uint, tb, 16, 16, 1);
-    let n = |t| Some(NormalInput { texture: t, encoding: NormalEncoding::Signed });
+    let n = |t| {
+        Some(NormalInput {
+            texture: t,
+            encoding: NormalEncoding::Signed,
+        })
+    };
     let bad = |r: Result<(), SaoError>| r.expect_err("must be rejected");
-    let mut prep = |inputs: SaoInputs<'_>, cam: &SaoCamera, s: &SaoSettings| node.prepare(&g.device, &g.queue, &inputs, cam, s);
-    assert!(matches!(bad(prep(SaoInputs { depth: &color, normals: None }, &cam, &s)), SaoError::UnsupportedDepthFormat(_)));
-    assert!(matches!(bad(prep(SaoInputs { depth: &no_binding, normals: None }, &cam, &s)), SaoError::MissingUsage { .. }));
-    assert!(matches!(bad(prep(SaoInputs { depth: &msaa, normals: None }, &cam, &s)), SaoError::Multisampled { .. }));
-    assert!(matches!(bad(prep(SaoInputs { depth: &depth, normals: n(&small_normals) }, &cam, &s)), SaoError::SizeMismatch { .. }));
-    assert!(matches!(bad(prep(SaoInputs { depth: &depth, normals: n(&int_normals) }, &cam, &s)), SaoError::UnsupportedNormalFormat(_)));
-    assert!(matches!(bad(prep(ok, &SaoCamera { near: 0.0, ..cam }, &s)), SaoError::InvalidCamera { .. }));
-    assert!(matches!(bad(prep(ok, &SaoCamera { far: 0.05, ..cam }, &s)), SaoError::InvalidCamera { .. }));
-    assert!(matches!(bad(prep(ok, &cam, &SaoSettings { radius: f32::NAN, ..s })), SaoError::InvalidSetting { name: "radius", .. }));
-    assert!(matches!(bad(prep(ok, &cam, &SaoSettings { samples: 100, ..s })), SaoError::InvalidSetting { name: "samples", .. }));
+    let mut prep = |inputs: SaoInputs<'_>, cam: &SaoCamera, s: &SaoSettings| {
+        node.prepare(&g.device, &g.queue, &inputs, cam, s)
+    };
+    assert!(matches!(
+        bad(prep(
+            SaoInputs {
+                depth: &color,
+                normals: None
+            },
+            &cam,
+            &s
+        )),
+        SaoError::UnsupportedDepthFormat(_)
+    ));
+    assert!(matches!(
+        bad(prep(
+            SaoInputs {
+                depth: &no_binding,
+                normals: None
+            },
+            &cam,
+            &s
+        )),
+        SaoError::MissingUsage { .. }
+    ));
+    assert!(matches!(
+        bad(prep(
+            SaoInputs {
+                depth: &msaa,
+                normals: None
+            },
+            &cam,
+            &s
+        )),
+        SaoError::Multisampled { .. }
+    ));
+    assert!(matches!(
+        bad(prep(
+            SaoInputs {
+                depth: &depth,
+                normals: n(&small_normals)
+            },
+            &cam,
+            &s
+        )),
+        SaoError::SizeMismatch { .. }
+    ));
+    assert!(matches!(
+        bad(prep(
+            SaoInputs {
+                depth: &depth,
+                normals: n(&int_normals)
+            },
+            &cam,
+            &s
+        )),
+        SaoError::UnsupportedNormalFormat(_)
+    ));
+    assert!(matches!(
+        bad(prep(ok, &SaoCamera { near: 0.0, ..cam }, &s)),
+        SaoError::InvalidCamera { .. }
+    ));
+    assert!(matches!(
+        bad(prep(ok, &SaoCamera { far: 0.05, ..cam }, &s)),
+        SaoError::InvalidCamera { .. }
+    ));
+    assert!(matches!(
+        bad(prep(
+            ok,
+            &cam,
+            &SaoSettings {
+                radius: f32::NAN,
+                ..s
+            }
+        )),
+        SaoError::InvalidSetting { name: "radius", .. }
+    ));
+    assert!(matches!(
+        bad(prep(ok, &cam, &SaoSettings { samples: 100, ..s })),
+        SaoError::InvalidSetting {
+            name: "samples",
+            ..
+        }
+    ));
     // After all of that the node still encodes the last good frame.
     assert_eq!(node.passes().len(), 5);
     let mut encoder = g.device.create_command_encoder(&Default::default());

@@ -3,10 +3,14 @@
 use std::path::Path;
 
 fn validate(name: &str, source: &str) {
-    let module = naga::front::wgsl::parse_str(source).unwrap_or_else(|e| panic!("{name}: {}", e.emit_to_string(source)));
-    naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::empty())
-        .validate(&module)
-        .unwrap_or_else(|e| panic!("{name}: {e:?}"));
+    let module = naga::front::wgsl::parse_str(source)
+        .unwrap_or_else(|e| panic!("{name}: {}", e.emit_to_string(source)));
+    naga::valid::Validator::new(
+        naga::valid::ValidationFlags::all(),
+        naga::valid::Capabilities::empty(),
+    )
+    .validate(&module)
+    .unwrap_or_else(|e| panic!("{name}: {e:?}"));
 }
 
 #[test]
@@ -25,14 +29,20 @@ fn every_sao_shader_validates() {
         validate(&name, &format!("{common}\n{src}"));
         passes += 1;
     }
-    assert_eq!(passes, 4, "one WGSL file per pass: linear depth, mip downsample, sampling, blur");
+    assert_eq!(
+        passes, 4,
+        "one WGSL file per pass: linear depth, mip downsample, sampling, blur"
+    );
 }
 
 #[test]
 fn scene_shaders_validate() {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("crates/sao-scene/src");
     for name in ["prepass.wgsl", "shade.wgsl"] {
-        validate(name, &std::fs::read_to_string(dir.join(name)).expect("read"));
+        validate(
+            name,
+            &std::fs::read_to_string(dir.join(name)).expect("read"),
+        );
     }
 }
 

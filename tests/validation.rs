@@ -16,11 +16,21 @@ fn defaults_are_valid_and_medium() {
     assert_eq!(s.quality(), sao::Quality::Medium);
     assert_eq!(s.turns(), 3, "table entry for s = 11");
     for q in [sao::Quality::Low, sao::Quality::High, sao::Quality::Ultra] {
-        let p = SaoSettings { radius: 2.5, ..SaoSettings::preset(q) };
+        let p = SaoSettings {
+            radius: 2.5,
+            ..SaoSettings::preset(q)
+        };
         p.validate().expect("preset valid");
         assert_eq!(p.quality(), q);
     }
-    assert_eq!(SaoSettings { samples: 12, ..Default::default() }.quality(), sao::Quality::Custom);
+    assert_eq!(
+        SaoSettings {
+            samples: 12,
+            ..Default::default()
+        }
+        .quality(),
+        sao::Quality::Custom
+    );
 }
 
 #[test]
@@ -29,24 +39,84 @@ fn bad_settings_name_the_field() {
     for (s, name) in [
         (SaoSettings { radius: 0.0, ..d }, "radius"),
         (SaoSettings { radius: -1.0, ..d }, "radius"),
-        (SaoSettings { radius: f32::NAN, ..d }, "radius"),
-        (SaoSettings { radius: f32::INFINITY, ..d }, "radius"),
+        (
+            SaoSettings {
+                radius: f32::NAN,
+                ..d
+            },
+            "radius",
+        ),
+        (
+            SaoSettings {
+                radius: f32::INFINITY,
+                ..d
+            },
+            "radius",
+        ),
         (SaoSettings { samples: 0, ..d }, "samples"),
         (SaoSettings { samples: 100, ..d }, "samples"),
-        (SaoSettings { spiral_turns: Some(0), ..d }, "spiral_turns"),
-        (SaoSettings { intensity: f32::NAN, ..d }, "intensity"),
-        (SaoSettings { intensity: -0.5, ..d }, "intensity"),
+        (
+            SaoSettings {
+                spiral_turns: Some(0),
+                ..d
+            },
+            "spiral_turns",
+        ),
+        (
+            SaoSettings {
+                intensity: f32::NAN,
+                ..d
+            },
+            "intensity",
+        ),
+        (
+            SaoSettings {
+                intensity: -0.5,
+                ..d
+            },
+            "intensity",
+        ),
         (SaoSettings { bias: 1.0, ..d }, "bias"),
         (SaoSettings { bias: -0.1, ..d }, "bias"),
         (SaoSettings { contrast: 0.0, ..d }, "contrast"),
         (SaoSettings { epsilon: 0.0, ..d }, "epsilon"),
         (SaoSettings { log2_q: 2, ..d }, "log2_q"),
         (SaoSettings { log2_q: 6, ..d }, "log2_q"),
-        (SaoSettings { max_mip_level: 13, ..d }, "max_mip_level"),
-        (SaoSettings { blur_radius: 0, ..d }, "blur_radius"),
-        (SaoSettings { blur_radius: 16, ..d }, "blur_radius"),
-        (SaoSettings { blur_stride: 0, ..d }, "blur_stride"),
-        (SaoSettings { edge_sharpness: f32::NAN, ..d }, "edge_sharpness"),
+        (
+            SaoSettings {
+                max_mip_level: 13,
+                ..d
+            },
+            "max_mip_level",
+        ),
+        (
+            SaoSettings {
+                blur_radius: 0,
+                ..d
+            },
+            "blur_radius",
+        ),
+        (
+            SaoSettings {
+                blur_radius: 16,
+                ..d
+            },
+            "blur_radius",
+        ),
+        (
+            SaoSettings {
+                blur_stride: 0,
+                ..d
+            },
+            "blur_stride",
+        ),
+        (
+            SaoSettings {
+                edge_sharpness: f32::NAN,
+                ..d
+            },
+            "edge_sharpness",
+        ),
     ] {
         assert_eq!(setting_error(s), name);
     }
@@ -56,14 +126,25 @@ fn bad_settings_name_the_field() {
 fn bad_cameras_are_rejected() {
     let ok = SaoCamera::perspective(1.0, 0.1, 100.0, DepthConvention::Standard);
     ok.validate().expect("valid");
-    SaoCamera { far: f64::INFINITY, ..ok }.validate().expect("infinite far is valid");
+    SaoCamera {
+        far: f64::INFINITY,
+        ..ok
+    }
+    .validate()
+    .expect("infinite far is valid");
     for bad in [
         SaoCamera { near: 0.0, ..ok },
         SaoCamera { near: -1.0, ..ok },
-        SaoCamera { near: f64::NAN, ..ok },
+        SaoCamera {
+            near: f64::NAN,
+            ..ok
+        },
         SaoCamera { far: 0.1, ..ok },
         SaoCamera { far: 0.05, ..ok },
-        SaoCamera { far: f64::NAN, ..ok },
+        SaoCamera {
+            far: f64::NAN,
+            ..ok
+        },
         SaoCamera::perspective(0.0, 0.1, 100.0, DepthConvention::Standard),
         SaoCamera::perspective(f64::INFINITY, 0.1, 100.0, DepthConvention::Standard),
         SaoCamera::perspective(4.0, 0.1, 100.0, DepthConvention::Standard),
@@ -71,14 +152,27 @@ fn bad_cameras_are_rejected() {
         SaoCamera::orthographic(f64::NAN, 0.1, 100.0, DepthConvention::Standard),
         SaoCamera::orthographic(10.0, 0.1, f64::INFINITY, DepthConvention::Standard),
     ] {
-        assert!(matches!(bad.validate(), Err(SaoError::InvalidCamera { .. })), "{bad:?} accepted");
+        assert!(
+            matches!(bad.validate(), Err(SaoError::InvalidCamera { .. })),
+            "{bad:?} accepted"
+        );
     }
 }
 
 #[test]
 fn spiral_table_matches_the_reference_entries() {
     // Spot checks against the table in SAO.md section 5.
-    for (s, tau) in [(0, 1), (3, 2), (11, 3), (16, 7), (31, 12), (64, 19), (94, 39), (99, 29), (100, 5779)] {
+    for (s, tau) in [
+        (0, 1),
+        (3, 2),
+        (11, 3),
+        (16, 7),
+        (31, 12),
+        (64, 19),
+        (94, 39),
+        (99, 29),
+        (100, 5779),
+    ] {
         assert_eq!(sao::spiral_turns_for(s), tau, "s = {s}");
     }
 }

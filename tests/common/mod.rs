@@ -52,8 +52,24 @@ impl Frame {
 }
 
 /// Renders `scene` from `view` into Depth32Float and runs the node.
-pub fn run(scene: &Scene, view: View, camera: SaoCamera, settings: &SaoSettings, w: u32, h: u32) -> Frame {
-    run_with(scene, view, camera, settings, w, h, wgpu::TextureFormat::Depth32Float, false)
+pub fn run(
+    scene: &Scene,
+    view: View,
+    camera: SaoCamera,
+    settings: &SaoSettings,
+    w: u32,
+    h: u32,
+) -> Frame {
+    run_with(
+        scene,
+        view,
+        camera,
+        settings,
+        w,
+        h,
+        wgpu::TextureFormat::Depth32Float,
+        false,
+    )
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -68,24 +84,46 @@ pub fn run_with(
     use_normals: bool,
 ) -> Frame {
     let gpu = gpu();
-    let mut r = SceneRun::new(gpu, scene, view, camera, format, use_normals, w, h, false).expect("node");
+    let mut r =
+        SceneRun::new(gpu, scene, view, camera, format, use_normals, w, h, false).expect("node");
     r.render(gpu, settings, use_normals).expect("render");
     let depth = if format == wgpu::TextureFormat::Depth32Float {
         gpu.read_f32(&r.targets.depth, 0, 1)
     } else {
         Vec::new()
     };
-    let levels = (0..r.node.mip_levels()).map(|m| gpu.read_f32(r.node.linear_depth(), m, 1)).collect();
-    let ao = gpu.read_f32(r.node.output_texture(), 0, 2).chunks_exact(2).map(|c| [c[0], c[1]]).collect();
+    let levels = (0..r.node.mip_levels())
+        .map(|m| gpu.read_f32(r.node.linear_depth(), m, 1))
+        .collect();
+    let ao = gpu
+        .read_f32(r.node.output_texture(), 0, 2)
+        .chunks_exact(2)
+        .map(|c| [c[0], c[1]])
+        .collect();
     let normals = r.targets.normals.as_ref().map(|t| {
         let half: Vec<half_f16::F16> = bytemuck_cast(&gpu.read_texture(t, 0, 8));
-        half.chunks_exact(4).map(|c| [c[0].to_f32(), c[1].to_f32(), c[2].to_f32(), c[3].to_f32()]).collect()
+        half.chunks_exact(4)
+            .map(|c| [c[0].to_f32(), c[1].to_f32(), c[2].to_f32(), c[3].to_f32()])
+            .collect()
     });
-    Frame { width: w, height: h, camera, view, depth, levels, ao, normals, passes: r.node.passes() }
+    Frame {
+        width: w,
+        height: h,
+        camera,
+        view,
+        depth,
+        levels,
+        ao,
+        normals,
+        passes: r.node.passes(),
+    }
 }
 
 fn bytemuck_cast(bytes: &[u8]) -> Vec<half_f16::F16> {
-    bytes.chunks_exact(2).map(|b| half_f16::F16(u16::from_le_bytes([b[0], b[1]]))).collect()
+    bytes
+        .chunks_exact(2)
+        .map(|b| half_f16::F16(u16::from_le_bytes([b[0], b[1]])))
+        .collect()
 }
 
 /// Minimal IEEE half decoding (the prepass writes Rgba16Float normals).

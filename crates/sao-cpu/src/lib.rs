@@ -29,8 +29,15 @@ impl Image {
         self.data[(y * i64::from(self.width) + x) as usize]
     }
     fn from_fn(width: u32, height: u32, f: impl Fn(i64, i64) -> f64) -> Self {
-        let data = (0..i64::from(height)).flat_map(|y| (0..i64::from(width)).map(move |x| (x, y))).map(|(x, y)| f(x, y)).collect();
-        Self { width, height, data }
+        let data = (0..i64::from(height))
+            .flat_map(|y| (0..i64::from(width)).map(move |x| (x, y)))
+            .map(|(x, y)| f(x, y))
+            .collect();
+        Self {
+            width,
+            height,
+            data,
+        }
     }
 }
 
@@ -60,7 +67,9 @@ impl Frame {
                 let t = (0.5 * fov_y).tan();
                 (0.5 * f64::from(height) / t, true, (t * aspect, t))
             }
-            Projection::Orthographic { height: oh } => (f64::from(height) / oh, false, (0.5 * oh * aspect, 0.5 * oh)),
+            Projection::Orthographic { height: oh } => {
+                (f64::from(height) / oh, false, (0.5 * oh * aspect, 0.5 * oh))
+            }
         };
         Self {
             width,
@@ -109,13 +118,21 @@ impl Frame {
 
     /// Screen-space disk radius in pixels at depth z, capped at the larger image side.
     pub fn disk_px(&self, radius: f64, z: f64) -> f64 {
-        let r = if self.perspective { self.proj_scale * radius / -z } else { self.proj_scale * radius };
+        let r = if self.perspective {
+            self.proj_scale * radius / -z
+        } else {
+            self.proj_scale * radius
+        };
         r.min(f64::from(self.width.max(self.height)))
     }
 
     /// Depth at which the blur key reaches 1.
     pub fn key_far(&self, radius: f64) -> f64 {
-        if self.perspective { -self.far.min(self.proj_scale * radius) } else { -self.far }
+        if self.perspective {
+            -self.far.min(self.proj_scale * radius)
+        } else {
+            -self.far
+        }
     }
 
     /// Highest mip level the pyramid holds for these settings.
@@ -132,7 +149,9 @@ impl Frame {
 
 /// Pass 1: raw depth (row-major) to camera-space z.
 pub fn linear_depth(frame: &Frame, raw: &[f32]) -> Image {
-    Image::from_fn(frame.width, frame.height, |x, y| frame.linearize(f64::from(raw[(y * i64::from(frame.width) + x) as usize])))
+    Image::from_fn(frame.width, frame.height, |x, y| {
+        frame.linearize(f64::from(raw[(y * i64::from(frame.width) + x) as usize]))
+    })
 }
 
 /// Pass 2: levels 0..=max_mip, level m+1 point-sampled from level m.
@@ -158,11 +177,19 @@ fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
 fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
 }
 fn normalize(v: [f64; 3], fallback: [f64; 3]) -> [f64; 3] {
     let l = dot(v, v).sqrt();
-    if l > 1e-18 { [v[0] / l, v[1] / l, v[2] / l] } else { fallback }
+    if l > 1e-18 {
+        [v[0] / l, v[1] / l, v[2] / l]
+    } else {
+        fallback
+    }
 }
 
 /// Camera-space normal at (x, y) from neighbouring depths: on each axis the
@@ -172,7 +199,12 @@ pub fn normal_from_depth(frame: &Frame, z: &Image, x: i64, y: i64) -> [f64; 3] {
     let step = |dx: i64, dy: i64| -> [f64; 3] {
         let dz = |sx: i64, sy: i64| {
             let (qx, qy) = (x + sx, y + sy);
-            if qx < 0 || qy < 0 || qx >= i64::from(z.width) || qy >= i64::from(z.height) || is_sky(z.at(qx, qy)) {
+            if qx < 0
+                || qy < 0
+                || qx >= i64::from(z.width)
+                || qy >= i64::from(z.height)
+                || is_sky(z.at(qx, qy))
+            {
                 None
             } else {
                 Some(z.at(qx, qy) - zc)
@@ -187,9 +219,15 @@ pub fn normal_from_depth(frame: &Frame, z: &Image, x: i64, y: i64) -> [f64; 3] {
         let (px, py) = (x as f64 + 0.5, y as f64 + 0.5);
         let here = frame.position(px, py, zc);
         if use_fwd {
-            sub(frame.position(px + dx as f64, py + dy as f64, zc + fwd.unwrap_or(0.0)), here)
+            sub(
+                frame.position(px + dx as f64, py + dy as f64, zc + fwd.unwrap_or(0.0)),
+                here,
+            )
         } else {
-            sub(here, frame.position(px - dx as f64, py - dy as f64, zc + back.unwrap_or(0.0)))
+            sub(
+                here,
+                frame.position(px - dx as f64, py - dy as f64, zc + back.unwrap_or(0.0)),
+            )
         }
     };
     let c = frame.position(x as f64 + 0.5, y as f64 + 0.5, zc);
@@ -201,7 +239,8 @@ pub fn normal_from_depth(frame: &Frame, z: &Image, x: i64, y: i64) -> [f64; 3] {
 /// times 10 / (2 pi), fractional part, in f32 as the GPU computes it.
 pub fn rotation_turns(x: i64, y: i64) -> f64 {
     let (x32, y32) = (x as i32, y as i32);
-    let hash = ((3i32.wrapping_mul(x32)) ^ (y32.wrapping_add(x32.wrapping_mul(y32)))) as u32 & 0xffff;
+    let hash =
+        ((3i32.wrapping_mul(x32)) ^ (y32.wrapping_add(x32.wrapping_mul(y32)))) as u32 & 0xffff;
     f64::from((hash as f32 * 1.591_549_4_f32).fract())
 }
 
@@ -209,12 +248,22 @@ pub fn rotation_turns(x: i64, y: i64) -> f64 {
 pub fn source_pixel(levels: &[Image], x: i64, y: i64, m: usize) -> (i64, i64) {
     (1..=m).rev().fold((x, y), |(x, y), k| {
         let below = &levels[k - 1];
-        ((2 * x + ((y & 1) ^ 1)).min(i64::from(below.width) - 1), (2 * y + ((x & 1) ^ 1)).min(i64::from(below.height) - 1))
+        (
+            (2 * x + ((y & 1) ^ 1)).min(i64::from(below.width) - 1),
+            (2 * y + ((x & 1) ^ 1)).min(i64::from(below.height) - 1),
+        )
     })
 }
 
 /// Pass 3 before the 2x2 smoothing: visibility at one non-sky pixel.
-pub fn visibility(frame: &Frame, s: &SaoSettings, levels: &[Image], normal: [f64; 3], x: i64, y: i64) -> f64 {
+pub fn visibility(
+    frame: &Frame,
+    s: &SaoSettings,
+    levels: &[Image],
+    normal: [f64; 3],
+    x: i64,
+    y: i64,
+) -> f64 {
     let z0 = &levels[0];
     let zc = z0.at(x, y);
     let r = f64::from(s.radius);
@@ -238,7 +287,10 @@ pub fn visibility(frame: &Frame, s: &SaoSettings, levels: &[Image], normal: [f64
         let m = (h.floor().max(1.0).log2().floor() as i64 - i64::from(s.log2_q)).clamp(0, max_mip);
         let m = if h < 1.0 { 0 } else { m };
         let lvl = &levels[m as usize];
-        let (tx, ty) = ((qx >> m).min(i64::from(lvl.width) - 1), (qy >> m).min(i64::from(lvl.height) - 1));
+        let (tx, ty) = (
+            (qx >> m).min(i64::from(lvl.width) - 1),
+            (qy >> m).min(i64::from(lvl.height) - 1),
+        );
         let zq = lvl.at(tx, ty);
         if is_sky(zq) {
             continue;
@@ -258,14 +310,22 @@ pub fn visibility(frame: &Frame, s: &SaoSettings, levels: &[Image], normal: [f64
         Estimator::Reference => 5.0,
     } * f64::from(s.intensity)
         / n_taps;
-    let a = (1.0 - scale * sum).max(0.0).powf(f64::from(s.contrast)).clamp(0.0, 1.0);
+    let a = (1.0 - scale * sum)
+        .max(0.0)
+        .powf(f64::from(s.contrast))
+        .clamp(0.0, 1.0);
     let fade = (r_px - 3.0).clamp(0.0, 1.0);
     1.0 + (a - 1.0) * fade
 }
 
 /// Pass 3: (visibility, key) images from the pyramid; `normals` replaces the
 /// depth-derived normals when given (camera space, row-major).
-pub fn sample(frame: &Frame, s: &SaoSettings, levels: &[Image], normals: Option<&[[f64; 3]]>) -> (Image, Image) {
+pub fn sample(
+    frame: &Frame,
+    s: &SaoSettings,
+    levels: &[Image],
+    normals: Option<&[[f64; 3]]>,
+) -> (Image, Image) {
     let z = &levels[0];
     let (w, h) = (frame.width, frame.height);
     let raw = Image::from_fn(w, h, |x, y| {
@@ -284,7 +344,11 @@ pub fn sample(frame: &Frame, s: &SaoSettings, levels: &[Image], normals: Option<
     let pair = |img: &Image, x: i64, y: i64, ox: i64, oy: i64| {
         let (nx, ny) = (x ^ ox, y ^ oy);
         let zc = z.at(x, y);
-        if is_sky(zc) || nx >= i64::from(w) || ny >= i64::from(h) || (z.at(nx, ny) - zc).abs() >= thr {
+        if is_sky(zc)
+            || nx >= i64::from(w)
+            || ny >= i64::from(h)
+            || (z.at(nx, ny) - zc).abs() >= thr
+        {
             img.at(x, y)
         } else {
             0.5 * (img.at(x, y) + img.at(nx, ny))
@@ -300,7 +364,9 @@ pub fn sample(frame: &Frame, s: &SaoSettings, levels: &[Image], normals: Option<
 /// Normalised Gaussian weights g[0..=R], sigma = 0.75 R.
 pub fn gaussian(radius: u32) -> Vec<f64> {
     let sigma = 0.75 * f64::from(radius);
-    let g: Vec<f64> = (0..=radius).map(|k| (-f64::from(k * k) / (2.0 * sigma * sigma)).exp()).collect();
+    let g: Vec<f64> = (0..=radius)
+        .map(|k| (-f64::from(k * k) / (2.0 * sigma * sigma)).exp())
+        .collect();
     let total: f64 = g[0] + 2.0 * g[1..].iter().sum::<f64>();
     g.into_iter().map(|v| v / total).collect()
 }
@@ -323,7 +389,8 @@ pub fn blur(s: &SaoSettings, a: &Image, key: &Image, axis: u32) -> Image {
                 if qx < 0 || qy < 0 || qx >= i64::from(a.width) || qy >= i64::from(a.height) {
                     continue;
                 }
-                let wgt = (0.3 + g[k as usize]) * (1.0 - sharp * (key.at(qx, qy) - k0).abs()).max(0.0);
+                let wgt =
+                    (0.3 + g[k as usize]) * (1.0 - sharp * (key.at(qx, qy) - k0).abs()).max(0.0);
                 sum += a.at(qx, qy) * wgt;
                 total += wgt;
             }
@@ -345,10 +412,25 @@ pub struct Output {
 }
 
 /// All four passes from raw depth.
-pub fn run(camera: &SaoCamera, s: &SaoSettings, width: u32, height: u32, raw_depth: &[f32]) -> Output {
+pub fn run(
+    camera: &SaoCamera,
+    s: &SaoSettings,
+    width: u32,
+    height: u32,
+    raw_depth: &[f32],
+) -> Output {
     let frame = Frame::new(camera, width, height);
     let levels = pyramid(linear_depth(&frame, raw_depth), frame.max_mip(s));
     let (raw, key) = sample(&frame, s, &levels, None);
-    let visibility = if s.blur { blur(s, &blur(s, &raw, &key, 0), &key, 1) } else { raw.clone() };
-    Output { levels, raw, key, visibility }
+    let visibility = if s.blur {
+        blur(s, &blur(s, &raw, &key, 0), &key, 1)
+    } else {
+        raw.clone()
+    };
+    Output {
+        levels,
+        raw,
+        key,
+        visibility,
+    }
 }

@@ -8,19 +8,30 @@ use std::path::Path;
 /// Loads a .gltf or .glb file. Errors name the file and the reason.
 pub fn load_gltf(path: impl AsRef<Path>) -> Result<Scene, SceneError> {
     let path = path.as_ref();
-    let (doc, buffers, _images) =
-        gltf::import(path).map_err(|source| SceneError::Gltf { path: path.to_path_buf(), source })?;
+    let (doc, buffers, _images) = gltf::import(path).map_err(|source| SceneError::Gltf {
+        path: path.to_path_buf(),
+        source,
+    })?;
     let mut objects = Vec::new();
     let roots: Vec<gltf::Node> = match doc.default_scene().or_else(|| doc.scenes().next()) {
         Some(s) => s.nodes().collect(),
         None => doc.nodes().collect(),
     };
-    let mut stack: Vec<(gltf::Node, Mat4, Option<usize>)> =
-        roots.into_iter().rev().map(|n| (n, Mat4::IDENTITY, None)).collect();
+    let mut stack: Vec<(gltf::Node, Mat4, Option<usize>)> = roots
+        .into_iter()
+        .rev()
+        .map(|n| (n, Mat4::IDENTITY, None))
+        .collect();
     while let Some((node, parent_tf, parent)) = stack.pop() {
         let world = parent_tf * Mat4::from_cols_array_2d(&node.transform().matrix());
-        let name = node.name().map_or_else(|| format!("node {}", node.index()), str::to_string);
-        let mut obj = Object { name, parent, ..Default::default() };
+        let name = node
+            .name()
+            .map_or_else(|| format!("node {}", node.index()), str::to_string);
+        let mut obj = Object {
+            name,
+            parent,
+            ..Default::default()
+        };
         if let Some(mesh) = node.mesh() {
             append_mesh(path, &mesh, world, &buffers, &mut obj)?;
         }
@@ -31,12 +42,16 @@ pub fn load_gltf(path: impl AsRef<Path>) -> Result<Scene, SceneError> {
         }
     }
     let mut scene = Scene {
-        name: path.file_stem().map_or_else(|| "gltf".into(), |s| s.to_string_lossy().into_owned()),
+        name: path
+            .file_stem()
+            .map_or_else(|| "gltf".into(), |s| s.to_string_lossy().into_owned()),
         objects,
         ..Default::default()
     };
     if scene.triangle_count() == 0 {
-        return Err(SceneError::NoGeometry { path: path.to_path_buf() });
+        return Err(SceneError::NoGeometry {
+            path: path.to_path_buf(),
+        });
     }
     scene.view = scene.framing_view();
     let (lo, hi) = scene.bounds().unwrap_or_default();
@@ -62,8 +77,12 @@ fn append_mesh(
             continue;
         }
         let reader = prim.reader(|b| buffers.get(b.index()).map(|d| &d.0[..]));
-        let Some(positions) = reader.read_positions() else { continue };
-        let positions: Vec<Vec3> = positions.map(|p| world.transform_point3(Vec3::from(p))).collect();
+        let Some(positions) = reader.read_positions() else {
+            continue;
+        };
+        let positions: Vec<Vec3> = positions
+            .map(|p| world.transform_point3(Vec3::from(p)))
+            .collect();
         if positions.iter().any(|p| !p.is_finite()) {
             return Err(bad("non-finite vertex position".into()));
         }
@@ -72,13 +91,20 @@ fn append_mesh(
             None => (0..positions.len() as u32).collect(),
         };
         if let Some(&i) = indices.iter().find(|&&i| i as usize >= positions.len()) {
-            return Err(bad(format!("index {i} out of range ({} vertices)", positions.len())));
+            return Err(bad(format!(
+                "index {i} out of range ({} vertices)",
+                positions.len()
+            )));
         }
         let indices = &indices[..indices.len() / 3 * 3];
         let normals: Vec<Vec3> = match reader.read_normals() {
-            Some(n) if n.len() == positions.len() => {
-                n.map(|v| (normal_tf * Vec3::from(v)).try_normalize().unwrap_or(Vec3::Y)).collect()
-            }
+            Some(n) if n.len() == positions.len() => n
+                .map(|v| {
+                    (normal_tf * Vec3::from(v))
+                        .try_normalize()
+                        .unwrap_or(Vec3::Y)
+                })
+                .collect(),
             _ => vertex_normals(&positions, indices),
         };
         let base = obj.positions.len() as u32;

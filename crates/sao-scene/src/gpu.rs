@@ -34,21 +34,41 @@ impl GpuScene {
         for o in &scene.objects {
             let base = vertices.len() as u32;
             let start = indices.len() as u32;
-            vertices.extend(o.positions.iter().zip(&o.normals).map(|(p, n)| Vertex { p: p.to_array(), n: n.to_array() }));
+            vertices.extend(o.positions.iter().zip(&o.normals).map(|(p, n)| Vertex {
+                p: p.to_array(),
+                n: n.to_array(),
+            }));
             indices.extend(o.indices.iter().map(|i| i + base));
             ranges.push(start..indices.len() as u32);
         }
         // wgpu rejects empty buffers in draws; keep one dummy element.
         if vertices.is_empty() {
-            vertices.push(Vertex { p: [0.0; 3], n: [0.0, 1.0, 0.0] });
+            vertices.push(Vertex {
+                p: [0.0; 3],
+                n: [0.0, 1.0, 0.0],
+            });
         }
         if indices.is_empty() {
             indices.extend([0, 0, 0]);
         }
-        let init = |label, contents, usage| device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some(label), contents, usage });
+        let init = |label, contents, usage| {
+            device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some(label),
+                contents,
+                usage,
+            })
+        };
         Self {
-            vertices: init("scene vertices", bytemuck::cast_slice(&vertices), wgpu::BufferUsages::VERTEX),
-            indices: init("scene indices", bytemuck::cast_slice(&indices), wgpu::BufferUsages::INDEX),
+            vertices: init(
+                "scene vertices",
+                bytemuck::cast_slice(&vertices),
+                wgpu::BufferUsages::VERTEX,
+            ),
+            indices: init(
+                "scene indices",
+                bytemuck::cast_slice(&indices),
+                wgpu::BufferUsages::INDEX,
+            ),
             ranges,
         }
     }
@@ -76,7 +96,12 @@ pub struct Prepass {
 
 impl Prepass {
     /// A prepass into `depth_format`; `reversed_z` flips the depth test and clear.
-    pub fn new(device: &wgpu::Device, depth_format: wgpu::TextureFormat, with_normals: bool, reversed_z: bool) -> Self {
+    pub fn new(
+        device: &wgpu::Device,
+        depth_format: wgpu::TextureFormat,
+        with_normals: bool,
+        reversed_z: bool,
+    ) -> Self {
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("prepass"),
             source: wgpu::ShaderSource::Wgsl(include_str!("prepass.wgsl").into()),
@@ -92,14 +117,21 @@ impl Prepass {
             entries: &[wgpu::BindGroupLayoutEntry {
                 binding: 0,
                 visibility: wgpu::ShaderStages::VERTEX,
-                ty: wgpu::BindingType::Buffer { ty: wgpu::BufferBindingType::Uniform, has_dynamic_offset: false, min_binding_size: None },
+                ty: wgpu::BindingType::Buffer {
+                    ty: wgpu::BufferBindingType::Uniform,
+                    has_dynamic_offset: false,
+                    min_binding_size: None,
+                },
                 count: None,
             }],
         });
         let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("prepass"),
             layout: &layout,
-            entries: &[wgpu::BindGroupEntry { binding: 0, resource: uniform.as_entire_binding() }],
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: uniform.as_entire_binding(),
+            }],
         });
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("prepass"),
@@ -130,11 +162,18 @@ impl Prepass {
                 compilation_options: Default::default(),
                 targets: &targets,
             }),
-            primitive: wgpu::PrimitiveState { cull_mode: None, ..Default::default() },
+            primitive: wgpu::PrimitiveState {
+                cull_mode: None,
+                ..Default::default()
+            },
             depth_stencil: Some(wgpu::DepthStencilState {
                 format: depth_format,
                 depth_write_enabled: Some(true),
-                depth_compare: Some(if reversed_z { wgpu::CompareFunction::Greater } else { wgpu::CompareFunction::Less }),
+                depth_compare: Some(if reversed_z {
+                    wgpu::CompareFunction::Greater
+                } else {
+                    wgpu::CompareFunction::Less
+                }),
                 stencil: Default::default(),
                 bias: Default::default(),
             }),
@@ -142,7 +181,14 @@ impl Prepass {
             multiview_mask: None,
             cache: None,
         });
-        Self { pipeline, uniform, bind_group, depth_format, with_normals, reversed_z }
+        Self {
+            pipeline,
+            uniform,
+            bind_group,
+            depth_format,
+            with_normals,
+            reversed_z,
+        }
     }
 
     /// Targets of `width` x `height` for this prepass.
@@ -150,7 +196,11 @@ impl Prepass {
         let tex = |label, format| {
             device.create_texture(&wgpu::TextureDescriptor {
                 label: Some(label),
-                size: wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
+                size: wgpu::Extent3d {
+                    width,
+                    height,
+                    depth_or_array_layers: 1,
+                },
                 mip_level_count: 1,
                 sample_count: 1,
                 dimension: wgpu::TextureDimension::D2,
@@ -187,13 +237,21 @@ impl Prepass {
         data[16..].copy_from_slice(&v.as_mat4().to_cols_array());
         queue.write_buffer(&self.uniform, 0, bytemuck::cast_slice(&data));
         let depth_view = targets.depth.create_view(&Default::default());
-        let normal_view = targets.normals.as_ref().map(|t| t.create_view(&Default::default()));
-        let colors = [normal_view.as_ref().map(|view| wgpu::RenderPassColorAttachment {
-            view,
-            depth_slice: None,
-            resolve_target: None,
-            ops: wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT), store: wgpu::StoreOp::Store },
-        })];
+        let normal_view = targets
+            .normals
+            .as_ref()
+            .map(|t| t.create_view(&Default::default()));
+        let colors = [normal_view
+            .as_ref()
+            .map(|view| wgpu::RenderPassColorAttachment {
+                view,
+                depth_slice: None,
+                resolve_target: None,
+                ops: wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT),
+                    store: wgpu::StoreOp::Store,
+                },
+            })];
         let has_stencil = self.depth_format.has_stencil_aspect();
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("depth prepass"),
@@ -204,7 +262,10 @@ impl Prepass {
                     load: wgpu::LoadOp::Clear(if self.reversed_z { 0.0 } else { 1.0 }),
                     store: wgpu::StoreOp::Store,
                 }),
-                stencil_ops: has_stencil.then_some(wgpu::Operations { load: wgpu::LoadOp::Clear(0), store: wgpu::StoreOp::Store }),
+                stencil_ops: has_stencil.then_some(wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(0),
+                    store: wgpu::StoreOp::Store,
+                }),
             }),
             timestamp_writes: None,
             occlusion_query_set: None,
@@ -278,19 +339,38 @@ impl Shader {
         mode: ShadeMode,
     ) {
         let s = sun_view_dir.normalize_or(Vec3::Z);
-        queue.write_buffer(&self.uniform, 0, bytemuck::cast_slice(&[s.x, s.y, s.z, mode as u32 as f32]));
+        queue.write_buffer(
+            &self.uniform,
+            0,
+            bytemuck::cast_slice(&[s.x, s.y, s.z, mode as u32 as f32]),
+        );
         let out_view = out.create_view(&Default::default());
         let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("shade"),
             layout: &self.pipeline.get_bind_group_layout(0),
             entries: &[
-                wgpu::BindGroupEntry { binding: 0, resource: self.uniform.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::TextureView(normals) },
-                wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::TextureView(ao) },
-                wgpu::BindGroupEntry { binding: 3, resource: wgpu::BindingResource::TextureView(&out_view) },
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: self.uniform.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: wgpu::BindingResource::TextureView(normals),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 2,
+                    resource: wgpu::BindingResource::TextureView(ao),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 3,
+                    resource: wgpu::BindingResource::TextureView(&out_view),
+                },
             ],
         });
-        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("shade"), timestamp_writes: None });
+        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+            label: Some("shade"),
+            timestamp_writes: None,
+        });
         pass.set_pipeline(&self.pipeline);
         pass.set_bind_group(0, &bind_group, &[]);
         pass.dispatch_workgroups(out.width().div_ceil(8), out.height().div_ceil(8), 1);

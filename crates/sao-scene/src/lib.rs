@@ -4,8 +4,8 @@
 //! depth (+ optional view-space normal) prepass and a shading composite
 //! ([`gpu`]).
 
-pub mod gpu;
 mod gltf_load;
+pub mod gpu;
 pub mod procedural;
 
 pub use gltf_load::load_gltf;
@@ -58,7 +58,13 @@ pub struct View {
 
 impl Default for View {
     fn default() -> Self {
-        Self { eye: DVec3::new(0.0, 1.0, 5.0), target: DVec3::ZERO, fov_y: 1.0, near: 0.1, far: 100.0 }
+        Self {
+            eye: DVec3::new(0.0, 1.0, 5.0),
+            target: DVec3::ZERO,
+            fov_y: 1.0,
+            near: 0.1,
+            far: 100.0,
+        }
     }
 }
 
@@ -67,7 +73,11 @@ impl View {
     pub fn view_matrix(&self) -> DMat4 {
         let dir = (self.target - self.eye).normalize_or(DVec3::NEG_Z);
         // Looking straight up or down: y cannot be the up vector.
-        let up = if dir.cross(DVec3::Y).length_squared() < 1e-12 { DVec3::NEG_Z } else { DVec3::Y };
+        let up = if dir.cross(DVec3::Y).length_squared() < 1e-12 {
+            DVec3::NEG_Z
+        } else {
+            DVec3::Y
+        };
         glam::dcamera::rh::view::look_at_mat4(self.eye, self.target, up)
     }
 }
@@ -108,7 +118,10 @@ pub enum SceneError {
 impl Scene {
     /// Axis-aligned bounds of every vertex, or None for an empty scene.
     pub fn bounds(&self) -> Option<(Vec3, Vec3)> {
-        let mut it = self.objects.iter().flat_map(|o| o.positions.iter().copied());
+        let mut it = self
+            .objects
+            .iter()
+            .flat_map(|o| o.positions.iter().copied());
         let first = it.next()?;
         Some(it.fold((first, first), |(lo, hi), p| (lo.min(p), hi.max(p))))
     }
@@ -120,7 +133,9 @@ impl Scene {
 
     /// A view that frames the bounds from the front-right, above.
     pub fn framing_view(&self) -> View {
-        let (lo, hi) = self.bounds().unwrap_or((Vec3::splat(-1.0), Vec3::splat(1.0)));
+        let (lo, hi) = self
+            .bounds()
+            .unwrap_or((Vec3::splat(-1.0), Vec3::splat(1.0)));
         let (lo, hi) = (lo.as_dvec3(), hi.as_dvec3());
         let centre = 0.5 * (lo + hi);
         let extent = (hi - lo).length().max(1e-6);
@@ -146,5 +161,7 @@ pub fn vertex_normals(positions: &[Vec3], indices: &[u32]) -> Vec<Vec3> {
             n[i] += face;
         }
     }
-    n.into_iter().map(|v| v.try_normalize().unwrap_or(Vec3::Y)).collect()
+    n.into_iter()
+        .map(|v| v.try_normalize().unwrap_or(Vec3::Y))
+        .collect()
 }

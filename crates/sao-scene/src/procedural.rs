@@ -5,7 +5,13 @@ use crate::{Object, Scene, SceneError, View};
 use glam::{DVec3, Quat, Vec3};
 
 /// Names accepted by [`by_name`].
-pub const NAMES: [&str; 5] = ["courtyard", "plane", "box_on_plane", "sphere_on_plane", "inside_corner"];
+pub const NAMES: [&str; 5] = [
+    "courtyard",
+    "plane",
+    "box_on_plane",
+    "sphere_on_plane",
+    "inside_corner",
+];
 
 /// A procedural scene by name.
 pub fn by_name(name: &str) -> Result<Scene, SceneError> {
@@ -36,19 +42,51 @@ impl Builder {
     fn quad(&mut self, a: Vec3, b: Vec3, c: Vec3, d: Vec3) {
         let n = (b - a).cross(d - a).normalize_or(Vec3::Y);
         let i = [a, b, c, d].map(|p| self.vertex(p, n));
-        self.obj.indices.extend_from_slice(&[i[0], i[1], i[2], i[0], i[2], i[3]]);
+        self.obj
+            .indices
+            .extend_from_slice(&[i[0], i[1], i[2], i[0], i[2], i[3]]);
     }
 
     /// An oriented box: centre, half extents, rotation.
     fn cuboid(&mut self, centre: Vec3, half: Vec3, rot: Quat) {
         let p = |x: f32, y: f32, z: f32| centre + rot * (half * Vec3::new(x, y, z));
         let faces = [
-            [p(1., -1., -1.), p(1., 1., -1.), p(1., 1., 1.), p(1., -1., 1.)],
-            [p(-1., -1., 1.), p(-1., 1., 1.), p(-1., 1., -1.), p(-1., -1., -1.)],
-            [p(-1., 1., -1.), p(-1., 1., 1.), p(1., 1., 1.), p(1., 1., -1.)],
-            [p(-1., -1., 1.), p(-1., -1., -1.), p(1., -1., -1.), p(1., -1., 1.)],
-            [p(-1., -1., 1.), p(1., -1., 1.), p(1., 1., 1.), p(-1., 1., 1.)],
-            [p(1., -1., -1.), p(-1., -1., -1.), p(-1., 1., -1.), p(1., 1., -1.)],
+            [
+                p(1., -1., -1.),
+                p(1., 1., -1.),
+                p(1., 1., 1.),
+                p(1., -1., 1.),
+            ],
+            [
+                p(-1., -1., 1.),
+                p(-1., 1., 1.),
+                p(-1., 1., -1.),
+                p(-1., -1., -1.),
+            ],
+            [
+                p(-1., 1., -1.),
+                p(-1., 1., 1.),
+                p(1., 1., 1.),
+                p(1., 1., -1.),
+            ],
+            [
+                p(-1., -1., 1.),
+                p(-1., -1., -1.),
+                p(1., -1., -1.),
+                p(1., -1., 1.),
+            ],
+            [
+                p(-1., -1., 1.),
+                p(1., -1., 1.),
+                p(1., 1., 1.),
+                p(-1., 1., 1.),
+            ],
+            [
+                p(1., -1., -1.),
+                p(-1., -1., -1.),
+                p(-1., 1., -1.),
+                p(1., 1., -1.),
+            ],
         ];
         for [a, b, c, d] in faces {
             self.quad(a, b, c, d);
@@ -71,7 +109,9 @@ impl Builder {
             let i1 = self.vertex(base + d1 * radius, d1);
             let i2 = self.vertex(base + d1 * radius + Vec3::Y * height, d1);
             let i3 = self.vertex(base + d0 * radius + Vec3::Y * height, d0);
-            self.obj.indices.extend_from_slice(&[i0, i1, i2, i0, i2, i3]);
+            self.obj
+                .indices
+                .extend_from_slice(&[i0, i1, i2, i0, i2, i3]);
             let top = base + Vec3::Y * height;
             let c = self.vertex(top, Vec3::Y);
             let a = self.vertex(top + d0 * radius, Vec3::Y);
@@ -87,7 +127,11 @@ impl Builder {
             let theta = std::f32::consts::PI * r as f32 / rings as f32;
             for s in 0..=segments {
                 let phi = std::f32::consts::TAU * s as f32 / segments as f32;
-                let n = Vec3::new(theta.sin() * phi.cos(), theta.cos(), -theta.sin() * phi.sin());
+                let n = Vec3::new(
+                    theta.sin() * phi.cos(),
+                    theta.cos(),
+                    -theta.sin() * phi.sin(),
+                );
                 self.vertex(centre + n * radius, n);
             }
         }
@@ -96,7 +140,9 @@ impl Builder {
             for s in 0..segments {
                 let a = start + r * row + s;
                 let b = a + row;
-                self.obj.indices.extend_from_slice(&[a, b, b + 1, a, b + 1, a + 1]);
+                self.obj
+                    .indices
+                    .extend_from_slice(&[a, b, b + 1, a, b + 1, a + 1]);
             }
         }
     }
@@ -117,29 +163,52 @@ impl Builder {
             let len = 2.0 * (radius + 0.5 * thickness) * (0.5 * (a1 - a0)).sin();
             let t = dir.cross(side).normalize();
             let rot = Quat::from_mat3(&glam::Mat3::from_cols(t, dir, side));
-            self.cuboid(centre + dir * (radius + 0.5 * thickness), Vec3::new(0.5 * len, 0.5 * thickness, 0.5 * depth), rot);
+            self.cuboid(
+                centre + dir * (radius + 0.5 * thickness),
+                Vec3::new(0.5 * len, 0.5 * thickness, 0.5 * depth),
+                rot,
+            );
         }
     }
 
     fn finish(self, name: &str) -> Object {
-        Object { name: name.to_string(), ..self.obj }
+        Object {
+            name: name.to_string(),
+            ..self.obj
+        }
     }
 }
 
 fn ground(half: f32) -> Object {
     let mut b = Builder::default();
     let h = half;
-    b.quad(Vec3::new(-h, 0.0, h), Vec3::new(h, 0.0, h), Vec3::new(h, 0.0, -h), Vec3::new(-h, 0.0, -h));
+    b.quad(
+        Vec3::new(-h, 0.0, h),
+        Vec3::new(h, 0.0, h),
+        Vec3::new(h, 0.0, -h),
+        Vec3::new(-h, 0.0, -h),
+    );
     b.finish("ground")
 }
 
 fn scene(name: &str, objects: Vec<Object>, view: View, ao_radius: f32) -> Scene {
-    Scene { name: name.to_string(), objects, view, ao_radius }
+    Scene {
+        name: name.to_string(),
+        objects,
+        view,
+        ao_radius,
+    }
 }
 
 /// A square plane of side 2000 at y = 0.
 pub fn plane() -> Scene {
-    let view = View { eye: DVec3::new(0.0, 2.0, 6.0), target: DVec3::ZERO, fov_y: 1.0, near: 0.05, far: 5000.0 };
+    let view = View {
+        eye: DVec3::new(0.0, 2.0, 6.0),
+        target: DVec3::ZERO,
+        fov_y: 1.0,
+        near: 0.05,
+        far: 5000.0,
+    };
     scene("plane", vec![ground(1000.0)], view, 1.0)
 }
 
@@ -147,28 +216,76 @@ pub fn plane() -> Scene {
 pub fn box_on_plane() -> Scene {
     let mut b = Builder::default();
     b.aabb(Vec3::new(-0.5, 0.0, -0.5), Vec3::new(0.5, 1.0, 0.5));
-    let view = View { eye: DVec3::new(2.2, 2.4, 3.4), target: DVec3::new(0.0, 0.3, 0.0), fov_y: 1.0, near: 0.05, far: 200.0 };
-    scene("box_on_plane", vec![ground(100.0), b.finish("box")], view, 0.5)
+    let view = View {
+        eye: DVec3::new(2.2, 2.4, 3.4),
+        target: DVec3::new(0.0, 0.3, 0.0),
+        fov_y: 1.0,
+        near: 0.05,
+        far: 200.0,
+    };
+    scene(
+        "box_on_plane",
+        vec![ground(100.0), b.finish("box")],
+        view,
+        0.5,
+    )
 }
 
 /// A sphere of radius 1 touching the plane at the origin.
 pub fn sphere_on_plane() -> Scene {
     let mut b = Builder::default();
     b.sphere(Vec3::new(0.0, 1.0, 0.0), 1.0, 48, 96);
-    let view = View { eye: DVec3::new(2.5, 2.2, 4.0), target: DVec3::new(0.0, 0.6, 0.0), fov_y: 1.0, near: 0.05, far: 200.0 };
-    scene("sphere_on_plane", vec![ground(100.0), b.finish("sphere")], view, 0.5)
+    let view = View {
+        eye: DVec3::new(2.5, 2.2, 4.0),
+        target: DVec3::new(0.0, 0.6, 0.0),
+        fov_y: 1.0,
+        near: 0.05,
+        far: 200.0,
+    };
+    scene(
+        "sphere_on_plane",
+        vec![ground(100.0), b.finish("sphere")],
+        view,
+        0.5,
+    )
 }
 
 /// A floor and two walls meeting at the origin (the planes x = 0 and z = 0).
 pub fn inside_corner() -> Scene {
     let mut walls = Builder::default();
     let s = 50.0;
-    walls.quad(Vec3::new(0.0, 0.0, s), Vec3::new(0.0, 0.0, 0.0), Vec3::new(0.0, s, 0.0), Vec3::new(0.0, s, s));
-    walls.quad(Vec3::new(0.0, 0.0, 0.0), Vec3::new(s, 0.0, 0.0), Vec3::new(s, s, 0.0), Vec3::new(0.0, s, 0.0));
+    walls.quad(
+        Vec3::new(0.0, 0.0, s),
+        Vec3::new(0.0, 0.0, 0.0),
+        Vec3::new(0.0, s, 0.0),
+        Vec3::new(0.0, s, s),
+    );
+    walls.quad(
+        Vec3::new(0.0, 0.0, 0.0),
+        Vec3::new(s, 0.0, 0.0),
+        Vec3::new(s, s, 0.0),
+        Vec3::new(0.0, s, 0.0),
+    );
     let mut floor = Builder::default();
-    floor.quad(Vec3::new(0.0, 0.0, s), Vec3::new(s, 0.0, s), Vec3::new(s, 0.0, 0.0), Vec3::new(0.0, 0.0, 0.0));
-    let view = View { eye: DVec3::new(3.0, 2.5, 3.0), target: DVec3::new(0.0, 0.4, 0.0), fov_y: 1.0, near: 0.05, far: 200.0 };
-    scene("inside_corner", vec![floor.finish("floor"), walls.finish("walls")], view, 0.5)
+    floor.quad(
+        Vec3::new(0.0, 0.0, s),
+        Vec3::new(s, 0.0, s),
+        Vec3::new(s, 0.0, 0.0),
+        Vec3::new(0.0, 0.0, 0.0),
+    );
+    let view = View {
+        eye: DVec3::new(3.0, 2.5, 3.0),
+        target: DVec3::new(0.0, 0.4, 0.0),
+        fov_y: 1.0,
+        near: 0.05,
+        far: 200.0,
+    };
+    scene(
+        "inside_corner",
+        vec![floor.finish("floor"), walls.finish("walls")],
+        view,
+        0.5,
+    )
 }
 
 /// The default scene: a Sponza-like courtyard, metres, y up. A 24 x 14 m
@@ -184,25 +301,56 @@ pub fn courtyard() -> Scene {
     let xs: Vec<f32> = (0..7).map(|i| -9.0 + 3.0 * i as f32).collect();
     for z in [-4.0f32, 4.0] {
         for &x in &xs {
-            columns.aabb(Vec3::new(x - 0.45, 0.0, z - 0.45), Vec3::new(x + 0.45, 0.3, z + 0.45));
+            columns.aabb(
+                Vec3::new(x - 0.45, 0.0, z - 0.45),
+                Vec3::new(x + 0.45, 0.3, z + 0.45),
+            );
             columns.cylinder(Vec3::new(x, 0.3, z), 0.3, col_h - 0.6, 24);
-            columns.aabb(Vec3::new(x - 0.4, col_h - 0.3, z - 0.4), Vec3::new(x + 0.4, col_h, z + 0.4));
+            columns.aabb(
+                Vec3::new(x - 0.4, col_h - 0.3, z - 0.4),
+                Vec3::new(x + 0.4, col_h, z + 0.4),
+            );
         }
         for pair in xs.windows(2) {
-            arches.arch(Vec3::new(pair[0] + 0.4, col_h, z), Vec3::new(pair[1] - 0.4, col_h, z), 0.35, 0.8, 12);
+            arches.arch(
+                Vec3::new(pair[0] + 0.4, col_h, z),
+                Vec3::new(pair[1] - 0.4, col_h, z),
+                0.35,
+                0.8,
+                12,
+            );
         }
         // Wall above the arches, gallery floor behind it, parapet and upper columns.
-        let (z0, z1) = if z < 0.0 { (z - 3.0, z - 0.4) } else { (z + 0.4, z + 3.0) };
-        gallery.aabb(Vec3::new(-10.5, col_h + 1.4, z - 0.4), Vec3::new(10.5, col_h + 1.9, z + 0.4));
-        gallery.aabb(Vec3::new(-10.5, col_h + 1.4, z0), Vec3::new(10.5, col_h + 1.7, z1));
-        gallery.aabb(Vec3::new(-10.5, col_h + 1.9, z - 0.15), Vec3::new(10.5, col_h + 2.8, z + 0.15));
+        let (z0, z1) = if z < 0.0 {
+            (z - 3.0, z - 0.4)
+        } else {
+            (z + 0.4, z + 3.0)
+        };
+        gallery.aabb(
+            Vec3::new(-10.5, col_h + 1.4, z - 0.4),
+            Vec3::new(10.5, col_h + 1.9, z + 0.4),
+        );
+        gallery.aabb(
+            Vec3::new(-10.5, col_h + 1.4, z0),
+            Vec3::new(10.5, col_h + 1.7, z1),
+        );
+        gallery.aabb(
+            Vec3::new(-10.5, col_h + 1.9, z - 0.15),
+            Vec3::new(10.5, col_h + 2.8, z + 0.15),
+        );
         for &x in &xs {
             gallery.cylinder(Vec3::new(x, col_h + 1.9, z), 0.2, 2.6, 16);
         }
-        gallery.aabb(Vec3::new(-10.5, col_h + 4.5, z - 0.6), Vec3::new(10.5, col_h + 4.9, z + 0.6));
+        gallery.aabb(
+            Vec3::new(-10.5, col_h + 4.5, z - 0.6),
+            Vec3::new(10.5, col_h + 4.9, z + 0.6),
+        );
         // Back wall of the aisle behind the colonnade.
         let zw = if z < 0.0 { z - 3.0 } else { z + 3.0 };
-        gallery.aabb(Vec3::new(-11.0, 0.0, zw - 0.3), Vec3::new(11.0, col_h + 5.0, zw + 0.3));
+        gallery.aabb(
+            Vec3::new(-11.0, 0.0, zw - 0.3),
+            Vec3::new(11.0, col_h + 5.0, zw + 0.3),
+        );
     }
     let mut walls = Builder::default();
     for x in [-11.5f32, 11.5] {
@@ -211,8 +359,16 @@ pub fn courtyard() -> Scene {
     let mut crates = Builder::default();
     crates.aabb(Vec3::new(-2.0, 0.0, -1.0), Vec3::new(-0.8, 1.2, 0.2));
     crates.aabb(Vec3::new(-0.7, 0.0, -0.6), Vec3::new(0.1, 0.8, 0.2));
-    crates.cuboid(Vec3::new(-1.4, 1.6, -0.4), Vec3::splat(0.4), Quat::from_rotation_y(0.5));
-    crates.cuboid(Vec3::new(3.0, 0.5, 1.5), Vec3::splat(0.5), Quat::from_rotation_y(0.3));
+    crates.cuboid(
+        Vec3::new(-1.4, 1.6, -0.4),
+        Vec3::splat(0.4),
+        Quat::from_rotation_y(0.5),
+    );
+    crates.cuboid(
+        Vec3::new(3.0, 0.5, 1.5),
+        Vec3::splat(0.5),
+        Quat::from_rotation_y(0.3),
+    );
     crates.sphere(Vec3::new(5.0, 0.7, -1.0), 0.7, 24, 48);
     let view = View {
         eye: DVec3::new(-8.5, 2.2, 2.5),

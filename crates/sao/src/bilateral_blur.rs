@@ -6,8 +6,20 @@ use crate::gpu::{Kernel, Slot};
 
 /// Workgroup shapes: 64 x 1 runs horizontally, 8 columns of 32 vertically
 /// (rows of 8 adjacent texels load well on SIMD CPUs and GPUs alike).
-const HORIZONTAL: [(&str, f64); 5] = [("AXIS", 0.0), ("RUN", 64.0), ("CROSS", 1.0), ("WG_X", 64.0), ("WG_Y", 1.0)];
-const VERTICAL: [(&str, f64); 5] = [("AXIS", 1.0), ("RUN", 32.0), ("CROSS", 8.0), ("WG_X", 8.0), ("WG_Y", 32.0)];
+const HORIZONTAL: [(&str, f64); 5] = [
+    ("AXIS", 0.0),
+    ("RUN", 64.0),
+    ("CROSS", 1.0),
+    ("WG_X", 64.0),
+    ("WG_Y", 1.0),
+];
+const VERTICAL: [(&str, f64); 5] = [
+    ("AXIS", 1.0),
+    ("RUN", 32.0),
+    ("CROSS", 8.0),
+    ("WG_X", 8.0),
+    ("WG_Y", 32.0),
+];
 /// Pixels one workgroup covers along each axis, per pass.
 pub(crate) const GROUP: [(u32, u32); 2] = [(64, 1), (8, 32)];
 
@@ -16,9 +28,17 @@ pub(crate) fn kernels(device: &wgpu::Device) -> [Kernel; 2] {
     [0u32, 1].map(|axis| {
         Kernel::new(
             device,
-            if axis == 0 { "sao blur horizontal" } else { "sao blur vertical" },
+            if axis == 0 {
+                "sao blur horizontal"
+            } else {
+                "sao blur vertical"
+            },
             include_str!("../shaders/bilateral_blur.wgsl"),
-            &[Slot::Uniform, Slot::Texture, Slot::Storage(wgpu::TextureFormat::Rg32Float)],
+            &[
+                Slot::Uniform,
+                Slot::Texture,
+                Slot::Storage(wgpu::TextureFormat::Rg32Float),
+            ],
             &if axis == 0 { HORIZONTAL } else { VERTICAL },
         )
     })

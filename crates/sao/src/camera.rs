@@ -50,12 +50,22 @@ pub struct SaoCamera {
 impl SaoCamera {
     /// A perspective camera. See the field docs for valid ranges.
     pub fn perspective(fov_y: f64, near: f64, far: f64, depth: DepthConvention) -> Self {
-        Self { projection: Projection::Perspective { fov_y }, near, far, depth }
+        Self {
+            projection: Projection::Perspective { fov_y },
+            near,
+            far,
+            depth,
+        }
     }
 
     /// An orthographic camera `height` world units tall.
     pub fn orthographic(height: f64, near: f64, far: f64, depth: DepthConvention) -> Self {
-        Self { projection: Projection::Orthographic { height }, near, far, depth }
+        Self {
+            projection: Projection::Orthographic { height },
+            near,
+            far,
+            depth,
+        }
     }
 
     /// Checks the camera's parameters.
@@ -155,6 +165,10 @@ impl CameraConstants {
 
     /// Disk radius in pixels for a point at view depth `z` (< 0).
     pub fn disk_radius_px(&self, radius: f64, z: f64) -> f64 {
-        if self.perspective { self.proj_scale * radius / -z } else { self.proj_scale * radius }
+        if self.perspective {
+            self.proj_scale * radius / -z
+        } else {
+            self.proj_scale * radius
+        }
     }
 }

@@ -17,7 +17,9 @@ pub enum SaoError {
         max: u32,
     },
     /// The depth texture's format is not one the linear-depth pass can read.
-    #[error("depth format {0:?} is not supported (use Depth16Unorm, Depth24Plus, Depth24PlusStencil8, Depth32Float or Depth32FloatStencil8)")]
+    #[error(
+        "depth format {0:?} is not supported (use Depth16Unorm, Depth24Plus, Depth24PlusStencil8, Depth32Float or Depth32FloatStencil8)"
+    )]
     UnsupportedDepthFormat(wgpu::TextureFormat),
     /// The normal texture's format cannot be read as float.
     #[error("normal format {0:?} is not supported (it must be a float-sampleable color format)")]
@@ -31,7 +33,9 @@ pub enum SaoError {
         missing: wgpu::TextureUsages,
     },
     /// An input texture is multisampled; resolve it (or render a 1x depth prepass) first.
-    #[error("the {input} texture has {sample_count} samples; only single-sampled input is supported")]
+    #[error(
+        "the {input} texture has {sample_count} samples; only single-sampled input is supported"
+    )]
     Multisampled {
         /// "depth" or "normal".
         input: &'static str,

@@ -75,14 +75,28 @@ impl Kernel {
             entries: &entries,
         });
         let pipeline = Self::pipeline(device, label, &layout, source, constants);
-        Self { pipeline, layout, label }
+        Self {
+            pipeline,
+            layout,
+            label,
+        }
     }
 
     /// The same kernel compiled with other override constants; it shares this
     /// kernel's bind-group layout, so bind groups work with either.
-    pub fn variant(&self, device: &wgpu::Device, label: &'static str, source: &str, constants: &[(&str, f64)]) -> Self {
+    pub fn variant(
+        &self,
+        device: &wgpu::Device,
+        label: &'static str,
+        source: &str,
+        constants: &[(&str, f64)],
+    ) -> Self {
         let pipeline = Self::pipeline(device, label, &self.layout, source, constants);
-        Self { pipeline, layout: self.layout.clone(), label }
+        Self {
+            pipeline,
+            layout: self.layout.clone(),
+            label,
+        }
     }
 
     fn pipeline(
@@ -115,11 +129,18 @@ impl Kernel {
     }
 
     /// A bind group whose binding i is `resources[i]`.
-    pub fn bind(&self, device: &wgpu::Device, resources: &[wgpu::BindingResource<'_>]) -> wgpu::BindGroup {
+    pub fn bind(
+        &self,
+        device: &wgpu::Device,
+        resources: &[wgpu::BindingResource<'_>],
+    ) -> wgpu::BindGroup {
         let entries: Vec<_> = resources
             .iter()
             .enumerate()
-            .map(|(i, r)| wgpu::BindGroupEntry { binding: i as u32, resource: r.clone() })
+            .map(|(i, r)| wgpu::BindGroupEntry {
+                binding: i as u32,
+                resource: r.clone(),
+            })
             .collect();
         device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some(self.label),
@@ -129,12 +150,24 @@ impl Kernel {
     }
 
     /// Records one dispatch covering `width` x `height` pixels in 8x8 groups.
-    pub fn dispatch(&self, pass: &mut wgpu::ComputePass<'_>, bind_group: &wgpu::BindGroup, width: u32, height: u32) {
+    pub fn dispatch(
+        &self,
+        pass: &mut wgpu::ComputePass<'_>,
+        bind_group: &wgpu::BindGroup,
+        width: u32,
+        height: u32,
+    ) {
         self.dispatch_groups(pass, bind_group, width.div_ceil(8), height.div_ceil(8));
     }
 
     /// Records one dispatch of `x` by `y` workgroups.
-    pub fn dispatch_groups(&self, pass: &mut wgpu::ComputePass<'_>, bind_group: &wgpu::BindGroup, x: u32, y: u32) {
+    pub fn dispatch_groups(
+        &self,
+        pass: &mut wgpu::ComputePass<'_>,
+        bind_group: &wgpu::BindGroup,
+        x: u32,
+        y: u32,
+    ) {
         pass.set_pipeline(&self.pipeline);
         pass.set_bind_group(0, bind_group, &[]);
         pass.dispatch_workgroups(x, y, 1);
@@ -152,7 +185,11 @@ pub(crate) fn target(
 ) -> wgpu::Texture {
     device.create_texture(&wgpu::TextureDescriptor {
         label: Some(label),
-        size: wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
+        size: wgpu::Extent3d {
+            width,
+            height,
+            depth_or_array_layers: 1,
+        },
         mip_level_count: mips,
         sample_count: 1,
         dimension: wgpu::TextureDimension::D2,

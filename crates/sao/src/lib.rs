@@ -105,8 +105,13 @@ pub enum SaoPass {
 
 impl SaoPass {
     /// Every pass, in recording order.
-    pub const ALL: [SaoPass; 5] =
-        [Self::LinearDepth, Self::MipPyramid, Self::Sampling, Self::BlurHorizontal, Self::BlurVertical];
+    pub const ALL: [SaoPass; 5] = [
+        Self::LinearDepth,
+        Self::MipPyramid,
+        Self::Sampling,
+        Self::BlurHorizontal,
+        Self::BlurVertical,
+    ];
 
     /// The debug label its compute pass carries.
     pub fn label(self) -> &'static str {

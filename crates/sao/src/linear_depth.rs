@@ -9,7 +9,11 @@ pub(crate) fn kernel(device: &wgpu::Device) -> Kernel {
         device,
         "sao linear depth",
         include_str!("../shaders/linear_depth.wgsl"),
-        &[Slot::Uniform, Slot::Depth, Slot::Storage(wgpu::TextureFormat::R32Float)],
+        &[
+            Slot::Uniform,
+            Slot::Depth,
+            Slot::Storage(wgpu::TextureFormat::R32Float),
+        ],
         &[],
     )
 }

@@ -9,7 +9,11 @@ pub(crate) fn kernel(device: &wgpu::Device) -> Kernel {
         device,
         "sao mip downsample",
         include_str!("../shaders/mip_downsample.wgsl"),
-        &[Slot::Uniform, Slot::Texture, Slot::Storage(wgpu::TextureFormat::R32Float)],
+        &[
+            Slot::Uniform,
+            Slot::Texture,
+            Slot::Storage(wgpu::TextureFormat::R32Float),
+        ],
         &[],
     )
 }

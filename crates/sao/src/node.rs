@@ -7,8 +7,8 @@ use crate::gpu::{Kernel, level_view, target};
 use crate::timing::Timestamps;
 use crate::uniforms::{GpuParams, derive};
 use crate::{
-    NormalEncoding, SaoCamera, SaoDescriptor, SaoError, SaoInputs, SaoPass, SaoSettings, SaoTimings,
-    bilateral_blur, linear_depth, mip_downsample, sample_ao,
+    NormalEncoding, SaoCamera, SaoDescriptor, SaoError, SaoInputs, SaoPass, SaoSettings,
+    SaoTimings, bilateral_blur, linear_depth, mip_downsample, sample_ao,
 };
 
 const AO_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rg32Float;
@@ -44,7 +44,14 @@ struct Targets {
 
 impl Targets {
     fn new(device: &wgpu::Device, width: u32, height: u32, max_mip: u32) -> Self {
-        let pyramid = target(device, "sao z pyramid", Z_FORMAT, width, height, max_mip + 1);
+        let pyramid = target(
+            device,
+            "sao z pyramid",
+            Z_FORMAT,
+            width,
+            height,
+            max_mip + 1,
+        );
         let ao = [
             target(device, "sao visibility", AO_FORMAT, width, height, 1),
             target(device, "sao blur scratch", AO_FORMAT, width, height, 1),
@@ -86,10 +93,16 @@ const DEPTH_FORMATS: [wgpu::TextureFormat; 5] = [
 
 fn check_input(input: &'static str, t: &wgpu::Texture) -> Result<(), SaoError> {
     if !t.usage().contains(wgpu::TextureUsages::TEXTURE_BINDING) {
-        return Err(SaoError::MissingUsage { input, missing: wgpu::TextureUsages::TEXTURE_BINDING });
+        return Err(SaoError::MissingUsage {
+            input,
+            missing: wgpu::TextureUsages::TEXTURE_BINDING,
+        });
     }
     if t.sample_count() != 1 {
-        return Err(SaoError::Multisampled { input, sample_count: t.sample_count() });
+        return Err(SaoError::Multisampled {
+            input,
+            sample_count: t.sample_count(),
+        });
     }
     Ok(())
 }
@@ -110,20 +123,35 @@ impl SaoNode {
     /// Whether `adapter` can run the node: compute shaders, the limits above,
     /// and storage binding of R32Float and Rg32Float.
     pub fn check_support(adapter: &wgpu::Adapter) -> Result<(), SaoError> {
-        if !adapter.get_downlevel_capabilities().flags.contains(wgpu::DownlevelFlags::COMPUTE_SHADERS) {
-            return Err(SaoError::Unsupported("the adapter has no compute shaders".into()));
+        if !adapter
+            .get_downlevel_capabilities()
+            .flags
+            .contains(wgpu::DownlevelFlags::COMPUTE_SHADERS)
+        {
+            return Err(SaoError::Unsupported(
+                "the adapter has no compute shaders".into(),
+            ));
         }
         let mut short = Vec::new();
-        Self::required_limits().check_limits_with_fail_fn(&adapter.limits(), false, |name, needed, has| {
-            short.push(format!("{name}: needs {needed}, has {has}"));
-        });
+        Self::required_limits().check_limits_with_fail_fn(
+            &adapter.limits(),
+            false,
+            |name, needed, has| {
+                short.push(format!("{name}: needs {needed}, has {has}"));
+            },
+        );
         if !short.is_empty() {
-            return Err(SaoError::Unsupported(format!("limits too low: {}", short.join(", "))));
+            return Err(SaoError::Unsupported(format!(
+                "limits too low: {}",
+                short.join(", ")
+            )));
         }
         for format in [Z_FORMAT, AO_FORMAT] {
             let usages = adapter.get_texture_format_features(format).allowed_usages;
             if !usages.contains(wgpu::TextureUsages::STORAGE_BINDING) {
-                return Err(SaoError::Unsupported(format!("{format:?} cannot be a storage texture")));
+                return Err(SaoError::Unsupported(format!(
+                    "{format:?} cannot be a storage texture"
+                )));
             }
         }
         Ok(())
@@ -134,7 +162,9 @@ impl SaoNode {
     /// device was created without `TIMESTAMP_QUERY`.
     pub fn new(device: &wgpu::Device, desc: &SaoDescriptor) -> Result<Self, SaoError> {
         if desc.timestamps && !device.features().contains(wgpu::Features::TIMESTAMP_QUERY) {
-            return Err(SaoError::Unsupported("timestamps need the TIMESTAMP_QUERY feature on the device".into()));
+            return Err(SaoError::Unsupported(
+                "timestamps need the TIMESTAMP_QUERY feature on the device".into(),
+            ));
         }
         let uniform = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("sao params"),
@@ -145,7 +175,11 @@ impl SaoNode {
         let no_normals = device
             .create_texture(&wgpu::TextureDescriptor {
                 label: Some("sao no normals"),
-                size: wgpu::Extent3d { width: 1, height: 1, depth_or_array_layers: 1 },
+                size: wgpu::Extent3d {
+                    width: 1,
+                    height: 1,
+                    depth_or_array_layers: 1,
+                },
                 mip_level_count: 1,
                 sample_count: 1,
                 dimension: wgpu::TextureDimension::D2,
@@ -194,9 +228,15 @@ impl SaoNode {
             let t = n.texture;
             check_input("normal", t)?;
             if (t.width(), t.height()) != (width, height) {
-                return Err(SaoError::SizeMismatch { depth: (width, height), normal: (t.width(), t.height()) });
+                return Err(SaoError::SizeMismatch {
+                    depth: (width, height),
+                    normal: (t.width(), t.height()),
+                });
             }
-            let float = matches!(t.format().sample_type(None, None), Some(wgpu::TextureSampleType::Float { .. }));
+            let float = matches!(
+                t.format().sample_type(None, None),
+                Some(wgpu::TextureSampleType::Float { .. })
+            );
             if !float || t.format().is_depth_stencil_format() {
                 return Err(SaoError::UnsupportedNormalFormat(t.format()));
             }
@@ -205,7 +245,10 @@ impl SaoNode {
         settings.validate()?;
 
         let cam = CameraConstants::new(camera, width, height);
-        let encoding = inputs.normals.as_ref().map_or(NormalEncoding::Signed, |n| n.encoding);
+        let encoding = inputs
+            .normals
+            .as_ref()
+            .map_or(NormalEncoding::Signed, |n| n.encoding);
         let derived = derive(settings, &cam, camera.near, width, height, encoding);
         queue.write_buffer(&self.uniform, 0, bytemuck::bytes_of(&derived.params));
         self.timestamp_period = queue.get_timestamp_period();
@@ -216,7 +259,10 @@ impl SaoNode {
             self.targets = Targets::new(device, width, height, derived.max_mip);
         }
         let normals = inputs.normals.as_ref().map(|n| n.texture.clone());
-        let same_inputs = self.bound.as_ref().is_some_and(|b| b.depth == *depth && b.normals == normals);
+        let same_inputs = self
+            .bound
+            .as_ref()
+            .is_some_and(|b| b.depth == *depth && b.normals == normals);
         if resized || !same_inputs {
             self.bound = Some(self.bind(device, depth, normals));
         }
@@ -227,7 +273,12 @@ impl SaoNode {
         Ok(())
     }
 
-    fn bind(&self, device: &wgpu::Device, depth: &wgpu::Texture, normals: Option<wgpu::Texture>) -> Bound {
+    fn bind(
+        &self,
+        device: &wgpu::Device,
+        depth: &wgpu::Texture,
+        normals: Option<wgpu::Texture>,
+    ) -> Bound {
         use wgpu::BindingResource as R;
         let t = &self.targets;
         let u = self.uniform.as_entire_binding();
@@ -236,24 +287,50 @@ impl SaoNode {
             ..Default::default()
         });
         let normal_view = normals.as_ref().map(|n| n.create_view(&Default::default()));
-        let linear = self.linear.bind(device, &[u.clone(), R::TextureView(&depth_view), R::TextureView(&t.levels[0])]);
-        let mips = t
-            .levels
-            .windows(2)
-            .map(|pair| self.mip.bind(device, &[u.clone(), R::TextureView(&pair[0]), R::TextureView(&pair[1])]))
-            .collect();
-        let use_normals = normal_view.is_some();
-        let sample = self.sample.kernel(use_normals, crate::Estimator::Reference).bind(
+        let linear = self.linear.bind(
             device,
             &[
                 u.clone(),
-                R::TextureView(&t.pyramid_view),
-                R::TextureView(normal_view.as_ref().unwrap_or(&self.no_normals)),
-                R::TextureView(&t.ao_views[0]),
+                R::TextureView(&depth_view),
+                R::TextureView(&t.levels[0]),
             ],
         );
+        let mips = t
+            .levels
+            .windows(2)
+            .map(|pair| {
+                self.mip.bind(
+                    device,
+                    &[
+                        u.clone(),
+                        R::TextureView(&pair[0]),
+                        R::TextureView(&pair[1]),
+                    ],
+                )
+            })
+            .collect();
+        let use_normals = normal_view.is_some();
+        let sample = self
+            .sample
+            .kernel(use_normals, crate::Estimator::Reference)
+            .bind(
+                device,
+                &[
+                    u.clone(),
+                    R::TextureView(&t.pyramid_view),
+                    R::TextureView(normal_view.as_ref().unwrap_or(&self.no_normals)),
+                    R::TextureView(&t.ao_views[0]),
+                ],
+            );
         let blur = [(0, 1), (1, 0)].map(|(src, dst)| {
-            self.blur[src].bind(device, &[u.clone(), R::TextureView(&t.ao_views[src]), R::TextureView(&t.ao_views[dst])])
+            self.blur[src].bind(
+                device,
+                &[
+                    u.clone(),
+                    R::TextureView(&t.ao_views[src]),
+                    R::TextureView(&t.ao_views[dst]),
+                ],
+            )
         });
         Bound {
             depth: depth.clone(),
@@ -271,7 +348,9 @@ impl SaoNode {
 
     /// The passes the next `encode` records, in order.
     pub fn passes(&self) -> Vec<SaoPass> {
-        let Some(b) = &self.bound else { return Vec::new() };
+        let Some(b) = &self.bound else {
+            return Vec::new();
+        };
         SaoPass::ALL
             .into_iter()
             .filter(|p| match p {
@@ -311,14 +390,23 @@ impl SaoNode {
             SaoPass::MipPyramid => {
                 for (m, bg) in b.mips.iter().enumerate() {
                     let m = m as u32 + 1;
-                    self.mip.dispatch(&mut cpass, bg, (w >> m).max(1), (h >> m).max(1));
+                    self.mip
+                        .dispatch(&mut cpass, bg, (w >> m).max(1), (h >> m).max(1));
                 }
             }
-            SaoPass::Sampling => self.sample.kernel(b.use_normals, b.estimator).dispatch(&mut cpass, &b.sample, w, h),
+            SaoPass::Sampling => self
+                .sample
+                .kernel(b.use_normals, b.estimator)
+                .dispatch(&mut cpass, &b.sample, w, h),
             SaoPass::BlurHorizontal | SaoPass::BlurVertical => {
                 let i = usize::from(pass == SaoPass::BlurVertical);
                 let (gx, gy) = bilateral_blur::GROUP[i];
-                self.blur[i].dispatch_groups(&mut cpass, &b.blur[i], w.div_ceil(gx), h.div_ceil(gy));
+                self.blur[i].dispatch_groups(
+                    &mut cpass,
+                    &b.blur[i],
+                    w.div_ceil(gx),
+                    h.div_ceil(gy),
+                );
             }
         }
     }
@@ -359,7 +447,9 @@ impl SaoNode {
     /// returns each recorded pass's GPU time. `Ok(None)` when the node was
     /// built without timestamps. Call after submitting.
     pub fn read_timings(&self, device: &wgpu::Device) -> Result<Option<SaoTimings>, SaoError> {
-        let Some(ts) = &self.timestamps else { return Ok(None) };
+        let Some(ts) = &self.timestamps else {
+            return Ok(None);
+        };
         let passes = ts.read(device, self.timestamp_period, &self.passes())?;
         Ok(Some(SaoTimings { passes }))
     }

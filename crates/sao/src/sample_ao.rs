@@ -19,18 +19,32 @@ impl Sampling {
             device,
             "sao sampling",
             SOURCE,
-            &[Slot::Uniform, Slot::Texture, Slot::Texture, Slot::Storage(wgpu::TextureFormat::Rg32Float)],
+            &[
+                Slot::Uniform,
+                Slot::Texture,
+                Slot::Texture,
+                Slot::Storage(wgpu::TextureFormat::Rg32Float),
+            ],
             &[("USE_NORMAL_BUFFER", 0.0), ("ESTIMATOR", 0.0)],
         );
         // Index normals * 2 + estimator; `first` is (no normal buffer, paper).
-        let rest: Vec<Kernel> = [(false, Estimator::Reference), (true, Estimator::Paper), (true, Estimator::Reference)]
-            .into_iter()
-            .map(|(normals, estimator)| {
-                let constants = [("USE_NORMAL_BUFFER", f64::from(u8::from(normals))), ("ESTIMATOR", Self::code(estimator))];
-                first.variant(device, "sao sampling", SOURCE, &constants)
-            })
-            .collect();
-        Self { variants: std::iter::once(first).chain(rest).collect() }
+        let rest: Vec<Kernel> = [
+            (false, Estimator::Reference),
+            (true, Estimator::Paper),
+            (true, Estimator::Reference),
+        ]
+        .into_iter()
+        .map(|(normals, estimator)| {
+            let constants = [
+                ("USE_NORMAL_BUFFER", f64::from(u8::from(normals))),
+                ("ESTIMATOR", Self::code(estimator)),
+            ];
+            first.variant(device, "sao sampling", SOURCE, &constants)
+        })
+        .collect();
+        Self {
+            variants: std::iter::once(first).chain(rest).collect(),
+        }
     }
 
     fn code(estimator: Estimator) -> f64 {

@@ -97,10 +97,9 @@ impl Default for SaoSettings {
 pub fn spiral_turns_for(samples: u32) -> u32 {
     const TAU: [u8; 100] = [
         1, 1, 1, 2, 3, 2, 5, 2, 3, 2, 3, 3, 5, 5, 3, 4, 7, 5, 5, 7, 9, 8, 5, 5, 7, 7, 7, 8, 5, 8,
-        11, 12, 7, 10, 13, 8, 11, 8, 7, 14, 11, 11, 13, 12, 13, 19, 17, 13, 11, 18, 19, 11, 11,
-        14, 17, 21, 15, 16, 17, 18, 13, 17, 11, 17, 19, 18, 25, 18, 19, 19, 29, 21, 19, 27, 31,
-        29, 21, 18, 17, 29, 31, 31, 23, 18, 25, 26, 25, 23, 19, 34, 19, 27, 21, 25, 39, 29, 17,
-        21, 27, 29,
+        11, 12, 7, 10, 13, 8, 11, 8, 7, 14, 11, 11, 13, 12, 13, 19, 17, 13, 11, 18, 19, 11, 11, 14,
+        17, 21, 15, 16, 17, 18, 13, 17, 11, 17, 19, 18, 25, 18, 19, 19, 29, 21, 19, 27, 31, 29, 21,
+        18, 17, 29, 31, 31, 23, 18, 25, 26, 25, 23, 19, 34, 19, 27, 21, 25, 39, 29, 17, 21, 27, 29,
     ];
     TAU.get(samples as usize).map_or(5779, |&t| u32::from(t))
 }
@@ -138,23 +137,58 @@ impl SaoSettings {
     pub fn quality(&self) -> Quality {
         [Quality::Low, Quality::Medium, Quality::High, Quality::Ultra]
             .into_iter()
-            .find(|&q| Self { radius: self.radius, ..Self::preset(q) } == *self)
+            .find(|&q| {
+                Self {
+                    radius: self.radius,
+                    ..Self::preset(q)
+                } == *self
+            })
             .unwrap_or(Quality::Custom)
     }
 
     /// The spiral turns actually used: the explicit value or the table's.
     pub fn turns(&self) -> u32 {
-        self.spiral_turns.unwrap_or_else(|| spiral_turns_for(self.samples))
+        self.spiral_turns
+            .unwrap_or_else(|| spiral_turns_for(self.samples))
     }
 
     /// Checks every field against its documented range.
     pub fn validate(&self) -> Result<(), SaoError> {
-        fn float(name: &'static str, v: f32, lo: f32, hi: f32, lo_open: bool, valid: &'static str) -> Result<(), SaoError> {
+        fn float(
+            name: &'static str,
+            v: f32,
+            lo: f32,
+            hi: f32,
+            lo_open: bool,
+            valid: &'static str,
+        ) -> Result<(), SaoError> {
             let ok = v.is_finite() && v <= hi && if lo_open { v > lo } else { v >= lo };
-            if ok { Ok(()) } else { Err(SaoError::InvalidSetting { name, value: f64::from(v), valid }) }
+            if ok {
+                Ok(())
+            } else {
+                Err(SaoError::InvalidSetting {
+                    name,
+                    value: f64::from(v),
+                    valid,
+                })
+            }
         }
-        fn int(name: &'static str, v: u32, lo: u32, hi: u32, valid: &'static str) -> Result<(), SaoError> {
-            if (lo..=hi).contains(&v) { Ok(()) } else { Err(SaoError::InvalidSetting { name, value: f64::from(v), valid }) }
+        fn int(
+            name: &'static str,
+            v: u32,
+            lo: u32,
+            hi: u32,
+            valid: &'static str,
+        ) -> Result<(), SaoError> {
+            if (lo..=hi).contains(&v) {
+                Ok(())
+            } else {
+                Err(SaoError::InvalidSetting {
+                    name,
+                    value: f64::from(v),
+                    valid,
+                })
+            }
         }
         float("radius", self.radius, 0.0, f32::MAX, true, "finite and > 0")?;
         int("samples", self.samples, 1, 99, "1..=99")?;
@@ -164,7 +198,11 @@ impl SaoSettings {
         float("intensity", self.intensity, 0.0, 100.0, false, "0..=100")?;
         float("bias", self.bias, 0.0, 1.0, false, "0..1")?;
         if self.bias >= 1.0 {
-            return Err(SaoError::InvalidSetting { name: "bias", value: f64::from(self.bias), valid: "0..1" });
+            return Err(SaoError::InvalidSetting {
+                name: "bias",
+                value: f64::from(self.bias),
+                valid: "0..1",
+            });
         }
         float("contrast", self.contrast, 0.1, 10.0, false, "0.1..=10")?;
         float("epsilon", self.epsilon, 1e-6, 1.0, false, "1e-6..=1")?;
@@ -179,7 +217,14 @@ impl SaoSettings {
                 valid: "1..=8 with blur_radius * blur_stride <= 64",
             });
         }
-        float("edge_sharpness", self.edge_sharpness, 0.0, 100.0, false, "0..=100")?;
+        float(
+            "edge_sharpness",
+            self.edge_sharpness,
+            0.0,
+            100.0,
+            false,
+            "0..=100",
+        )?;
         Ok(())
     }
 }

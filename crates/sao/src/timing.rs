@@ -16,7 +16,12 @@ impl Timestamps {
     pub fn new(device: &wgpu::Device) -> Self {
         let size = u64::from(2 * PASSES) * 8;
         let buffer = |label, usage| {
-            device.create_buffer(&wgpu::BufferDescriptor { label: Some(label), size, usage, mapped_at_creation: false })
+            device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size,
+                usage,
+                mapped_at_creation: false,
+            })
         };
         Self {
             queries: device.create_query_set(&wgpu::QuerySetDescriptor {
@@ -24,8 +29,14 @@ impl Timestamps {
                 ty: wgpu::QueryType::Timestamp,
                 count: 2 * PASSES,
             }),
-            resolve: buffer("sao timestamp resolve", wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC),
-            readback: buffer("sao timestamp readback", wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST),
+            resolve: buffer(
+                "sao timestamp resolve",
+                wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
+            ),
+            readback: buffer(
+                "sao timestamp readback",
+                wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            ),
         }
     }
 
@@ -57,12 +68,16 @@ impl Timestamps {
         slice.map_async(wgpu::MapMode::Read, move |r| {
             let _ = tx.send(r);
         });
-        device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| SaoError::Readback(e.to_string()))?;
+        device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .map_err(|e| SaoError::Readback(e.to_string()))?;
         rx.recv()
             .map_err(|e| SaoError::Readback(e.to_string()))?
             .map_err(|e| SaoError::Readback(e.to_string()))?;
         let ticks: Vec<u64> = {
-            let view = slice.get_mapped_range().map_err(|e| SaoError::Readback(e.to_string()))?;
+            let view = slice
+                .get_mapped_range()
+                .map_err(|e| SaoError::Readback(e.to_string()))?;
             bytemuck::pod_collect_to_vec(&view)
         };
         self.readback.unmap();

@@ -35,7 +35,12 @@ pub(crate) struct Derived {
 /// and h never exceeds the largest disk (capped at the larger image side).
 /// Also capped at log2 of the smaller side, so every level is at least 2
 /// texels wide (the sampling pass relies on it to locate a texel's source pixel).
-pub(crate) fn needed_max_mip(s: &SaoSettings, largest_disk_px: f64, width: u32, height: u32) -> u32 {
+pub(crate) fn needed_max_mip(
+    s: &SaoSettings,
+    largest_disk_px: f64,
+    width: u32,
+    height: u32,
+) -> u32 {
     if !s.mip_pyramid || largest_disk_px < 1.0 {
         return 0;
     }
@@ -48,7 +53,9 @@ pub(crate) fn needed_max_mip(s: &SaoSettings, largest_disk_px: f64, width: u32, 
 /// reference's 0.153170, 0.144893, 0.122649, 0.092902, 0.062970).
 pub(crate) fn gaussian_weights(radius: u32) -> Vec<f64> {
     let sigma = 0.75 * f64::from(radius);
-    let raw: Vec<f64> = (0..=radius).map(|k| (-(f64::from(k).powi(2)) / (2.0 * sigma * sigma)).exp()).collect();
+    let raw: Vec<f64> = (0..=radius)
+        .map(|k| (-(f64::from(k).powi(2)) / (2.0 * sigma * sigma)).exp())
+        .collect();
     let total = raw[0] + 2.0 * raw[1..].iter().sum::<f64>();
     raw.iter().map(|g| g / total).collect()
 }
@@ -56,7 +63,11 @@ pub(crate) fn gaussian_weights(radius: u32) -> Vec<f64> {
 /// The depth at which the blur key reaches 1: the far plane, or for a
 /// perspective camera where the disk has shrunk to one pixel if that is nearer.
 pub(crate) fn key_far(cam: &CameraConstants, radius: f64) -> f64 {
-    if cam.perspective { -cam.far.min(cam.proj_scale * radius) } else { -cam.far }
+    if cam.perspective {
+        -cam.far.min(cam.proj_scale * radius)
+    } else {
+        -cam.far
+    }
 }
 
 pub(crate) fn derive(
@@ -73,7 +84,10 @@ pub(crate) fn derive(
     let max_mip = needed_max_mip(s, largest_disk_px, width, height);
     let f = |v: f64| v as f32;
     let mut blur_weights = [0.0f32; 16];
-    for (slot, g) in blur_weights.iter_mut().zip(gaussian_weights(s.blur_radius.min(MAX_BLUR_RADIUS))) {
+    for (slot, g) in blur_weights
+        .iter_mut()
+        .zip(gaussian_weights(s.blur_radius.min(MAX_BLUR_RADIUS)))
+    {
         *slot = g as f32;
     }
     let mut taps = [[0.0f32; 4]; 99];
@@ -86,16 +100,26 @@ pub(crate) fn derive(
     let params = GpuParams {
         depth_coef: cam.depth_coef.map(f),
         proj_info: cam.proj_info.map(f),
-        camera: [f(cam.proj_scale), if cam.perspective { 1.0 } else { 0.0 }, 0.0, 0.0],
-        ao: [s.radius, f(1.0 / r), s.intensity, s.bias],
-        ao2: [s.epsilon, s.contrast, f(QUAD_DZ_PER_RADIUS * r), f(key_far(cam, r))],
-        counts: [
-            s.samples as i32,
-            s.log2_q as i32,
-            max_mip as i32,
-            0,
+        camera: [
+            f(cam.proj_scale),
+            if cam.perspective { 1.0 } else { 0.0 },
+            0.0,
+            0.0,
         ],
-        counts2: [s.blur_radius as i32, s.blur_stride as i32, width as i32, height as i32],
+        ao: [s.radius, f(1.0 / r), s.intensity, s.bias],
+        ao2: [
+            s.epsilon,
+            s.contrast,
+            f(QUAD_DZ_PER_RADIUS * r),
+            f(key_far(cam, r)),
+        ],
+        counts: [s.samples as i32, s.log2_q as i32, max_mip as i32, 0],
+        counts2: [
+            s.blur_radius as i32,
+            s.blur_stride as i32,
+            width as i32,
+            height as i32,
+        ],
         blur: [
             s.edge_sharpness,
             match normals {
