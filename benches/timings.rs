@@ -108,46 +108,52 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         floors.push(f_gpu);
         floor_walls.push(f_wall);
     }
-    let floor_ms = Stats::of(&floors).median;
     println!("adapter: {}", gpu.describe());
     println!(
-        "scene: courtyard, {w}x{h}, s = {}, r = {} m, {} runs after {} warm-up, medians (min..max)\n",
+        "scene: courtyard, {w}x{h}, s = {}, r = {} m, {} runs after {} warm-up\n",
         args.samples, args.radius, args.runs, args.warmup
     );
     println!(
-        "| pass | wall ms, own submission | GPU timestamp ms | x copy floor (wall) |\n|---|---|---|---|"
+        "| pass | wall ms, own submission: median (min..max) | GPU timestamp ms | x floor (medians) | x floor (minima) |"
     );
-    let floor_wall = Stats::of(&floor_walls).median;
-    let row = |name: &str, w: Stats, g: Stats| {
+    println!("|---|---|---|---|---|");
+    let floor_wall = Stats::of(&floor_walls);
+    let row = |name: &str, w: Stats, g: Option<Stats>| {
+        let g = g.map_or_else(String::new, |g| format!("{:.2}", g.median));
         println!(
-            "| {name} | {:.2} ({:.2}..{:.2}) | {:.2} | {:.2} |",
+            "| {name} | {:.2} ({:.2}..{:.2}) | {g} | {:.2} | {:.2} |",
             w.median,
             w.min,
             w.max,
-            g.median,
-            w.median / floor_wall
+            w.median / floor_wall.median,
+            w.min / floor_wall.min
         )
     };
-    let mut sum = 0.0;
+    let mut sum = Stats {
+        median: 0.0,
+        min: 0.0,
+        max: 0.0,
+    };
     for (pass, w, g) in &per_pass {
-        row(pass.label(), Stats::of(w), Stats::of(g));
-        sum += Stats::of(w).median;
+        let s = Stats::of(w);
+        row(pass.label(), s, Some(Stats::of(g)));
+        sum = Stats {
+            median: sum.median + s.median,
+            min: sum.min + s.min,
+            max: sum.max + s.max,
+        };
     }
-    println!(
-        "| **sum of passes** | {sum:.2} | | {:.2} |",
-        sum / floor_wall
-    );
+    row("**sum of passes**", sum, None);
     row(
         "copy floor (R32Float)",
-        Stats::of(&floor_walls),
-        Stats::of(&floors),
+        floor_wall,
+        Some(Stats::of(&floors)),
     );
     let (t, wl) = (Stats::of(&totals).median, Stats::of(&walls).median);
     println!(
         "\nwhole node in one submission: wall {wl:.2} ms = {:.2}x the floor; its timestamps sum to {t:.2} ms ({:.0}% of wall)",
-        wl / floor_wall,
+        wl / floor_wall.median,
         100.0 * t / wl
     );
-    let _ = floor_ms;
     Ok(())
 }

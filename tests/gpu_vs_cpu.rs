@@ -4,11 +4,13 @@
 //! Tolerances (lavapipe, Mesa 22.3.6, set by these runs):
 //! - linear depth: relative 1e-5 (f32 rounding of the rational form);
 //! - pyramid: exact (a point sample moves values, it computes nothing);
-//! - sampling before blur: 1e-3 per pixel, except pixels where a tap's pixel
-//!   differs because `trunc(dir * h)` sits on an integer boundary and f32 cos/sin
-//!   (GPU) and f64 (CPU) round to opposite sides. Such flips are rare (at most
-//!   1% of pixels) and each moves one of s taps, so their error stays below
-//!   2/s; both bounds are asserted;
+//! - sampling before blur: 1e-3 per pixel, except pixels where float rounding
+//!   flips a discrete choice: a tap's pixel (`trunc(dir * h)` on an integer
+//!   boundary, f32 on the GPU, f64 here) or the side the depth normal is taken
+//!   from (a near-tie between the two neighbours' depth differences at a
+//!   crease; seen once: courtyard/ortho pixel (53, 4), 7.4e-3). At most 1% of
+//!   pixels may do so, by at most 2/s; both bounds are asserted. Set
+//!   SAO_DEBUG_PIXELS=1 to list them;
 //! - blur: 2e-3 per pixel on the same input.
 
 mod common;
@@ -182,6 +184,17 @@ fn every_pass_matches_the_cpu_reference() {
         let a_gpu: Vec<f64> = g.ao.iter().map(|a| f64::from(a[0])).collect();
         let key_gpu: Vec<f64> = g.ao.iter().map(|a| f64::from(a[1])).collect();
         let (max_err, over) = compare(&a_cpu.data, &a_gpu, 1e-3);
+        if std::env::var_os("SAO_DEBUG_PIXELS").is_some() {
+            for (i, (c, g)) in a_cpu.data.iter().zip(&a_gpu).enumerate() {
+                if (c - g).abs() > 1e-3 {
+                    println!(
+                        "{label}: px ({}, {}) cpu {c} gpu {g}",
+                        i as u32 % W,
+                        i as u32 / W
+                    );
+                }
+            }
+        }
         let (key_err, _) = compare(&key_cpu.data, &key_gpu, 1e-6);
         let flip_bound = 2.0 / f64::from(case.settings.samples);
         let n = (W * H) as usize;
