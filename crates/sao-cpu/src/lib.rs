@@ -56,6 +56,20 @@ pub struct Frame {
     near: f64,
     far: f64,
     reversed: bool,
+    /// How the depth buffer stores d.
+    pub storage: DepthStorage,
+}
+
+/// How the input depth buffer stores d (sets the precision-aware bias).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum DepthStorage {
+    /// Depth16Unorm.
+    Unorm16,
+    /// Depth24Plus (and its stencil variant).
+    Unorm24,
+    /// Depth32Float (and its stencil variant).
+    #[default]
+    Float32,
 }
 
 impl Frame {
@@ -80,7 +94,38 @@ impl Frame {
             near: camera.near,
             far: camera.far,
             reversed: camera.depth == DepthConvention::ReversedZ,
+            storage: DepthStorage::Float32,
         }
+    }
+
+    /// The same frame for a depth buffer stored as `storage`.
+    pub fn with_storage(self, storage: DepthStorage) -> Self {
+        Self { storage, ..self }
+    }
+
+    /// Bound on |stored z - true z| at view depth z: the storage step times the
+    /// slope |dz/dd| of the projection, plus f32 rounding (2^-22 |z|).
+    pub fn depth_error(&self, z: f64) -> f64 {
+        let (n, f) = (self.near, self.far);
+        let k = if f.is_infinite() { 0.0 } else { n / f };
+        let ulp = 2f64.powi(-23);
+        let rounding = 2f64.powi(-22) * z.abs();
+        let step = match self.storage {
+            DepthStorage::Unorm16 => Some(1.0 / 65535.0),
+            DepthStorage::Unorm24 => Some(1.0 / 16_777_215.0),
+            DepthStorage::Float32 => None,
+        };
+        let stored = if self.perspective {
+            let slope = z * z * (1.0 - k) / n;
+            match step {
+                Some(step) => slope * step,
+                None if self.reversed => (1.0 - k) * ulp * z.abs(),
+                None => slope * ulp,
+            }
+        } else {
+            (f - n) * step.unwrap_or(ulp)
+        };
+        stored + rounding
     }
 
     /// Camera-space z of raw depth `d`, or [`SKY_Z`] at the clear value.
@@ -256,11 +301,14 @@ pub fn source_pixel(levels: &[Image], x: i64, y: i64, m: usize) -> (i64, i64) {
 }
 
 /// Pass 3 before the 2x2 smoothing: visibility at one non-sky pixel.
+/// `from_depth`: the normal was reconstructed from depth (adds the tilt bias).
+#[allow(clippy::too_many_arguments)]
 pub fn visibility(
     frame: &Frame,
     s: &SaoSettings,
     levels: &[Image],
     normal: [f64; 3],
+    from_depth: bool,
     x: i64,
     y: i64,
 ) -> f64 {
@@ -276,6 +324,16 @@ pub fn visibility(
     let turns = f64::from(s.turns());
     let n_taps = f64::from(s.samples);
     let (bias, eps) = (f64::from(s.bias), f64::from(s.epsilon));
+    // Precision-aware bias: C and each tap may be off by the storage error, and a
+    // normal from depths tilts by about that error over one pixel's footprint.
+    let dz = frame.depth_error(zc);
+    let footprint = if frame.perspective {
+        -zc / frame.proj_scale
+    } else {
+        1.0 / frame.proj_scale
+    };
+    let tilt = if from_depth { dz / footprint } else { 0.0 };
+    let precision = 2.0 * dz / r + tilt;
     let max_mip = (levels.len() - 1) as i64;
     let mut sum = 0.0;
     for i in 0..s.samples {
@@ -301,8 +359,10 @@ pub fn visibility(
         let v = sub(q, c).map(|e| e / r);
         let (vv, vn) = (dot(v, v), dot(v, normal));
         sum += match s.estimator {
-            Estimator::Paper => (vn + zc / r * bias).max(0.0) / (vv + eps),
-            Estimator::Reference => (1.0 - vv).max(0.0).powi(3) * (vn - bias).max(0.0) / (vv + eps),
+            Estimator::Paper => (vn + zc / r * bias - precision).max(0.0) / (vv + eps),
+            Estimator::Reference => {
+                (1.0 - vv).max(0.0).powi(3) * (vn - bias - precision).max(0.0) / (vv + eps)
+            }
         };
     }
     let scale = match s.estimator {
@@ -336,7 +396,7 @@ pub fn sample(
             Some(ns) => ns[(y * i64::from(w) + x) as usize],
             None => normal_from_depth(frame, z, x, y),
         };
-        visibility(frame, s, levels, n, x, y)
+        visibility(frame, s, levels, n, normals.is_none(), x, y)
     });
     // 2x2 smoothing: pairs (x, x^1) then (y, y^1) where depth differs by less
     // than 0.02 m per 1.5 m of radius and neither pixel is sky.

@@ -19,6 +19,8 @@ struct Vertex {
 /// A scene's triangles on the GPU: one vertex and one index buffer, one index
 /// range per object so objects can be shown or hidden per draw.
 pub struct GpuScene {
+    /// The scene's f64 origin; vertices are relative to it.
+    pub origin: glam::DVec3,
     vertices: wgpu::Buffer,
     indices: wgpu::Buffer,
     /// Index range of each object, in `Scene::objects` order.
@@ -59,6 +61,7 @@ impl GpuScene {
             })
         };
         Self {
+            origin: scene.origin,
             vertices: init(
                 "scene vertices",
                 bytemuck::cast_slice(&vertices),
@@ -230,7 +233,8 @@ impl Prepass {
         projection: DMat4,
         visible: &[bool],
     ) {
-        let v = view.view_matrix();
+        // Model-view in f64 (the origin's translation cancels the eye's), cast last.
+        let v = view.view_matrix() * DMat4::from_translation(scene.origin);
         let vp = projection * v;
         let mut data = [0.0f32; 32];
         data[..16].copy_from_slice(&vp.as_mat4().to_cols_array());

@@ -39,6 +39,10 @@ pub struct Scene {
     pub view: View,
     /// Suggested AO radius in the scene's world units.
     pub ao_radius: f32,
+    /// World-space (f64) point that object positions are relative to. The
+    /// prepass renders relative to it in f64, so a scene far from the world
+    /// origin keeps its precision: translate a scene by moving this and its view.
+    pub origin: DVec3,
 }
 
 /// A camera placement (world space, right-handed, y up).
@@ -116,7 +120,16 @@ pub enum SceneError {
 }
 
 impl Scene {
-    /// Axis-aligned bounds of every vertex, or None for an empty scene.
+    /// The same scene and view moved by `offset` world units.
+    pub fn translated(&self, offset: DVec3) -> Self {
+        let mut s = self.clone();
+        s.origin += offset;
+        s.view.eye += offset;
+        s.view.target += offset;
+        s
+    }
+
+    /// Axis-aligned bounds of every vertex relative to [`Scene::origin`], or None for an empty scene.
     pub fn bounds(&self) -> Option<(Vec3, Vec3)> {
         let mut it = self
             .objects
@@ -141,8 +154,8 @@ impl Scene {
         let extent = (hi - lo).length().max(1e-6);
         let dir = DVec3::new(0.55, 0.45, 1.0).normalize();
         View {
-            eye: centre + dir * extent * 1.1,
-            target: centre,
+            eye: self.origin + centre + dir * extent * 1.1,
+            target: self.origin + centre,
             fov_y: 0.9,
             near: extent * 0.01,
             far: extent * 10.0,

@@ -197,7 +197,20 @@ fn scene(name: &str, objects: Vec<Object>, view: View, ao_radius: f32) -> Scene 
         objects,
         view,
         ao_radius,
+        origin: DVec3::ZERO,
     }
+}
+
+/// Axis-aligned boxes `(min, max)`, on a ground plane of half side
+/// `ground` when given: building blocks for edge-case tests.
+pub fn boxes(name: &str, ground_half: Option<f32>, boxes: &[(Vec3, Vec3)], view: View) -> Scene {
+    let mut objects: Vec<Object> = ground_half.into_iter().map(ground).collect();
+    for (i, &(lo, hi)) in boxes.iter().enumerate() {
+        let mut b = Builder::default();
+        b.aabb(lo, hi);
+        objects.push(b.finish(&format!("box {i}")));
+    }
+    scene(name, objects, view, 0.5)
 }
 
 /// A square plane of side 2000 at y = 0.

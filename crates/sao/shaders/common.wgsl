@@ -15,7 +15,7 @@ struct Params {
     proj_info: vec4<f32>,
     // x: projScale (pixels per world unit at unit depth; per world unit if ortho),
     // y: 1 for perspective, 0 for orthographic,
-    // z, w: unused.
+    // z, w: a, b of the stored-depth error model dz(z) = a z^2 + b |z| + c.
     camera: vec4<f32>,
     // x: radius r (world units), y: 1/r, z: intensity sigma, w: bias beta.
     ao: vec4<f32>,
@@ -26,7 +26,8 @@ struct Params {
     counts: vec4<i32>,
     // x: blur radius R (taps each side), y: blur stride, z: width, w: height.
     counts2: vec4<i32>,
-    // x: edge sharpness; y: normal-buffer encoding (0 signed, 1 unorm); z: largest disk radius in px.
+    // x: edge sharpness; y: normal-buffer encoding (0 signed, 1 unorm); z: largest disk radius in px;
+    // w: c of the depth error model.
     blur: vec4<f32>,
     // Normalised Gaussian weights g[0..16), four per vec4.
     blur_weights: array<vec4<f32>, 4>,

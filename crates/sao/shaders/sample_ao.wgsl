@@ -113,7 +113,15 @@ fn visibility(p: vec2<i32>, l: vec2<i32>, z: f32) -> f32 {
     let rot = vec2<f32>(cos(phi), sin(phi));
     let size = image_size();
     let inv_r = P.ao.y;
-    let bias = P.ao.w;
+    // The stored depth may be off by dz_err; C and each tap carry such an error
+    // (2 dz_err along v.n), and a normal built from depths tilts by about
+    // dz_err / (one pixel's footprint). Widen the bias by both, in units of r.
+    let dz_err = P.camera.z * z * z + P.camera.w * abs(z) + P.blur.w;
+    var tilt = 0.0;
+    if (!USE_NORMAL_BUFFER) {
+        tilt = dz_err * P.camera.x / mix(1.0, -z, P.camera.y);
+    }
+    let precision_bias = 2.0 * dz_err * inv_r + tilt;
     let eps = P.ao2.x;
     let s = P.counts.x;
     let log_q = P.counts.y;
@@ -137,10 +145,10 @@ fn visibility(p: vec2<i32>, l: vec2<i32>, z: f32) -> f32 {
         let vv = dot(v, v);
         let vn = dot(v, n);
         if (ESTIMATOR == PAPER) {
-            sum += max(0.0, vn + z * inv_r * bias) / (vv + eps);
+            sum += max(0.0, vn + z * inv_r * P.ao.w - precision_bias) / (vv + eps);
         } else {
             let f = max(1.0 - vv, 0.0);
-            sum += f * f * f * max(vn - bias, 0.0) / (vv + eps);
+            sum += f * f * f * max(vn - P.ao.w - precision_bias, 0.0) / (vv + eps);
         }
     }
     let sigma = P.ao.z;

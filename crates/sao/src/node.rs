@@ -249,7 +249,15 @@ impl SaoNode {
             .normals
             .as_ref()
             .map_or(NormalEncoding::Signed, |n| n.encoding);
-        let derived = derive(settings, &cam, camera.near, width, height, encoding);
+        let derived = derive(
+            settings,
+            &cam,
+            camera.near,
+            width,
+            height,
+            encoding,
+            depth.format(),
+        );
         queue.write_buffer(&self.uniform, 0, bytemuck::bytes_of(&derived.params));
         self.timestamp_period = queue.get_timestamp_period();
 

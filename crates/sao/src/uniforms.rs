@@ -49,6 +49,41 @@ pub(crate) fn needed_max_mip(
     by_disk.min(by_size).min(s.max_mip_level)
 }
 
+/// How far a stored depth can be from the true one at view depth z:
+/// `dz(z) = a z^2 + b |z| + c` (world units), from the depth format's step and
+/// the projection's slope dz/dd, plus f32 rounding of z itself. The sampling
+/// pass widens its bias by this so quantization steps are not taken for
+/// occluders (16-bit depth with a small near plane is a staircase).
+pub(crate) fn depth_error_model(cam: &CameraConstants, format: wgpu::TextureFormat) -> [f64; 3] {
+    use wgpu::TextureFormat as F;
+    let [n, k, f_minus_n, reversed] = cam.depth_coef;
+    let step = match format {
+        F::Depth16Unorm => Some(1.0 / 65535.0),
+        F::Depth24Plus | F::Depth24PlusStencil8 => Some(1.0 / 16_777_215.0),
+        _ => None, // float: the spacing of d near its value
+    };
+    const F32_HALF_ULP: f64 = 1.0 / 16_777_216.0; // 2^-24
+    let rounding = 4.0 * F32_HALF_ULP; // z and positions carry a few f32 roundings
+    if cam.perspective {
+        // |dz/dd| = z^2 (1 - n/f) / n.
+        let slope = (1.0 - k) / n;
+        match step {
+            Some(step) => [slope * step, rounding, 0.0],
+            // Reversed float: d ~ n / |z|, so its spacing d 2^-24 gives |z| 2^-24.
+            None if reversed > 0.5 => [0.0, (1.0 - k) * 2.0 * F32_HALF_ULP + rounding, 0.0],
+            // Standard float: d ~ 1, spacing 2^-24.
+            None => [slope * F32_HALF_ULP * 2.0, rounding, 0.0],
+        }
+    } else {
+        // |dz/dd| = f - n.
+        [
+            0.0,
+            rounding,
+            f_minus_n * step.unwrap_or(2.0 * F32_HALF_ULP),
+        ]
+    }
+}
+
 /// The normalised Gaussian weights g[0..=R], sigma = 0.75 R (R = 4 gives the
 /// reference's 0.153170, 0.144893, 0.122649, 0.092902, 0.062970).
 pub(crate) fn gaussian_weights(radius: u32) -> Vec<f64> {
@@ -77,8 +112,10 @@ pub(crate) fn derive(
     width: u32,
     height: u32,
     normals: NormalEncoding,
+    depth_format: wgpu::TextureFormat,
 ) -> Derived {
     let r = f64::from(s.radius);
+    let err = depth_error_model(cam, depth_format);
     let max_disk = f64::from(width.max(height));
     let largest_disk_px = cam.disk_radius_px(r, -near).min(max_disk);
     let max_mip = needed_max_mip(s, largest_disk_px, width, height);
@@ -103,8 +140,8 @@ pub(crate) fn derive(
         camera: [
             f(cam.proj_scale),
             if cam.perspective { 1.0 } else { 0.0 },
-            0.0,
-            0.0,
+            f(err[0]),
+            f(err[1]),
         ],
         ao: [s.radius, f(1.0 / r), s.intensity, s.bias],
         ao2: [
@@ -127,7 +164,7 @@ pub(crate) fn derive(
                 NormalEncoding::Unorm => 1.0,
             },
             f(max_disk),
-            0.0,
+            f(err[2]),
         ],
         blur_weights,
         taps,

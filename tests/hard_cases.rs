@@ -1,0 +1,691 @@
+//! The hard cases: a generated matrix of named edge cases, each run on the GPU
+//! and checked against invariants (see the README's "Hard cases" table).
+//! `cargo test --test hard_cases -- --list` names every case; a filter runs some.
+//!
+//! Tolerances, each with its reason:
+//! - range: every output finite and in [0, 1]; sky exactly 1 (no tolerance).
+//! - plane: visibility >= 0.98 on a plane seen at up to 85 degrees.
+//! - edge leak: a box floating 2r above a plane has nothing within r of any
+//!   visible point, so its true visibility is 1: 1 - min(A) <= 0.02.
+//! - cpu: GPU against the f64 reference run on the GPU's own linear depth,
+//!   after blur: 2e-3 per pixel, with at most 1% of pixels allowed up to 2/s
+//!   (float rounding flips a tap's pixel or a normal's side).
+//! - scale: the same scene scaled by k with r scaled by k: within 2e-3 of k = 1.
+//! - translation: the scene and camera moved 1e5 units: within 0.01 per pixel
+//!   for Depth32Float (the prepass renders relative to the scene origin in f64).
+//! - continuity: stepping near or far by 1% changes mean visibility by < 5e-3.
+
+mod common;
+
+use common::gpu;
+use glam::{DVec3, Vec3};
+use libtest_mimic::{Arguments, Failed, Trial};
+use sao::{DepthConvention, Projection, SaoCamera, SaoSettings};
+use sao_scene::gpu::{GpuScene, Prepass};
+use sao_scene::{Scene, View, procedural};
+use std::collections::HashMap;
+use std::sync::{Arc, Mutex};
+
+const D16: wgpu::TextureFormat = wgpu::TextureFormat::Depth16Unorm;
+const D24: wgpu::TextureFormat = wgpu::TextureFormat::Depth24Plus;
+const D32: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
+
+fn fmt_name(f: wgpu::TextureFormat) -> &'static str {
+    match f {
+        D16 => "d16",
+        D24 => "d24",
+        _ => "d32",
+    }
+}
+
+/// One prepass + node per (depth format, reversed, normals), shared by every case.
+struct Runner {
+    stations: Mutex<HashMap<(wgpu::TextureFormat, bool, bool), (Prepass, sao::SaoNode)>>,
+}
+
+/// What one case rendered.
+struct Out {
+    w: u32,
+    h: u32,
+    ao: Vec<[f32; 2]>,
+    z: Vec<f32>,
+    camera: SaoCamera,
+    settings: SaoSettings,
+    storage: sao_cpu::DepthStorage,
+    /// The prepass normals when the node read them.
+    normals: Option<Vec<[f64; 3]>>,
+}
+
+impl Out {
+    fn sky(&self, i: usize) -> bool {
+        sao_cpu::is_sky(f64::from(self.z[i]))
+    }
+    fn geometry_min(&self) -> f32 {
+        (0..self.ao.len())
+            .filter(|&i| !self.sky(i))
+            .map(|i| self.ao[i][0])
+            .fold(1.0, f32::min)
+    }
+    fn covered(&self) -> usize {
+        (0..self.ao.len()).filter(|&i| !self.sky(i)).count()
+    }
+}
+
+impl Runner {
+    #[allow(clippy::too_many_arguments)]
+    fn render(
+        &self,
+        scene: &Scene,
+        view: &View,
+        camera: SaoCamera,
+        format: wgpu::TextureFormat,
+        (w, h): (u32, u32),
+        settings: SaoSettings,
+        normals: bool,
+    ) -> Result<Out, Failed> {
+        let g = gpu();
+        let reversed = camera.depth == DepthConvention::ReversedZ;
+        let mut stations = self.stations.lock().unwrap_or_else(|e| e.into_inner());
+        let (prepass, node) = stations
+            .entry((format, reversed, normals))
+            .or_insert_with(|| {
+                (
+                    Prepass::new(&g.device, format, normals, reversed),
+                    sao::SaoNode::new(&g.device, &Default::default()).unwrap(),
+                )
+            });
+        let targets = prepass.targets(&g.device, w, h);
+        let gpu_scene = GpuScene::new(&g.device, scene);
+        let inputs = sao::SaoInputs {
+            depth: &targets.depth,
+            normals: targets.normals.as_ref().map(|texture| sao::NormalInput {
+                texture,
+                encoding: sao::NormalEncoding::Signed,
+            }),
+        };
+        node.prepare(&g.device, &g.queue, &inputs, &camera, &settings)
+            .map_err(|e| format!("prepare: {e}"))?;
+        let mut encoder = g.device.create_command_encoder(&Default::default());
+        prepass.encode(
+            &g.queue,
+            &mut encoder,
+            &gpu_scene,
+            &targets,
+            view,
+            camera.projection_matrix(w, h),
+            &[],
+        );
+        node.encode(&mut encoder);
+        g.queue.submit([encoder.finish()]);
+        let ao = g
+            .read_f32(node.output_texture(), 0, 2)
+            .chunks_exact(2)
+            .map(|c| [c[0], c[1]])
+            .collect();
+        let z = g.read_f32(node.linear_depth(), 0, 1);
+        let normals = targets.normals.as_ref().map(|t| {
+            let bytes = g.read_texture(t, 0, 8);
+            let half = |i: usize| {
+                f64::from(
+                    common::half_f16::F16(u16::from_le_bytes([bytes[2 * i], bytes[2 * i + 1]]))
+                        .to_f32(),
+                )
+            };
+            (0..(w * h) as usize)
+                .map(|p| [half(4 * p), half(4 * p + 1), half(4 * p + 2)])
+                .collect()
+        });
+        let storage = match format {
+            D16 => sao_cpu::DepthStorage::Unorm16,
+            D24 => sao_cpu::DepthStorage::Unorm24,
+            _ => sao_cpu::DepthStorage::Float32,
+        };
+        Ok(Out {
+            w,
+            h,
+            ao,
+            z,
+            camera,
+            settings,
+            storage,
+            normals,
+        })
+    }
+}
+
+fn check_range(o: &Out) -> Result<(), Failed> {
+    for (i, a) in o.ao.iter().enumerate() {
+        if !(a[0].is_finite()
+            && (0.0..=1.0).contains(&a[0])
+            && a[1].is_finite()
+            && (0.0..=1.0).contains(&a[1]))
+        {
+            return Err(format!("pixel {i}: (A, key) = {a:?}").into());
+        }
+        if o.sky(i) && a[0] != 1.0 {
+            return Err(format!("sky pixel {i} has A = {}", a[0]).into());
+        }
+    }
+    if o.z.iter().any(|z| !z.is_finite() || *z > 0.0) {
+        return Err("linear depth not finite or positive".into());
+    }
+    Ok(())
+}
+
+fn check_min(o: &Out, bound: f32, what: &str) -> Result<(), Failed> {
+    let min = o.geometry_min();
+    if min < bound {
+        Err(format!(
+            "{what}: min visibility {min} < {bound} ({} px covered)",
+            o.covered()
+        )
+        .into())
+    } else {
+        Ok(())
+    }
+}
+
+/// GPU output against the CPU reference run on the GPU's own linear depth.
+fn check_cpu(o: &Out) -> Result<(), Failed> {
+    let frame = sao_cpu::Frame::new(&o.camera, o.w, o.h).with_storage(o.storage);
+    let z0 = sao_cpu::Image {
+        width: o.w,
+        height: o.h,
+        data: o.z.iter().map(|&v| f64::from(v)).collect(),
+    };
+    let levels = sao_cpu::pyramid(z0, frame.max_mip(&o.settings));
+    let (raw, key) = sao_cpu::sample(&frame, &o.settings, &levels, o.normals.as_deref());
+    let s = &o.settings;
+    let cpu = if s.blur {
+        sao_cpu::blur(s, &sao_cpu::blur(s, &raw, &key, 0), &key, 1)
+    } else {
+        raw
+    };
+    let gpu: Vec<f64> = o.ao.iter().map(|a| f64::from(a[0])).collect();
+    within_flips(&cpu.data, &gpu, s.samples, "vs CPU")
+}
+
+/// Per pixel within 2e-3, except at most 1% of pixels (discrete flips: a tap's
+/// pixel or a normal's side) by at most 2/s.
+fn within_flips(a: &[f64], b: &[f64], samples: u32, what: &str) -> Result<(), Failed> {
+    let (mut over, mut max) = (0usize, 0.0f64);
+    for (x, y) in a.iter().zip(b) {
+        let d = (x - y).abs();
+        max = max.max(d);
+        over += usize::from(d > 2e-3);
+    }
+    let flip = 2.0 / f64::from(samples);
+    if over * 100 > a.len().max(100) || max > flip.max(2e-3) {
+        return Err(format!("{what}: max {max:.3e}, {over} of {} px over 2e-3", a.len()).into());
+    }
+    Ok(())
+}
+
+fn plane_view(angle_deg: f64, distance: f64, near: f64, far: f64) -> View {
+    let a = angle_deg.to_radians();
+    View {
+        eye: DVec3::new(0.0, distance * a.cos(), distance * a.sin()),
+        target: DVec3::ZERO,
+        fov_y: 1.0,
+        near,
+        far,
+    }
+}
+
+fn camera_for(kind: &str, view: &View, ortho_height: f64) -> SaoCamera {
+    use DepthConvention::*;
+    let (n, f) = (view.near, view.far);
+    match kind {
+        "persp" => SaoCamera::perspective(view.fov_y, n, f, Standard),
+        "persp_rev" => SaoCamera::perspective(view.fov_y, n, f, ReversedZ),
+        "persp_inf" => SaoCamera::perspective(view.fov_y, n, f64::INFINITY, Standard),
+        "persp_rev_inf" => SaoCamera::perspective(view.fov_y, n, f64::INFINITY, ReversedZ),
+        _ => SaoCamera {
+            projection: Projection::Orthographic {
+                height: ortho_height,
+            },
+            near: n,
+            far: f,
+            depth: ReversedZ,
+        },
+    }
+}
+
+type Check = Box<dyn Fn(&Runner) -> Result<(), Failed> + Send + Sync>;
+
+fn cases() -> Vec<(String, Check)> {
+    let mut out: Vec<(String, Check)> = Vec::new();
+    let formats = [D16, D24, D32];
+
+    // Projection x near x far x depth format, a plane at 45 degrees.
+    for kind in ["persp", "persp_rev", "persp_inf", "persp_rev_inf", "ortho"] {
+        for near in [1e-4, 1e-2, 1.0, 10.0] {
+            let fars: Vec<f64> = if kind.ends_with("inf") {
+                vec![f64::INFINITY]
+            } else {
+                vec![near * 1.001, 100.0, 1e4, 1e7]
+            };
+            for far in fars {
+                if far <= near {
+                    continue;
+                }
+                for format in formats {
+                    for normals in [false, true] {
+                        let name = format!(
+                            "projection::{kind}/near_{near:e}/far_{far:e}/{}/{}",
+                            fmt_name(format),
+                            if normals { "nbuf" } else { "ndepth" }
+                        );
+                        out.push((
+                            name,
+                            Box::new(move |r: &Runner| {
+                                let d = (4.0 * near).max(4.0);
+                                let view = plane_view(
+                                    45.0,
+                                    d,
+                                    near,
+                                    if far.is_finite() { far } else { 1e30 },
+                                );
+                                let cam = camera_for(kind, &view, d);
+                                let s = SaoSettings {
+                                    radius: (d / 4.0) as f32,
+                                    ..Default::default()
+                                };
+                                let o = r.render(
+                                    &procedural::plane(),
+                                    &view,
+                                    cam,
+                                    format,
+                                    (64, 48),
+                                    s,
+                                    normals,
+                                )?;
+                                check_range(&o)?;
+                                check_min(&o, 0.98, "plane at 45 degrees")?;
+                                check_cpu(&o)
+                            }),
+                        ));
+                    }
+                }
+            }
+        }
+    }
+
+    // Resolutions, including the adapter's largest side.
+    let max = gpu().device.limits().max_texture_dimension_2d;
+    for (w, h) in [
+        (1, 1),
+        (2, 2),
+        (3, 5),
+        (7, 1),
+        (1, 7),
+        (1023, 767),
+        (4096, 4),
+        (max, 1),
+        (1, max),
+    ] {
+        for format in formats {
+            for depth in [DepthConvention::Standard, DepthConvention::ReversedZ] {
+                let name = format!("resolution::{w}x{h}/{}/{depth:?}", fmt_name(format));
+                out.push((
+                    name,
+                    Box::new(move |r: &Runner| {
+                        let scene = procedural::box_on_plane();
+                        let v = scene.view;
+                        let cam = SaoCamera::perspective(v.fov_y, v.near, v.far, depth);
+                        let o = r.render(
+                            &scene,
+                            &v,
+                            cam,
+                            format,
+                            (w, h),
+                            SaoSettings {
+                                radius: 0.5,
+                                ..Default::default()
+                            },
+                            false,
+                        )?;
+                        check_range(&o)?;
+                        if w * h <= 64 * 64 {
+                            check_cpu(&o)
+                        } else {
+                            Ok(())
+                        }
+                    }),
+                ));
+            }
+        }
+    }
+
+    // Radius x sample count, the box-on-plane scene scaled with the radius.
+    for radius in [1e-6f64, 1e-3, 1.0, 1e3, 1e6] {
+        for samples in [1u32, 2, 3, 11, 99] {
+            for depth in [DepthConvention::Standard, DepthConvention::ReversedZ] {
+                let name = format!("radius::{radius:e}/s_{samples}/{depth:?}");
+                out.push((
+                    name,
+                    Box::new(move |r: &Runner| {
+                        let run = |k: f64| {
+                            let scene = scaled_box_on_plane(k);
+                            let v = scene.view;
+                            let cam = SaoCamera::perspective(v.fov_y, v.near, v.far, depth);
+                            let s = SaoSettings {
+                                radius: (0.5 * k) as f32,
+                                samples,
+                                ..Default::default()
+                            };
+                            r.render(&scene, &v, cam, D32, (64, 48), s, false)
+                        };
+                        let o = run(radius)?;
+                        check_range(&o)?;
+                        check_cpu(&o)?;
+                        let unit = run(1.0)?;
+                        let vis =
+                            |o: &Out| o.ao.iter().map(|a| f64::from(a[0])).collect::<Vec<_>>();
+                        within_flips(
+                            &vis(&o),
+                            &vis(&unit),
+                            samples,
+                            &format!("scale {radius:e} vs scale 1"),
+                        )
+                    }),
+                ));
+            }
+        }
+    }
+
+    // A plane from 0 to 89.9 degrees.
+    for angle in [0.0, 15.0, 30.0, 45.0, 60.0, 70.0, 75.0, 80.0, 85.0, 89.9] {
+        for kind in ["persp", "persp_rev", "ortho"] {
+            for format in formats {
+                for normals in [false, true] {
+                    let name = format!(
+                        "plane::{angle}deg/{kind}/{}/{}",
+                        fmt_name(format),
+                        if normals { "nbuf" } else { "ndepth" }
+                    );
+                    out.push((
+                        name,
+                        Box::new(move |r: &Runner| {
+                            let view = plane_view(angle, 4.0, 0.05, 5000.0);
+                            let cam = camera_for(kind, &view, 4.0);
+                            let o = r.render(
+                                &procedural::plane(),
+                                &view,
+                                cam,
+                                format,
+                                (96, 72),
+                                SaoSettings::default(),
+                                normals,
+                            )?;
+                            check_range(&o)?;
+                            if angle <= 85.0 {
+                                check_min(&o, 0.98, "plane")
+                            } else {
+                                Ok(())
+                            }
+                        }),
+                    ));
+                }
+            }
+        }
+    }
+
+    // Geometry families.
+    for geometry in [
+        "all_sky",
+        "one_pixel",
+        "sliver",
+        "floating_box",
+        "translated_1e5",
+        "inside_box",
+    ] {
+        for format in formats {
+            for depth in [DepthConvention::Standard, DepthConvention::ReversedZ] {
+                for normals in [false, true] {
+                    let name = format!(
+                        "geometry::{geometry}/{}/{depth:?}/{}",
+                        fmt_name(format),
+                        if normals { "nbuf" } else { "ndepth" }
+                    );
+                    out.push((
+                        name,
+                        Box::new(move |r: &Runner| {
+                            geometry_case(r, geometry, format, depth, normals)
+                        }),
+                    ));
+                }
+            }
+        }
+    }
+
+    // Continuity: small steps of near or far.
+    for param in ["near", "far"] {
+        for format in formats {
+            let name = format!("continuity::{param}/{}", fmt_name(format));
+            out.push((
+                name,
+                Box::new(move |r: &Runner| {
+                    let scene = procedural::box_on_plane();
+                    let mut means = Vec::new();
+                    for k in 0..8 {
+                        let mut v = scene.view;
+                        let step = 1.01f64.powi(k);
+                        if param == "near" {
+                            v.near *= step
+                        } else {
+                            v.far = 20.0 * step
+                        }
+                        let cam = SaoCamera::perspective(
+                            v.fov_y,
+                            v.near,
+                            v.far,
+                            DepthConvention::ReversedZ,
+                        );
+                        let o = r.render(
+                            &scene,
+                            &v,
+                            cam,
+                            format,
+                            (96, 72),
+                            SaoSettings {
+                                radius: 0.5,
+                                ..Default::default()
+                            },
+                            false,
+                        )?;
+                        check_range(&o)?;
+                        means.push(
+                            o.ao.iter().map(|a| f64::from(a[0])).sum::<f64>() / o.ao.len() as f64,
+                        );
+                    }
+                    let worst = means
+                        .windows(2)
+                        .map(|p| (p[1] - p[0]).abs())
+                        .fold(0.0, f64::max);
+                    if worst >= 5e-3 {
+                        Err(
+                            format!("mean visibility jumps by {worst} for a 1% step: {means:?}")
+                                .into(),
+                        )
+                    } else {
+                        Ok(())
+                    }
+                }),
+            ));
+        }
+    }
+    out
+}
+
+/// box_on_plane with every length multiplied by k (camera planes too).
+fn scaled_box_on_plane(k: f64) -> Scene {
+    let kf = k as f32;
+    let view = View {
+        eye: DVec3::new(2.2, 2.4, 3.4) * k,
+        target: DVec3::new(0.0, 0.3, 0.0) * k,
+        fov_y: 1.0,
+        near: 0.05 * k,
+        far: 200.0 * k,
+    };
+    let mut s = procedural::boxes(
+        "scaled box",
+        Some(100.0 * kf),
+        &[(
+            Vec3::new(-0.5, 0.0, -0.5) * kf,
+            Vec3::new(0.5, 1.0, 0.5) * kf,
+        )],
+        view,
+    );
+    s.ao_radius = 0.5 * kf;
+    s
+}
+
+fn geometry_case(
+    r: &Runner,
+    geometry: &str,
+    format: wgpu::TextureFormat,
+    depth: DepthConvention,
+    normals: bool,
+) -> Result<(), Failed> {
+    let view = |eye: DVec3, target: DVec3| View {
+        eye,
+        target,
+        fov_y: 1.0,
+        near: 0.05,
+        far: 500.0,
+    };
+    let s = SaoSettings {
+        radius: 0.5,
+        ..Default::default()
+    };
+    let render = |scene: &Scene, v: View| {
+        let cam = SaoCamera::perspective(v.fov_y, v.near, v.far, depth);
+        r.render(scene, &v, cam, format, (96, 72), s, normals)
+    };
+    match geometry {
+        "all_sky" => {
+            // A box behind the camera: nothing in view.
+            let v = view(DVec3::ZERO, DVec3::new(0.0, 0.0, -1.0));
+            let scene = procedural::boxes(
+                "behind",
+                None,
+                &[(Vec3::new(-1.0, -1.0, 2.0), Vec3::new(1.0, 1.0, 3.0))],
+                v,
+            );
+            let o = render(&scene, v)?;
+            check_range(&o)?;
+            if o.covered() != 0 {
+                return Err(format!("{} px covered", o.covered()).into());
+            }
+            Ok(())
+        }
+        "one_pixel" => {
+            let v = view(DVec3::ZERO, DVec3::new(0.0, 0.0, -1.0));
+            // 1.5 px wide at 40 m (a pixel is 0.607 m there), centred on the
+            // image centre: it covers the 2x2 pixel centres around it.
+            let h = 0.75 * 0.607;
+            let scene = procedural::boxes(
+                "speck",
+                None,
+                &[(Vec3::new(-h, -h, -40.0 - h), Vec3::new(h, h, -40.0 + h))],
+                v,
+            );
+            let o = render(&scene, v)?;
+            check_range(&o)?;
+            if !(1..=4).contains(&o.covered()) {
+                return Err(format!("{} px covered, wanted about 1", o.covered()).into());
+            }
+            check_min(&o, 0.98, "a lone speck")
+        }
+        "sliver" => {
+            // A wall 1 px wide seen edge-on in front of the sky, far from everything.
+            let v = view(DVec3::new(0.0, 0.0, 10.0), DVec3::ZERO);
+            // 0.8 px wide at 10 m (a pixel is 0.152 m there), centred on the
+            // column of pixel centres just right of the image centre.
+            let (c, h) = (0.5 * 0.152, 0.4 * 0.152);
+            let scene = procedural::boxes(
+                "sliver",
+                None,
+                &[(Vec3::new(c - h, -3.0, -0.5), Vec3::new(c + h, 3.0, 0.5))],
+                v,
+            );
+            let o = render(&scene, v)?;
+            check_range(&o)?;
+            let columns: std::collections::BTreeSet<usize> = (0..o.ao.len())
+                .filter(|&i| !o.sky(i))
+                .map(|i| i % o.w as usize)
+                .collect();
+            if columns.len() != 1 {
+                return Err(format!("the sliver covers columns {columns:?}, wanted one").into());
+            }
+            check_min(&o, 0.98, "a convex sliver")
+        }
+        "floating_box" => {
+            // Nothing within r of any visible point: any darkening is a leak at a
+            // silhouette (against the ground behind it or the sky).
+            let v = view(DVec3::new(2.5, 2.0, 4.0), DVec3::new(0.0, 1.4, 0.0));
+            let scene = procedural::boxes(
+                "floating",
+                Some(100.0),
+                &[(Vec3::new(-0.5, 1.0, -0.5), Vec3::new(0.5, 2.0, 0.5))],
+                v,
+            );
+            let o = render(&scene, v)?;
+            check_range(&o)?;
+            check_min(&o, 0.98, "edge leak")
+        }
+        "translated_1e5" => {
+            let scene = procedural::box_on_plane();
+            let here = render(&scene, scene.view)?;
+            let moved = scene.translated(DVec3::splat(1e5));
+            let there = render(&moved, moved.view)?;
+            check_range(&there)?;
+            let worst = here
+                .ao
+                .iter()
+                .zip(&there.ao)
+                .map(|(a, b)| (a[0] - b[0]).abs())
+                .fold(0.0, f32::max);
+            if format == D32 && worst > 0.01 {
+                return Err(format!("moving 1e5 changed AO by {worst}").into());
+            }
+            // Depth16/24 quantize depth, not position: the same bound holds there too.
+            if worst > 0.01 {
+                return Err(
+                    format!("moving 1e5 changed AO by {worst} ({})", fmt_name(format)).into(),
+                );
+            }
+            Ok(())
+        }
+        "inside_box" => {
+            // The camera inside a closed box: every pixel is an inner face.
+            let v = view(DVec3::ZERO, DVec3::new(1.0, -0.3, -1.0));
+            let scene =
+                procedural::boxes("room", None, &[(Vec3::splat(-2.0), Vec3::splat(2.0))], v);
+            let o = render(&scene, v)?;
+            check_range(&o)?;
+            if o.covered() != o.ao.len() {
+                return Err("inside a box every pixel is geometry".into());
+            }
+            Ok(())
+        }
+        other => Err(format!("unknown geometry {other}").into()),
+    }
+}
+
+fn main() {
+    let args = Arguments::from_args();
+    let runner = Arc::new(Runner {
+        stations: Mutex::new(HashMap::new()),
+    });
+    let trials: Vec<Trial> = cases()
+        .into_iter()
+        .map(|(name, check)| {
+            let r = runner.clone();
+            Trial::test(name, move || check(&r))
+        })
+        .collect();
+    assert!(trials.len() >= 500, "the matrix has {} cases", trials.len());
+    libtest_mimic::run(&args, trials).exit();
+}
