@@ -38,9 +38,12 @@ fn fmt_name(f: wgpu::TextureFormat) -> &'static str {
     }
 }
 
-/// One prepass + node per (depth format, reversed, normals), shared by every case.
+/// (depth format, reversed-Z, normal prepass).
+type StationKey = (wgpu::TextureFormat, bool, bool);
+
+/// One prepass + node per [`StationKey`], shared by every case.
 struct Runner {
-    stations: Mutex<HashMap<(wgpu::TextureFormat, bool, bool), (Prepass, sao::SaoNode)>>,
+    stations: Mutex<HashMap<StationKey, (Prepass, sao::SaoNode)>>,
 }
 
 /// What one case rendered.
