@@ -175,6 +175,16 @@ fn check_range(o: &Out) -> Result<(), Failed> {
     Ok(())
 }
 
+/// Some geometry pixel must be darker than `bound` (the effect still works).
+fn check_max_min(o: &Out, bound: f32, what: &str) -> Result<(), Failed> {
+    let min = o.geometry_min();
+    if min >= bound {
+        Err(format!("{what}: darkest pixel {min} >= {bound}: occlusion lost").into())
+    } else {
+        Ok(())
+    }
+}
+
 fn check_min(o: &Out, bound: f32, what: &str) -> Result<(), Failed> {
     let min = o.geometry_min();
     if min < bound {
@@ -309,6 +319,60 @@ fn cases() -> Vec<(String, Check)> {
                             }),
                         ));
                     }
+                }
+            }
+        }
+    }
+
+    // The same cameras on a box on a plane: where the depth buffer can resolve
+    // the radius, the contact shadow must survive the precision-aware bias.
+    for kind in ["persp", "persp_rev", "persp_inf", "persp_rev_inf", "ortho"] {
+        for near in [1e-4, 1e-2, 1.0] {
+            let fars: Vec<f64> = if kind.ends_with("inf") {
+                vec![f64::INFINITY]
+            } else {
+                vec![100.0, 1e4, 1e7]
+            };
+            for far in fars {
+                for format in formats {
+                    let name = format!(
+                        "contact::{kind}/near_{near:e}/far_{far:e}/{}",
+                        fmt_name(format)
+                    );
+                    out.push((
+                        name,
+                        Box::new(move |r: &Runner| {
+                            let scene = procedural::box_on_plane();
+                            let view = View {
+                                near,
+                                far: if far.is_finite() { far } else { 1e30 },
+                                ..scene.view
+                            };
+                            let cam = camera_for(kind, &view, 4.0);
+                            let s = SaoSettings {
+                                radius: 0.5,
+                                ..Default::default()
+                            };
+                            let o = r.render(&scene, &view, cam, format, (128, 96), s, false)?;
+                            check_range(&o)?;
+                            check_cpu(&o)?;
+                            // The precision bias at the box's distance (about 4.7 m), in units of r.
+                            let frame = sao_cpu::Frame::new(&cam, 128, 96).with_storage(o.storage);
+                            let z = -4.7;
+                            let dz = frame.depth_error(z);
+                            let footprint = if kind == "ortho" {
+                                1.0 / frame.proj_scale
+                            } else {
+                                -z / frame.proj_scale
+                            };
+                            let precision = 2.0 * dz / 0.5 + 2.0 * dz / footprint;
+                            if precision < 0.05 {
+                                check_max_min(&o, 0.8, "contact shadow")
+                            } else {
+                                Ok(())
+                            }
+                        }),
+                    ));
                 }
             }
         }

@@ -103,27 +103,27 @@ impl Frame {
         Self { storage, ..self }
     }
 
-    /// Bound on |stored z - true z| at view depth z: the storage step times the
-    /// slope |dz/dd| of the projection, plus f32 rounding (2^-22 |z|).
+    /// Bound on |stored z - true z| at view depth z: half the storage step
+    /// times the slope |dz/dd| of the projection, plus f32 rounding (2^-22 |z|).
     pub fn depth_error(&self, z: f64) -> f64 {
         let (n, f) = (self.near, self.far);
         let k = if f.is_infinite() { 0.0 } else { n / f };
-        let ulp = 2f64.powi(-23);
         let rounding = 2f64.powi(-22) * z.abs();
-        let step = match self.storage {
-            DepthStorage::Unorm16 => Some(1.0 / 65535.0),
-            DepthStorage::Unorm24 => Some(1.0 / 16_777_215.0),
+        let half_step = match self.storage {
+            DepthStorage::Unorm16 => Some(0.5 / 65535.0),
+            DepthStorage::Unorm24 => Some(0.5 / 16_777_215.0),
             DepthStorage::Float32 => None,
         };
+        // Half an f32 ulp of d: 2^-25 for d in [0.5, 1), d 2^-24 below.
         let stored = if self.perspective {
             let slope = z * z * (1.0 - k) / n;
-            match step {
-                Some(step) => slope * step,
-                None if self.reversed => (1.0 - k) * ulp * z.abs(),
-                None => slope * ulp,
+            match half_step {
+                Some(h) => slope * h,
+                None if self.reversed => (1.0 - k) * 2f64.powi(-24) * z.abs(),
+                None => slope * 2f64.powi(-25),
             }
         } else {
-            (f - n) * step.unwrap_or(ulp)
+            (f - n) * half_step.unwrap_or(2f64.powi(-25))
         };
         stored + rounding
     }
@@ -332,7 +332,11 @@ pub fn visibility(
     } else {
         1.0 / frame.proj_scale
     };
-    let tilt = if from_depth { dz / footprint } else { 0.0 };
+    let tilt = if from_depth {
+        2.0 * dz / footprint
+    } else {
+        0.0
+    };
     let precision = 2.0 * dz / r + tilt;
     let max_mip = (levels.len() - 1) as i64;
     let mut sum = 0.0;

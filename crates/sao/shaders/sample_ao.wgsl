@@ -113,13 +113,14 @@ fn visibility(p: vec2<i32>, l: vec2<i32>, z: f32) -> f32 {
     let rot = vec2<f32>(cos(phi), sin(phi));
     let size = image_size();
     let inv_r = P.ao.y;
-    // The stored depth may be off by dz_err; C and each tap carry such an error
-    // (2 dz_err along v.n), and a normal built from depths tilts by about
-    // dz_err / (one pixel's footprint). Widen the bias by both, in units of r.
+    // A stored depth may be off by dz_err (half the format's step); C and each
+    // tap carry such an error (2 dz_err along v.n), and a normal built from two
+    // depths tilts by up to 2 dz_err / (one pixel's footprint). Widen the bias
+    // by both, in units of r.
     let dz_err = P.camera.z * z * z + P.camera.w * abs(z) + P.blur.w;
     var tilt = 0.0;
     if (!USE_NORMAL_BUFFER) {
-        tilt = dz_err * P.camera.x / mix(1.0, -z, P.camera.y);
+        tilt = 2.0 * dz_err * P.camera.x / mix(1.0, -z, P.camera.y);
     }
     let precision_bias = 2.0 * dz_err * inv_r + tilt;
     let eps = P.ao2.x;

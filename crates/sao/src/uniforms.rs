@@ -50,37 +50,35 @@ pub(crate) fn needed_max_mip(
 }
 
 /// How far a stored depth can be from the true one at view depth z:
-/// `dz(z) = a z^2 + b |z| + c` (world units), from the depth format's step and
-/// the projection's slope dz/dd, plus f32 rounding of z itself. The sampling
+/// `dz(z) = a z^2 + b |z| + c` (world units): half the depth format's step
+/// times the projection's slope dz/dd, plus f32 rounding of z itself. The sampling
 /// pass widens its bias by this so quantization steps are not taken for
 /// occluders (16-bit depth with a small near plane is a staircase).
 pub(crate) fn depth_error_model(cam: &CameraConstants, format: wgpu::TextureFormat) -> [f64; 3] {
     use wgpu::TextureFormat as F;
     let [n, k, f_minus_n, reversed] = cam.depth_coef;
-    let step = match format {
-        F::Depth16Unorm => Some(1.0 / 65535.0),
-        F::Depth24Plus | F::Depth24PlusStencil8 => Some(1.0 / 16_777_215.0),
-        _ => None, // float: the spacing of d near its value
+    // Half the spacing of stored d values: unorm steps, or half an f32 ulp
+    // (2^-25 for d in [0.5, 1), d 2^-24 below).
+    let half_step = match format {
+        F::Depth16Unorm => Some(0.5 / 65535.0),
+        F::Depth24Plus | F::Depth24PlusStencil8 => Some(0.5 / 16_777_215.0),
+        _ => None,
     };
-    const F32_HALF_ULP: f64 = 1.0 / 16_777_216.0; // 2^-24
-    let rounding = 4.0 * F32_HALF_ULP; // z and positions carry a few f32 roundings
+    let half_ulp_top = 2f64.powi(-25);
+    let rounding = 2f64.powi(-22); // z and positions carry a few f32 roundings
     if cam.perspective {
         // |dz/dd| = z^2 (1 - n/f) / n.
         let slope = (1.0 - k) / n;
-        match step {
-            Some(step) => [slope * step, rounding, 0.0],
-            // Reversed float: d ~ n / |z|, so its spacing d 2^-24 gives |z| 2^-24.
-            None if reversed > 0.5 => [0.0, (1.0 - k) * 2.0 * F32_HALF_ULP + rounding, 0.0],
-            // Standard float: d ~ 1, spacing 2^-24.
-            None => [slope * F32_HALF_ULP * 2.0, rounding, 0.0],
+        match half_step {
+            Some(h) => [slope * h, rounding, 0.0],
+            // Reversed float: d ~ n / |z|, its half ulp d 2^-24 gives |z| 2^-24.
+            None if reversed > 0.5 => [0.0, (1.0 - k) * 2f64.powi(-24) + rounding, 0.0],
+            // Standard float: d ~ 1.
+            None => [slope * half_ulp_top, rounding, 0.0],
         }
     } else {
         // |dz/dd| = f - n.
-        [
-            0.0,
-            rounding,
-            f_minus_n * step.unwrap_or(2.0 * F32_HALF_ULP),
-        ]
+        [0.0, rounding, f_minus_n * half_step.unwrap_or(half_ulp_top)]
     }
 }
 
