@@ -1,0 +1,112 @@
+//! Property tests: random cameras, settings and sizes keep the invariants;
+//! validation and glTF loading never panic on arbitrary input.
+
+mod common;
+
+use proptest::prelude::*;
+use sao::{DepthConvention, Estimator, SaoCamera, SaoSettings};
+
+fn camera() -> impl Strategy<Value = SaoCamera> {
+    (0u8..5, -3.0f64..0.5, 1.0f64..7.0, any::<bool>()).prop_map(
+        |(kind, log_near, log_ratio, reversed)| {
+            let near = 10f64.powf(log_near);
+            let far = near * 10f64.powf(log_ratio);
+            let depth = if reversed {
+                DepthConvention::ReversedZ
+            } else {
+                DepthConvention::Standard
+            };
+            match kind {
+                0 | 1 => SaoCamera::perspective(1.0, near, far, depth),
+                2 | 3 => SaoCamera::perspective(0.8, near, f64::INFINITY, depth),
+                _ => SaoCamera::orthographic(6.0, near, far.max(near + 50.0), depth),
+            }
+        },
+    )
+}
+
+fn settings() -> impl Strategy<Value = SaoSettings> {
+    (
+        -1.5f32..0.7,
+        1u32..=99,
+        1u32..=8,
+        1u32..=4,
+        0.2f32..3.0,
+        any::<bool>(),
+        any::<bool>(),
+    )
+        .prop_map(
+            |(log_r, samples, blur_radius, blur_stride, intensity, paper, blur)| SaoSettings {
+                radius: 10f32.powf(log_r),
+                samples,
+                blur_radius,
+                blur_stride,
+                intensity,
+                blur,
+                estimator: if paper {
+                    Estimator::Paper
+                } else {
+                    Estimator::Reference
+                },
+                ..Default::default()
+            },
+        )
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 48, ..ProptestConfig::default() })]
+
+    #[test]
+    fn random_frames_stay_finite_in_range_and_match_the_cpu(
+        cam in camera(), s in settings(), w in 1u32..72, h in 1u32..56,
+    ) {
+        let scene = sao_scene::procedural::box_on_plane();
+        let view = sao_scene::View { near: cam.near, far: if cam.far.is_finite() { cam.far } else { 1e30 }, ..scene.view };
+        let f = common::run(&scene, view, cam, &s, w, h);
+        for (i, a) in f.ao.iter().enumerate() {
+            prop_assert!(a[0].is_finite() && (0.0..=1.0).contains(&a[0]), "px {i}: {a:?}");
+            if sao_cpu::is_sky(f64::from(f.levels[0][i])) {
+                prop_assert_eq!(a[0], 1.0);
+            }
+        }
+        // The CPU reference on the GPU's linear depth, after blur.
+        let frame = sao_cpu::Frame::new(&cam, w, h);
+        let z0 = sao_cpu::Image { width: w, height: h, data: f.levels[0].iter().map(|&v| f64::from(v)).collect() };
+        let levels = sao_cpu::pyramid(z0, frame.max_mip(&s));
+        let (raw, key) = sao_cpu::sample(&frame, &s, &levels, None);
+        let cpu = if s.blur { sao_cpu::blur(&s, &sao_cpu::blur(&s, &raw, &key, 0), &key, 1) } else { raw };
+        let diffs: Vec<f64> = cpu.data.iter().zip(&f.ao).map(|(c, g)| (c - f64::from(g[0])).abs()).collect();
+        let over = diffs.iter().filter(|d| **d > 2e-3).count();
+        let max = diffs.iter().copied().fold(0.0, f64::max);
+        prop_assert!(over * 100 <= diffs.len().max(100) && max <= (2.0 / f64::from(s.samples)).max(2e-3),
+            "vs CPU: max {max}, {over} of {} px over 2e-3", diffs.len());
+    }
+
+    #[test]
+    fn validation_never_panics(
+        radius in any::<f32>(), samples in any::<u32>(), intensity in any::<f32>(), bias in any::<f32>(),
+        contrast in any::<f32>(), epsilon in any::<f32>(), blur_radius in any::<u32>(), blur_stride in any::<u32>(),
+        near in any::<f64>(), far in any::<f64>(), fov in any::<f64>(),
+    ) {
+        let s = SaoSettings { radius, samples, intensity, bias, contrast, epsilon, blur_radius, blur_stride, ..Default::default() };
+        let _ = s.validate();
+        let _ = SaoCamera::perspective(fov, near, far, DepthConvention::Standard).validate();
+        let _ = SaoCamera::orthographic(fov, near, far, DepthConvention::ReversedZ).validate();
+    }
+
+    #[test]
+    fn gltf_loading_never_panics(bytes in proptest::collection::vec(any::<u8>(), 0..512), prefix in any::<bool>()) {
+        // With `prefix`, the bytes follow a valid GLB header, to get past the magic check.
+        let mut data = Vec::new();
+        if prefix {
+            data.extend_from_slice(b"glTF");
+            data.extend_from_slice(&2u32.to_le_bytes());
+            data.extend_from_slice(&(12 + bytes.len() as u32).to_le_bytes());
+        }
+        data.extend_from_slice(&bytes);
+        let path = std::env::temp_dir().join(format!("sao-prop-{}-{:?}.glb", std::process::id(), std::thread::current().id()));
+        std::fs::write(&path, &data).unwrap();
+        let _ = sao_scene::load_gltf(&path);
+        std::fs::remove_file(&path).ok();
+    }
+}
