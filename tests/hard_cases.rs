@@ -234,6 +234,11 @@ fn within_flips(a: &[f64], b: &[f64], samples: u32, what: &str) -> Result<(), Fa
     Ok(())
 }
 
+/// Case-name part for the normal source.
+fn nsrc(normals: bool) -> &'static str {
+    if normals { "nbuf" } else { "ndepth" }
+}
+
 fn plane_view(angle_deg: f64, distance: f64, near: f64, far: f64) -> View {
     let a = angle_deg.to_radians();
     View {
@@ -287,7 +292,7 @@ fn cases() -> Vec<(String, Check)> {
                         let name = format!(
                             "projection::{kind}/near_{near:e}/far_{far:e}/{}/{}",
                             fmt_name(format),
-                            if normals { "nbuf" } else { "ndepth" }
+                            nsrc(normals)
                         );
                         out.push((
                             name,
@@ -469,7 +474,7 @@ fn cases() -> Vec<(String, Check)> {
                     let name = format!(
                         "plane::{angle}deg/{kind}/{}/{}",
                         fmt_name(format),
-                        if normals { "nbuf" } else { "ndepth" }
+                        nsrc(normals)
                     );
                     out.push((
                         name,
@@ -513,7 +518,7 @@ fn cases() -> Vec<(String, Check)> {
                     let name = format!(
                         "geometry::{geometry}/{}/{depth:?}/{}",
                         fmt_name(format),
-                        if normals { "nbuf" } else { "ndepth" }
+                        nsrc(normals)
                     );
                     out.push((
                         name,

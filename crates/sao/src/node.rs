@@ -356,23 +356,23 @@ impl SaoNode {
 
     /// The passes the next `encode` records, in order.
     pub fn passes(&self) -> Vec<SaoPass> {
-        let Some(b) = &self.bound else {
-            return Vec::new();
-        };
-        SaoPass::ALL
-            .into_iter()
-            .filter(|p| match p {
-                SaoPass::MipPyramid => b.run_mips,
-                SaoPass::BlurHorizontal | SaoPass::BlurVertical => b.run_blur,
-                _ => true,
-            })
-            .collect()
+        SaoPass::ALL.into_iter().filter(|&p| self.runs(p)).collect()
+    }
+
+    /// Whether the next `encode` records `pass` (false before the first `prepare`).
+    pub fn runs(&self, pass: SaoPass) -> bool {
+        let Some(b) = &self.bound else { return false };
+        match pass {
+            SaoPass::MipPyramid => b.run_mips,
+            SaoPass::BlurHorizontal | SaoPass::BlurVertical => b.run_blur,
+            SaoPass::LinearDepth | SaoPass::Sampling => true,
+        }
     }
 
     /// Records the passes into `encoder`. Never allocates, never submits;
     /// records nothing before the first successful `prepare`.
     pub fn encode(&self, encoder: &mut wgpu::CommandEncoder) {
-        for pass in self.passes() {
+        for pass in SaoPass::ALL {
             self.encode_pass(encoder, pass);
         }
         self.resolve_timestamps(encoder);
@@ -384,7 +384,7 @@ impl SaoNode {
     /// after the last pass of a frame when timestamps are on.
     pub fn encode_pass(&self, encoder: &mut wgpu::CommandEncoder, pass: SaoPass) {
         let Some(b) = &self.bound else { return };
-        if !self.passes().contains(&pass) {
+        if !self.runs(pass) {
             return;
         }
         let t = &self.targets;
