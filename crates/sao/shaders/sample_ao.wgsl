@@ -123,6 +123,8 @@ fn visibility(p: vec2<i32>, l: vec2<i32>, z: f32) -> f32 {
         tilt = 2.0 * dz_err * P.camera.x / mix(1.0, -z, P.camera.y);
     }
     let precision_bias = 2.0 * dz_err * inv_r + tilt;
+    let paper_bias = precision_bias - z * inv_r * P.ao.w;
+    let ref_bias = precision_bias + P.ao.w;
     let eps = P.ao2.x;
     let s = P.counts.x;
     let log_q = P.counts.y;
@@ -137,20 +139,22 @@ fn visibility(p: vec2<i32>, l: vec2<i32>, z: f32) -> f32 {
         // Level m is floor(size / 2^m) >= 2 texels on each side (host cap).
         let texel = min(q >> vec2<u32>(m), (size >> vec2<u32>(m)) - 1);
         let zq = textureLoad(z_pyramid, texel, i32(m)).x;
-        if (is_sky(zq)) {
-            continue;
-        }
+        // Sky taps add nothing; they are masked arithmetically (no branch in the
+        // loop), with C's depth standing in so every value stays finite.
+        let sky = is_sky(zq);
         // Reconstruct at the full-resolution pixel this texel was point-sampled
         // from, so the tap's xy and z describe the same surface point.
-        let v = (view_pos(vec2<f32>(source_pixel(texel, m)) + 0.5, zq) - c) * inv_r;
+        let v = (view_pos(vec2<f32>(source_pixel(texel, m)) + 0.5, select(zq, z, sky)) - c) * inv_r;
         let vv = dot(v, v);
         let vn = dot(v, n);
+        var term: f32;
         if (ESTIMATOR == PAPER) {
-            sum += max(0.0, vn + z * inv_r * P.ao.w - precision_bias) / (vv + eps);
+            term = max(0.0, vn - paper_bias) / (vv + eps);
         } else {
             let f = max(1.0 - vv, 0.0);
-            sum += f * f * f * max(vn - P.ao.w - precision_bias, 0.0) / (vv + eps);
+            term = f * f * f * max(vn - ref_bias, 0.0) / (vv + eps);
         }
+        sum += select(term, 0.0, sky);
     }
     let sigma = P.ao.z;
     // Paper: A = max(0, 1 - 2 sigma / s * sum)^k; reference: max(0, 1 - 5 sigma / s * sum)^k.
