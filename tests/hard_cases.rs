@@ -654,19 +654,22 @@ fn geometry_case(
         }
         "one_pixel" => {
             let v = view(DVec3::ZERO, DVec3::new(0.0, 0.0, -1.0));
-            // 1.5 px wide at 40 m (a pixel is 0.607 m there), centred on the
-            // image centre: it covers the 2x2 pixel centres around it.
-            let h = 0.75 * 0.607;
+            // 0.8 px wide at 40 m (a pixel is 0.607 m there), centred on the
+            // pixel centre just up-right of the image centre: exactly one pixel.
+            let (c, h) = (0.5 * 0.607, 0.4 * 0.607);
             let scene = procedural::boxes(
                 "speck",
                 None,
-                &[(Vec3::new(-h, -h, -40.0 - h), Vec3::new(h, h, -40.0 + h))],
+                &[(
+                    Vec3::new(c - h, c - h, -40.0 - h),
+                    Vec3::new(c + h, c + h, -40.0 + h),
+                )],
                 v,
             );
             let o = render(&scene, v)?;
             check_range(&o)?;
-            if !(1..=4).contains(&o.covered()) {
-                return Err(format!("{} px covered, wanted about 1", o.covered()).into());
+            if o.covered() != 1 {
+                return Err(format!("{} px covered, wanted exactly 1", o.covered()).into());
             }
             check_min(&o, 0.98, "a lone speck")
         }
