@@ -101,3 +101,17 @@ fn bad_files_name_the_file_and_the_reason() {
         "{err}"
     );
 }
+
+#[test]
+fn a_node_cycle_is_rejected_not_followed() {
+    // Node 0's child is node 1, whose child is node 0. The gltf crate accepts
+    // this; before the loader tracked visited nodes it looped forever.
+    let json = br#"{"asset":{"version":"2.0"},"scene":0,"scenes":[{"nodes":[0]}],
+        "nodes":[{"children":[1]},{"children":[0]}]}"#;
+    match sao_scene::load_gltf_slice(json, "cycle.gltf") {
+        Err(e @ SceneError::BadHierarchy { .. }) => {
+            assert!(e.to_string().contains("cycle.gltf"), "{e}")
+        }
+        other => panic!("a cyclic node tree must be rejected, got {other:?}"),
+    }
+}

@@ -12,6 +12,25 @@ pub fn load_gltf(path: impl AsRef<Path>) -> Result<Scene, SceneError> {
         path: path.to_path_buf(),
         source,
     })?;
+    build(path, &doc, &buffers)
+}
+
+/// Loads a .glb (or self-contained .gltf) held in memory; `name` stands in for
+/// the file name in errors.
+pub fn load_gltf_slice(bytes: &[u8], name: &str) -> Result<Scene, SceneError> {
+    let path = Path::new(name);
+    let (doc, buffers, _images) = gltf::import_slice(bytes).map_err(|source| SceneError::Gltf {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    build(path, &doc, &buffers)
+}
+
+fn build(
+    path: &Path,
+    doc: &gltf::Document,
+    buffers: &[gltf::buffer::Data],
+) -> Result<Scene, SceneError> {
     let mut objects = Vec::new();
     let roots: Vec<gltf::Node> = match doc.default_scene().or_else(|| doc.scenes().next()) {
         Some(s) => s.nodes().collect(),
@@ -22,7 +41,22 @@ pub fn load_gltf(path: impl AsRef<Path>) -> Result<Scene, SceneError> {
         .rev()
         .map(|n| (n, Mat4::IDENTITY, None))
         .collect();
+    let mut seen = vec![false; doc.nodes().len()];
     while let Some((node, parent_tf, parent)) = stack.pop() {
+        // A node reached twice means a cycle or a shared child: reject it rather
+        // than loop or duplicate geometry.
+        match seen.get_mut(node.index()) {
+            Some(s) if !*s => *s = true,
+            _ => {
+                return Err(SceneError::BadHierarchy {
+                    path: path.to_path_buf(),
+                    reason: format!(
+                        "node {} is reached twice (a cycle or a shared child)",
+                        node.index()
+                    ),
+                });
+            }
+        }
         let world = parent_tf * Mat4::from_cols_array_2d(&node.transform().matrix());
         let name = node
             .name()
@@ -33,7 +67,7 @@ pub fn load_gltf(path: impl AsRef<Path>) -> Result<Scene, SceneError> {
             ..Default::default()
         };
         if let Some(mesh) = node.mesh() {
-            append_mesh(path, &mesh, world, &buffers, &mut obj)?;
+            append_mesh(path, &mesh, world, buffers, &mut obj)?;
         }
         let me = objects.len();
         objects.push(obj);

@@ -8,7 +8,7 @@ mod gltf_load;
 pub mod gpu;
 pub mod procedural;
 
-pub use gltf_load::load_gltf;
+pub use gltf_load::{load_gltf, load_gltf_slice};
 
 use glam::{DMat4, DVec3, Vec3};
 use std::path::PathBuf;
@@ -111,6 +111,14 @@ pub enum SceneError {
         path: PathBuf,
         /// The mesh or node name.
         mesh: String,
+        /// What is wrong.
+        reason: String,
+    },
+    /// The node tree is not a tree (a node is its own ancestor or has two parents).
+    #[error("{path}: bad node hierarchy: {reason}")]
+    BadHierarchy {
+        /// The file.
+        path: PathBuf,
         /// What is wrong.
         reason: String,
     },
