@@ -115,3 +115,14 @@ fn a_node_cycle_is_rejected_not_followed() {
         other => panic!("a cyclic node tree must be rejected, got {other:?}"),
     }
 }
+
+#[test]
+fn a_file_that_panics_the_gltf_parser_gives_an_error() {
+    // Found by `fuzz/` (gltf_scene): gltf-json 1.4.1 indexes out of bounds
+    // while validating it. The loader must report it, not panic.
+    let bytes = include_bytes!("data/gltf_json_panic.glb");
+    match sao_scene::load_gltf_slice(bytes, "fuzzed.glb") {
+        Err(e) => assert!(e.to_string().contains("fuzzed.glb"), "{e}"),
+        Ok(s) => panic!("malformed file loaded as {} objects", s.objects.len()),
+    }
+}

@@ -98,6 +98,15 @@ pub enum SceneError {
         /// Why.
         source: gltf::Error,
     },
+    /// The glTF parser itself panicked on this file (a bug in the gltf crate,
+    /// caught and reported instead of taking the program down).
+    #[error("cannot load glTF {path}: the parser failed on malformed data ({message})")]
+    ParserPanic {
+        /// The file.
+        path: PathBuf,
+        /// The parser's panic message.
+        message: String,
+    },
     /// The file parsed but holds no triangles.
     #[error("{path} has no triangle geometry")]
     NoGeometry {
