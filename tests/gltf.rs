@@ -119,10 +119,21 @@ fn a_node_cycle_is_rejected_not_followed() {
 #[test]
 fn a_file_that_panics_the_gltf_parser_gives_an_error() {
     // Found by `fuzz/` (gltf_scene): gltf-json 1.4.1 indexes out of bounds
-    // while validating it. The loader must report it, not panic.
-    let bytes = include_bytes!("data/gltf_json_panic.glb");
-    match sao_scene::load_gltf_slice(bytes, "fuzzed.glb") {
-        Err(e) => assert!(e.to_string().contains("fuzzed.glb"), "{e}"),
-        Ok(s) => panic!("malformed file loaded as {} objects", s.objects.len()),
+    // while validating the first, gltf 1.4.1's accessor reader hits
+    // `unreachable!` on the second. The loader must report both, not panic.
+    for (name, bytes) in [
+        (
+            "validation.glb",
+            &include_bytes!("data/gltf_json_panic.glb")[..],
+        ),
+        (
+            "reader.glb",
+            &include_bytes!("data/gltf_reader_panic.glb")[..],
+        ),
+    ] {
+        match sao_scene::load_gltf_slice(bytes, name) {
+            Err(e @ SceneError::ParserPanic { .. }) => assert!(e.to_string().contains(name), "{e}"),
+            other => panic!("{name}: expected ParserPanic, got {other:?}"),
+        }
     }
 }

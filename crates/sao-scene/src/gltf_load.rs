@@ -8,29 +8,33 @@ use std::path::Path;
 /// Loads a .gltf or .glb file. Errors name the file and the reason.
 pub fn load_gltf(path: impl AsRef<Path>) -> Result<Scene, SceneError> {
     let path = path.as_ref();
-    let (doc, buffers, _images) =
-        guard(path, || gltf::import(path))?.map_err(|source| SceneError::Gltf {
+    guard(path, || {
+        let (doc, buffers, _images) = gltf::import(path).map_err(|source| SceneError::Gltf {
             path: path.to_path_buf(),
             source,
         })?;
-    build(path, &doc, &buffers)
+        build(path, &doc, &buffers)
+    })?
 }
 
 /// Loads a .glb (or self-contained .gltf) held in memory; `name` stands in for
 /// the file name in errors.
 pub fn load_gltf_slice(bytes: &[u8], name: &str) -> Result<Scene, SceneError> {
     let path = Path::new(name);
-    let (doc, buffers, _images) =
-        guard(path, || gltf::import_slice(bytes))?.map_err(|source| SceneError::Gltf {
-            path: path.to_path_buf(),
-            source,
-        })?;
-    build(path, &doc, &buffers)
+    guard(path, || {
+        let (doc, buffers, _images) =
+            gltf::import_slice(bytes).map_err(|source| SceneError::Gltf {
+                path: path.to_path_buf(),
+                source,
+            })?;
+        build(path, &doc, &buffers)
+    })?
 }
 
-/// Runs the gltf crate's parser, turning a panic inside it into an error:
-/// gltf-json 1.4.1 indexes out of bounds while validating some malformed
-/// files (found by the `gltf_scene` fuzz target).
+/// Runs a load, turning a panic into an error: the gltf crate (1.4.1) panics
+/// on some malformed files, both while validating (an index out of bounds in
+/// gltf-json) and while reading accessors (`unreachable!` in its mesh reader);
+/// both were found by the `gltf_scene` fuzz target.
 fn guard<T>(path: &Path, parse: impl FnOnce() -> T) -> Result<T, SceneError> {
     std::panic::catch_unwind(std::panic::AssertUnwindSafe(parse)).map_err(|panic| {
         let message = panic

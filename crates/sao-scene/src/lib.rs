@@ -98,8 +98,8 @@ pub enum SceneError {
         /// Why.
         source: gltf::Error,
     },
-    /// The glTF parser itself panicked on this file (a bug in the gltf crate,
-    /// caught and reported instead of taking the program down).
+    /// The gltf crate panicked on this file (it does on some malformed files);
+    /// caught and reported instead of taking the program down.
     #[error("cannot load glTF {path}: the parser failed on malformed data ({message})")]
     ParserPanic {
         /// The file.
