@@ -1,0 +1,141 @@
+//! The ground-truth ray tracer against analytic obscurance, and the metrics on
+//! synthetic images with known answers. No GPU needed.
+
+use glam::Vec3;
+use sao_truth::metrics::{edge_mask, errors};
+use sao_truth::{Falloff, RayTracer};
+
+#[test]
+fn metrics_have_their_known_values() {
+    let zero = vec![0.0f32; 100];
+    let e = errors(&zero, &zero, &[]);
+    assert_eq!((e.rmse, e.mae, e.p99, e.count), (0.0, 0.0, 0.0, 100));
+    let shifted = vec![0.1f32; 100];
+    let e = errors(&shifted, &zero, &[]);
+    assert!(
+        (e.rmse - 0.1).abs() < 1e-7 && (e.mae - 0.1).abs() < 1e-7 && (e.p99 - 0.1).abs() < 1e-7
+    );
+    // One outlier of 100 is above the 99th percentile; two are not.
+    let mut one = zero.clone();
+    one[7] = 1.0;
+    assert_eq!(errors(&one, &zero, &[]).p99, 0.0);
+    one[8] = 1.0;
+    assert_eq!(errors(&one, &zero, &[]).p99, 1.0);
+    // [0, 0.2] against 0: rmse sqrt(0.02), mae 0.1.
+    let e = errors(&[0.0, 0.2], &[0.0, 0.0], &[]);
+    assert!((e.rmse - 0.02f64.sqrt()).abs() < 1e-7 && (e.mae - 0.1).abs() < 1e-7);
+    // The mask restricts the comparison.
+    let e = errors(&[0.0, 0.5], &[0.0, 0.0], &[true, false]);
+    assert_eq!((e.rmse, e.count), (0.0, 1));
+}
+
+#[test]
+fn the_edge_mask_is_a_band_around_depth_steps_and_sky() {
+    // 10x4: depth -1 left of x = 5, -3 from x = 5: a vertical step.
+    let (w, h) = (10u32, 4u32);
+    let z: Vec<f32> = (0..w * h)
+        .map(|i| if i % w < 5 { -1.0 } else { -3.0 })
+        .collect();
+    let sky = |z: f32| z < -1e20;
+    let m = edge_mask(&z, w, h, 0.1, 0, sky);
+    let cols: Vec<u32> = (0..w).filter(|&x| m[x as usize]).collect();
+    assert_eq!(cols, vec![4, 5]);
+    let m = edge_mask(&z, w, h, 0.1, 2, sky);
+    let cols: Vec<u32> = (0..w).filter(|&x| m[x as usize]).collect();
+    assert_eq!(cols, vec![2, 3, 4, 5, 6, 7]);
+    // A smooth slope is no edge; a sky boundary is.
+    let slope: Vec<f32> = (0..w * h).map(|i| -1.0 - 0.01 * (i % w) as f32).collect();
+    assert!(edge_mask(&slope, w, h, 0.1, 1, sky).iter().all(|e| !e));
+    let mut with_sky = slope.clone();
+    with_sky[0] = -1e30;
+    assert!(edge_mask(&with_sky, w, h, 0.1, 0, sky)[1]);
+}
+
+#[test]
+fn a_point_on_an_infinite_plane_sees_no_obscurance() {
+    let rt = RayTracer::new(&sao_scene::procedural::plane());
+    for falloff in [Falloff::Binary, Falloff::Reference] {
+        let a = rt.visibility_at(Vec3::new(3.0, 0.0, -2.0), Vec3::Y, 1.0, 256, falloff, 1);
+        assert_eq!(a, 1.0);
+    }
+}
+
+/// Cosine-weighted directions project uniformly onto the unit disk; a wall at
+/// distance d is hit within r exactly when the disk coordinate toward it is
+/// greater than d / r, at distance t = d / u.
+fn corner_obscurance(a: f64, falloff: Falloff) -> f64 {
+    let n = 1500;
+    let (mut inside, mut occluded) = (0u64, 0.0f64);
+    for i in 0..n {
+        for j in 0..n {
+            let u = 2.0 * (i as f64 + 0.5) / n as f64 - 1.0;
+            let w = 2.0 * (j as f64 + 0.5) / n as f64 - 1.0;
+            if u * u + w * w > 1.0 {
+                continue;
+            }
+            inside += 1;
+            if u > a {
+                occluded += match falloff {
+                    Falloff::Binary => 1.0,
+                    Falloff::Reference => (1.0 - (a / u).powi(2)).powi(3),
+                };
+            }
+        }
+    }
+    occluded / inside as f64
+}
+
+#[test]
+fn the_inside_corner_matches_the_analytic_integral() {
+    let rt = RayTracer::new(&sao_scene::procedural::inside_corner());
+    let r = 1.0f32;
+    for a in [0.0f64, 0.25, 0.5, 0.75, 1.2] {
+        // A floor point at distance a r from the wall x = 0, far from the wall z = 0.
+        let p = Vec3::new(a as f32 * r + 1e-4, 0.0, 25.0);
+        // Closed form for the binary falloff: the disk segment u > a.
+        let closed = if a < 1.0 {
+            (a.acos() - a * (1.0 - a * a).sqrt()) / std::f64::consts::PI
+        } else {
+            0.0
+        };
+        assert!(
+            (corner_obscurance(a, Falloff::Binary) - closed).abs() < 2e-3,
+            "quadrature check at a = {a}"
+        );
+        for falloff in [Falloff::Binary, Falloff::Reference] {
+            let expected = 1.0 - corner_obscurance(a, falloff);
+            let traced = f64::from(rt.visibility_at(p, Vec3::Y, r, 4096, falloff, 7));
+            assert!(
+                (traced - expected).abs() < 0.01,
+                "{falloff:?} a = {a}: traced {traced}, expected {expected}"
+            );
+        }
+    }
+}
+
+#[test]
+fn the_traced_image_is_deterministic_finite_and_dark_at_contacts() {
+    let scene = sao_scene::procedural::box_on_plane();
+    let cam = sao::SaoCamera::perspective(
+        scene.view.fov_y,
+        scene.view.near,
+        scene.view.far,
+        sao::DepthConvention::ReversedZ,
+    );
+    let rt = RayTracer::new(&scene);
+    let img = rt.visibility_image(&scene.view, &cam, 48, 36, 0.5, 64, Falloff::Reference);
+    assert_eq!(
+        img,
+        rt.visibility_image(&scene.view, &cam, 48, 36, 0.5, 64, Falloff::Reference)
+    );
+    assert!(img.iter().all(|v| v.is_finite() && (0.0..=1.0).contains(v)));
+    let min = img.iter().copied().fold(1.0, f32::min);
+    assert!(
+        min < 0.8,
+        "the contact between box and ground is occluded: min {min}"
+    );
+    assert!(
+        img.iter().filter(|v| **v == 1.0).count() > 48 * 36 / 4,
+        "open ground and sky stay 1"
+    );
+}
