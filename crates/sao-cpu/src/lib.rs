@@ -382,6 +382,85 @@ pub fn visibility(
     1.0 + (a - 1.0) * fade
 }
 
+/// The estimator's converged value at one non-sky pixel: `alpha_steps` x
+/// `angle_steps` stratified taps over the same disk (radius fraction and angle
+/// each on a regular grid), all read from mip 0 at the tap pixel, no 2x2
+/// smoothing, no blur. What SAO's few spiral taps, mips and blur approximate.
+#[allow(clippy::too_many_arguments)]
+pub fn converged_visibility(
+    frame: &Frame,
+    s: &SaoSettings,
+    z0: &Image,
+    normal: [f64; 3],
+    from_depth: bool,
+    x: i64,
+    y: i64,
+    (alpha_steps, angle_steps): (u32, u32),
+) -> f64 {
+    let zc = z0.at(x, y);
+    let r = f64::from(s.radius);
+    let r_px = frame.disk_px(r, zc);
+    if r_px <= 3.0 {
+        return 1.0;
+    }
+    let c = frame.position(x as f64 + 0.5, y as f64 + 0.5, zc);
+    let (bias, eps) = (f64::from(s.bias), f64::from(s.epsilon));
+    let dz = frame.depth_error(zc);
+    let footprint = if frame.perspective {
+        -zc / frame.proj_scale
+    } else {
+        1.0 / frame.proj_scale
+    };
+    let precision = 2.0 * dz / r
+        + if from_depth {
+            2.0 * dz / footprint
+        } else {
+            0.0
+        };
+    let mut sum = 0.0;
+    for i in 0..alpha_steps {
+        let h = (f64::from(i) + 0.5) / f64::from(alpha_steps) * r_px;
+        for j in 0..angle_steps {
+            let theta = std::f64::consts::TAU * (f64::from(j) + 0.5) / f64::from(angle_steps);
+            let qx = (x + (theta.cos() * h).trunc() as i64).clamp(0, i64::from(frame.width) - 1);
+            let qy = (y + (theta.sin() * h).trunc() as i64).clamp(0, i64::from(frame.height) - 1);
+            let zq = z0.at(qx, qy);
+            if is_sky(zq) {
+                continue;
+            }
+            let v = sub(frame.position(qx as f64 + 0.5, qy as f64 + 0.5, zq), c).map(|e| e / r);
+            let (vv, vn) = (dot(v, v), dot(v, normal));
+            sum += match s.estimator {
+                Estimator::Paper => (vn + zc / r * bias - precision).max(0.0) / (vv + eps),
+                Estimator::Reference => {
+                    (1.0 - vv).max(0.0).powi(3) * (vn - bias - precision).max(0.0) / (vv + eps)
+                }
+            };
+        }
+    }
+    let mean = sum / f64::from(alpha_steps * angle_steps);
+    let scale = match s.estimator {
+        Estimator::Paper => 2.0,
+        Estimator::Reference => 5.0,
+    } * f64::from(s.intensity);
+    let a = (1.0 - scale * mean)
+        .max(0.0)
+        .powf(f64::from(s.contrast))
+        .clamp(0.0, 1.0);
+    1.0 + (a - 1.0) * (r_px - 3.0).clamp(0.0, 1.0)
+}
+
+/// [`converged_visibility`] for every pixel (sky = 1), normals from depth.
+pub fn converged(frame: &Frame, s: &SaoSettings, z0: &Image, steps: (u32, u32)) -> Image {
+    Image::from_fn(frame.width, frame.height, |x, y| {
+        if is_sky(z0.at(x, y)) {
+            return 1.0;
+        }
+        let n = normal_from_depth(frame, z0, x, y);
+        converged_visibility(frame, s, z0, n, true, x, y, steps)
+    })
+}
+
 /// Pass 3: (visibility, key) images from the pyramid; `normals` replaces the
 /// depth-derived normals when given (camera space, row-major).
 pub fn sample(

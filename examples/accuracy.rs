@@ -1,0 +1,112 @@
+//! What the approximations cost in accuracy, per scene: SAO (GPU, given
+//! settings) against the converged screen-space reference (same estimator,
+//! 2048 stratified taps from mip 0, no blur; CPU) and against the ray-traced
+//! obscurance of the real geometry (sao-truth). Also prints the gap between the
+//! two references (the estimator's own limit) and the error near depth edges.
+//!
+//! `cargo run --release --example accuracy -- [--width 160 --height 90 --rays 256]`
+
+use clap::Parser;
+use sao::{DepthConvention, SaoSettings};
+use sao_suite::{Gpu, SceneRun};
+use sao_truth::metrics::{edge_mask, errors};
+use sao_truth::{Falloff, RayTracer};
+
+#[derive(Parser)]
+struct Args {
+    #[arg(long, default_value_t = 160)]
+    width: u32,
+    #[arg(long, default_value_t = 90)]
+    height: u32,
+    /// Rays per pixel for the ray-traced reference.
+    #[arg(long, default_value_t = 256)]
+    rays: u32,
+    /// Taps per pixel for SAO.
+    #[arg(long, default_value_t = 11)]
+    samples: u32,
+    /// Turn SAO's blur off.
+    #[arg(long)]
+    no_blur: bool,
+}
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let args = Args::parse();
+    let gpu = Gpu::new()?;
+    let (w, h) = (args.width, args.height);
+    println!(
+        "adapter: {}; {w}x{h}, s = {}, blur {}, radius = the scene's",
+        gpu.describe(),
+        args.samples,
+        !args.no_blur
+    );
+    println!(
+        "\n| scene | r | RMSE vs screen-space ref | p99 | RMSE vs ray-traced | refs gap (RMSE) | edge RMSE vs screen-space |"
+    );
+    println!("|---|---|---|---|---|---|---|");
+    for name in [
+        "courtyard",
+        "box_on_plane",
+        "sphere_on_plane",
+        "inside_corner",
+    ] {
+        let scene = sao_scene::procedural::by_name(name)?;
+        let camera = SceneRun::camera_for(&scene.view, DepthConvention::ReversedZ);
+        let settings = SaoSettings {
+            radius: scene.ao_radius,
+            samples: args.samples,
+            blur: !args.no_blur,
+            ..Default::default()
+        };
+        let mut run = SceneRun::new(
+            &gpu,
+            &scene,
+            scene.view,
+            camera,
+            wgpu::TextureFormat::Depth32Float,
+            false,
+            w,
+            h,
+            false,
+        )?;
+        run.render(&gpu, &settings, false)?;
+        let sao_img = run.visibility(&gpu);
+        let z = gpu.read_f32(run.node.linear_depth(), 0, 1);
+        let frame = sao_cpu::Frame::new(&camera, w, h);
+        let z0 = sao_cpu::Image {
+            width: w,
+            height: h,
+            data: z.iter().map(|&v| f64::from(v)).collect(),
+        };
+        let screen: Vec<f32> = sao_cpu::converged(&frame, &settings, &z0, (32, 64))
+            .data
+            .iter()
+            .map(|&v| v as f32)
+            .collect();
+        let traced = RayTracer::new(&scene).visibility_image(
+            &scene.view,
+            &camera,
+            w,
+            h,
+            settings.radius,
+            args.rays,
+            Falloff::of(settings.estimator),
+        );
+        let geometry: Vec<bool> = z.iter().map(|&v| !sao_cpu::is_sky(f64::from(v))).collect();
+        let edges = edge_mask(&z, w, h, 0.05, 2, |v| sao_cpu::is_sky(f64::from(v)));
+        let e_screen = errors(&sao_img, &screen, &geometry);
+        let e_traced = errors(&sao_img, &traced, &geometry);
+        let gap = errors(&screen, &traced, &geometry);
+        let e_edges = errors(&sao_img, &screen, &edges);
+        println!(
+            "| {name} | {} | {:.4} | {:.4} | {:.4} | {:.4} | {:.4} ({} px) |",
+            settings.radius,
+            e_screen.rmse,
+            e_screen.p99,
+            e_traced.rmse,
+            gap.rmse,
+            e_edges.rmse,
+            e_edges.count
+        );
+    }
+    Ok(())
+}
