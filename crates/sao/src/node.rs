@@ -115,7 +115,8 @@ impl SaoNode {
     }
 
     /// Limits the node needs: wgpu's downlevel defaults (compute shaders,
-    /// one storage texture per stage, 8x8 workgroups, 1.6 KB uniform).
+    /// one storage texture per stage, 64-invocation workgroups, a 1.8 KB
+    /// uniform block, 12 KB of workgroup memory).
     pub fn required_limits() -> wgpu::Limits {
         wgpu::Limits::downlevel_defaults()
     }

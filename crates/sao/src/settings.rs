@@ -55,7 +55,10 @@ pub struct SaoSettings {
     pub intensity: f32,
     /// Bias `β` against self-occlusion, dimensionless. Reference estimator: in
     /// units of `r` (subtracted from `v·n / r`); paper estimator: multiplies the
-    /// view depth, as in the paper. Default 0.01; finite, 0..1.
+    /// view depth, as in the paper. Default 0.01; finite, 0..1. The node adds
+    /// a precision term on top: the input depth format's rounding error at the
+    /// pixel's depth (and the normal tilt it causes), so quantization steps are
+    /// never taken for occluders.
     pub bias: f32,
     /// Contrast exponent `k`. Default 1.0; finite, 0.1..=10.
     pub contrast: f32,
