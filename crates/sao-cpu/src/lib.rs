@@ -300,6 +300,86 @@ pub fn source_pixel(levels: &[Image], x: i64, y: i64, m: usize) -> (i64, i64) {
     })
 }
 
+/// What every tap at one pixel shares: its position, normal and bias terms.
+struct PixelTaps {
+    estimator: Estimator,
+    c: [f64; 3],
+    normal: [f64; 3],
+    zc: f64,
+    r: f64,
+    bias: f64,
+    eps: f64,
+    /// Precision-aware bias: C and each tap may be off by the storage error,
+    /// and a normal from depths tilts by twice that over one pixel's footprint.
+    precision: f64,
+    scale: f64,
+    contrast: f64,
+}
+
+impl PixelTaps {
+    fn new(
+        frame: &Frame,
+        s: &SaoSettings,
+        c: [f64; 3],
+        zc: f64,
+        normal: [f64; 3],
+        from_depth: bool,
+    ) -> Self {
+        let r = f64::from(s.radius);
+        let dz = frame.depth_error(zc);
+        let footprint = if frame.perspective {
+            -zc / frame.proj_scale
+        } else {
+            1.0 / frame.proj_scale
+        };
+        let tilt = if from_depth {
+            2.0 * dz / footprint
+        } else {
+            0.0
+        };
+        let k = match s.estimator {
+            Estimator::Paper => 2.0,
+            Estimator::Reference => 5.0,
+        };
+        Self {
+            estimator: s.estimator,
+            c,
+            normal,
+            zc,
+            r,
+            bias: f64::from(s.bias),
+            eps: f64::from(s.epsilon),
+            precision: 2.0 * dz / r + tilt,
+            scale: k * f64::from(s.intensity),
+            contrast: f64::from(s.contrast),
+        }
+    }
+
+    /// The estimator's term for a tap at camera-space point q.
+    fn term(&self, q: [f64; 3]) -> f64 {
+        let v = sub(q, self.c).map(|e| e / self.r);
+        let (vv, vn) = (dot(v, v), dot(v, self.normal));
+        match self.estimator {
+            Estimator::Paper => {
+                (vn + self.zc / self.r * self.bias - self.precision).max(0.0) / (vv + self.eps)
+            }
+            Estimator::Reference => {
+                (1.0 - vv).max(0.0).powi(3) * (vn - self.bias - self.precision).max(0.0)
+                    / (vv + self.eps)
+            }
+        }
+    }
+
+    /// Visibility from the mean term, with the small-disk fade.
+    fn finish(&self, mean: f64, r_px: f64) -> f64 {
+        let a = (1.0 - self.scale * mean)
+            .max(0.0)
+            .powf(self.contrast)
+            .clamp(0.0, 1.0);
+        1.0 + (a - 1.0) * (r_px - 3.0).clamp(0.0, 1.0)
+    }
+}
+
 /// Pass 3 before the 2x2 smoothing: visibility at one non-sky pixel.
 /// `from_depth`: the normal was reconstructed from depth (adds the tilt bias).
 #[allow(clippy::too_many_arguments)]
@@ -323,21 +403,7 @@ pub fn visibility(
     let phi = std::f64::consts::TAU * rotation_turns(x, y);
     let turns = f64::from(s.turns());
     let n_taps = f64::from(s.samples);
-    let (bias, eps) = (f64::from(s.bias), f64::from(s.epsilon));
-    // Precision-aware bias: C and each tap may be off by the storage error, and a
-    // normal from depths tilts by about that error over one pixel's footprint.
-    let dz = frame.depth_error(zc);
-    let footprint = if frame.perspective {
-        -zc / frame.proj_scale
-    } else {
-        1.0 / frame.proj_scale
-    };
-    let tilt = if from_depth {
-        2.0 * dz / footprint
-    } else {
-        0.0
-    };
-    let precision = 2.0 * dz / r + tilt;
+    let taps = PixelTaps::new(frame, s, c, zc, normal, from_depth);
     let max_mip = (levels.len() - 1) as i64;
     let mut sum = 0.0;
     for i in 0..s.samples {
@@ -359,27 +425,9 @@ pub fn visibility(
         }
         // The mip-0 pixel that texel's depth came from (point-sampled pyramid).
         let (sx, sy) = source_pixel(levels, tx, ty, m as usize);
-        let q = frame.position(sx as f64 + 0.5, sy as f64 + 0.5, zq);
-        let v = sub(q, c).map(|e| e / r);
-        let (vv, vn) = (dot(v, v), dot(v, normal));
-        sum += match s.estimator {
-            Estimator::Paper => (vn + zc / r * bias - precision).max(0.0) / (vv + eps),
-            Estimator::Reference => {
-                (1.0 - vv).max(0.0).powi(3) * (vn - bias - precision).max(0.0) / (vv + eps)
-            }
-        };
+        sum += taps.term(frame.position(sx as f64 + 0.5, sy as f64 + 0.5, zq));
     }
-    let scale = match s.estimator {
-        Estimator::Paper => 2.0,
-        Estimator::Reference => 5.0,
-    } * f64::from(s.intensity)
-        / n_taps;
-    let a = (1.0 - scale * sum)
-        .max(0.0)
-        .powf(f64::from(s.contrast))
-        .clamp(0.0, 1.0);
-    let fade = (r_px - 3.0).clamp(0.0, 1.0);
-    1.0 + (a - 1.0) * fade
+    taps.finish(sum / n_taps, r_px)
 }
 
 /// The estimator's converged value at one non-sky pixel: `alpha_steps` x
@@ -404,19 +452,7 @@ pub fn converged_visibility(
         return 1.0;
     }
     let c = frame.position(x as f64 + 0.5, y as f64 + 0.5, zc);
-    let (bias, eps) = (f64::from(s.bias), f64::from(s.epsilon));
-    let dz = frame.depth_error(zc);
-    let footprint = if frame.perspective {
-        -zc / frame.proj_scale
-    } else {
-        1.0 / frame.proj_scale
-    };
-    let precision = 2.0 * dz / r
-        + if from_depth {
-            2.0 * dz / footprint
-        } else {
-            0.0
-        };
+    let taps = PixelTaps::new(frame, s, c, zc, normal, from_depth);
     let mut sum = 0.0;
     for i in 0..alpha_steps {
         let h = (f64::from(i) + 0.5) / f64::from(alpha_steps) * r_px;
@@ -428,26 +464,10 @@ pub fn converged_visibility(
             if is_sky(zq) {
                 continue;
             }
-            let v = sub(frame.position(qx as f64 + 0.5, qy as f64 + 0.5, zq), c).map(|e| e / r);
-            let (vv, vn) = (dot(v, v), dot(v, normal));
-            sum += match s.estimator {
-                Estimator::Paper => (vn + zc / r * bias - precision).max(0.0) / (vv + eps),
-                Estimator::Reference => {
-                    (1.0 - vv).max(0.0).powi(3) * (vn - bias - precision).max(0.0) / (vv + eps)
-                }
-            };
+            sum += taps.term(frame.position(qx as f64 + 0.5, qy as f64 + 0.5, zq));
         }
     }
-    let mean = sum / f64::from(alpha_steps * angle_steps);
-    let scale = match s.estimator {
-        Estimator::Paper => 2.0,
-        Estimator::Reference => 5.0,
-    } * f64::from(s.intensity);
-    let a = (1.0 - scale * mean)
-        .max(0.0)
-        .powf(f64::from(s.contrast))
-        .clamp(0.0, 1.0);
-    1.0 + (a - 1.0) * (r_px - 3.0).clamp(0.0, 1.0)
+    taps.finish(sum / f64::from(alpha_steps * angle_steps), r_px)
 }
 
 /// [`converged_visibility`] for every pixel (sky = 1), normals from depth.
