@@ -4,7 +4,7 @@
 //! `cargo bench --bench timings -- [--width 1920 --height 1080 --runs 15 --warmup 3 --radius 1.5 --samples 11]`
 
 use clap::Parser;
-use sao::{DepthConvention, SaoPass, SaoSettings};
+use sao::{SaoPass, SaoSettings};
 use sao_suite::bench::{CopyFloor, Stats, time_submission};
 use sao_suite::{Gpu, SceneRun};
 
@@ -39,19 +39,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         return Err("this adapter has no TIMESTAMP_QUERY; per-pass timings need it".into());
     }
     let scene = sao_scene::procedural::courtyard();
-    let camera = SceneRun::camera_for(&scene.view, DepthConvention::ReversedZ);
     let (w, h) = (args.width, args.height);
-    let mut run = SceneRun::new(
-        &gpu,
-        &scene,
-        scene.view,
-        camera,
-        wgpu::TextureFormat::Depth32Float,
-        false,
-        w,
-        h,
-        true,
-    )?;
+    let mut run = SceneRun::of_scene(&gpu, &scene, w, h, false, true)?;
     let settings = SaoSettings {
         radius: args.radius,
         samples: args.samples,

@@ -7,7 +7,7 @@
 //! `cargo run --release --example accuracy -- [--width 160 --height 90 --rays 256]`
 
 use clap::Parser;
-use sao::{DepthConvention, SaoSettings};
+use sao::SaoSettings;
 use sao_suite::{Gpu, SceneRun};
 use sao_truth::metrics::{edge_mask, errors};
 use sao_truth::{Falloff, RayTracer};
@@ -50,24 +50,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         "inside_corner",
     ] {
         let scene = sao_scene::procedural::by_name(name)?;
-        let camera = SceneRun::camera_for(&scene.view, DepthConvention::ReversedZ);
         let settings = SaoSettings {
             radius: scene.ao_radius,
             samples: args.samples,
             blur: !args.no_blur,
             ..Default::default()
         };
-        let mut run = SceneRun::new(
-            &gpu,
-            &scene,
-            scene.view,
-            camera,
-            wgpu::TextureFormat::Depth32Float,
-            false,
-            w,
-            h,
-            false,
-        )?;
+        let mut run = SceneRun::of_scene(&gpu, &scene, w, h, false, false)?;
+        let camera = run.camera;
         run.render(&gpu, &settings, false)?;
         let sao_img = run.visibility(&gpu);
         let z = gpu.read_f32(run.node.linear_depth(), 0, 1);

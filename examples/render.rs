@@ -7,7 +7,7 @@
 //! OUT_no_ao.png (the same shading without AO).
 
 use clap::Parser;
-use sao::{DepthConvention, SaoSettings};
+use sao::SaoSettings;
 use sao_scene::gpu::{ShadeMode, Shader};
 use sao_suite::{Gpu, SceneRun, write_grey_png};
 use std::path::{Path, PathBuf};
@@ -60,19 +60,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         samples: args.samples,
         ..Default::default()
     };
-    let camera = SceneRun::camera_for(&scene.view, DepthConvention::ReversedZ);
     let (w, h) = (args.width, args.height);
-    let mut run = SceneRun::new(
-        &gpu,
-        &scene,
-        scene.view,
-        camera,
-        wgpu::TextureFormat::Depth32Float,
-        true,
-        w,
-        h,
-        false,
-    )?;
+    let mut run = SceneRun::of_scene(&gpu, &scene, w, h, true, false)?;
     run.render(&gpu, &settings, false)?;
     write_grey_png(&args.out, w, h, &run.visibility(&gpu))?;
 

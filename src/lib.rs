@@ -185,6 +185,31 @@ impl SceneRun {
         })
     }
 
+    /// The common case: `scene` from its own suggested view, a reversed-Z
+    /// perspective camera, a Depth32Float prepass.
+    pub fn of_scene(
+        gpu: &Gpu,
+        scene: &Scene,
+        width: u32,
+        height: u32,
+        with_normals: bool,
+        timestamps: bool,
+    ) -> Result<Self, sao::SaoError> {
+        let camera = Self::camera_for(&scene.view, DepthConvention::ReversedZ);
+        let format = wgpu::TextureFormat::Depth32Float;
+        Self::new(
+            gpu,
+            scene,
+            scene.view,
+            camera,
+            format,
+            with_normals,
+            width,
+            height,
+            timestamps,
+        )
+    }
+
     /// The camera for a scene view with the given depth convention.
     pub fn camera_for(view: &View, depth: DepthConvention) -> SaoCamera {
         SaoCamera::perspective(view.fov_y, view.near, view.far, depth)

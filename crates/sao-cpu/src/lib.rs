@@ -314,9 +314,33 @@ struct PixelTaps {
     precision: f64,
     scale: f64,
     contrast: f64,
+    /// Disk radius in pixels.
+    r_px: f64,
 }
 
 impl PixelTaps {
+    /// The taps of pixel (x, y) at depth zc, or None when its disk is at most
+    /// 3 px (visibility 1: the small-disk cut-off).
+    fn at(
+        frame: &Frame,
+        s: &SaoSettings,
+        zc: f64,
+        normal: [f64; 3],
+        from_depth: bool,
+        x: i64,
+        y: i64,
+    ) -> Option<Self> {
+        let r_px = frame.disk_px(f64::from(s.radius), zc);
+        if r_px <= 3.0 {
+            return None;
+        }
+        let c = frame.position(x as f64 + 0.5, y as f64 + 0.5, zc);
+        Some(Self {
+            r_px,
+            ..Self::new(frame, s, c, zc, normal, from_depth)
+        })
+    }
+
     fn new(
         frame: &Frame,
         s: &SaoSettings,
@@ -352,6 +376,7 @@ impl PixelTaps {
             precision: 2.0 * dz / r + tilt,
             scale: k * f64::from(s.intensity),
             contrast: f64::from(s.contrast),
+            r_px: 0.0,
         }
     }
 
@@ -371,7 +396,8 @@ impl PixelTaps {
     }
 
     /// Visibility from the mean term, with the small-disk fade.
-    fn finish(&self, mean: f64, r_px: f64) -> f64 {
+    fn finish(&self, mean: f64) -> f64 {
+        let r_px = self.r_px;
         let a = (1.0 - self.scale * mean)
             .max(0.0)
             .powf(self.contrast)
@@ -392,18 +418,13 @@ pub fn visibility(
     x: i64,
     y: i64,
 ) -> f64 {
-    let z0 = &levels[0];
-    let zc = z0.at(x, y);
-    let r = f64::from(s.radius);
-    let r_px = frame.disk_px(r, zc);
-    if r_px <= 3.0 {
+    let Some(taps) = PixelTaps::at(frame, s, levels[0].at(x, y), normal, from_depth, x, y) else {
         return 1.0;
-    }
-    let c = frame.position(x as f64 + 0.5, y as f64 + 0.5, zc);
+    };
+    let r_px = taps.r_px;
     let phi = std::f64::consts::TAU * rotation_turns(x, y);
     let turns = f64::from(s.turns());
     let n_taps = f64::from(s.samples);
-    let taps = PixelTaps::new(frame, s, c, zc, normal, from_depth);
     let max_mip = (levels.len() - 1) as i64;
     let mut sum = 0.0;
     for i in 0..s.samples {
@@ -427,7 +448,7 @@ pub fn visibility(
         let (sx, sy) = source_pixel(levels, tx, ty, m as usize);
         sum += taps.term(frame.position(sx as f64 + 0.5, sy as f64 + 0.5, zq));
     }
-    taps.finish(sum / n_taps, r_px)
+    taps.finish(sum / n_taps)
 }
 
 /// The estimator's converged value at one non-sky pixel: `alpha_steps` x
@@ -445,14 +466,10 @@ pub fn converged_visibility(
     y: i64,
     (alpha_steps, angle_steps): (u32, u32),
 ) -> f64 {
-    let zc = z0.at(x, y);
-    let r = f64::from(s.radius);
-    let r_px = frame.disk_px(r, zc);
-    if r_px <= 3.0 {
+    let Some(taps) = PixelTaps::at(frame, s, z0.at(x, y), normal, from_depth, x, y) else {
         return 1.0;
-    }
-    let c = frame.position(x as f64 + 0.5, y as f64 + 0.5, zc);
-    let taps = PixelTaps::new(frame, s, c, zc, normal, from_depth);
+    };
+    let r_px = taps.r_px;
     let mut sum = 0.0;
     for i in 0..alpha_steps {
         let h = (f64::from(i) + 0.5) / f64::from(alpha_steps) * r_px;
@@ -467,7 +484,7 @@ pub fn converged_visibility(
             sum += taps.term(frame.position(qx as f64 + 0.5, qy as f64 + 0.5, zq));
         }
     }
-    taps.finish(sum / f64::from(alpha_steps * angle_steps), r_px)
+    taps.finish(sum / f64::from(alpha_steps * angle_steps))
 }
 
 /// [`converged_visibility`] for every pixel (sky = 1), normals from depth.
