@@ -1,4 +1,45 @@
-//! The egui demo viewer (work in progress: issue 5).
-fn main() {
-    eprintln!("sao-viewer: not built yet");
+//! `sao-viewer [SCENE.glb]`: the eframe window around [`sao_viewer::ViewerApp`].
+
+use clap::Parser;
+use eframe::egui;
+use sao_viewer::{Cli, ViewerApp};
+
+struct App(ViewerApp);
+
+impl eframe::App for App {
+    fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
+        self.0.ui(ui);
+    }
+}
+
+fn main() -> Result<(), String> {
+    let cli = Cli::parse();
+    let options = eframe::NativeOptions {
+        viewport: egui::ViewportBuilder::default()
+            .with_title("SAO viewer")
+            .with_inner_size([cli.width, cli.height])
+            .with_drag_and_drop(true),
+        renderer: eframe::Renderer::Wgpu,
+        wgpu_options: eframe::WgpuConfiguration {
+            wgpu_setup: sao_viewer::wgpu_setup(
+                eframe::egui_wgpu::WgpuSetup::without_display_handle(),
+            ),
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    eframe::run_native(
+        "SAO viewer",
+        options,
+        Box::new(move |cc| {
+            let rs = cc
+                .wgpu_render_state
+                .as_ref()
+                .ok_or_else(|| sao_viewer::NO_ADAPTER_HELP.to_string())?;
+            let mut app = ViewerApp::new(rs, cli.scene.clone());
+            app.apply_cli(&cli)?;
+            Ok(Box::new(App(app)))
+        }),
+    )
+    .map_err(|e| format!("{e}\n{}", sao_viewer::NO_ADAPTER_HELP))
 }

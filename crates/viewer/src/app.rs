@@ -1,0 +1,470 @@
+//! [`ViewerApp`]: all of the viewer's state (scene, node tree, camera, SAO
+//! settings, view options, timings, errors) and the per-frame flow: take
+//! finished loads, draw the panels, render the view when anything it depends
+//! on changed (or continuously), and hand the image to egui.
+
+use crate::browser::FileBrowser;
+use crate::camera::CameraController;
+use crate::nodes::{NodeMode, NodeTree};
+use crate::render::{FrameParams, Renderer, ViewMode};
+use crate::timings::Timings;
+use crate::{egui, egui_wgpu, wgpu};
+use sao::SaoSettings;
+use sao_scene::{Scene, View};
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc::Receiver;
+use std::time::Instant;
+
+/// How the view is drawn (besides the SAO settings).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ViewOptions {
+    /// What the view shows.
+    pub mode: ViewMode,
+    /// Split view divider, fraction of the width from the left.
+    pub split: f32,
+    /// Mip level shown by [`ViewMode::Mip`].
+    pub mip: u32,
+    /// Feed the prepass's normals to the node instead of reconstructing them.
+    pub prepass_normals: bool,
+    /// Render resolution relative to the view's size in pixels (0.25..=1).
+    pub render_scale: f32,
+    /// Render every frame (for live timings) instead of only on change.
+    pub continuous: bool,
+}
+
+impl Default for ViewOptions {
+    fn default() -> Self {
+        Self {
+            mode: ViewMode::WithAo,
+            split: 0.5,
+            mip: 2,
+            prepass_normals: false,
+            render_scale: 1.0,
+            continuous: false,
+        }
+    }
+}
+
+/// Everything a rendered frame depends on: render again only when it changes.
+#[derive(Clone, Debug, PartialEq)]
+struct FrameKey {
+    scene: u64,
+    view: View,
+    settings: SaoSettings,
+    drawn: Vec<bool>,
+    ao_only: Vec<bool>,
+    options: ViewOptions,
+    size: [u32; 2],
+}
+
+/// A `--screenshot` / `--bench` run: render continuously, then report and exit.
+pub(crate) struct AutoRun {
+    pub frames: u32,
+    pub path: Option<PathBuf>,
+    pub window: bool,
+    counted: u32,
+    requested: bool,
+    done: Arc<AtomicBool>,
+}
+
+/// The viewer: state plus [`ViewerApp::ui`].
+pub struct ViewerApp {
+    device: wgpu::Device,
+    queue: wgpu::Queue,
+    egui_renderer: Arc<egui::mutex::RwLock<egui_wgpu::Renderer>>,
+    pub(crate) adapter: String,
+    pub(crate) scene: Scene,
+    scene_generation: u64,
+    pub(crate) nodes: NodeTree,
+    pub(crate) camera: CameraController,
+    pub(crate) settings: SaoSettings,
+    pub(crate) options: ViewOptions,
+    renderer: Option<Renderer>,
+    texture: Option<egui::TextureId>,
+    pub(crate) timings: Timings,
+    pub(crate) error: Option<String>,
+    pub(crate) render_error: Option<String>,
+    pub(crate) notice: Option<String>,
+    loading: Option<(PathBuf, Receiver<Result<Scene, String>>)>,
+    pub(crate) browser: FileBrowser,
+    pub(crate) screenshot_path: String,
+    last_key: Option<FrameKey>,
+    last_frame_start: Option<Instant>,
+    pub(crate) view_rect: Option<egui::Rect>,
+    pub(crate) render_size: [u32; 2],
+    auto: Option<AutoRun>,
+    node_directives: (Vec<String>, Vec<String>),
+    dolly: f64,
+}
+
+impl ViewerApp {
+    /// A viewer on egui's device, showing the procedural courtyard; `scene`
+    /// starts loading in the background (the courtyard stays until it is in).
+    /// The device should come from [`crate::wgpu_setup`]; an unsupported
+    /// adapter is reported in the window, not by a panic.
+    pub fn new(render_state: &egui_wgpu::RenderState, scene: Option<PathBuf>) -> Self {
+        let courtyard = sao_scene::procedural::courtyard();
+        let info = render_state.adapter.get_info();
+        let adapter = format!("{} ({}, {:?})", info.name, info.driver, info.backend);
+        let mut error = None;
+        let renderer = match sao::SaoNode::check_support(&render_state.adapter)
+            .and_then(|()| Renderer::new(&render_state.device, &courtyard))
+        {
+            Ok(r) => Some(r),
+            Err(e) => {
+                error = Some(format!("cannot run SAO on {adapter}: {e}"));
+                None
+            }
+        };
+        let mut app = Self {
+            device: render_state.device.clone(),
+            queue: render_state.queue.clone(),
+            egui_renderer: render_state.renderer.clone(),
+            adapter,
+            nodes: NodeTree::new(&courtyard),
+            camera: CameraController::new(&courtyard),
+            settings: SaoSettings {
+                radius: courtyard.ao_radius,
+                ..Default::default()
+            },
+            scene: courtyard,
+            scene_generation: 0,
+            options: ViewOptions::default(),
+            renderer,
+            texture: None,
+            timings: Timings::default(),
+            error,
+            render_error: None,
+            notice: None,
+            loading: None,
+            browser: FileBrowser::default(),
+            screenshot_path: "sao_viewer.png".into(),
+            last_key: None,
+            last_frame_start: None,
+            view_rect: None,
+            render_size: [0, 0],
+            auto: None,
+            node_directives: Default::default(),
+            dolly: 1.0,
+        };
+        if let Some(path) = scene {
+            app.load(path);
+        }
+        app
+    }
+
+    /// Applies the command line: initial view, split, per-node modes, and a
+    /// `--screenshot`/`--bench` run.
+    pub fn apply_cli(&mut self, cli: &crate::Cli) -> Result<(), String> {
+        self.options.mode = cli.view_mode()?;
+        self.options.split = cli.split.clamp(0.0, 1.0);
+        self.node_directives = (cli.ao_only_nodes.clone(), cli.hide_nodes.clone());
+        if !(cli.dolly.is_finite() && cli.dolly > 0.0) {
+            return Err(format!("--dolly must be > 0 (got {})", cli.dolly));
+        }
+        self.dolly = cli.dolly;
+        self.apply_node_directives();
+        self.camera.distance *= self.dolly;
+        if cli.screenshot.is_some() || cli.bench {
+            let window = match cli.capture.as_str() {
+                "window" => true,
+                "view" => false,
+                other => return Err(format!("unknown --capture `{other}` (window or view)")),
+            };
+            self.auto = Some(AutoRun {
+                frames: cli.frames.max(1),
+                path: cli.screenshot.clone(),
+                window,
+                counted: 0,
+                requested: false,
+                done: Arc::new(AtomicBool::new(false)),
+            });
+        }
+        Ok(())
+    }
+
+    /// Starts loading a glTF in a background thread. On failure the error is
+    /// shown and the current scene stays.
+    pub fn load(&mut self, path: PathBuf) {
+        let (tx, rx) = std::sync::mpsc::channel();
+        let p = path.clone();
+        std::thread::spawn(move || {
+            let _ = tx.send(sao_scene::load_gltf(&p).map_err(|e| e.to_string()));
+        });
+        self.notice = Some(format!("loading {} …", path.display()));
+        self.loading = Some((path, rx));
+    }
+
+    /// Whether a load is in flight.
+    pub fn is_loading(&self) -> bool {
+        self.loading.is_some()
+    }
+
+    /// The load error shown in the window, if any.
+    pub fn error(&self) -> Option<&str> {
+        self.error.as_deref()
+    }
+
+    /// The scene shown.
+    pub fn scene(&self) -> &Scene {
+        &self.scene
+    }
+
+    /// The node tree (visibility and mode per node).
+    pub fn nodes_mut(&mut self) -> &mut NodeTree {
+        &mut self.nodes
+    }
+
+    /// View options.
+    pub fn options_mut(&mut self) -> &mut ViewOptions {
+        &mut self.options
+    }
+
+    /// The SAO settings.
+    pub fn settings_mut(&mut self) -> &mut SaoSettings {
+        &mut self.settings
+    }
+
+    /// The file browser's path box.
+    pub fn browser_path_mut(&mut self) -> &mut String {
+        &mut self.browser.path
+    }
+
+    /// Where the last frame's view was drawn, in points.
+    pub fn view_rect(&self) -> Option<egui::Rect> {
+        self.view_rect
+    }
+
+    /// Frames rendered so far.
+    pub fn frames_rendered(&self) -> u64 {
+        self.timings.frames()
+    }
+
+    /// How many times the SAO node was built (1 for the app's lifetime).
+    pub fn node_builds(&self) -> u32 {
+        self.renderer.as_ref().map_or(0, Renderer::node_builds)
+    }
+
+    /// Shows `scene` (replacing the current one), resets camera, nodes and
+    /// the radius to the scene's suggestion.
+    pub fn set_scene(&mut self, scene: Scene) {
+        if let Some(r) = &mut self.renderer {
+            r.set_scene(&self.device, &scene);
+        }
+        self.nodes = NodeTree::new(&scene);
+        self.camera = CameraController::new(&scene);
+        self.camera.distance *= self.dolly;
+        self.settings.radius = scene.ao_radius;
+        self.scene = scene;
+        self.scene_generation += 1;
+        self.apply_node_directives();
+    }
+
+    /// `--ao-only-node` / `--hide-node` names that exist in this scene.
+    fn apply_node_directives(&mut self) {
+        let (ao_only, hidden) = &self.node_directives;
+        for (names, mode) in [(ao_only, NodeMode::AoOnly), (hidden, NodeMode::Hidden)] {
+            for name in names {
+                if let Some(i) = self.nodes.find(name) {
+                    self.nodes.set_mode_recursive(i, mode);
+                }
+            }
+        }
+    }
+
+    fn poll_loading(&mut self) {
+        let Some((path, rx)) = &self.loading else {
+            return;
+        };
+        let result = match rx.try_recv() {
+            Ok(r) => r,
+            Err(std::sync::mpsc::TryRecvError::Empty) => return,
+            Err(std::sync::mpsc::TryRecvError::Disconnected) => {
+                Err(format!("loading {} stopped unexpectedly", path.display()))
+            }
+        };
+        self.loading = None;
+        self.notice = None;
+        match result {
+            Ok(scene) => {
+                self.error = None;
+                self.set_scene(scene);
+            }
+            Err(e) => self.error = Some(format!("{e} — still showing {}", self.scene.name)),
+        }
+    }
+
+    fn take_dropped_files(&mut self, ctx: &egui::Context) {
+        let dropped = ctx.input(|i| i.raw.dropped_files.clone());
+        if let Some(file) = dropped.last() {
+            self.load(file.path().to_path_buf());
+        }
+    }
+
+    /// Draws the whole UI into `ui` (the root of a window or of a test harness).
+    pub fn ui(&mut self, ui: &mut egui::Ui) {
+        let ctx = ui.ctx().clone();
+        self.poll_loading();
+        self.take_dropped_files(&ctx);
+        if let Some(path) = self.browser.ui(&ctx) {
+            self.load(path);
+        }
+        crate::ui::panels(self, ui);
+        if self.loading.is_some() {
+            ctx.request_repaint_after(std::time::Duration::from_millis(30));
+        }
+        self.drive_auto_run(&ctx);
+    }
+
+    /// Renders the view at `size` pixels if anything changed (or always when
+    /// continuous) and returns the egui texture that shows it.
+    pub(crate) fn render_view(&mut self, size: [u32; 2]) -> Option<egui::TextureId> {
+        let renderer = self.renderer.as_mut()?;
+        let (drawn, ao_only) = self.nodes.effective();
+        let key = FrameKey {
+            scene: self.scene_generation,
+            view: self.camera.view(),
+            settings: self.settings,
+            drawn,
+            ao_only,
+            options: self.options.clone(),
+            size,
+        };
+        let continuous = self.options.continuous || self.auto.is_some();
+        if !continuous && self.last_key.as_ref() == Some(&key) && self.texture.is_some() {
+            self.last_frame_start = None;
+            return self.texture;
+        }
+        let start = Instant::now();
+        let interval = self
+            .last_frame_start
+            .filter(|_| continuous)
+            .map(|t| (start - t).as_secs_f64() * 1e3);
+        self.last_frame_start = Some(start);
+        let params = FrameParams {
+            view: key.view,
+            settings: &self.settings,
+            visible: &key.drawn,
+            ao_only: &key.ao_only,
+            mode: self.options.mode,
+            split: self.options.split,
+            mip: self.options.mip,
+            prepass_normals: self.options.prepass_normals,
+            depth_range: depth_range(&self.scene, &key.view),
+        };
+        match renderer.render(&self.device, &self.queue, size[0], size[1], &params) {
+            Ok(stats) => {
+                self.render_error = None;
+                self.timings.push(&stats, interval);
+                let view = renderer.color_view().expect("rendered");
+                let mut egui_renderer = self.egui_renderer.write();
+                match self.texture {
+                    Some(id) if stats.reallocated => egui_renderer
+                        .update_egui_texture_from_wgpu_texture(
+                            &self.device,
+                            view,
+                            wgpu::FilterMode::Linear,
+                            id,
+                        ),
+                    Some(_) => {}
+                    None => {
+                        self.texture = Some(egui_renderer.register_native_texture(
+                            &self.device,
+                            view,
+                            wgpu::FilterMode::Linear,
+                        ))
+                    }
+                }
+                self.render_size = size;
+            }
+            Err(e) => self.render_error = Some(format!("SAO: {e}")),
+        }
+        self.last_key = Some(key);
+        self.texture
+    }
+
+    /// Saves the current view (the render alone) as PNG.
+    pub fn save_view_png(&self, path: &std::path::Path) -> Result<(), String> {
+        let r = self.renderer.as_ref().ok_or("no renderer")?;
+        let img = r.read_color(&self.device, &self.queue)?;
+        crate::screenshot::save_png(&img, path)
+    }
+
+    fn drive_auto_run(&mut self, ctx: &egui::Context) {
+        let Some(mut auto) = self.auto.take() else {
+            return;
+        };
+        self.step_auto_run(ctx, &mut auto);
+        self.auto = Some(auto);
+    }
+
+    fn step_auto_run(&mut self, ctx: &egui::Context, auto: &mut AutoRun) {
+        ctx.request_repaint();
+        if self.loading.is_some() {
+            return;
+        }
+        if auto.counted < auto.frames + 1 {
+            auto.counted += 1;
+            return;
+        }
+        if !auto.requested {
+            auto.requested = true;
+            let n = auto.frames as usize;
+            println!("adapter: {}", self.adapter);
+            println!(
+                "scene: {} ({} triangles), view {}x{} px, window {:.0}x{:.0} points",
+                self.scene.name,
+                self.scene.triangle_count(),
+                self.render_size[0],
+                self.render_size[1],
+                ctx.content_rect().width(),
+                ctx.content_rect().height(),
+            );
+            println!(
+                "median over {n} frames: frame interval {:.1} ms, render (submit to GPU done) {:.1} ms",
+                self.timings.median_interval_ms(n).unwrap_or(f64::NAN),
+                self.timings.median_render_ms(n).unwrap_or(f64::NAN),
+            );
+            match (auto.path.clone(), auto.window) {
+                (Some(path), true) => {
+                    let done = auto.done.clone();
+                    ctx.request_screenshot(move |img| {
+                        match crate::screenshot::save_png(
+                            &crate::screenshot::from_color_image(&img),
+                            &path,
+                        ) {
+                            Ok(()) => println!("wrote {}", path.display()),
+                            Err(e) => eprintln!("{e}"),
+                        }
+                        done.store(true, Ordering::SeqCst);
+                    });
+                }
+                (Some(path), false) => {
+                    match self.save_view_png(&path) {
+                        Ok(()) => println!("wrote {}", path.display()),
+                        Err(e) => eprintln!("{e}"),
+                    }
+                    auto.done.store(true, Ordering::SeqCst);
+                }
+                (None, _) => auto.done.store(true, Ordering::SeqCst),
+            }
+        }
+        if auto.done.load(Ordering::SeqCst) {
+            ctx.send_viewport_cmd(egui::ViewportCommand::Close);
+        }
+    }
+}
+
+/// Near and far distances of the scene's bounds from the eye, for the depth views.
+fn depth_range(scene: &Scene, view: &View) -> (f32, f32) {
+    let Some((lo, hi)) = scene.bounds() else {
+        return (view.near as f32, 100.0);
+    };
+    let centre = scene.origin + 0.5 * (lo + hi).as_dvec3();
+    let radius = 0.5 * f64::from((hi - lo).length());
+    let d = (centre - view.eye).length();
+    let near = (d - radius).max(view.near);
+    ((near) as f32, (d + radius).max(near * 1.01) as f32)
+}

@@ -1,0 +1,65 @@
+//! Command-line options of `sao-viewer`.
+
+use std::path::PathBuf;
+
+/// `sao-viewer [SCENE.glb] [options]`
+#[derive(clap::Parser, Clone, Debug, Default)]
+#[command(
+    name = "sao-viewer",
+    about = "Look at a glTF scene with and without SAO, node by node"
+)]
+pub struct Cli {
+    /// A .gltf / .glb file; the procedural courtyard when absent.
+    pub scene: Option<PathBuf>,
+    /// Initial view: with-ao, without-ao, ao-only, split, depth, normals, mip.
+    #[arg(long, default_value = "with-ao")]
+    pub view: String,
+    /// Split view divider position, 0..1 from the left.
+    #[arg(long, default_value_t = 0.5)]
+    pub split: f32,
+    /// Window width in points.
+    #[arg(long, default_value_t = 1280.0)]
+    pub width: f32,
+    /// Window height in points.
+    #[arg(long, default_value_t = 720.0)]
+    pub height: f32,
+    /// Render continuously, then after `--frames` frames print the median
+    /// frame time, save a PNG here (if given) and exit.
+    #[arg(long)]
+    pub screenshot: Option<PathBuf>,
+    /// What `--screenshot` saves: `window` (the whole UI) or `view` (the render alone).
+    #[arg(long, default_value = "window")]
+    pub capture: String,
+    /// Frames to render before measuring/saving (with `--screenshot` or `--bench`).
+    #[arg(long, default_value_t = 30)]
+    pub frames: u32,
+    /// Like `--screenshot` without saving: print the median frame time and exit.
+    #[arg(long)]
+    pub bench: bool,
+    /// Multiply the initial camera distance by this (e.g. 0.5 to get closer).
+    #[arg(long, default_value_t = 1.0)]
+    pub dolly: f64,
+    /// Show these nodes' AO only (by exact node name; repeatable).
+    #[arg(long = "ao-only-node")]
+    pub ao_only_nodes: Vec<String>,
+    /// Hide these nodes (by exact node name; repeatable).
+    #[arg(long = "hide-node")]
+    pub hide_nodes: Vec<String>,
+}
+
+impl Cli {
+    /// The view mode named by `--view`.
+    pub fn view_mode(&self) -> Result<crate::ViewMode, String> {
+        use crate::ViewMode as V;
+        Ok(match self.view.as_str() {
+            "with-ao" => V::WithAo,
+            "without-ao" => V::WithoutAo,
+            "ao-only" => V::AoOnly,
+            "split" => V::Split,
+            "depth" => V::LinearDepth,
+            "normals" => V::Normals,
+            "mip" => V::Mip,
+            other => return Err(format!("unknown --view `{other}`")),
+        })
+    }
+}

@@ -1,0 +1,113 @@
+// The viewer's composite: one compute pass from the prepass targets and the
+// SAO node's output to the Rgba8Unorm image egui shows. The shading formula
+// is the scene crate's shade.wgsl (grey material, sun + sky ambient, ambient
+// times visibility); the debug views read the node's z pyramid.
+struct Params {
+    // xyz: direction to the sun in view space.
+    sun: vec4<f32>,
+    // Camera-space xy = ((pixel + 0.5) * xy + zw) * -z (perspective).
+    proj_info: vec4<f32>,
+    // 0 with AO, 1 without AO, 2 AO only, 3 split, 4 linear depth,
+    // 5 normals reconstructed from depth, 6 one z-pyramid mip.
+    mode: u32,
+    // Split view: first pixel column of the "after" (with AO) side.
+    split_x: u32,
+    // Mip level shown by mode 6 (already clamped to the pyramid).
+    mip: u32,
+    // 1 when depth_ao_only holds the AO-only objects' depth.
+    has_mask: u32,
+    // Distances mapped to white and black by the depth views, world units.
+    depth_range: vec2<f32>,
+    _pad: vec2<f32>,
+}
+@group(0) @binding(0) var<uniform> P: Params;
+@group(0) @binding(1) var normals: texture_2d<f32>;
+@group(0) @binding(2) var ao: texture_2d<f32>;
+@group(0) @binding(3) var zpyr: texture_2d<f32>;
+@group(0) @binding(4) var depth_all: texture_depth_2d;
+@group(0) @binding(5) var depth_ao_only: texture_depth_2d;
+@group(0) @binding(6) var out_color: texture_storage_2d<rgba8unorm, write>;
+
+const SKY = vec3<f32>(0.62, 0.72, 0.86);
+
+fn shade(n: vec3<f32>, vis: f32) -> vec3<f32> {
+    let sky_light = mix(vec3<f32>(0.25, 0.22, 0.2), vec3<f32>(0.45, 0.5, 0.6), 0.5 + 0.5 * n.y);
+    let sun = max(dot(n, P.sun.xyz), 0.0) * vec3<f32>(0.75, 0.7, 0.6);
+    return vec3<f32>(0.8) * (sky_light * vis + sun);
+}
+
+// Display-referred grey for a camera-space z (negative; sky below -1e29).
+fn depth_grey(z: f32) -> vec3<f32> {
+    if (z < -1e29) {
+        return SKY;
+    }
+    let d = max(-z, 1e-6);
+    let t = log(d / P.depth_range.x) / log(P.depth_range.y / P.depth_range.x);
+    return vec3<f32>(1.0 - clamp(t, 0.0, 1.0));
+}
+
+fn cs_pos(p: vec2<i32>) -> vec3<f32> {
+    let z = textureLoad(zpyr, p, 0).x;
+    return vec3<f32>((vec2<f32>(p) + 0.5) * P.proj_info.xy + P.proj_info.zw, 1.0) * vec3<f32>(-z, -z, z);
+}
+
+// Normal from the z buffer: the smaller one-sided difference on each axis.
+fn reconstructed_normal(p: vec2<i32>, dims: vec2<i32>) -> vec3<f32> {
+    let c = cs_pos(p);
+    let l = cs_pos(max(p - vec2<i32>(1, 0), vec2<i32>(0)));
+    let r = cs_pos(min(p + vec2<i32>(1, 0), dims - 1));
+    let u = cs_pos(max(p - vec2<i32>(0, 1), vec2<i32>(0)));
+    let d = cs_pos(min(p + vec2<i32>(0, 1), dims - 1));
+    let dx = select(c - l, r - c, abs(r.z - c.z) < abs(c.z - l.z));
+    let dy = select(c - u, d - c, abs(d.z - c.z) < abs(c.z - u.z));
+    return normalize(cross(dy, dx));
+}
+
+@compute @workgroup_size(8, 8)
+fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let dims = vec2<i32>(textureDimensions(out_color));
+    let p = vec2<i32>(gid.xy);
+    if (any(p >= dims)) {
+        return;
+    }
+    let nw = textureLoad(normals, p, 0);
+    let a = textureLoad(ao, p, 0).x;
+    let z = textureLoad(zpyr, p, 0).x;
+    var c: vec3<f32>;
+    switch P.mode {
+        case 4u: {
+            c = depth_grey(z);
+        }
+        case 5u: {
+            if (z < -1e29) {
+                c = SKY;
+            } else {
+                c = reconstructed_normal(p, dims) * 0.5 + 0.5;
+            }
+        }
+        case 6u: {
+            let lp = min(p >> vec2<u32>(P.mip), vec2<i32>(textureDimensions(zpyr, P.mip)) - 1);
+            c = depth_grey(textureLoad(zpyr, lp, i32(P.mip)).x);
+        }
+        default: {
+            let d = textureLoad(depth_all, p, 0);
+            let ao_only_here = P.has_mask == 1u && d > 0.0 && d == textureLoad(depth_ao_only, p, 0);
+            var with_ao = P.mode != 1u;
+            if (P.mode == 3u) {
+                with_ao = u32(p.x) >= P.split_x;
+            }
+            if (nw.w < 0.5) {
+                c = SKY;
+            } else if (P.mode == 2u || ao_only_here) {
+                c = vec3<f32>(a);
+            } else {
+                c = shade(nw.xyz, select(1.0, a, with_ao));
+            }
+            if (P.mode == 3u && (u32(p.x) == P.split_x || u32(p.x) + 1u == P.split_x)) {
+                c = vec3<f32>(1.0, 0.85, 0.2);
+            }
+        }
+    }
+    // Gamma-encoded like shade.wgsl; egui samples it through an sRGB view.
+    textureStore(out_color, p, vec4<f32>(pow(clamp(c, vec3<f32>(0.0), vec3<f32>(1.0)), vec3<f32>(1.0 / 2.2)), 1.0));
+}

@@ -1,0 +1,385 @@
+//! GPU side of the viewer: the scene's prepass, the SAO node and the
+//! viewer's composite ([`Renderer`]), into an offscreen Rgba8Unorm image that
+//! egui shows through an sRGB view. Needs only a device and a queue, so the
+//! app and the tests drive it alike. Pipelines and the node are built once
+//! (per scene for the geometry); targets are reallocated only on resize.
+
+use crate::wgpu;
+use glam::{DVec3, Vec3};
+use sao::{DepthConvention, NormalEncoding, NormalInput, SaoCamera, SaoDescriptor, SaoError};
+use sao::{SaoInputs, SaoNode, SaoSettings, SaoTimings};
+use sao_scene::gpu::{GpuScene, Prepass, PrepassTargets};
+use sao_scene::{Scene, View};
+use std::time::Instant;
+
+const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
+const COLOR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
+
+/// What the view shows.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum ViewMode {
+    /// Sun plus ambient, ambient times SAO visibility.
+    #[default]
+    WithAo,
+    /// The same shading without AO.
+    WithoutAo,
+    /// Visibility alone, grey.
+    AoOnly,
+    /// Without AO left of the divider, with AO right of it.
+    Split,
+    /// Camera-space distance, log scale, near = white.
+    LinearDepth,
+    /// Normals the node would reconstruct from depth (xyz * 0.5 + 0.5).
+    Normals,
+    /// One level of the node's z pyramid, upscaled.
+    Mip,
+}
+
+impl ViewMode {
+    /// Every mode, in menu order.
+    pub const ALL: [ViewMode; 7] = [
+        Self::WithAo,
+        Self::WithoutAo,
+        Self::AoOnly,
+        Self::Split,
+        Self::LinearDepth,
+        Self::Normals,
+        Self::Mip,
+    ];
+
+    /// Menu label.
+    pub fn label(self) -> &'static str {
+        match self {
+            Self::WithAo => "Shaded with AO",
+            Self::WithoutAo => "Shaded without AO",
+            Self::AoOnly => "AO only",
+            Self::Split => "Split: before | after",
+            Self::LinearDepth => "Linear depth",
+            Self::Normals => "Reconstructed normals",
+            Self::Mip => "Z mip level",
+        }
+    }
+
+    fn code(self) -> u32 {
+        self as u32
+    }
+}
+
+/// Everything one frame depends on besides the scene.
+#[derive(Clone, Debug)]
+pub struct FrameParams<'a> {
+    /// Camera placement (world space).
+    pub view: View,
+    /// SAO settings; validated by the node.
+    pub settings: &'a SaoSettings,
+    /// Per object: drawn at all.
+    pub visible: &'a [bool],
+    /// Per object: drawn as its AO (grey visibility) instead of shaded.
+    pub ao_only: &'a [bool],
+    /// What to show.
+    pub mode: ViewMode,
+    /// Split view divider, fraction of the width from the left.
+    pub split: f32,
+    /// Mip level for [`ViewMode::Mip`] (clamped to the pyramid).
+    pub mip: u32,
+    /// Feed the prepass's normals to the node (else it reconstructs them).
+    pub prepass_normals: bool,
+    /// Distances shown white and black by the depth views, world units.
+    pub depth_range: (f32, f32),
+}
+
+/// Measurements of one rendered frame.
+#[derive(Clone, Debug, Default)]
+pub struct FrameStats {
+    /// GPU timestamps of the node's passes (None: adapter without timestamps).
+    pub passes: Option<SaoTimings>,
+    /// Wall-clock milliseconds from the start of recording until the GPU had
+    /// finished the frame (prepass, SAO, composite), measured on the CPU.
+    pub wall_ms: f64,
+    /// Whether the targets were (re)allocated this frame.
+    pub reallocated: bool,
+}
+
+struct Targets {
+    main: PrepassTargets,
+    mask: PrepassTargets,
+    color: wgpu::Texture,
+    color_srgb: wgpu::TextureView,
+}
+
+/// The viewer's GPU pipeline for one scene.
+pub struct Renderer {
+    gpu_scene: GpuScene,
+    prepass: Prepass,
+    mask_prepass: Prepass,
+    node: SaoNode,
+    pipeline: wgpu::ComputePipeline,
+    uniform: wgpu::Buffer,
+    targets: Option<Targets>,
+    node_builds: u32,
+}
+
+impl Renderer {
+    /// Compiles the pipelines, builds the SAO node (with timestamps when the
+    /// device has `TIMESTAMP_QUERY`) and uploads `scene`.
+    pub fn new(device: &wgpu::Device, scene: &Scene) -> Result<Self, SaoError> {
+        let timestamps = device.features().contains(wgpu::Features::TIMESTAMP_QUERY);
+        let node = SaoNode::new(device, &SaoDescriptor { timestamps })?;
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("viewer display"),
+            source: wgpu::ShaderSource::Wgsl(include_str!("display.wgsl").into()),
+        });
+        let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+            label: Some("viewer display"),
+            layout: None,
+            module: &module,
+            entry_point: Some("main"),
+            compilation_options: Default::default(),
+            cache: None,
+        });
+        let uniform = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("viewer display params"),
+            size: 64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        Ok(Self {
+            gpu_scene: GpuScene::new(device, scene),
+            prepass: Prepass::new(device, DEPTH_FORMAT, true, true),
+            mask_prepass: Prepass::new(device, DEPTH_FORMAT, false, true),
+            node,
+            pipeline,
+            uniform,
+            targets: None,
+            node_builds: 1,
+        })
+    }
+
+    /// Replaces the geometry; pipelines, node and targets stay.
+    pub fn set_scene(&mut self, device: &wgpu::Device, scene: &Scene) {
+        self.gpu_scene = GpuScene::new(device, scene);
+    }
+
+    /// How many times the SAO node was built (stays 1: it is never rebuilt,
+    /// `prepare` reallocates its targets on resize).
+    pub fn node_builds(&self) -> u32 {
+        self.node_builds
+    }
+
+    /// The camera a view is rendered with: reversed-Z, infinite far plane.
+    pub fn camera(view: &View) -> SaoCamera {
+        SaoCamera::perspective(
+            view.fov_y,
+            view.near,
+            f64::INFINITY,
+            DepthConvention::ReversedZ,
+        )
+    }
+
+    /// Renders one frame at `width` x `height` and waits for the GPU.
+    pub fn render(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        width: u32,
+        height: u32,
+        params: &FrameParams<'_>,
+    ) -> Result<FrameStats, SaoError> {
+        let start = Instant::now();
+        let reallocated = self
+            .targets
+            .as_ref()
+            .is_none_or(|t| (t.color.width(), t.color.height()) != (width, height));
+        if reallocated {
+            self.targets = Some(self.allocate(device, width, height));
+        }
+        let t = self.targets.as_ref().expect("allocated above");
+        let camera = Self::camera(&params.view);
+        let inputs = SaoInputs {
+            depth: &t.main.depth,
+            normals: t
+                .main
+                .normals
+                .as_ref()
+                .filter(|_| params.prepass_normals)
+                .map(|texture| NormalInput {
+                    texture,
+                    encoding: NormalEncoding::Signed,
+                }),
+        };
+        self.node
+            .prepare(device, queue, &inputs, &camera, params.settings)?;
+
+        let projection = camera.projection_matrix(width, height);
+        let mut encoder = device.create_command_encoder(&Default::default());
+        self.prepass.encode(
+            queue,
+            &mut encoder,
+            &self.gpu_scene,
+            &t.main,
+            &params.view,
+            projection,
+            params.visible,
+        );
+        let mask: Vec<bool> = params
+            .visible
+            .iter()
+            .zip(params.ao_only)
+            .map(|(&v, &a)| v && a)
+            .collect();
+        let has_mask = mask.iter().any(|&m| m);
+        if has_mask {
+            self.mask_prepass.encode(
+                queue,
+                &mut encoder,
+                &self.gpu_scene,
+                &t.mask,
+                &params.view,
+                projection,
+                &mask,
+            );
+        }
+        self.node.encode(&mut encoder);
+        self.write_params(queue, params, width, height, has_mask);
+        self.encode_display(device, &mut encoder, has_mask);
+        queue.submit([encoder.finish()]);
+        let passes = self.node.read_timings(device)?;
+        device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .map_err(|e| SaoError::Readback(e.to_string()))?;
+        Ok(FrameStats {
+            passes,
+            wall_ms: start.elapsed().as_secs_f64() * 1e3,
+            reallocated,
+        })
+    }
+
+    fn allocate(&self, device: &wgpu::Device, width: u32, height: u32) -> Targets {
+        let color = device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("viewer color"),
+            size: wgpu::Extent3d {
+                width,
+                height,
+                depth_or_array_layers: 1,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: COLOR_FORMAT,
+            usage: wgpu::TextureUsages::STORAGE_BINDING
+                | wgpu::TextureUsages::TEXTURE_BINDING
+                | wgpu::TextureUsages::COPY_SRC,
+            view_formats: &[wgpu::TextureFormat::Rgba8UnormSrgb],
+        });
+        let color_srgb = color.create_view(&wgpu::TextureViewDescriptor {
+            format: Some(wgpu::TextureFormat::Rgba8UnormSrgb),
+            usage: Some(wgpu::TextureUsages::TEXTURE_BINDING),
+            ..Default::default()
+        });
+        Targets {
+            main: self.prepass.targets(device, width, height),
+            mask: self.mask_prepass.targets(device, width, height),
+            color,
+            color_srgb,
+        }
+    }
+
+    fn write_params(
+        &self,
+        queue: &wgpu::Queue,
+        params: &FrameParams<'_>,
+        width: u32,
+        height: u32,
+        has_mask: bool,
+    ) {
+        let view_matrix = params.view.view_matrix();
+        let sun = view_matrix
+            .transform_vector3(DVec3::new(0.4, 0.8, 0.3))
+            .as_vec3()
+            .normalize_or(Vec3::Z);
+        let (w, h) = (f64::from(width), f64::from(height));
+        let p11 = 1.0 / (0.5 * params.view.fov_y).tan();
+        let p00 = p11 * h / w;
+        let info = [2.0 / (w * p00), -2.0 / (h * p11), -1.0 / p00, 1.0 / p11].map(|v| v as f32);
+        let split_x = (params.split.clamp(0.0, 1.0) * width as f32).round() as u32;
+        let mip = params.mip.min(self.node.mip_levels() - 1);
+        let mut data = [0u32; 16];
+        let floats = [sun.x, sun.y, sun.z, 0.0, info[0], info[1], info[2], info[3]];
+        for (d, f) in data.iter_mut().zip(floats) {
+            *d = f.to_bits();
+        }
+        data[8] = params.mode.code();
+        data[9] = split_x;
+        data[10] = mip;
+        data[11] = u32::from(has_mask);
+        let (near, far) = params.depth_range;
+        let near = near.max(1e-6);
+        data[12] = near.to_bits();
+        data[13] = far.max(near * 1.001).to_bits();
+        queue.write_buffer(&self.uniform, 0, bytemuck::cast_slice(&data));
+    }
+
+    fn encode_display(
+        &self,
+        device: &wgpu::Device,
+        encoder: &mut wgpu::CommandEncoder,
+        has_mask: bool,
+    ) {
+        let t = self.targets.as_ref().expect("allocated");
+        let view = |tex: &wgpu::Texture| tex.create_view(&Default::default());
+        let normals = view(t.main.normals.as_ref().expect("normal prepass"));
+        let zpyr = self.node.linear_depth().create_view(&Default::default());
+        let depth_all = view(&t.main.depth);
+        let depth_mask = view(if has_mask {
+            &t.mask.depth
+        } else {
+            &t.main.depth
+        });
+        let out = view(&t.color);
+        use wgpu::BindingResource as R;
+        let resources = [
+            self.uniform.as_entire_binding(),
+            R::TextureView(&normals),
+            R::TextureView(self.node.output()),
+            R::TextureView(&zpyr),
+            R::TextureView(&depth_all),
+            R::TextureView(&depth_mask),
+            R::TextureView(&out),
+        ];
+        let entries: Vec<wgpu::BindGroupEntry> = resources
+            .into_iter()
+            .enumerate()
+            .map(|(i, resource)| wgpu::BindGroupEntry {
+                binding: i as u32,
+                resource,
+            })
+            .collect();
+        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("viewer display"),
+            layout: &self.pipeline.get_bind_group_layout(0),
+            entries: &entries,
+        });
+        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+            label: Some("viewer display"),
+            timestamp_writes: None,
+        });
+        pass.set_pipeline(&self.pipeline);
+        pass.set_bind_group(0, &bind_group, &[]);
+        pass.dispatch_workgroups(t.color.width().div_ceil(8), t.color.height().div_ceil(8), 1);
+    }
+
+    /// The last frame's image as an sRGB view (what egui shows), if any.
+    pub fn color_view(&self) -> Option<&wgpu::TextureView> {
+        self.targets.as_ref().map(|t| &t.color_srgb)
+    }
+
+    /// Copies the last frame's image to the CPU (gamma-encoded RGBA8).
+    pub fn read_color(
+        &self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+    ) -> Result<image::RgbaImage, String> {
+        let t = self.targets.as_ref().ok_or("nothing rendered yet")?;
+        crate::screenshot::read_rgba8(device, queue, &t.color)
+    }
+}

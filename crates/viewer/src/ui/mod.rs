@@ -1,0 +1,115 @@
+//! The viewer's panels: toolbar and error bar (top), status line (bottom),
+//! scene tree (left), view options, SAO settings and timings (right), and
+//! the rendered view (centre).
+
+mod scene_panel;
+mod settings_panel;
+mod view;
+
+use crate::app::ViewerApp;
+use crate::camera::CameraMode;
+use crate::egui;
+
+/// Lays out every panel into `ui`.
+pub(crate) fn panels(app: &mut ViewerApp, ui: &mut egui::Ui) {
+    egui::Panel::top("toolbar").show(ui, |ui| toolbar(app, ui));
+    egui::Panel::bottom("status").show(ui, |ui| status(app, ui));
+    egui::Panel::left("scene")
+        .default_size(250.0)
+        .show(ui, |ui| scene_panel::show(app, ui));
+    egui::Panel::right("settings")
+        .default_size(300.0)
+        .show(ui, |ui| {
+            egui::ScrollArea::vertical().show(ui, |ui| settings_panel::show(app, ui));
+        });
+    egui::CentralPanel::default()
+        .frame(egui::Frame::NONE)
+        .show(ui, |ui| view::show(app, ui));
+}
+
+fn toolbar(app: &mut ViewerApp, ui: &mut egui::Ui) {
+    ui.horizontal_wrapped(|ui| {
+        if ui
+            .button("Open…")
+            .on_hover_text("Open a .gltf / .glb file (or drop one on the window)")
+            .clicked()
+        {
+            app.browser.open = true;
+        }
+        if ui
+            .button("Courtyard")
+            .on_hover_text("Back to the procedural courtyard")
+            .clicked()
+        {
+            app.error = None;
+            app.set_scene(sao_scene::procedural::courtyard());
+        }
+        ui.separator();
+        ui.label("Camera:");
+        ui.selectable_value(&mut app.camera.mode, CameraMode::Orbit, "Orbit")
+            .on_hover_text("Drag: orbit · right/middle drag: pan · wheel: dolly");
+        ui.selectable_value(&mut app.camera.mode, CameraMode::Fly, "Fly")
+            .on_hover_text(
+                "Drag: look · W/A/S/D: move · Q/E: down/up · Shift: faster · wheel: speed",
+            );
+        if ui.button("Frame scene").clicked() {
+            let scene = app.scene.clone();
+            app.camera.frame(&scene);
+        }
+        if ui.button("Reset camera").clicked() {
+            app.camera.reset();
+        }
+        ui.separator();
+        let label = ui.label("PNG");
+        ui.add(egui::TextEdit::singleline(&mut app.screenshot_path).desired_width(140.0))
+            .labelled_by(label.id);
+        if ui
+            .button("Save PNG")
+            .on_hover_text("Save the current view (the render alone) to this path")
+            .clicked()
+        {
+            let path = std::path::PathBuf::from(app.screenshot_path.trim());
+            app.notice = Some(match app.save_view_png(&path) {
+                Ok(()) => format!("saved {}", path.display()),
+                Err(e) => e,
+            });
+        }
+    });
+    if let Some(e) = app.error.clone() {
+        ui.horizontal(|ui| {
+            ui.colored_label(ui.visuals().error_fg_color, format!("Error: {e}"));
+            if ui
+                .small_button("Dismiss")
+                .on_hover_text("Dismiss")
+                .clicked()
+            {
+                app.error = None;
+            }
+        });
+    }
+    if let Some(e) = &app.render_error {
+        ui.colored_label(ui.visuals().error_fg_color, format!("Error: {e}"));
+    }
+}
+
+fn status(app: &ViewerApp, ui: &mut egui::Ui) {
+    ui.horizontal(|ui| {
+        ui.label(format!(
+            "{} · {} triangles · {} nodes",
+            app.scene.name,
+            app.scene.triangle_count(),
+            app.nodes.len()
+        ));
+        ui.separator();
+        ui.label(format!(
+            "view {}×{} px",
+            app.render_size[0], app.render_size[1]
+        ));
+        ui.separator();
+        ui.label(format!("adapter: {}", app.adapter));
+        if let Some(n) = &app.notice {
+            ui.separator();
+            ui.label(n);
+        }
+    });
+}

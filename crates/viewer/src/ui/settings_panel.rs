@@ -1,0 +1,218 @@
+//! The right panel: view mode, every SAO setting (with units, valid range and
+//! a tooltip; presets; reset), and the live timings.
+
+use crate::app::ViewerApp;
+use crate::egui;
+use crate::render::ViewMode;
+use sao::{Estimator, Quality, SaoSettings};
+
+pub(super) fn show(app: &mut ViewerApp, ui: &mut egui::Ui) {
+    egui::CollapsingHeader::new("View")
+        .default_open(true)
+        .show(ui, |ui| view_options(app, ui));
+    egui::CollapsingHeader::new("SAO settings")
+        .default_open(true)
+        .show(ui, |ui| sao_settings(app, ui));
+    egui::CollapsingHeader::new("Timings").default_open(true).show(ui, |ui| {
+        ui.label(format!("Adapter: {}", app.adapter));
+        ui.checkbox(&mut app.options.continuous, "Render continuously")
+            .on_hover_text("Render every frame to keep the timings live; otherwise the view renders only when something changes.");
+        app.timings.ui(ui);
+    });
+}
+
+fn view_options(app: &mut ViewerApp, ui: &mut egui::Ui) {
+    let o = &mut app.options;
+    for mode in ViewMode::ALL {
+        ui.selectable_value(&mut o.mode, mode, mode.label());
+    }
+    if o.mode == ViewMode::Split {
+        ui.add(egui::Slider::new(&mut o.split, 0.0..=1.0).text("divider"))
+            .on_hover_text("Or drag the divider in the view");
+    }
+    if o.mode == ViewMode::Mip {
+        ui.add(egui::Slider::new(&mut o.mip, 0..=12).text("mip level"))
+            .on_hover_text(
+                "Level of the node's camera-space z pyramid (clamped to the levels built)",
+            );
+    }
+    ui.checkbox(&mut o.prepass_normals, "Normals from the prepass")
+        .on_hover_text("Feed the prepass's view-space normals to the node; off: the node reconstructs them from depth (the paper's setting)");
+    ui.add(egui::Slider::new(&mut o.render_scale, 0.25..=1.0).text("render scale"))
+        .on_hover_text("Render resolution relative to the view's size in pixels; lower is faster on software adapters");
+}
+
+/// A slider row with a tooltip naming the unit and valid range.
+fn slider<N: egui::emath::Numeric>(
+    ui: &mut egui::Ui,
+    value: &mut N,
+    range: std::ops::RangeInclusive<N>,
+    text: &str,
+    help: &str,
+    log: bool,
+) -> egui::Response {
+    ui.add(egui::Slider::new(value, range).text(text).logarithmic(log))
+        .on_hover_text(help)
+}
+
+fn sao_settings(app: &mut ViewerApp, ui: &mut egui::Ui) {
+    let scene_radius = app.scene.ao_radius;
+    let s = &mut app.settings;
+    ui.horizontal(|ui| {
+        let current = s.quality();
+        egui::ComboBox::from_label("preset")
+            .selected_text(format!("{current:?}"))
+            .show_ui(ui, |ui| {
+                for q in [Quality::Low, Quality::Medium, Quality::High, Quality::Ultra] {
+                    if ui
+                        .selectable_label(current == q, format!("{q:?}"))
+                        .clicked()
+                    {
+                        *s = SaoSettings {
+                            radius: s.radius,
+                            ..SaoSettings::preset(q)
+                        };
+                    }
+                }
+            });
+        if ui
+            .button("Reset to defaults")
+            .on_hover_text("The Medium preset and the scene's suggested radius")
+            .clicked()
+        {
+            *s = SaoSettings {
+                radius: scene_radius,
+                ..SaoSettings::default()
+            };
+        }
+    });
+    let r = scene_radius.max(1e-6);
+    slider(
+        ui,
+        &mut s.radius,
+        r * 0.01..=r * 100.0,
+        "radius r (world units)",
+        &format!(
+            "World-space sampling radius, in the scene's units (scene suggestion {r:.3}); > 0"
+        ),
+        true,
+    );
+    slider(
+        ui,
+        &mut s.samples,
+        1..=99,
+        "samples s (taps)",
+        "Taps per pixel; 1..=99",
+        false,
+    );
+    let mut auto_turns = s.spiral_turns.is_none();
+    ui.horizontal(|ui| {
+        ui.checkbox(&mut auto_turns, "auto turns")
+            .on_hover_text("Use the minimum-discrepancy spiral turns for this tap count");
+        let mut t = s.turns();
+        let changed = ui
+            .add_enabled(
+                !auto_turns,
+                egui::Slider::new(&mut t, 1..=100).text("spiral turns τ"),
+            )
+            .on_hover_text("Turns of the tap spiral; 1..=1000 (slider to 100)")
+            .changed();
+        s.spiral_turns = if auto_turns {
+            None
+        } else if changed {
+            Some(t)
+        } else {
+            Some(s.spiral_turns.unwrap_or(t))
+        };
+    });
+    slider(
+        ui,
+        &mut s.intensity,
+        0.0..=10.0,
+        "intensity σ (×)",
+        "Scales the obscurance sum; dimensionless, 0..=100 (slider to 10)",
+        false,
+    );
+    slider(
+        ui,
+        &mut s.bias,
+        0.0..=0.5,
+        "bias β (× r)",
+        "Against self-occlusion; reference estimator: in units of r, paper estimator: times view depth; 0..1 (slider to 0.5)",
+        false,
+    );
+    slider(
+        ui,
+        &mut s.contrast,
+        0.1..=10.0,
+        "contrast k (exponent)",
+        "Exponent on visibility; 0.1..=10",
+        true,
+    );
+    slider(
+        ui,
+        &mut s.epsilon,
+        1e-6..=1.0,
+        "epsilon ε (× r²)",
+        "Added to the tap distance² in the denominator, as a fraction of r²; 1e-6..=1",
+        true,
+    );
+    slider(
+        ui,
+        &mut s.log2_q,
+        3..=5,
+        "log2 q (mip switch)",
+        "Taps at screen distance h read mip floor(log2 h) - log2 q; 3..=5",
+        false,
+    );
+    slider(
+        ui,
+        &mut s.max_mip_level,
+        0..=12,
+        "max mip level",
+        "Highest z-pyramid level; 0..=12",
+        false,
+    );
+    ui.checkbox(&mut s.mip_pyramid, "mip pyramid")
+        .on_hover_text(
+            "Read distant taps from the z pyramid (the point of SAO); off: every tap reads mip 0",
+        );
+    ui.horizontal(|ui| {
+        ui.label("estimator");
+        ui.selectable_value(&mut s.estimator, Estimator::Reference, "reference")
+            .on_hover_text("The authors' shader: (r² - v·v)³ falloff, bounded at r");
+        ui.selectable_value(&mut s.estimator, Estimator::Paper, "paper")
+            .on_hover_text("The paper's equation, no falloff");
+    });
+    ui.checkbox(&mut s.blur, "bilateral blur")
+        .on_hover_text("Run the two reconstruction passes");
+    ui.add_enabled_ui(s.blur, |ui| {
+        slider(
+            ui,
+            &mut s.blur_radius,
+            1..=15,
+            "blur radius R (taps)",
+            "Taps each side of the centre; 1..=15",
+            false,
+        );
+        slider(
+            ui,
+            &mut s.blur_stride,
+            1..=8,
+            "blur stride (px)",
+            "Pixels between taps; 1..=8, R × stride ≤ 64",
+            false,
+        );
+        slider(
+            ui,
+            &mut s.edge_sharpness,
+            0.0..=20.0,
+            "edge sharpness (×)",
+            "How strongly the blur stops at depth edges; 0 ignores depth; 0..=100 (slider to 20)",
+            false,
+        );
+    });
+    while s.blur_radius * s.blur_stride > 64 && s.blur_stride > 1 {
+        s.blur_stride -= 1;
+    }
+}

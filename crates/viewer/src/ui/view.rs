@@ -1,0 +1,105 @@
+//! The central view: sizes the render to the panel, shows it as an egui
+//! image, and turns mouse and keys on it into camera moves (and the split
+//! divider's drag).
+
+use crate::app::ViewerApp;
+use crate::camera::CameraMode;
+use crate::egui;
+use crate::render::ViewMode;
+
+pub(super) fn show(app: &mut ViewerApp, ui: &mut egui::Ui) {
+    let rect = ui.available_rect_before_wrap();
+    let ppp = ui.ctx().pixels_per_point();
+    let scale = app.options.render_scale.clamp(0.25, 1.0) * ppp;
+    let size = [
+        ((rect.width() * scale).round() as u32).clamp(1, 8192),
+        ((rect.height() * scale).round() as u32).clamp(1, 8192),
+    ];
+    if rect.width() < 1.0 || rect.height() < 1.0 {
+        return;
+    }
+    let Some(texture) = app.render_view(size) else {
+        ui.centered_and_justified(|ui| ui.label("No renderer: see the error above."));
+        return;
+    };
+    let response = ui.put(
+        rect,
+        egui::Image::from_texture((texture, rect.size())).sense(egui::Sense::click_and_drag()),
+    );
+    app.view_rect = Some(rect);
+
+    let mut divider_active = false;
+    if app.options.mode == ViewMode::Split {
+        let x = rect.left() + app.options.split * rect.width();
+        let handle = egui::Rect::from_x_y_ranges(x - 6.0..=x + 6.0, rect.y_range());
+        let r = ui
+            .interact(
+                handle,
+                ui.scope_id().with("split divider"),
+                egui::Sense::drag(),
+            )
+            .on_hover_cursor(egui::CursorIcon::ResizeHorizontal);
+        if r.dragged()
+            && let Some(p) = r.interact_pointer_pos()
+        {
+            app.options.split = ((p.x - rect.left()) / rect.width()).clamp(0.0, 1.0);
+        }
+        divider_active = r.dragged() || r.hovered();
+        let painter = ui.painter_at(rect);
+        let font = egui::FontId::proportional(14.0);
+        let color = egui::Color32::from_rgb(255, 220, 60);
+        painter.text(
+            rect.left_top() + egui::vec2(8.0, 8.0),
+            egui::Align2::LEFT_TOP,
+            "before: no AO",
+            font.clone(),
+            color,
+        );
+        painter.text(
+            rect.right_top() + egui::vec2(-8.0, 8.0),
+            egui::Align2::RIGHT_TOP,
+            "after: SAO",
+            font,
+            color,
+        );
+    }
+    if !divider_active {
+        camera_input(app, ui, &response, rect);
+    }
+}
+
+fn camera_input(app: &mut ViewerApp, ui: &egui::Ui, response: &egui::Response, rect: egui::Rect) {
+    let cam = &mut app.camera;
+    let d = response.drag_delta();
+    if response.dragged_by(egui::PointerButton::Primary) {
+        cam.rotate(f64::from(d.x), f64::from(d.y));
+    } else if response.dragged_by(egui::PointerButton::Secondary)
+        || response.dragged_by(egui::PointerButton::Middle)
+    {
+        cam.pan(f64::from(d.x), f64::from(d.y), f64::from(rect.height()));
+    }
+    if response.hovered() {
+        let scroll = ui.input(|i| i.smooth_scroll_delta.y);
+        if scroll != 0.0 {
+            cam.scroll(f64::from(scroll));
+        }
+    }
+    if cam.mode == CameraMode::Fly && !ui.ctx().egui_wants_keyboard_input() {
+        let (f, r, u, fast, dt) = ui.input(|i| {
+            let axis = |pos: egui::Key, neg: egui::Key| {
+                f64::from(u8::from(i.key_down(pos))) - f64::from(u8::from(i.key_down(neg)))
+            };
+            (
+                axis(egui::Key::W, egui::Key::S),
+                axis(egui::Key::D, egui::Key::A),
+                axis(egui::Key::E, egui::Key::Q),
+                i.modifiers.shift,
+                f64::from(i.stable_dt.min(0.1)),
+            )
+        });
+        if f != 0.0 || r != 0.0 || u != 0.0 {
+            cam.fly(f, r, u, if fast { dt * 4.0 } else { dt });
+            ui.ctx().request_repaint();
+        }
+    }
+}

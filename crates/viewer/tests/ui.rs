@@ -1,0 +1,220 @@
+//! egui_kittest UI tests on the real wgpu path (lavapipe on CI): the viewer
+//! starts and draws the courtyard; switching to AO-only changes the picture;
+//! hiding an organ of the medical scene changes it; a bad file shows an error
+//! and keeps the scene. Pictures are compared with each other (mean absolute
+//! difference inside the view), never with committed goldens, because
+//! software rasterizers differ across CPUs.
+
+use eframe::{egui, egui_wgpu};
+use egui_kittest::kittest::Queryable;
+use egui_kittest::{Harness, wgpu::WgpuTestRenderer};
+use sao_viewer::{NodeMode, ViewerApp, mean_abs_diff};
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+
+/// A device made the way the app makes it (the node's limits), on kittest's
+/// adapter choice (software rasterizers first).
+fn render_state() -> egui_wgpu::RenderState {
+    let setup = sao_viewer::wgpu_setup(egui_kittest::wgpu::default_wgpu_setup());
+    let instance = pollster::block_on(setup.new_instance());
+    let config = egui_wgpu::WgpuConfiguration {
+        wgpu_setup: setup,
+        ..Default::default()
+    };
+    pollster::block_on(egui_wgpu::RenderState::create(
+        &config,
+        &instance,
+        None,
+        egui_wgpu::RendererOptions::PREDICTABLE,
+    ))
+    .unwrap_or_else(|e| panic!("{} ({e})", sao_viewer::NO_ADAPTER_HELP))
+}
+
+fn harness(scene: Option<PathBuf>) -> Harness<'static, ViewerApp> {
+    let rs = render_state();
+    let app = ViewerApp::new(&rs, scene);
+    let mut h = Harness::builder()
+        .with_size(egui::vec2(900.0, 560.0))
+        .renderer(WgpuTestRenderer::from_render_state(rs))
+        .build_ui_state(|ui, app: &mut ViewerApp| app.ui(ui), app);
+    wait_loaded(&mut h);
+    h
+}
+
+fn wait_loaded(h: &mut Harness<'static, ViewerApp>) {
+    let start = Instant::now();
+    while h.state().is_loading() {
+        assert!(
+            start.elapsed() < Duration::from_secs(120),
+            "scene load timed out"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+        h.step();
+    }
+    h.run();
+}
+
+/// The rendered window and the view's rectangle in pixels (inset by 2 px).
+fn view_picture(h: &mut Harness<'static, ViewerApp>) -> (image::RgbaImage, egui::Rect) {
+    h.remove_cursor();
+    h.run();
+    let img = h.render().expect("kittest render");
+    let ppp = h.ctx.pixels_per_point();
+    let rect = h.state().view_rect().expect("the view was drawn");
+    let px = egui::Rect::from_min_max(
+        (rect.min.to_vec2() * ppp).to_pos2(),
+        (rect.max.to_vec2() * ppp).to_pos2(),
+    );
+    (img, px.shrink(2.0))
+}
+
+fn scenes_dir() -> PathBuf {
+    let dir = std::env::var_os("SAO_SCENES").map_or_else(
+        || PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/scenes"),
+        PathBuf::from,
+    );
+    assert!(
+        dir.join("SOURCES.md").is_file(),
+        "shared scenes not found at {} (set SAO_SCENES to the folder holding medical/ and classic/)",
+        dir.display()
+    );
+    dir
+}
+
+/// Fraction of the view's pixels whose RGB differs by more than 8 in some channel.
+fn changed_fraction(a: &image::RgbaImage, b: &image::RgbaImage, r: egui::Rect) -> f64 {
+    let (mut n, mut changed) = (0u64, 0u64);
+    for y in r.min.y as u32..r.max.y as u32 {
+        for x in r.min.x as u32..r.max.x as u32 {
+            let (p, q) = (a.get_pixel(x, y), b.get_pixel(x, y));
+            n += 1;
+            changed += u64::from((0..3).any(|c| p[c].abs_diff(q[c]) > 8));
+        }
+    }
+    changed as f64 / n as f64
+}
+
+#[test]
+fn starts_and_draws_the_courtyard() {
+    let mut h = harness(None);
+    assert_eq!(h.state().scene().name, "courtyard");
+    assert!(h.state().frames_rendered() >= 1);
+    let (a, rect) = view_picture(&mut h);
+    assert!(
+        rect.width() > 100.0 && rect.height() > 100.0,
+        "view too small: {rect:?}"
+    );
+    // A drawn scene is not one flat colour: the luminance varies.
+    let lum: Vec<f64> = (rect.min.y as u32..rect.max.y as u32)
+        .flat_map(|y| (rect.min.x as u32..rect.max.x as u32).map(move |x| (x, y)))
+        .map(|(x, y)| {
+            let p = a.get_pixel(x, y);
+            (f64::from(p[0]) + f64::from(p[1]) + f64::from(p[2])) / 3.0
+        })
+        .collect();
+    let mean = lum.iter().sum::<f64>() / lum.len() as f64;
+    let sd = (lum.iter().map(|l| (l - mean).powi(2)).sum::<f64>() / lum.len() as f64).sqrt();
+    assert!(sd > 10.0, "the view looks flat (luminance sd {sd:.2})");
+    // Same state twice: the same picture (the baseline the other tests' thresholds stand on).
+    let (b, _) = view_picture(&mut h);
+    let same = mean_abs_diff(&a, &b, rect).unwrap();
+    assert!(same < 0.5, "an unchanged view changed by {same:.3}");
+    // Resizing reallocates targets but never rebuilds the SAO node.
+    h.set_size(egui::vec2(700.0, 500.0));
+    h.run();
+    assert_eq!(h.state().node_builds(), 1);
+}
+
+#[test]
+fn switching_to_ao_only_changes_the_picture() {
+    let mut h = harness(None);
+    let (a, rect) = view_picture(&mut h);
+    h.get_by_label("AO only").click();
+    let (b, rect_b) = view_picture(&mut h);
+    assert_eq!(rect, rect_b);
+    let d = mean_abs_diff(&a, &b, rect).unwrap();
+    assert!(
+        d > 5.0,
+        "AO-only view differs from the shaded one by only {d:.3}"
+    );
+    // AO only is grey wherever there is geometry.
+    let grey = (rect.min.y as u32..rect.max.y as u32)
+        .flat_map(|y| (rect.min.x as u32..rect.max.x as u32).map(move |x| (x, y)))
+        .filter(|&(x, y)| {
+            let p = b.get_pixel(x, y);
+            p[0].abs_diff(p[1]) <= 2 && p[1].abs_diff(p[2]) <= 2
+        })
+        .count() as f64
+        / f64::from((rect.width() * rect.height()) as u32);
+    assert!(grey > 0.3, "only {grey:.2} of the AO-only view is grey");
+}
+
+#[test]
+fn hiding_an_organ_changes_the_picture() {
+    let path = scenes_dir().join("medical/hra_vh_male_organs.glb");
+    let mut h = harness(Some(path));
+    assert_eq!(h.state().error(), None);
+    assert_eq!(h.state().scene().name, "hra_vh_male_organs");
+    let (a, rect) = view_picture(&mut h);
+    h.get_by_label("VH_M_liver").click();
+    let (b, _) = view_picture(&mut h);
+    let hidden = changed_fraction(&a, &b, rect);
+    assert!(
+        hidden > 0.005,
+        "hiding the liver changed only {hidden:.4} of the view"
+    );
+    // Showing it again restores the picture.
+    h.get_by_label("VH_M_liver").click();
+    let (c, _) = view_picture(&mut h);
+    let back = mean_abs_diff(&a, &c, rect).unwrap();
+    assert!(
+        back < 0.5,
+        "re-showing the liver left a difference of {back:.3}"
+    );
+    // Drawing it as AO only changes it too, in the shaded view.
+    let liver = h
+        .state()
+        .scene()
+        .objects
+        .iter()
+        .position(|o| o.name == "VH_M_liver")
+        .unwrap();
+    h.state_mut()
+        .nodes_mut()
+        .set_mode_recursive(liver, NodeMode::AoOnly);
+    let (d, _) = view_picture(&mut h);
+    let ao = changed_fraction(&a, &d, rect);
+    assert!(ao > 0.005, "AO-only liver changed only {ao:.4} of the view");
+}
+
+#[test]
+fn a_bad_file_shows_an_error_and_keeps_the_scene() {
+    let mut h = harness(None);
+    let (a, rect) = view_picture(&mut h);
+    let bad = std::env::temp_dir().join(format!("sao_viewer_bad_{}.glb", std::process::id()));
+    std::fs::write(&bad, b"glTF but not really").unwrap();
+    for path in [PathBuf::from("/nonexistent/no_such_scene.glb"), bad.clone()] {
+        h.get_by_label("Open…").click();
+        h.run();
+        *h.state_mut().browser_path_mut() = path.display().to_string();
+        h.get_by_label("Open file").click();
+        wait_loaded(&mut h);
+        let err = h.state().error().unwrap_or_default().to_string();
+        assert!(
+            err.contains("cannot load"),
+            "no load error for {}: {err:?}",
+            path.display()
+        );
+        assert!(
+            h.query_by_label_contains("cannot load").is_some(),
+            "the error is not shown in the window"
+        );
+        assert_eq!(h.state().scene().name, "courtyard");
+        h.get_by_label("Dismiss").click();
+        let (b, rect_b) = view_picture(&mut h);
+        assert_eq!(rect, rect_b);
+        let d = mean_abs_diff(&a, &b, rect).unwrap();
+        assert!(d < 0.5, "the view changed by {d:.3} after a failed load");
+    }
+    let _ = std::fs::remove_file(bad);
+}
