@@ -97,6 +97,7 @@ pub struct ViewerApp {
     auto: Option<AutoRun>,
     node_directives: (Vec<String>, Vec<String>),
     dolly: f64,
+    raise: f64,
 }
 
 impl ViewerApp {
@@ -148,6 +149,7 @@ impl ViewerApp {
             auto: None,
             node_directives: Default::default(),
             dolly: 1.0,
+            raise: 0.0,
         };
         if let Some(path) = scene {
             app.load(path);
@@ -160,13 +162,16 @@ impl ViewerApp {
     pub fn apply_cli(&mut self, cli: &crate::Cli) -> Result<(), String> {
         self.options.mode = cli.view_mode()?;
         self.options.split = cli.split.clamp(0.0, 1.0);
+        self.options.render_scale = cli.render_scale.clamp(0.25, 1.0);
         self.node_directives = (cli.ao_only_nodes.clone(), cli.hide_nodes.clone());
         if !(cli.dolly.is_finite() && cli.dolly > 0.0) {
             return Err(format!("--dolly must be > 0 (got {})", cli.dolly));
         }
         self.dolly = cli.dolly;
+        self.raise = cli.raise;
         self.apply_node_directives();
         self.camera.distance *= self.dolly;
+        self.camera.target.y += self.raise;
         if cli.screenshot.is_some() || cli.bench {
             let window = match cli.capture.as_str() {
                 "window" => true,
@@ -256,6 +261,7 @@ impl ViewerApp {
         self.nodes = NodeTree::new(&scene);
         self.camera = CameraController::new(&scene);
         self.camera.distance *= self.dolly;
+        self.camera.target.y += self.raise;
         self.settings.radius = scene.ao_radius;
         self.scene = scene;
         self.scene_generation += 1;

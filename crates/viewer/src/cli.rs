@@ -36,9 +36,15 @@ pub struct Cli {
     /// Like `--screenshot` without saving: print the median frame time and exit.
     #[arg(long)]
     pub bench: bool,
+    /// Render resolution relative to the view's pixels, 0.25..=1.
+    #[arg(long, default_value_t = 1.0)]
+    pub render_scale: f32,
     /// Multiply the initial camera distance by this (e.g. 0.5 to get closer).
     #[arg(long, default_value_t = 1.0)]
     pub dolly: f64,
+    /// Move the initial camera (eye and target) up by this many world units.
+    #[arg(long, default_value_t = 0.0)]
+    pub raise: f64,
     /// Show these nodes' AO only (by exact node name; repeatable).
     #[arg(long = "ao-only-node")]
     pub ao_only_nodes: Vec<String>,

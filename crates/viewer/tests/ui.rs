@@ -114,6 +114,7 @@ fn starts_and_draws_the_courtyard() {
         .collect();
     let mean = lum.iter().sum::<f64>() / lum.len() as f64;
     let sd = (lum.iter().map(|l| (l - mean).powi(2)).sum::<f64>() / lum.len() as f64).sqrt();
+    eprintln!("courtyard view: luminance sd {sd:.2}");
     assert!(sd > 10.0, "the view looks flat (luminance sd {sd:.2})");
     // Same state twice: the same picture (the baseline the other tests' thresholds stand on).
     let (b, _) = view_picture(&mut h);
@@ -133,6 +134,7 @@ fn switching_to_ao_only_changes_the_picture() {
     let (b, rect_b) = view_picture(&mut h);
     assert_eq!(rect, rect_b);
     let d = mean_abs_diff(&a, &b, rect).unwrap();
+    eprintln!("AO-only vs shaded: mean abs diff {d:.2}");
     assert!(
         d > 5.0,
         "AO-only view differs from the shaded one by only {d:.3}"
@@ -146,6 +148,7 @@ fn switching_to_ao_only_changes_the_picture() {
         })
         .count() as f64
         / f64::from((rect.width() * rect.height()) as u32);
+    eprintln!("AO-only view: {grey:.2} grey");
     assert!(grey > 0.3, "only {grey:.2} of the AO-only view is grey");
 }
 
@@ -159,6 +162,7 @@ fn hiding_an_organ_changes_the_picture() {
     h.get_by_label("VH_M_liver").click();
     let (b, _) = view_picture(&mut h);
     let hidden = changed_fraction(&a, &b, rect);
+    eprintln!("liver hidden: {hidden:.4} of the view changed");
     assert!(
         hidden > 0.005,
         "hiding the liver changed only {hidden:.4} of the view"
@@ -184,6 +188,7 @@ fn hiding_an_organ_changes_the_picture() {
         .set_mode_recursive(liver, NodeMode::AoOnly);
     let (d, _) = view_picture(&mut h);
     let ao = changed_fraction(&a, &d, rect);
+    eprintln!("liver AO only: {ao:.4} of the view changed");
     assert!(ao > 0.005, "AO-only liver changed only {ao:.4} of the view");
 }
 
@@ -217,4 +222,35 @@ fn a_bad_file_shows_an_error_and_keeps_the_scene() {
         assert!(d < 0.5, "the view changed by {d:.3} after a failed load");
     }
     let _ = std::fs::remove_file(bad);
+}
+
+/// A file dropped on the window, as the windowing integration would hand it over.
+#[derive(Debug)]
+struct Dropped(PathBuf);
+
+impl egui::DroppedFile for Dropped {
+    fn path(&self) -> &std::path::Path {
+        &self.0
+    }
+    fn bytes(&self) -> Result<Vec<u8>, String> {
+        std::fs::read(&self.0).map_err(|e| e.to_string())
+    }
+}
+
+#[test]
+fn dropping_a_gltf_loads_it() {
+    let mut h = harness(None);
+    let (a, rect) = view_picture(&mut h);
+    let path = scenes_dir().join("medical/VH_M_Thymus.glb");
+    h.input_mut()
+        .dropped_files
+        .push(std::sync::Arc::new(Dropped(path)));
+    h.step();
+    wait_loaded(&mut h);
+    assert_eq!(h.state().error(), None);
+    assert_eq!(h.state().scene().name, "VH_M_Thymus");
+    let (b, _) = view_picture(&mut h);
+    let d = mean_abs_diff(&a, &b, rect).unwrap();
+    eprintln!("thymus vs courtyard: mean abs diff {d:.2}");
+    assert!(d > 5.0, "the dropped scene looks like the old one ({d:.3})");
 }
