@@ -27,6 +27,9 @@ struct Args {
     /// Turn SAO's blur off.
     #[arg(long)]
     no_blur: bool,
+    /// Also write each scene's images (SAO, both references, |error| x 4) as PNGs here.
+    #[arg(long)]
+    dump: Option<std::path::PathBuf>,
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -61,17 +64,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         run.render(&gpu, &settings, false)?;
         let sao_img = run.visibility(&gpu);
         let z = gpu.read_f32(run.node.linear_depth(), 0, 1);
-        let frame = sao_cpu::Frame::new(&camera, w, h);
-        let z0 = sao_cpu::Image {
-            width: w,
-            height: h,
-            data: z.iter().map(|&v| f64::from(v)).collect(),
-        };
-        let screen: Vec<f32> = sao_cpu::converged(&frame, &settings, &z0, (32, 64))
-            .data
-            .iter()
-            .map(|&v| v as f32)
-            .collect();
+        let screen = sao_suite::sweep::converged_parallel(&camera, &settings, &z, w, h, (32, 64));
         let traced = RayTracer::new(&scene).visibility_image(
             &scene.view,
             &camera,
@@ -83,6 +76,22 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         );
         let geometry: Vec<bool> = z.iter().map(|&v| !sao_cpu::is_sky(f64::from(v))).collect();
         let edges = edge_mask(&z, w, h, 0.05, 2, |v| sao_cpu::is_sky(f64::from(v)));
+        if let Some(dir) = &args.dump {
+            std::fs::create_dir_all(dir)?;
+            let diff: Vec<f32> = sao_img
+                .iter()
+                .zip(&screen)
+                .map(|(a, b)| 4.0 * (a - b).abs())
+                .collect();
+            for (kind, img) in [
+                ("sao", &sao_img),
+                ("screen_ref", &screen),
+                ("traced", &traced),
+                ("error_x4", &diff),
+            ] {
+                sao_suite::write_grey_png(&dir.join(format!("{name}_{kind}.png")), w, h, img)?;
+            }
+        }
         let e_screen = errors(&sao_img, &screen, &geometry);
         let e_traced = errors(&sao_img, &traced, &geometry);
         let gap = errors(&screen, &traced, &geometry);

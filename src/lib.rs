@@ -3,6 +3,9 @@
 //! depth prepass and runs the SAO node over it.
 
 pub mod bench;
+pub mod plots;
+pub mod report;
+pub mod sweep;
 
 use glam::DMat4;
 use sao::{DepthConvention, SaoCamera, SaoDescriptor, SaoInputs, SaoNode, SaoSettings};

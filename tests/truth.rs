@@ -2,7 +2,7 @@
 //! synthetic images with known answers. No GPU needed.
 
 use glam::Vec3;
-use sao_truth::metrics::{edge_mask, errors};
+use sao_truth::metrics::{edge_mask, errors, flip_mean, ssim};
 use sao_truth::{Falloff, RayTracer};
 
 #[test]
@@ -27,6 +27,57 @@ fn metrics_have_their_known_values() {
     // The mask restricts the comparison.
     let e = errors(&[0.0, 0.5], &[0.0, 0.0], &[true, false]);
     assert_eq!((e.rmse, e.count), (0.0, 1));
+}
+
+#[test]
+fn ssim_and_flip_rank_images_by_how_different_they_are() {
+    let (w, h) = (64u32, 48u32);
+    // A smooth ramp with a dark disk: structure for SSIM to see.
+    let a: Vec<f32> = (0..w * h)
+        .map(|i| {
+            let (x, y) = ((i % w) as f32, (i / w) as f32);
+            let disk = ((x - 30.0).powi(2) + (y - 20.0).powi(2)).sqrt() < 10.0;
+            if disk { 0.2 } else { 0.5 + 0.4 * x / w as f32 }
+        })
+        .collect();
+    // Deterministic checker noise of two amplitudes.
+    let noisy = |amp: f32| -> Vec<f32> {
+        a.iter()
+            .enumerate()
+            .map(|(i, v)| {
+                v + if (i + i / w as usize).is_multiple_of(2) {
+                    amp
+                } else {
+                    -amp
+                }
+            })
+            .collect()
+    };
+    let (small, large) = (noisy(0.03), noisy(0.15));
+    let inverse: Vec<f32> = a.iter().map(|v| 1.0 - v).collect();
+    let s = |b: &[f32]| ssim(b, &a, w, h).expect("sizes match");
+    let f = |b: &[f32]| flip_mean(b, &a, w, h).expect("sizes match");
+    assert!(
+        (s(&a) - 1.0).abs() < 1e-9,
+        "SSIM of an image with itself: {}",
+        s(&a)
+    );
+    assert!(
+        f(&a).abs() < 1e-6,
+        "FLIP of an image with itself: {}",
+        f(&a)
+    );
+    assert!(s(&a) > s(&small) && s(&small) > s(&large) && s(&large) > s(&inverse));
+    assert!(f(&a) < f(&small) && f(&small) < f(&large) && f(&large) < f(&inverse));
+    assert!(
+        s(&inverse) < 0.5 && f(&inverse) > 0.3,
+        "{} {}",
+        s(&inverse),
+        f(&inverse)
+    );
+    // Sizes that do not match the data are refused, not a panic.
+    assert_eq!(ssim(&a, &a, w + 1, h), None);
+    assert_eq!(flip_mean(&a, &a[1..], w, h), None);
 }
 
 #[test]

@@ -92,3 +92,40 @@ pub fn edge_mask(
     }
     out
 }
+
+/// Grey values in [0, 1] as an 8-bit image (what SSIM and FLIP compare).
+fn to_grey8(values: &[f32]) -> Vec<u8> {
+    values
+        .iter()
+        .map(|v| (v.clamp(0.0, 1.0) * 255.0).round() as u8)
+        .collect()
+}
+
+/// Mean structural similarity (8x8 windows, `image-compare`'s MSSIM) of two
+/// `width` x `height` visibility images quantised to 8 bits: 1 = identical.
+/// `None` when the sizes do not match the data.
+pub fn ssim(a: &[f32], reference: &[f32], width: u32, height: u32) -> Option<f64> {
+    let img = |v: &[f32]| image::GrayImage::from_raw(width, height, to_grey8(v));
+    let (a, b) = (img(a)?, img(reference)?);
+    image_compare::gray_similarity_structure(&image_compare::Algorithm::MSSIMSimple, &a, &b)
+        .ok()
+        .map(|s| s.score)
+}
+
+/// Mean FLIP error (NVIDIA's perceptual metric, `nv-flip`, at its default 67
+/// pixels per degree) of a visibility image shown as grey against the
+/// reference: 0 = indistinguishable, 1 = maximal. `None` when the sizes do
+/// not match the data.
+pub fn flip_mean(a: &[f32], reference: &[f32], width: u32, height: u32) -> Option<f64> {
+    let n = (width as usize).checked_mul(height as usize)?;
+    if a.len() != n || reference.len() != n || n == 0 {
+        return None;
+    }
+    let rgb = |v: &[f32]| {
+        let grey = to_grey8(v);
+        let data: Vec<u8> = grey.iter().flat_map(|&g| [g, g, g]).collect();
+        nv_flip::FlipImageRgb8::with_data(width, height, &data)
+    };
+    let map = nv_flip::flip(rgb(reference), rgb(a), nv_flip::DEFAULT_PIXELS_PER_DEGREE);
+    Some(f64::from(nv_flip::FlipPool::from_image(&map).mean()))
+}

@@ -1,0 +1,99 @@
+//! What accuracy costs in time: sweeps SAO's settings over scenes and sizes,
+//! times every case next to the copy floor in the same run, scores it against
+//! the converged screen-space and the ray-traced references, and writes
+//! `sweep.json`, `sweep.md` and PNG plots.
+//!
+//! `cargo bench --bench sweep -- --quick` (a few minutes on lavapipe), or the
+//! full sweep: `cargo bench --bench sweep` (the shared scenes, 1080p timings).
+
+use clap::Parser;
+use indicatif::{ProgressBar, ProgressStyle};
+use sao_suite::sweep::{Sweep, SweepConfig};
+use sao_suite::{Gpu, report};
+use std::path::PathBuf;
+
+#[derive(Parser)]
+struct Args {
+    /// The short sweep (two procedural scenes, 640x360 timings).
+    #[arg(long)]
+    quick: bool,
+    /// Output folder.
+    #[arg(long, default_value = "out/sweep")]
+    out: PathBuf,
+    /// Scenes instead of the preset's: procedural names or glTF paths, comma-separated.
+    #[arg(long, value_delimiter = ',')]
+    scenes: Option<Vec<String>>,
+    /// Sample counts of the frontier instead of the preset's (1..=99).
+    #[arg(long, value_delimiter = ',')]
+    samples: Option<Vec<u32>>,
+    /// Disk radii in pixels of the radius sweep.
+    #[arg(long, value_delimiter = ',')]
+    radii_px: Option<Vec<f32>>,
+    /// Timed runs per case.
+    #[arg(long)]
+    runs: Option<usize>,
+    /// Rays per pixel of the ray-traced reference.
+    #[arg(long)]
+    rays: Option<u32>,
+    /// Where the shared scenes are (full sweep).
+    #[arg(long, default_value = "../shared/scenes")]
+    shared_scenes: String,
+    /// Also write a Chrome trace (chrome://tracing, Perfetto) of every case's passes.
+    #[arg(long)]
+    trace: Option<PathBuf>,
+    /// cargo bench passes --bench; ignored.
+    #[arg(long, hide = true)]
+    bench: bool,
+}
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let args = Args::parse();
+    let mut config = if args.quick {
+        SweepConfig::quick()
+    } else {
+        SweepConfig::full(&args.shared_scenes)
+    };
+    if let Some(v) = args.scenes {
+        config.scenes = v;
+    }
+    if let Some(v) = args.samples {
+        config.samples = v;
+    }
+    if let Some(v) = args.radii_px {
+        config.radii_px = v;
+    }
+    if let Some(v) = args.runs {
+        config.runs = v.max(1);
+    }
+    if let Some(v) = args.rays {
+        config.rays = v.max(1);
+    }
+    let gpu = Gpu::new()?;
+    eprintln!("adapter: {}", gpu.describe());
+    let sweep = Sweep::new(&gpu, config);
+    let cases = sweep.cases();
+    let bar = ProgressBar::new(cases.len() as u64).with_style(ProgressStyle::with_template(
+        "{elapsed_precise} [{bar:40}] {pos}/{len} {msg}",
+    )?);
+    let report = sweep.run(cases, |r| {
+        bar.set_message(format!("{} {}", r.case.group, report::short(&r.case.scene)));
+        if let Some(e) = &r.error {
+            bar.println(format!(
+                "case failed ({} {}): {e}",
+                r.case.group, r.case.scene
+            ));
+        }
+        bar.inc(1);
+    });
+    bar.finish();
+    for file in report::write_all(&report, &args.out)? {
+        println!("wrote {}", file.display());
+    }
+    if let Some(path) = args.trace {
+        std::fs::write(&path, report::chrome_trace(&report))?;
+        println!("wrote {}", path.display());
+    }
+    let failed = report.cases.iter().filter(|c| c.error.is_some()).count();
+    println!("{} cases, {failed} failed", report.cases.len());
+    Ok(())
+}

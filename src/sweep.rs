@@ -1,0 +1,819 @@
+//! The accuracy-versus-time sweep behind `cargo bench --bench sweep`.
+//!
+//! Reads scenes (procedural names or glTF paths), renders each case with the
+//! `sao` node, times it next to the copy floor in the same run, and measures
+//! its error against the two references of `sao-truth`. Writes nothing itself:
+//! [`crate::report`] turns the [`Report`] into JSON, Markdown and plots.
+
+use crate::bench::{CopyFloor, Stats, time_submission};
+use crate::{Gpu, SceneRun};
+use rayon::prelude::*;
+use sao::{DepthConvention, SaoCamera, SaoPass, SaoSettings};
+use sao_scene::Scene;
+use sao_truth::metrics::{edge_mask, errors, flip_mean, ssim};
+use sao_truth::{Falloff, RayTracer};
+use serde::Serialize;
+use std::collections::HashMap;
+use std::sync::Arc;
+
+/// What to sweep and how hard to measure.
+#[derive(Clone, Debug, Serialize)]
+pub struct SweepConfig {
+    /// Procedural scene names (`courtyard`, `box_on_plane`, ...) or glTF paths.
+    /// The first is the scene of the radius, resolution, blur and precision groups.
+    pub scenes: Vec<String>,
+    /// Size at which errors (and the time of the error cases) are measured.
+    pub accuracy_size: (u32, u32),
+    /// Size of the radius sweep (the paper's claim is made at 1920x1080).
+    pub timing_size: (u32, u32),
+    /// Sizes of the resolution group.
+    pub resolutions: Vec<(u32, u32)>,
+    /// Sample counts of the frontier group.
+    pub samples: Vec<u32>,
+    /// Disk radii in pixels (at the scene's median depth) of the radius group.
+    pub radii_px: Vec<f32>,
+    /// (blur radius R, stride) pairs of the blur group.
+    pub blurs: Vec<(u32, u32)>,
+    /// Depth formats of the precision group.
+    #[serde(serialize_with = "ser_debug_list")]
+    pub depth_formats: Vec<wgpu::TextureFormat>,
+    /// Timed runs per case (after the warm-up).
+    pub runs: usize,
+    /// Untimed runs before them.
+    pub warmup: usize,
+    /// Stratified taps of the converged screen-space reference (radial, angular).
+    pub reference_steps: (u32, u32),
+    /// Rays per pixel of the ray-traced reference.
+    pub rays: u32,
+}
+
+impl SweepConfig {
+    /// The full sweep of the issue: every axis, the shared scenes, 1080p timings.
+    pub fn full(shared_scenes: &str) -> Self {
+        let shared = |p: &str| format!("{shared_scenes}/{p}");
+        Self {
+            scenes: vec![
+                "courtyard".into(),
+                "box_on_plane".into(),
+                shared("medical/hra_vh_male_organs.glb"),
+                shared("real/japanese-bridge-garden_plain.glb"),
+                shared("real/sponza_curtains_notex.gltf"),
+                shared("classic/dragon_res3.glb"),
+            ],
+            accuracy_size: (640, 360),
+            timing_size: (1920, 1080),
+            resolutions: vec![(640, 360), (1280, 720), (1920, 1080), (3840, 2160)],
+            samples: vec![3, 5, 8, 11, 16, 24, 32, 48, 64],
+            radii_px: vec![16.0, 32.0, 64.0, 128.0, 256.0, 512.0],
+            blurs: vec![(2, 1), (4, 1), (6, 1), (2, 2), (4, 2), (4, 3)],
+            depth_formats: vec![
+                wgpu::TextureFormat::Depth16Unorm,
+                wgpu::TextureFormat::Depth24Plus,
+                wgpu::TextureFormat::Depth32Float,
+            ],
+            runs: 7,
+            warmup: 2,
+            reference_steps: (32, 64),
+            rays: 256,
+        }
+    }
+
+    /// A sweep that finishes in a few minutes on lavapipe: two procedural
+    /// scenes, fewer values per axis, 640x360 timings.
+    pub fn quick() -> Self {
+        Self {
+            scenes: vec!["courtyard".into(), "box_on_plane".into()],
+            accuracy_size: (320, 180),
+            timing_size: (640, 360),
+            resolutions: vec![(320, 180), (640, 360), (1280, 720)],
+            samples: vec![3, 6, 11, 24, 48],
+            radii_px: vec![16.0, 64.0, 256.0],
+            blurs: vec![(2, 1), (4, 1), (4, 2)],
+            depth_formats: vec![
+                wgpu::TextureFormat::Depth16Unorm,
+                wgpu::TextureFormat::Depth32Float,
+            ],
+            runs: 3,
+            warmup: 1,
+            reference_steps: (16, 32),
+            rays: 32,
+        }
+    }
+
+    /// The smallest sweep that still exercises every group (the CI test).
+    pub fn tiny() -> Self {
+        Self {
+            scenes: vec!["box_on_plane".into()],
+            accuracy_size: (64, 36),
+            timing_size: (64, 36),
+            resolutions: vec![(32, 18), (64, 36)],
+            samples: vec![3, 11],
+            radii_px: vec![4.0, 16.0],
+            blurs: vec![(4, 1)],
+            depth_formats: vec![wgpu::TextureFormat::Depth16Unorm],
+            runs: 2,
+            warmup: 1,
+            reference_steps: (8, 16),
+            rays: 8,
+        }
+    }
+}
+
+/// Where normals come from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Normals {
+    /// Reconstructed from depth by the node.
+    FromDepth,
+    /// The prepass's view-space normal buffer.
+    Buffer,
+}
+
+/// One configuration to render, time and (optionally) score.
+#[derive(Clone, Debug, Serialize)]
+pub struct Case {
+    /// Which sweep it belongs to: frontier, radius, resolution, blur, precision.
+    pub group: &'static str,
+    /// Scene name or path.
+    pub scene: String,
+    /// Render width.
+    pub width: u32,
+    /// Render height.
+    pub height: u32,
+    /// Taps per pixel.
+    pub samples: u32,
+    /// Radius in world units; `None`: the scene's own radius. Resolved in the report.
+    pub radius: Option<f32>,
+    /// Wanted disk radius in pixels at the scene's median depth (radius group).
+    pub radius_px: Option<f32>,
+    /// Mip pyramid on (off: every tap from mip 0, the naive variant).
+    pub pyramid: bool,
+    /// Bilateral reconstruction on.
+    pub blur: bool,
+    /// Blur taps each side, R.
+    pub blur_radius: u32,
+    /// Blur stride.
+    pub blur_stride: u32,
+    /// Normal source.
+    pub normals: Normals,
+    /// The prepass depth format.
+    #[serde(serialize_with = "ser_debug")]
+    pub depth_format: wgpu::TextureFormat,
+    /// Far plane at infinity (otherwise the scene's far distance).
+    pub infinite_far: bool,
+    /// Score against the references.
+    pub accuracy: bool,
+}
+
+fn ser_debug_list<T: std::fmt::Debug, S: serde::Serializer>(
+    v: &[T],
+    s: S,
+) -> Result<S::Ok, S::Error> {
+    s.collect_seq(v.iter().map(|x| format!("{x:?}")))
+}
+
+fn ser_debug<T: std::fmt::Debug, S: serde::Serializer>(v: &T, s: S) -> Result<S::Ok, S::Error> {
+    s.serialize_str(&format!("{v:?}"))
+}
+
+/// A pass's median time.
+#[derive(Clone, Debug, Serialize)]
+pub struct PassTime {
+    /// The pass's debug label.
+    pub pass: &'static str,
+    /// Median milliseconds.
+    pub ms: f64,
+}
+
+/// Times of one case, all from the same run as the copy floor beside them.
+#[derive(Clone, Debug, Serialize)]
+pub struct Timing {
+    /// Whole node in one submission, wall ms: median.
+    pub total_ms: f64,
+    /// Its minimum.
+    pub total_min_ms: f64,
+    /// Its maximum.
+    pub total_max_ms: f64,
+    /// The copy floor at the same size, interleaved with the runs: median ms.
+    pub floor_ms: f64,
+    /// `total_ms / floor_ms`.
+    pub x_floor: f64,
+    /// Per pass (see [`Report::pass_source`] for how they were measured).
+    pub passes: Vec<PassTime>,
+    /// Median of the node's own timestamps summed over its passes (0 without
+    /// `TIMESTAMP_QUERY`).
+    pub timestamp_total_ms: f64,
+}
+
+/// Errors of one case against the references (geometry pixels only).
+#[derive(Clone, Debug, Serialize)]
+pub struct Accuracy {
+    /// RMSE against the converged screen-space reference.
+    pub rmse: f64,
+    /// Mean absolute error against it.
+    pub mae: f64,
+    /// 99th-percentile absolute error against it.
+    pub p99: f64,
+    /// Mean SSIM against it (whole image, 8-bit).
+    pub ssim: f64,
+    /// Mean FLIP against it (whole image, 8-bit grey).
+    pub flip: f64,
+    /// RMSE within 2 px of depth edges (halos, silhouette lines, sky bleed).
+    pub edge_rmse: f64,
+    /// Pixels in that edge band.
+    pub edge_pixels: usize,
+    /// RMSE against the ray-traced obscurance of the real geometry.
+    pub rmse_vs_traced: f64,
+    /// Geometry pixels compared.
+    pub pixels: usize,
+}
+
+/// One case and what happened to it.
+#[derive(Clone, Debug, Serialize)]
+pub struct CaseResult {
+    /// The configuration.
+    pub case: Case,
+    /// World radius used.
+    pub radius: f32,
+    /// Times (absent if the case failed).
+    pub timing: Option<Timing>,
+    /// Errors (absent if not asked for or failed).
+    pub accuracy: Option<Accuracy>,
+    /// Why the case failed; the sweep goes on.
+    pub error: Option<String>,
+}
+
+/// A scene of the sweep.
+#[derive(Clone, Debug, Serialize)]
+pub struct SceneInfo {
+    /// Name or path given.
+    pub name: String,
+    /// Triangles (0 if it failed to load).
+    pub triangles: usize,
+    /// Its AO radius (world units).
+    pub radius: f32,
+    /// Median camera-space depth of its geometry pixels at the accuracy size.
+    pub median_depth: f64,
+    /// RMSE between the two references at its own radius: the estimator's own
+    /// limit (geometry hidden from the depth buffer).
+    pub reference_gap_rmse: f64,
+    /// Why it could not be used.
+    pub error: Option<String>,
+}
+
+/// The whole sweep.
+#[derive(Clone, Debug, Serialize)]
+pub struct Report {
+    /// Adapter, backend and driver.
+    pub adapter: String,
+    /// Seconds since the Unix epoch when the sweep started.
+    pub unix_time_s: u64,
+    /// What was asked.
+    pub config: SweepConfig,
+    /// How per-pass times were measured on this adapter.
+    pub pass_source: String,
+    /// The check behind it: whole-node wall ms, its timestamp sum, an empty
+    /// submission's wall ms (medians), and whether the timestamps agree.
+    pub timestamp_check: TimestampCheck,
+    /// The scenes.
+    pub scenes: Vec<SceneInfo>,
+    /// Every case, in sweep order.
+    pub cases: Vec<CaseResult>,
+}
+
+/// Are this adapter's timestamps real? Compared on the first timed case.
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct TimestampCheck {
+    /// Whole node in one submission, wall ms (median).
+    pub wall_ms: f64,
+    /// Sum of its per-pass timestamps, ms (median; 0 without timestamps).
+    pub timestamp_ms: f64,
+    /// An empty submission's wall ms (median): the submit-and-wait overhead.
+    pub empty_submission_ms: f64,
+    /// Timestamps within 20% of the wall time less that overhead.
+    pub agree: bool,
+}
+
+/// Everything cached per scene at one size and radius.
+struct Reference {
+    screen: Vec<f32>,
+    traced: Vec<f32>,
+    geometry: Vec<bool>,
+    edges: Vec<bool>,
+}
+
+/// The sweep's state.
+pub struct Sweep<'a> {
+    gpu: &'a Gpu,
+    config: SweepConfig,
+    scenes: HashMap<String, Result<Arc<Scene>, String>>,
+    references: HashMap<(String, u32, u32, u32), Reference>,
+    median_depth: HashMap<String, f64>,
+    run: Option<(RunKey, SceneRun)>,
+    floors: HashMap<(u32, u32), CopyFloor>,
+    trusted: Option<bool>,
+    check: TimestampCheck,
+}
+
+#[derive(Clone, PartialEq)]
+struct RunKey(String, u32, u32, wgpu::TextureFormat, bool);
+
+impl<'a> Sweep<'a> {
+    /// Loads every scene (a failure is recorded, not fatal).
+    pub fn new(gpu: &'a Gpu, config: SweepConfig) -> Self {
+        let scenes = config
+            .scenes
+            .iter()
+            .map(|name| (name.clone(), load(name).map(Arc::new)))
+            .collect();
+        Self {
+            gpu,
+            config,
+            scenes,
+            references: HashMap::new(),
+            median_depth: HashMap::new(),
+            run: None,
+            floors: HashMap::new(),
+            trusted: None,
+            check: TimestampCheck::default(),
+        }
+    }
+
+    /// The cases the configuration asks for, grouped so that cases sharing a
+    /// prepass are adjacent.
+    pub fn cases(&self) -> Vec<Case> {
+        let c = &self.config;
+        let base = |group, scene: &str, (width, height): (u32, u32)| Case {
+            group,
+            scene: scene.to_string(),
+            width,
+            height,
+            samples: 11,
+            radius: None,
+            radius_px: None,
+            pyramid: true,
+            blur: true,
+            blur_radius: 4,
+            blur_stride: 2,
+            normals: Normals::FromDepth,
+            depth_format: wgpu::TextureFormat::Depth32Float,
+            infinite_far: false,
+            accuracy: true,
+        };
+        let mut out = Vec::new();
+        for scene in &c.scenes {
+            for &samples in &c.samples {
+                for blur in [true, false] {
+                    out.push(Case {
+                        samples,
+                        blur,
+                        ..base("frontier", scene, c.accuracy_size)
+                    });
+                }
+            }
+        }
+        let Some(first) = c.scenes.first() else {
+            return out;
+        };
+        for &(r, stride) in &c.blurs {
+            out.push(Case {
+                blur_radius: r,
+                blur_stride: stride,
+                ..base("blur", first, c.accuracy_size)
+            });
+        }
+        out.push(Case {
+            normals: Normals::Buffer,
+            ..base("precision", first, c.accuracy_size)
+        });
+        for &format in &c.depth_formats {
+            for infinite_far in [false, true] {
+                out.push(Case {
+                    depth_format: format,
+                    infinite_far,
+                    ..base("precision", first, c.accuracy_size)
+                });
+            }
+        }
+        for &px in &c.radii_px {
+            for pyramid in [true, false] {
+                out.push(Case {
+                    radius_px: Some(px),
+                    pyramid,
+                    accuracy: false,
+                    ..base("radius", first, c.timing_size)
+                });
+            }
+        }
+        for &size in &c.resolutions {
+            out.push(Case {
+                accuracy: false,
+                ..base("resolution", first, size)
+            });
+        }
+        out
+    }
+
+    /// Runs `cases`, calling `progress` after each; never stops on a failure.
+    pub fn run(mut self, cases: Vec<Case>, mut progress: impl FnMut(&CaseResult)) -> Report {
+        let unix_time_s = std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map_or(0, |d| d.as_secs());
+        let mut results = Vec::with_capacity(cases.len());
+        for case in cases {
+            let result = self.run_case(case);
+            progress(&result);
+            results.push(result);
+        }
+        let scenes = self
+            .config
+            .scenes
+            .iter()
+            .map(|name| self.scene_info(name))
+            .collect();
+        let timestamps = self
+            .gpu
+            .device
+            .features()
+            .contains(wgpu::Features::TIMESTAMP_QUERY);
+        let pass_source = match (timestamps, self.trusted) {
+            (true, Some(true)) => "GPU timestamps, whole node in one submission",
+            (true, _) => {
+                "wall clock, each pass in its own submission (this adapter's timestamps disagree with the wall clock)"
+            }
+            (false, _) => "wall clock, each pass in its own submission (no TIMESTAMP_QUERY)",
+        };
+        Report {
+            adapter: self.gpu.describe(),
+            unix_time_s,
+            config: self.config,
+            pass_source: pass_source.into(),
+            timestamp_check: self.check,
+            scenes,
+            cases: results,
+        }
+    }
+
+    fn scene_info(&self, name: &str) -> SceneInfo {
+        match &self.scenes[name] {
+            Ok(scene) => {
+                let gap = self
+                    .references
+                    .iter()
+                    .find(|((n, w, h, r), _)| {
+                        n == name
+                            && (*w, *h) == self.config.accuracy_size
+                            && *r == scene.ao_radius.to_bits()
+                    })
+                    .map_or(f64::NAN, |(_, r)| {
+                        errors(&r.screen, &r.traced, &r.geometry).rmse
+                    });
+                SceneInfo {
+                    name: name.into(),
+                    triangles: scene.triangle_count(),
+                    radius: scene.ao_radius,
+                    median_depth: self.median_depth.get(name).copied().unwrap_or(f64::NAN),
+                    reference_gap_rmse: gap,
+                    error: None,
+                }
+            }
+            Err(e) => SceneInfo {
+                name: name.into(),
+                triangles: 0,
+                radius: 0.0,
+                median_depth: f64::NAN,
+                reference_gap_rmse: f64::NAN,
+                error: Some(e.clone()),
+            },
+        }
+    }
+
+    fn run_case(&mut self, case: Case) -> CaseResult {
+        let mut result = CaseResult {
+            radius: 0.0,
+            timing: None,
+            accuracy: None,
+            error: None,
+            case,
+        };
+        if let Err(e) = self.try_case(&mut result) {
+            result.error = Some(e);
+        }
+        result
+    }
+
+    fn try_case(&mut self, out: &mut CaseResult) -> Result<(), String> {
+        let case = out.case.clone();
+        let scene = self.scenes[&case.scene].clone()?;
+        let radius = match (case.radius, case.radius_px) {
+            (Some(r), _) => r,
+            (None, Some(px)) => {
+                // r' = r * (h / (2 tan(fov / 2))) / z at the median depth.
+                let z = self.median_depth(&scene, &case.scene)?;
+                let scale = f64::from(case.height) / (2.0 * (0.5 * scene.view.fov_y).tan());
+                (f64::from(px) * z / scale) as f32
+            }
+            (None, None) => scene.ao_radius,
+        };
+        out.radius = radius;
+        let settings = SaoSettings {
+            radius,
+            samples: case.samples,
+            mip_pyramid: case.pyramid,
+            blur: case.blur,
+            blur_radius: case.blur_radius,
+            blur_stride: case.blur_stride,
+            ..Default::default()
+        };
+        settings.validate().map_err(|e| e.to_string())?;
+        let reference = if case.accuracy {
+            Some(self.reference(&scene, &case.scene, case.width, case.height, radius)?)
+        } else {
+            None
+        };
+        let key = RunKey(
+            case.scene.clone(),
+            case.width,
+            case.height,
+            case.depth_format,
+            case.infinite_far,
+        );
+        let gpu = self.gpu;
+        let run = self.scene_run(&scene, key)?;
+        run.render(gpu, &settings, case.normals == Normals::Buffer)
+            .map_err(|e| e.to_string())?;
+        let vis = run.visibility(gpu);
+        if let Some(key) = reference {
+            let r = &self.references[&key];
+            let e = errors(&vis, &r.screen, &r.geometry);
+            let edges = errors(&vis, &r.screen, &r.edges);
+            out.accuracy = Some(Accuracy {
+                rmse: e.rmse,
+                mae: e.mae,
+                p99: e.p99,
+                ssim: ssim(&vis, &r.screen, case.width, case.height).unwrap_or(f64::NAN),
+                flip: flip_mean(&vis, &r.screen, case.width, case.height).unwrap_or(f64::NAN),
+                edge_rmse: edges.rmse,
+                edge_pixels: edges.count,
+                rmse_vs_traced: errors(&vis, &r.traced, &r.geometry).rmse,
+                pixels: e.count,
+            });
+        }
+        out.timing = Some(self.time(case.width, case.height)?);
+        Ok(())
+    }
+
+    /// The prepass + node for `key`, rebuilt only when the key changes.
+    fn scene_run(&mut self, scene: &Scene, key: RunKey) -> Result<&mut SceneRun, String> {
+        if self.run.as_ref().is_none_or(|(k, _)| *k != key) {
+            self.run = None; // free the previous targets first
+            let mut camera = SceneRun::camera_for(&scene.view, DepthConvention::ReversedZ);
+            if key.4 {
+                camera.far = f64::INFINITY;
+            }
+            let timestamps = self
+                .gpu
+                .device
+                .features()
+                .contains(wgpu::Features::TIMESTAMP_QUERY);
+            let run = SceneRun::new(
+                self.gpu, scene, scene.view, camera, key.3, true, key.1, key.2, timestamps,
+            )
+            .map_err(|e| e.to_string())?;
+            self.run = Some((key, run));
+        }
+        Ok(&mut self.run.as_mut().expect("just built").1)
+    }
+
+    fn median_depth(&mut self, scene: &Scene, name: &str) -> Result<f64, String> {
+        if let Some(z) = self.median_depth.get(name) {
+            return Ok(*z);
+        }
+        let (w, h) = self.config.accuracy_size;
+        let z = self.base_depth(scene, name, w, h, scene.ao_radius)?;
+        let mut depths: Vec<f64> = z
+            .iter()
+            .map(|&v| f64::from(v))
+            .filter(|&v| !sao_cpu::is_sky(v))
+            .map(f64::abs)
+            .collect();
+        if depths.is_empty() {
+            return Err(format!("{name}: no geometry in view"));
+        }
+        let m = Stats::of(&depths).median;
+        depths.clear();
+        self.median_depth.insert(name.into(), m);
+        Ok(m)
+    }
+
+    /// Linear depth of the base configuration (Depth32Float, finite far).
+    fn base_depth(
+        &mut self,
+        scene: &Scene,
+        name: &str,
+        w: u32,
+        h: u32,
+        radius: f32,
+    ) -> Result<Vec<f32>, String> {
+        let key = RunKey(name.into(), w, h, wgpu::TextureFormat::Depth32Float, false);
+        let gpu = self.gpu;
+        let run = self.scene_run(scene, key)?;
+        let settings = SaoSettings {
+            radius,
+            ..Default::default()
+        };
+        run.render(gpu, &settings, false)
+            .map_err(|e| e.to_string())?;
+        Ok(gpu.read_f32(run.node.linear_depth(), 0, 1))
+    }
+
+    /// Computes (once) the references of `scene` at this size and radius.
+    fn reference(
+        &mut self,
+        scene: &Scene,
+        name: &str,
+        w: u32,
+        h: u32,
+        radius: f32,
+    ) -> Result<(String, u32, u32, u32), String> {
+        let key = (name.to_string(), w, h, radius.to_bits());
+        if self.references.contains_key(&key) {
+            return Ok(key);
+        }
+        let z = self.base_depth(scene, name, w, h, radius)?;
+        let camera = SceneRun::camera_for(&scene.view, DepthConvention::ReversedZ);
+        let settings = SaoSettings {
+            radius,
+            ..Default::default()
+        };
+        let screen = converged_parallel(&camera, &settings, &z, w, h, self.config.reference_steps);
+        let traced = RayTracer::new(scene).visibility_image(
+            &scene.view,
+            &camera,
+            w,
+            h,
+            radius,
+            self.config.rays,
+            Falloff::of(settings.estimator),
+        );
+        let sky = |v: f32| sao_cpu::is_sky(f64::from(v));
+        if (w, h) == self.config.accuracy_size && !self.median_depth.contains_key(name) {
+            let depths: Vec<f64> = z
+                .iter()
+                .filter(|&&v| !sky(v))
+                .map(|&v| f64::from(v).abs())
+                .collect();
+            if !depths.is_empty() {
+                self.median_depth
+                    .insert(name.into(), Stats::of(&depths).median);
+            }
+        }
+        let reference = Reference {
+            screen,
+            traced,
+            geometry: z.iter().map(|&v| !sky(v)).collect(),
+            edges: edge_mask(&z, w, h, 0.05, 2, sky),
+        };
+        self.references.insert(key.clone(), reference);
+        Ok(key)
+    }
+
+    /// Times the current run's node next to the copy floor at `w` x `h`.
+    fn time(&mut self, w: u32, h: u32) -> Result<Timing, String> {
+        let gpu = self.gpu;
+        let floor = self
+            .floors
+            .entry((w, h))
+            .or_insert_with(|| CopyFloor::new(gpu, w, h));
+        let run = &self.run.as_ref().ok_or("no run")?.1;
+        let node = &run.node;
+        let timestamps = gpu
+            .device
+            .features()
+            .contains(wgpu::Features::TIMESTAMP_QUERY);
+        let passes = node.passes();
+        let (mut walls, mut stamps, mut floors, mut empties) =
+            (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+        let mut per_pass: Vec<Vec<f64>> = vec![Vec::new(); passes.len()];
+        let mut stamped: Vec<Vec<f64>> = vec![Vec::new(); passes.len()];
+        let read = |node: &sao::SaoNode| node.read_timings(&gpu.device).map_err(|e| e.to_string());
+        for i in 0..self.config.warmup + self.config.runs {
+            let mut encoder = gpu.device.create_command_encoder(&Default::default());
+            node.encode(&mut encoder);
+            let wall = time_submission(gpu, encoder);
+            let t = if timestamps { read(node)? } else { None };
+            // Each pass alone, unless this adapter's timestamps are trusted.
+            let mut alone = Vec::new();
+            if self.trusted != Some(true) {
+                for &pass in &passes {
+                    let mut encoder = gpu.device.create_command_encoder(&Default::default());
+                    node.encode_pass(&mut encoder, pass);
+                    alone.push(time_submission(gpu, encoder));
+                }
+            }
+            let (_, floor_wall) = floor.run(gpu);
+            let empty =
+                time_submission(gpu, gpu.device.create_command_encoder(&Default::default()));
+            if i < self.config.warmup {
+                continue;
+            }
+            walls.push(wall);
+            floors.push(floor_wall);
+            empties.push(empty);
+            stamps.push(t.as_ref().map_or(0.0, |t| t.total_ms()));
+            for (k, &pass) in passes.iter().enumerate() {
+                if let Some(ms) = alone.get(k) {
+                    per_pass[k].push(*ms);
+                }
+                let ms = t
+                    .as_ref()
+                    .and_then(|t| t.passes.iter().find(|(p, _)| *p == pass))
+                    .map_or(0.0, |x| x.1);
+                stamped[k].push(ms);
+            }
+        }
+        let wall = Stats::of(&walls);
+        let stamp = Stats::of(&stamps).median;
+        if self.trusted.is_none() {
+            let empty = Stats::of(&empties).median;
+            let busy = (wall.median - empty).max(1e-9);
+            let agree = timestamps && (stamp - busy).abs() <= 0.2 * busy;
+            self.check = TimestampCheck {
+                wall_ms: wall.median,
+                timestamp_ms: stamp,
+                empty_submission_ms: empty,
+                agree,
+            };
+            self.trusted = Some(agree);
+        }
+        let source = if self.trusted == Some(true) && per_pass[0].is_empty() {
+            &stamped
+        } else if per_pass.iter().all(|v| !v.is_empty()) {
+            &per_pass
+        } else {
+            &stamped
+        };
+        let floor_ms = Stats::of(&floors).median;
+        Ok(Timing {
+            total_ms: wall.median,
+            total_min_ms: wall.min,
+            total_max_ms: wall.max,
+            floor_ms,
+            x_floor: wall.median / floor_ms,
+            passes: passes
+                .iter()
+                .zip(source)
+                .map(|(p, v)| PassTime {
+                    pass: p.label(),
+                    ms: Stats::of(v).median,
+                })
+                .collect(),
+            timestamp_total_ms: stamp,
+        })
+    }
+}
+
+/// A procedural scene by name, or a glTF file by path.
+fn load(name: &str) -> Result<Scene, String> {
+    if name.ends_with(".glb") || name.ends_with(".gltf") {
+        sao_scene::load_gltf(name).map_err(|e| format!("{name}: {e}"))
+    } else {
+        sao_scene::procedural::by_name(name).map_err(|e| e.to_string())
+    }
+}
+
+/// `sao_cpu::converged` (normals from depth) on all cores, row by row: the same
+/// values, as f32, from the node's linear depth `z` (row-major).
+pub fn converged_parallel(
+    camera: &SaoCamera,
+    settings: &SaoSettings,
+    z: &[f32],
+    w: u32,
+    h: u32,
+    steps: (u32, u32),
+) -> Vec<f32> {
+    let frame = sao_cpu::Frame::new(camera, w, h);
+    let z0 = sao_cpu::Image {
+        width: w,
+        height: h,
+        data: z.iter().map(|&v| f64::from(v)).collect(),
+    };
+    (0..h as i64)
+        .into_par_iter()
+        .flat_map_iter(|y| {
+            let (frame, z0) = (&frame, &z0);
+            (0..w as i64).map(move |x| {
+                if sao_cpu::is_sky(z0.at(x, y)) {
+                    return 1.0;
+                }
+                let n = sao_cpu::normal_from_depth(frame, z0, x, y);
+                sao_cpu::converged_visibility(frame, settings, z0, n, true, x, y, steps) as f32
+            })
+        })
+        .collect()
+}
+
+/// The passes in the order the node records them (for tables and plots).
+pub fn pass_order() -> Vec<&'static str> {
+    SaoPass::ALL.iter().map(|p| p.label()).collect()
+}
