@@ -71,7 +71,9 @@ pub fn write_plots(report: &Report, dir: &Path) -> Vec<Plot> {
     }
     if let Some(first) = report.config.scenes.first() {
         let bars: Vec<&CaseResult> = ok(report, "frontier")
-            .filter(|c| &c.case.scene == first && c.case.blur)
+            .filter(|c| {
+                &c.case.scene == first && c.case.blur && [3, 11, 64].contains(&c.case.samples)
+            })
             .chain(ok(report, "resolution"))
             .collect();
         if !bars.is_empty() {

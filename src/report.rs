@@ -81,6 +81,7 @@ fn markdown(report: &Report, plots: &[Result<std::path::PathBuf, String>]) -> St
     let c = &report.config;
     let _ = writeln!(md, "# SAO sweep\n");
     let _ = writeln!(md, "adapter: {}  ", report.adapter);
+    let _ = writeln!(md, "host CPU: {}  ", report.cpu);
     let _ = writeln!(md, "per-pass times: {}  ", report.pass_source);
     let t = &report.timestamp_check;
     let _ = writeln!(

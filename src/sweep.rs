@@ -266,6 +266,8 @@ pub struct SceneInfo {
 pub struct Report {
     /// Adapter, backend and driver.
     pub adapter: String,
+    /// The host CPU and its core count (what a software adapter runs on).
+    pub cpu: String,
     /// Seconds since the Unix epoch when the sweep started.
     pub unix_time_s: u64,
     /// What was asked.
@@ -445,6 +447,7 @@ impl<'a> Sweep<'a> {
         };
         Report {
             adapter: self.gpu.describe(),
+            cpu: host_cpu(),
             unix_time_s,
             config: self.config,
             pass_source: pass_source.into(),
@@ -771,6 +774,21 @@ impl<'a> Sweep<'a> {
             timestamp_total_ms: stamp,
         })
     }
+}
+
+/// The CPU model (from /proc/cpuinfo where there is one) and the core count.
+pub fn host_cpu() -> String {
+    let model = std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("model name"))
+                .and_then(|l| l.split(':').nth(1))
+                .map(|m| m.trim().to_string())
+        })
+        .unwrap_or_else(|| std::env::consts::ARCH.to_string());
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    format!("{model}, {cores} cores")
 }
 
 /// A procedural scene by name, or a glTF file by path.
