@@ -588,25 +588,17 @@ impl<'a> Sweep<'a> {
         Ok(&mut self.run.as_mut().expect("just built").1)
     }
 
+    /// Median |z| of the scene's geometry at the accuracy size (recorded when
+    /// its reference there is computed).
     fn median_depth(&mut self, scene: &Scene, name: &str) -> Result<f64, String> {
-        if let Some(z) = self.median_depth.get(name) {
-            return Ok(*z);
+        if !self.median_depth.contains_key(name) {
+            let (w, h) = self.config.accuracy_size;
+            self.reference(scene, name, w, h, scene.ao_radius)?;
         }
-        let (w, h) = self.config.accuracy_size;
-        let z = self.base_depth(scene, name, w, h, scene.ao_radius)?;
-        let mut depths: Vec<f64> = z
-            .iter()
-            .map(|&v| f64::from(v))
-            .filter(|&v| !sao_cpu::is_sky(v))
-            .map(f64::abs)
-            .collect();
-        if depths.is_empty() {
-            return Err(format!("{name}: no geometry in view"));
-        }
-        let m = Stats::of(&depths).median;
-        depths.clear();
-        self.median_depth.insert(name.into(), m);
-        Ok(m)
+        self.median_depth
+            .get(name)
+            .copied()
+            .ok_or_else(|| format!("{name}: no geometry in view"))
     }
 
     /// Linear depth of the base configuration (Depth32Float, finite far).
@@ -749,7 +741,7 @@ impl<'a> Sweep<'a> {
             };
             self.trusted = Some(agree);
         }
-        let source = if self.trusted == Some(true) && per_pass[0].is_empty() {
+        let source = if self.trusted == Some(true) && per_pass.iter().all(Vec::is_empty) {
             &stamped
         } else if per_pass.iter().all(|v| !v.is_empty()) {
             &per_pass
