@@ -27,6 +27,17 @@ struct Args {
     /// Turn SAO's blur off.
     #[arg(long)]
     no_blur: bool,
+    /// Extra blur shapes to score against the same references, as RxSTRIDE
+    /// (e.g. `2x1,6x1`); each adds a row per scene.
+    #[arg(long, value_delimiter = ',')]
+    also_blur: Vec<String>,
+    /// Scenes (procedural names).
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "courtyard,box_on_plane,sphere_on_plane,inside_corner"
+    )]
+    scenes: Vec<String>,
     /// Also write each scene's images (SAO, both references, |error| x 4) as PNGs here.
     #[arg(long)]
     dump: Option<std::path::PathBuf>,
@@ -46,12 +57,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         "\n| scene | r | RMSE vs screen-space ref | p99 | RMSE vs ray-traced | refs gap (RMSE) | edge RMSE vs screen-space |"
     );
     println!("|---|---|---|---|---|---|---|");
-    for name in [
-        "courtyard",
-        "box_on_plane",
-        "sphere_on_plane",
-        "inside_corner",
-    ] {
+    let mut extra = Vec::new();
+    for b in &args.also_blur {
+        let parsed = b
+            .split_once('x')
+            .and_then(|(r, s)| Some((r.parse::<u32>().ok()?, s.parse::<u32>().ok()?)));
+        extra.push(parsed.ok_or_else(|| format!("--also-blur {b}: expected RxSTRIDE, e.g. 2x1"))?);
+    }
+    for name in &args.scenes {
         let scene = sao_scene::procedural::by_name(name)?;
         let settings = SaoSettings {
             radius: scene.ao_radius,
@@ -106,6 +119,26 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             e_edges.rmse,
             e_edges.count
         );
+        for &(blur_radius, blur_stride) in &extra {
+            let s = SaoSettings {
+                blur: true,
+                blur_radius,
+                blur_stride,
+                ..settings
+            };
+            run.render(&gpu, &s, false)?;
+            let img = run.visibility(&gpu);
+            let e = errors(&img, &screen, &geometry);
+            println!(
+                "| {name}, blur R {blur_radius} x stride {blur_stride} | {} | {:.4} | {:.4} | {:.4} | {:.4} | {:.4} |",
+                s.radius,
+                e.rmse,
+                e.p99,
+                errors(&img, &traced, &geometry).rmse,
+                gap.rmse,
+                errors(&img, &screen, &edges).rmse
+            );
+        }
     }
     Ok(())
 }

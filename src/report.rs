@@ -64,10 +64,11 @@ pub fn rmse(c: &CaseResult) -> f64 {
 /// A short label of the settings that vary in the sweep.
 pub fn label(c: &CaseResult) -> String {
     let k = &c.case;
+    let defaults = sao::SaoSettings::default();
     let mut s = format!("s={}", k.samples);
     if !k.blur {
         s += " no blur";
-    } else if (k.blur_radius, k.blur_stride) != (4, 2) {
+    } else if (k.blur_radius, k.blur_stride) != (defaults.blur_radius, defaults.blur_stride) {
         let _ = write!(s, " blur R{}x{}", k.blur_radius, k.blur_stride);
     }
     if !k.pyramid {

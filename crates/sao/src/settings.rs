@@ -28,11 +28,15 @@ pub enum Estimator {
 pub enum Quality {
     /// 6 taps, blur radius 2: the cheapest picture that still reads as AO.
     Low,
-    /// 11 taps, blur radius 4 (the paper's setting; the default).
+    /// 11 taps (the paper's count; the default), blur radius 2, stride 1.
+    /// The reference's blur (radius 4, stride 2) was measured against the
+    /// converged estimator and lost on every scene at 640x360 and 1920x1080
+    /// (courtyard at 1080p: RMSE 0.061 with it, 0.044 with radius 2 stride 1,
+    /// at less cost); see the README's accuracy section.
     Medium,
-    /// 20 taps, blur radius 4.
+    /// 20 taps, blur radius 2, stride 1.
     High,
-    /// 40 taps, blur radius 6, stride 1.
+    /// 40 taps, blur radius 2, stride 1.
     Ultra,
     /// Anything else: the fields were set by hand.
     Custom,
@@ -80,10 +84,12 @@ pub struct SaoSettings {
     /// Run the two bilateral reconstruction passes. `false` records neither.
     /// Default true.
     pub blur: bool,
-    /// Blur taps on each side of the centre, `R`. Default 4; 1..=15.
+    /// Blur taps on each side of the centre, `R`. Default 2 (the reference
+    /// uses 4 with stride 2: measured against the converged estimator, that
+    /// 17-pixel footprint smears contact shadows; see [`Quality::Medium`]); 1..=15.
     pub blur_radius: u32,
-    /// Pixels between blur taps. Default 2 (the reference; 3 leaves a faint
-    /// checkerboard); 1..=8, and `blur_radius * blur_stride` at most 64.
+    /// Pixels between blur taps. Default 1 (the reference uses 2; 3 leaves a
+    /// faint checkerboard); 1..=8, and `blur_radius * blur_stride` at most 64.
     pub blur_stride: u32,
     /// How strongly the blur stops at depth edges (reference `EDGE_SHARPNESS`).
     /// Default 1.0; finite, 0..=100 (0 ignores depth).
@@ -112,9 +118,9 @@ impl SaoSettings {
     pub fn preset(quality: Quality) -> Self {
         let (samples, blur_radius, blur_stride) = match quality {
             Quality::Low => (6, 2, 2),
-            Quality::Medium | Quality::Custom => (11, 4, 2),
-            Quality::High => (20, 4, 2),
-            Quality::Ultra => (40, 6, 1),
+            Quality::Medium | Quality::Custom => (11, 2, 1),
+            Quality::High => (20, 2, 1),
+            Quality::Ultra => (40, 2, 1),
         };
         Self {
             radius: 1.0,
