@@ -42,6 +42,16 @@ fn harness(scene: Option<PathBuf>) -> Harness<'static, ViewerApp> {
 }
 
 fn wait_loaded(h: &mut Harness<'static, ViewerApp>) {
+    // A click that starts a load is only handled by a later frame: step until
+    // the load is in flight (or a few frames went by with none), then wait for
+    // it. Checking `is_loading` before the click is processed raced with the
+    // loader thread on a busy machine.
+    for _ in 0..5 {
+        h.step();
+        if h.state().is_loading() {
+            break;
+        }
+    }
     let start = Instant::now();
     while h.state().is_loading() {
         assert!(
