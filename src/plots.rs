@@ -139,19 +139,16 @@ fn range(values: impl Iterator<Item = f64>, from_zero: bool) -> std::ops::Range<
 fn frontier_plot(root: &Root, scene: &str, cases: &[&CaseResult], adapter: &str) -> DrawResult {
     let x = range(cases.iter().map(|c| time(c)), true);
     let y = range(cases.iter().map(|c| rmse(c)), true);
-    let mut chart = ChartBuilder::on(root)
-        .caption(
-            format!(
-                "{}: error vs time ({})",
-                short(scene),
-                adapter_short(adapter)
-            ),
-            ("sans-serif", 20),
-        )
-        .margin(12)
-        .x_label_area_size(40)
-        .y_label_area_size(60)
-        .build_cartesian_2d(x, y)?;
+    let mut chart = frame(
+        root,
+        format!(
+            "{}: error vs time ({})",
+            short(scene),
+            adapter_short(adapter)
+        ),
+        40,
+    )
+    .build_cartesian_2d(x, y)?;
     chart
         .configure_mesh()
         .x_desc("whole node, ms (median)")
@@ -186,11 +183,7 @@ fn frontier_plot(root: &Root, scene: &str, cases: &[&CaseResult], adapter: &str)
         .draw_series(LineSeries::new(front, BLACK.stroke_width(1)))?
         .label("Pareto frontier")
         .legend(|(x, y)| PathElement::new([(x - 10, y), (x + 10, y)], BLACK));
-    chart
-        .configure_series_labels()
-        .border_style(BLACK)
-        .background_style(WHITE)
-        .draw()?;
+    legend(&mut chart)?;
     Ok(())
 }
 
@@ -205,18 +198,15 @@ fn radius_plot(root: &Root, report: &Report) -> DrawResult {
     );
     let y = range(cases.iter().map(|c| time(c)), true);
     let (w, h) = report.config.timing_size;
-    let mut chart = ChartBuilder::on(root)
-        .caption(
-            format!(
-                "time vs radius, {w}x{h}, s = 11 ({})",
-                adapter_short(&report.adapter)
-            ),
-            ("sans-serif", 20),
-        )
-        .margin(12)
-        .x_label_area_size(40)
-        .y_label_area_size(60)
-        .build_cartesian_2d(x, y)?;
+    let mut chart = frame(
+        root,
+        format!(
+            "time vs radius, {w}x{h}, s = 11 ({})",
+            adapter_short(&report.adapter)
+        ),
+        40,
+    )
+    .build_cartesian_2d(x, y)?;
     chart
         .configure_mesh()
         .x_desc("disk radius, pixels (log2 scale)")
@@ -239,11 +229,7 @@ fn radius_plot(root: &Root, report: &Report) -> DrawResult {
             .legend(move |(x, y)| PathElement::new([(x - 10, y), (x + 10, y)], color));
         chart.draw_series(pts.iter().map(|&p| Circle::new(p, 4, color.filled())))?;
     }
-    chart
-        .configure_series_labels()
-        .border_style(BLACK)
-        .background_style(WHITE)
-        .draw()?;
+    legend(&mut chart)?;
     Ok(())
 }
 
@@ -253,18 +239,15 @@ fn resolution_plot(root: &Root, report: &Report) -> DrawResult {
     cases.sort_by(|a, b| mp(a).total_cmp(&mp(b)));
     let x = range(cases.iter().map(|c| mp(c)), true);
     let y = range(cases.iter().map(|c| time(c)), true);
-    let mut chart = ChartBuilder::on(root)
-        .caption(
-            format!(
-                "time vs resolution, s = 11 ({})",
-                adapter_short(&report.adapter)
-            ),
-            ("sans-serif", 20),
-        )
-        .margin(12)
-        .x_label_area_size(40)
-        .y_label_area_size(60)
-        .build_cartesian_2d(x, y)?;
+    let mut chart = frame(
+        root,
+        format!(
+            "time vs resolution, s = 11 ({})",
+            adapter_short(&report.adapter)
+        ),
+        40,
+    )
+    .build_cartesian_2d(x, y)?;
     chart
         .configure_mesh()
         .x_desc("megapixels")
@@ -285,11 +268,7 @@ fn resolution_plot(root: &Root, report: &Report) -> DrawResult {
             .legend(move |(x, y)| PathElement::new([(x - 10, y), (x + 10, y)], color));
         chart.draw_series(pts.iter().map(|&p| Circle::new(p, 4, color.filled())))?;
     }
-    chart
-        .configure_series_labels()
-        .border_style(BLACK)
-        .background_style(WHITE)
-        .draw()?;
+    legend(&mut chart)?;
     Ok(())
 }
 
@@ -303,15 +282,12 @@ fn passes_plot(root: &Root, cases: &[&CaseResult], adapter: &str) -> DrawResult 
     };
     let y = range(cases.iter().map(|c| total(c)), true);
     let n = cases.len();
-    let mut chart = ChartBuilder::on(root)
-        .caption(
-            format!("per-pass time ({})", adapter_short(adapter)),
-            ("sans-serif", 20),
-        )
-        .margin(12)
-        .x_label_area_size(70)
-        .y_label_area_size(60)
-        .build_cartesian_2d((0..n).into_segmented(), y)?;
+    let mut chart = frame(
+        root,
+        format!("per-pass time ({})", adapter_short(adapter)),
+        70,
+    )
+    .build_cartesian_2d((0..n).into_segmented(), y)?;
     let names: Vec<String> = cases
         .iter()
         .map(|c| format!("{} {}x{}", label(c), c.case.width, c.case.height))
@@ -351,11 +327,35 @@ fn passes_plot(root: &Root, cases: &[&CaseResult], adapter: &str) -> DrawResult 
             .label(*pass)
             .legend(move |(x, y)| Rectangle::new([(x - 6, y - 6), (x + 6, y + 6)], color.filled()));
     }
+    legend(&mut chart)?;
+    Ok(())
+}
+
+/// The frame every plot shares: its caption, margins and axis label areas.
+fn frame<'a, 'c>(
+    root: &'a Root<'c>,
+    caption: String,
+    x_label_area: u32,
+) -> ChartBuilder<'a, 'static, BitMapBackend<'c>> {
+    let mut builder = ChartBuilder::on(root);
+    builder
+        .caption(caption, ("sans-serif", 20))
+        .margin(12)
+        .x_label_area_size(x_label_area)
+        .y_label_area_size(60);
+    builder
+}
+
+/// Draws the series legend, boxed, on white.
+fn legend<'a, 'c: 'a, CT: plotters::coord::CoordTranslate>(
+    chart: &mut ChartContext<'a, BitMapBackend<'c>, CT>,
+) -> DrawResult {
     chart
         .configure_series_labels()
         .border_style(BLACK)
         .background_style(WHITE)
-        .draw()?;
+        .draw()
+        .map_err(|e| e.to_string())?;
     Ok(())
 }
 
