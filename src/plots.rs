@@ -8,6 +8,7 @@
 
 use crate::report::{frontier, label, rmse, short, time};
 use crate::sweep::{CaseResult, Report, pass_order};
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
@@ -223,11 +224,7 @@ fn radius_plot(root: &Root, report: &Report) -> DrawResult {
             .filter_map(|c| Some((f64::from(c.case.radius_px?).log2(), time(c))))
             .collect();
         pts.sort_by(|a, b| a.0.total_cmp(&b.0));
-        chart
-            .draw_series(LineSeries::new(pts.clone(), color.stroke_width(2)))?
-            .label(name)
-            .legend(move |(x, y)| PathElement::new([(x - 10, y), (x + 10, y)], color));
-        chart.draw_series(pts.iter().map(|&p| Circle::new(p, 4, color.filled())))?;
+        line_with_points(&mut chart, &pts, color, name)?;
     }
     legend(&mut chart)?;
     Ok(())
@@ -262,11 +259,7 @@ fn resolution_plot(root: &Root, report: &Report) -> DrawResult {
     ];
     for (name, color, f) in series {
         let pts: Vec<(f64, f64)> = cases.iter().map(|c| (mp(c), f(c))).collect();
-        chart
-            .draw_series(LineSeries::new(pts.clone(), color.stroke_width(2)))?
-            .label(name)
-            .legend(move |(x, y)| PathElement::new([(x - 10, y), (x + 10, y)], color));
-        chart.draw_series(pts.iter().map(|&p| Circle::new(p, 4, color.filled())))?;
+        line_with_points(&mut chart, &pts, color, name)?;
     }
     legend(&mut chart)?;
     Ok(())
@@ -344,6 +337,21 @@ fn frame<'a, 'c>(
         .x_label_area_size(x_label_area)
         .y_label_area_size(60);
     builder
+}
+
+/// A named line through `pts` with a dot on each point.
+fn line_with_points(
+    chart: &mut ChartContext<'_, BitMapBackend<'_>, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
+    pts: &[(f64, f64)],
+    color: RGBColor,
+    name: &str,
+) -> DrawResult {
+    chart
+        .draw_series(LineSeries::new(pts.to_vec(), color.stroke_width(2)))?
+        .label(name)
+        .legend(move |(x, y)| PathElement::new([(x - 10, y), (x + 10, y)], color));
+    chart.draw_series(pts.iter().map(|&p| Circle::new(p, 4, color.filled())))?;
+    Ok(())
 }
 
 /// Draws the series legend, boxed, on white.
