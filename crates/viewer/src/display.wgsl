@@ -46,8 +46,13 @@ fn depth_grey(z: f32) -> vec3<f32> {
     return vec3<f32>(1.0 - clamp(t, 0.0, 1.0));
 }
 
+// `p` clamped into a texture of `size` texels (every load below goes through it).
+fn inside(p: vec2<i32>, size: vec2<u32>) -> vec2<i32> {
+    return clamp(p, vec2<i32>(0), vec2<i32>(size) - 1);
+}
+
 fn cs_pos(p: vec2<i32>) -> vec3<f32> {
-    let z = textureLoad(zpyr, p, 0).x;
+    let z = textureLoad(zpyr, inside(p, textureDimensions(zpyr, 0)), 0).x;
     return vec3<f32>((vec2<f32>(p) + 0.5) * P.proj_info.xy + P.proj_info.zw, 1.0) * vec3<f32>(-z, -z, z);
 }
 
@@ -70,9 +75,9 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     if (any(p >= dims)) {
         return;
     }
-    let nw = textureLoad(normals, p, 0);
-    let a = textureLoad(ao, p, 0).x;
-    let z = textureLoad(zpyr, p, 0).x;
+    let nw = textureLoad(normals, inside(p, textureDimensions(normals)), 0);
+    let a = textureLoad(ao, inside(p, textureDimensions(ao)), 0).x;
+    let z = textureLoad(zpyr, inside(p, textureDimensions(zpyr, 0)), 0).x;
     var c: vec3<f32>;
     switch P.mode {
         case 4u: {
@@ -90,8 +95,9 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
             c = depth_grey(textureLoad(zpyr, lp, i32(P.mip)).x);
         }
         default: {
-            let d = textureLoad(depth_all, p, 0);
-            let ao_only_here = P.has_mask == 1u && d > 0.0 && d == textureLoad(depth_ao_only, p, 0);
+            let d = textureLoad(depth_all, inside(p, textureDimensions(depth_all)), 0);
+            let mask = textureLoad(depth_ao_only, inside(p, textureDimensions(depth_ao_only)), 0);
+            let ao_only_here = P.has_mask == 1u && d > 0.0 && d == mask;
             var with_ao = P.mode != 1u;
             if (P.mode == 3u) {
                 with_ao = u32(p.x) >= P.split_x;
