@@ -45,7 +45,7 @@ mod uniforms;
 pub use camera::{DepthConvention, Projection, SaoCamera};
 pub use error::SaoError;
 pub use node::SaoNode;
-pub use settings::{Estimator, Quality, SaoSettings, spiral_turns_for};
+pub use settings::{Estimator, Quality, Resolution, SaoSettings, spiral_turns_for};
 
 /// Options fixed when the node is built.
 #[derive(Clone, Copy, Debug, Default)]
@@ -101,16 +101,20 @@ pub enum SaoPass {
     BlurHorizontal = 3,
     /// Vertical bilateral blur (skipped when blur is off).
     BlurVertical = 4,
+    /// Joint bilateral upsample to full resolution (only at half or quarter
+    /// [`Resolution`]).
+    Upsample = 5,
 }
 
 impl SaoPass {
     /// Every pass, in recording order.
-    pub const ALL: [SaoPass; 5] = [
+    pub const ALL: [SaoPass; 6] = [
         Self::LinearDepth,
         Self::MipPyramid,
         Self::Sampling,
         Self::BlurHorizontal,
         Self::BlurVertical,
+        Self::Upsample,
     ];
 
     /// The debug label its compute pass carries.
@@ -121,6 +125,7 @@ impl SaoPass {
             Self::Sampling => "sao sampling",
             Self::BlurHorizontal => "sao blur horizontal",
             Self::BlurVertical => "sao blur vertical",
+            Self::Upsample => "sao upsample",
         }
     }
 }

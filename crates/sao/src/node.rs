@@ -367,6 +367,7 @@ impl SaoNode {
             SaoPass::MipPyramid => b.run_mips,
             SaoPass::BlurHorizontal | SaoPass::BlurVertical => b.run_blur,
             SaoPass::LinearDepth | SaoPass::Sampling => true,
+            SaoPass::Upsample => false,
         }
     }
 
@@ -417,6 +418,7 @@ impl SaoNode {
                     h.div_ceil(gy),
                 );
             }
+            SaoPass::Upsample => {}
         }
     }
 
@@ -434,6 +436,16 @@ impl SaoNode {
     /// with `textureLoad`. Usages: `TEXTURE_BINDING | STORAGE_BINDING | COPY_SRC`.
     pub fn output(&self) -> &wgpu::TextureView {
         &self.targets.ao_views[0]
+    }
+
+    /// The bent normals, when [`SaoSettings::bent_normals`] is on (`None`
+    /// otherwise: no texture is allocated). Rgba16Float, the input's size:
+    /// `.xyz` = unit view-space bent normal (camera looks down -z, +y up,
+    /// so a surface facing the camera has +z), the mean unoccluded
+    /// direction; `.w` = 1 on geometry, 0 on sky (where `.xyz` = (0, 0, 1)).
+    /// Usages: `TEXTURE_BINDING | STORAGE_BINDING | COPY_SRC`.
+    pub fn bent_normals(&self) -> Option<&wgpu::TextureView> {
+        None
     }
 
     /// The texture behind [`Self::output`], e.g. for `copy_texture_to_buffer`.

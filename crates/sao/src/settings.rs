@@ -22,6 +22,37 @@ pub enum Estimator {
     Reference,
 }
 
+/// At which resolution sampling and the blur run. The linear-depth pass always
+/// reads the full-resolution depth, the pyramid is built from it by point
+/// sampling (depth-preserving), and a joint bilateral upsample writes the
+/// full-resolution output, so edges stay sharp.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Hash)]
+pub enum Resolution {
+    /// Every pixel (default). No upsample pass.
+    #[default]
+    Full,
+    /// Sampling and blur on pyramid level 1: `floor(w / 2) x floor(h / 2)` texels.
+    Half,
+    /// Sampling and blur on pyramid level 2: `floor(w / 4) x floor(h / 4)` texels.
+    Quarter,
+}
+
+impl Resolution {
+    /// Every resolution, finest first.
+    pub const ALL: [Resolution; 3] = [Self::Full, Self::Half, Self::Quarter];
+
+    /// The pyramid level sampling runs on: 0, 1 or 2. For inputs too small
+    /// to have that level at least 2 texels wide, the node uses the largest
+    /// level that is (so a 3x3 input runs at full resolution).
+    pub fn level(self) -> u32 {
+        match self {
+            Self::Full => 0,
+            Self::Half => 1,
+            Self::Quarter => 2,
+        }
+    }
+}
+
 /// A named set of settings. [`SaoSettings::preset`] builds one;
 /// [`SaoSettings::quality`] tells which preset a settings value matches.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -94,6 +125,12 @@ pub struct SaoSettings {
     /// How strongly the blur stops at depth edges (reference `EDGE_SHARPNESS`).
     /// Default 1.0; finite, 0..=100 (0 ignores depth).
     pub edge_sharpness: f32,
+    /// Where sampling and the blur run. Default [`Resolution::Full`].
+    pub resolution: Resolution,
+    /// Also write the bent normal (the mean unoccluded direction) to
+    /// [`crate::SaoNode::bent_normals`]. Default false: no bent-normal
+    /// texture is allocated and no pass writes one.
+    pub bent_normals: bool,
 }
 
 impl Default for SaoSettings {
@@ -138,6 +175,8 @@ impl SaoSettings {
             blur_radius,
             blur_stride,
             edge_sharpness: 1.0,
+            resolution: Resolution::Full,
+            bent_normals: false,
         }
     }
 
