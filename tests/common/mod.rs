@@ -29,6 +29,10 @@ pub struct Frame {
     pub ao: Vec<[f32; 2]>,
     /// View-space normals from the prepass (xyz, w = coverage), when rendered.
     pub normals: Option<Vec<[f32; 4]>>,
+    /// Bent normals (xyz, w = coverage), when the settings asked for them.
+    pub bent: Option<Vec<[f32; 4]>>,
+    /// The size sampling ran at.
+    pub working: (u32, u32),
     /// Passes recorded.
     pub passes: Vec<sao::SaoPass>,
 }
@@ -100,12 +104,8 @@ pub fn run_with(
         .chunks_exact(2)
         .map(|c| [c[0], c[1]])
         .collect();
-    let normals = r.targets.normals.as_ref().map(|t| {
-        let half: Vec<half_f16::F16> = bytemuck_cast(&gpu.read_texture(t, 0, 8));
-        half.chunks_exact(4)
-            .map(|c| [c[0].to_f32(), c[1].to_f32(), c[2].to_f32(), c[3].to_f32()])
-            .collect()
-    });
+    let normals = r.targets.normals.as_ref().map(|t| read_rgba16(gpu, t));
+    let bent = r.node.bent_normals_texture().map(|t| read_rgba16(gpu, t));
     Frame {
         width: w,
         height: h,
@@ -115,8 +115,18 @@ pub fn run_with(
         levels,
         ao,
         normals,
+        bent,
+        working: r.node.working_size(),
         passes: r.node.passes(),
     }
+}
+
+/// An Rgba16Float texture's texels as f32.
+fn read_rgba16(gpu: &Gpu, t: &wgpu::Texture) -> Vec<[f32; 4]> {
+    let half: Vec<half_f16::F16> = bytemuck_cast(&gpu.read_texture(t, 0, 8));
+    half.chunks_exact(4)
+        .map(|c| [c[0].to_f32(), c[1].to_f32(), c[2].to_f32(), c[3].to_f32()])
+        .collect()
 }
 
 fn bytemuck_cast(bytes: &[u8]) -> Vec<half_f16::F16> {

@@ -26,6 +26,9 @@ struct Params {
     counts: vec4<i32>,
     // x: blur radius R (taps each side), y: blur stride, z: width, w: height.
     counts2: vec4<i32>,
+    // x: pyramid level L that sampling and the blur run on (0 = full
+    // resolution), y, z: that level's size (the working size), w: unused.
+    res: vec4<i32>,
     // x: edge sharpness; y: normal-buffer encoding (0 signed, 1 unorm); z: largest disk radius in px;
     // w: c of the depth error model.
     blur: vec4<f32>,
@@ -41,8 +44,29 @@ fn is_sky(z: f32) -> bool {
     return z <= 0.5 * SKY_Z;
 }
 
+// Full-resolution size (the depth input's).
 fn image_size() -> vec2<i32> {
     return P.counts2.zw;
+}
+
+// Size of the level sampling and the blur run on.
+fn work_size() -> vec2<i32> {
+    return P.res.yz;
+}
+
+// The mip-0 pixel whose depth the mip pass copied into `texel` of level m.
+// Unrolling the pass's pick (2x + ((y & 1) ^ 1), 2y + ((x & 1) ^ 1)) m times
+// appends m bits that alternate between two values fixed by the texel's
+// parities: x0 = x << m + (1 - py) E + px O, y0 = y << m + (1 - px) E + py O,
+// with E = floor(2^(m+1) / 3) and O = 2^m - 1 - E, the m-bit patterns
+// 1010... and 0101.... The pick never clamps because the host caps the
+// pyramid at log2 of the smaller image side. m = 0 gives the texel itself.
+fn source_pixel(texel: vec2<i32>, m: u32) -> vec2<i32> {
+    let e = i32((0xaaaaaaaau >> (31u - m)) >> 1u);
+    let o = i32((0x55555555u >> (31u - m)) >> 1u);
+    let px = texel.x & 1;
+    let py = texel.y & 1;
+    return vec2<i32>((texel.x << m) + (1 - py) * e + px * o, (texel.y << m) + (1 - px) * e + py * o);
 }
 
 // Camera-space position of the point at pixel centre `pc` (pixels, y down) and depth z.

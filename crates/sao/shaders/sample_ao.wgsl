@@ -1,10 +1,15 @@
 // Pass 3: the SAO estimator. Reads the z pyramid (and, when enabled, a
-// view-space normal buffer); writes (visibility A, blur key) per pixel.
-// s spiral taps in a screen-space disk of radius r' = projScale * r / -z,
-// tap i read from mip m_i = clamp(floor(log2 h_i) - log2 q, 0, max_mip).
+// view-space normal buffer); writes (visibility A, blur key) per texel of the
+// working level L (0 = full resolution) and, when asked, the bent normal.
+// Working texel t stands for the full-resolution pixel C0 = source_pixel(t, L)
+// whose depth it holds: s spiral taps in a disk of radius r' = projScale r / -z
+// full-resolution pixels around C0, tap i read from mip
+// m_i = clamp(floor(log2 h_i) - log2 q, L, max_mip).
 
 // The normal comes from a normal buffer instead of neighbouring depths.
 override USE_NORMAL_BUFFER: bool = false;
+// Also accumulate and write the bent normal.
+override BENT_NORMALS: bool = false;
 
 // Disks smaller than this many pixels give A = 1; A fades in over the next pixel.
 const MIN_DISK_PX: f32 = 3.0;
@@ -15,36 +20,29 @@ const TWO_PI: f32 = 6.2831853;
 // 0: the paper's estimator, 1: the reference's falloff estimator.
 override ESTIMATOR: u32 = 1u;
 const PAPER: u32 = 0u;
+// The bent normal keeps at least this component along n and at most a unit
+// tangential one, so it leans at most atan(1 / 0.25) = 76 degrees from n.
+const BENT_MIN_COS: f32 = 0.25;
 
 @group(0) @binding(1) var z_pyramid: texture_2d<f32>;
 @group(0) @binding(2) var normals_in: texture_2d<f32>;
 @group(0) @binding(3) var ao_out: texture_storage_2d<rg32float, write>;
+@group(0) @binding(4) var bent_out: texture_storage_2d<rgba16float, write>;
 
-// The mip-0 pixel whose depth the mip pass copied into `texel` of level m.
-// Unrolling the pass's pick (2x + ((y & 1) ^ 1), 2y + ((x & 1) ^ 1)) m times
-// appends m bits that alternate between two values fixed by the texel's
-// parities: x0 = x << m + (1 - py) E + px O, y0 = y << m + (1 - px) E + py O,
-// with E = floor(2^(m+1) / 3) and O = 2^m - 1 - E, the m-bit patterns
-// 1010... and 0101.... The pick never clamps because the host caps the
-// pyramid at log2 of the smaller image side (every level >= 2 texels wide).
-fn source_pixel(texel: vec2<i32>, m: u32) -> vec2<i32> {
-    let e = i32((0xaaaaaaaau >> (31u - m)) >> 1u);
-    let o = i32((0x55555555u >> (31u - m)) >> 1u);
-    let px = texel.x & 1;
-    let py = texel.y & 1;
-    return vec2<i32>((texel.x << m) + (1 - py) * e + px * o, (texel.y << m) + (1 - px) * e + py * o);
-}
-
-fn load_z(p: vec2<i32>, m: i32) -> f32 {
-    let dims = vec2<i32>(textureDimensions(z_pyramid, m));
-    return textureLoad(z_pyramid, clamp(p, vec2<i32>(0), dims - 1), m).x;
-}
-
-// The workgroup's 8x8 pixels plus a 1-pixel apron of mip-0 depth; texels
-// outside the image hold SKY_Z. Index (ly + 1) * 10 + (lx + 1).
+// The workgroup's 8x8 texels plus a 1-texel apron of level-L depth; texels
+// outside the level hold SKY_Z. Index (ly + 1) * 10 + (lx + 1).
 var<workgroup> tile_z: array<f32, 100>;
 // Visibility before smoothing, for the 2x2 quad exchange.
 var<workgroup> tile_a: array<f32, 64>;
+
+fn level() -> u32 {
+    return u32(P.res.x);
+}
+
+// Camera-space position of working texel t (its source pixel's centre) at depth z.
+fn texel_pos(t: vec2<i32>, z: f32) -> vec3<f32> {
+    return view_pos(vec2<f32>(source_pixel(t, level())) + 0.5, z);
+}
 
 fn tile_at(l: vec2<i32>) -> f32 {
     return tile_z[(l.y + 1) * 10 + l.x + 1];
@@ -56,21 +54,19 @@ fn neighbour_dz(l: vec2<i32>, dir: vec2<i32>, z: f32) -> f32 {
     return select(zq - z, 3.0e38, is_sky(zq));
 }
 
-// Camera-space step to one neighbour along an axis, picking the side with the
-// smaller depth difference (no black lines at silhouettes).
-fn tangent(p: vec2<i32>, l: vec2<i32>, axis: vec2<i32>, z: f32) -> vec3<f32> {
+// Camera-space step to the neighbouring texel along an axis (forward minus
+// here), from the side with the smaller depth difference (no black lines at
+// silhouettes). Neighbours are placed at their own source pixels, so the step
+// is exact at every level. Sky on both sides: a step in the image plane.
+fn tangent(t: vec2<i32>, l: vec2<i32>, axis: vec2<i32>, z: f32, c: vec3<f32>) -> vec3<f32> {
     let d_fwd = neighbour_dz(l, axis, z);
     let d_back = neighbour_dz(l, -axis, z);
     let fwd = abs(d_fwd) <= abs(d_back);
-    var dz = select(-d_back, d_fwd, fwd);
-    if (abs(dz) > 1.0e38) {
-        dz = 0.0;
-    }
-    let pc = vec2<f32>(p) + 0.5;
-    let step = vec2<f32>(axis);
-    // Both forms are "position one pixel forward minus position here".
-    let here = view_pos(pc, z);
-    return select(here - view_pos(pc - step, z - dz), view_pos(pc + step, z + dz) - here, fwd);
+    let d = select(d_back, d_fwd, fwd);
+    let dz = select(d, 0.0, abs(d) > 1.0e38);
+    let step = select(-axis, axis, fwd);
+    let q = texel_pos(t + step, z + dz) - c;
+    return select(-q, q, fwd);
 }
 
 fn safe_normalize(v: vec3<f32>, fallback: vec3<f32>) -> vec3<f32> {
@@ -81,17 +77,18 @@ fn safe_normalize(v: vec3<f32>, fallback: vec3<f32>) -> vec3<f32> {
     return fallback;
 }
 
-fn surface_normal(p: vec2<i32>, l: vec2<i32>, c: vec3<f32>) -> vec3<f32> {
+// The normal at working texel t (full-resolution pixel c0, position c).
+fn surface_normal(t: vec2<i32>, c0: vec2<i32>, l: vec2<i32>, c: vec3<f32>) -> vec3<f32> {
     let toward_eye = safe_normalize(-c, vec3<f32>(0.0, 0.0, 1.0));
     if (USE_NORMAL_BUFFER) {
         let dims = vec2<i32>(textureDimensions(normals_in));
-        var n = textureLoad(normals_in, clamp(p, vec2<i32>(0), dims - 1), 0).xyz;
+        var n = textureLoad(normals_in, clamp(c0, vec2<i32>(0), dims - 1), 0).xyz;
         n = select(n, n * 2.0 - 1.0, P.blur.y > 0.5);
         return safe_normalize(n, toward_eye);
     }
-    // Pixel y grows downwards, so dy points to -y: cross(dy, dx) faces the eye.
-    let dx = tangent(p, l, vec2<i32>(1, 0), c.z);
-    let dy = tangent(p, l, vec2<i32>(0, 1), c.z);
+    // Texel y grows downwards, so dy points to -y: cross(dy, dx) faces the eye.
+    let dx = tangent(t, l, vec2<i32>(1, 0), c.z, c);
+    let dy = tangent(t, l, vec2<i32>(0, 1), c.z, c);
     return safe_normalize(cross(dy, dx), toward_eye);
 }
 
@@ -100,15 +97,35 @@ fn disk_radius_px(z: f32) -> f32 {
     return min(r_px, P.blur.z);
 }
 
-// Visibility at a non-sky pixel, before the 2x2 smoothing.
-fn visibility(p: vec2<i32>, l: vec2<i32>, z: f32) -> f32 {
+// What one texel's taps found: visibility before smoothing and the bent normal.
+struct Occlusion {
+    a: f32,
+    bent: vec3<f32>,
+}
+
+// The bent normal from n and the occlusion-weighted sum of unit tap
+// directions: the unoccluded directions' mean moves away from the occluders.
+fn bend(n: vec3<f32>, occluded: vec3<f32>) -> vec3<f32> {
+    let b = n - occluded;
+    let along = dot(b, n);
+    var across = b - along * n;
+    let len2 = dot(across, across);
+    if (len2 > 1.0) {
+        across *= inverseSqrt(len2);
+    }
+    return normalize(across + max(along, BENT_MIN_COS) * n);
+}
+
+// Occlusion at a non-sky working texel t (local l, depth z).
+fn occlusion(t: vec2<i32>, l: vec2<i32>, z: f32) -> Occlusion {
+    let c0 = source_pixel(t, level());
+    let c = view_pos(vec2<f32>(c0) + 0.5, z);
+    let n = surface_normal(t, c0, l, c);
     let r_px = disk_radius_px(z);
     if (r_px <= MIN_DISK_PX) {
-        return 1.0;
+        return Occlusion(1.0, n);
     }
-    let c = view_pos(vec2<f32>(p) + 0.5, z);
-    let n = surface_normal(p, l, c);
-    let hash = u32((3 * p.x) ^ (p.y + p.x * p.y)) & 0xffffu;
+    let hash = u32((3 * t.x) ^ (t.y + t.x * t.y)) & 0xffffu;
     let phi = TWO_PI * fract(f32(hash) * PHI_TURNS_PER_HASH);
     let rot = vec2<f32>(cos(phi), sin(phi));
     let size = image_size();
@@ -129,15 +146,17 @@ fn visibility(p: vec2<i32>, l: vec2<i32>, z: f32) -> f32 {
     let s = P.counts.x;
     let log_q = P.counts.y;
     let max_mip = P.counts.z;
+    let lowest = i32(level());
     var sum = 0.0;
+    var toward = vec3<f32>(0.0);
     for (var i = 0; i < s; i += 1) {
-        let t = P.taps[i];
-        let dir = vec2<f32>(t.x * rot.x - t.y * rot.y, t.x * rot.y + t.y * rot.x);
-        let h = t.z * r_px;
-        let q = clamp(p + vec2<i32>(dir * h), vec2<i32>(0), size - 1);
-        let m = u32(clamp(firstLeadingBit(i32(h)) - log_q, 0, max_mip));
-        // Level m is floor(size / 2^m) >= 2 texels on each side (host cap).
-        let texel = min(q >> vec2<u32>(m), (size >> vec2<u32>(m)) - 1);
+        let tap = P.taps[i];
+        let dir = vec2<f32>(tap.x * rot.x - tap.y * rot.y, tap.x * rot.y + tap.y * rot.x);
+        let h = tap.z * r_px;
+        let q = clamp(c0 + vec2<i32>(dir * h), vec2<i32>(0), size - 1);
+        let m = u32(clamp(firstLeadingBit(i32(h)) - log_q, lowest, max_mip));
+        // Level m is floor(size / 2^m) >= 1 texel on each side (host cap).
+        let texel = min(q >> vec2<u32>(m), max((size >> vec2<u32>(m)) - 1, vec2<i32>(0)));
         let zq = textureLoad(z_pyramid, texel, i32(m)).x;
         // Sky taps add nothing; they are masked arithmetically (no branch in the
         // loop), with C's depth standing in so every value stays finite.
@@ -154,7 +173,12 @@ fn visibility(p: vec2<i32>, l: vec2<i32>, z: f32) -> f32 {
             let f = max(1.0 - vv, 0.0);
             term = f * f * f * max(vn - ref_bias, 0.0) / (vv + eps);
         }
-        sum += select(term, 0.0, sky);
+        term = select(term, 0.0, sky);
+        sum += term;
+        if (BENT_NORMALS) {
+            // A term > 0 has vn > 0, so vv > 0 and the direction is defined.
+            toward += term * v * inverseSqrt(max(vv, 1.0e-20));
+        }
     }
     let sigma = P.ao.z;
     // Paper: A = max(0, 1 - 2 sigma / s * sum)^k; reference: max(0, 1 - 5 sigma / s * sum)^k.
@@ -166,7 +190,12 @@ fn visibility(p: vec2<i32>, l: vec2<i32>, z: f32) -> f32 {
         a = pow(base, P.ao2.y);
     }
     // Small-disk fade: r' <= 3 px gives 1, full strength one pixel later.
-    return mix(1.0, clamp(a, 0.0, 1.0), clamp(r_px - MIN_DISK_PX, 0.0, 1.0));
+    let fade = clamp(r_px - MIN_DISK_PX, 0.0, 1.0);
+    var bent = n;
+    if (BENT_NORMALS) {
+        bent = bend(n, fade * scale * toward);
+    }
+    return Occlusion(mix(1.0, clamp(a, 0.0, 1.0), fade), bent);
 }
 
 // Averages with a quad neighbour where depth is continuous and both are geometry.
@@ -181,27 +210,28 @@ fn main(
     @builtin(local_invocation_id) lid: vec3<u32>,
     @builtin(local_invocation_index) li: u32,
 ) {
-    let size = image_size();
+    let size = work_size();
+    let lvl = i32(level());
     let origin = vec2<i32>(wid.xy) * 8 - 1;
     for (var j = i32(li); j < 100; j += 64) {
         let q = origin + vec2<i32>(j % 10, j / 10);
         var zq = SKY_Z;
         if (all(q >= vec2<i32>(0)) && all(q < size)) {
-            zq = textureLoad(z_pyramid, q, 0).x;
+            zq = textureLoad(z_pyramid, q, lvl).x;
         }
         tile_z[j] = zq;
     }
     workgroupBarrier();
 
-    let p = vec2<i32>(gid.xy);
+    let t = vec2<i32>(gid.xy);
     let l = vec2<i32>(lid.xy);
-    let inside = all(p < size);
+    let inside = all(t < size);
     let z = tile_at(l);
-    var a = 1.0;
+    var occ = Occlusion(1.0, vec3<f32>(0.0, 0.0, 1.0));
     if (inside && !is_sky(z)) {
-        a = visibility(p, l, z);
+        occ = occlusion(t, l, z);
     }
-
+    var a = occ.a;
     // 2x2 depth-aware smoothing, the compute form of the paper's quad trick
     // A -= dA/dx * ((x & 1) - 0.5), then the same in y on the x-smoothed
     // values. One exchange of raw A suffices: the y partner's x-smoothed value
@@ -220,6 +250,9 @@ fn main(
 
     if (inside) {
         let key = clamp(z / P.ao2.w, 0.0, 1.0);
-        textureStore(ao_out, p, vec4<f32>(a, key, 0.0, 0.0));
+        textureStore(ao_out, t, vec4<f32>(a, key, 0.0, 0.0));
+        if (BENT_NORMALS) {
+            textureStore(bent_out, t, vec4<f32>(occ.bent, select(1.0, 0.0, is_sky(z))));
+        }
     }
 }

@@ -1,8 +1,10 @@
-//! Pass 4 (`bilateral_blur.wgsl`). Reads (visibility, key) Rg32Float and
-//! writes the same format blurred along one axis, key passed through;
-//! horizontal then vertical, in runs staged through workgroup memory.
+//! Pass 4 (`bilateral_blur.wgsl`). Reads (visibility, key) Rg32Float at the
+//! working level and writes the same format blurred along one axis, key
+//! passed through; horizontal then vertical, in runs staged through workgroup
+//! memory. Its bent-normal variants also read and write Rgba16Float bent
+//! normals with the same weights.
 
-use crate::gpu::{Kernel, Slot};
+use crate::gpu::{Slot, Variants};
 
 /// Workgroup shapes: 64 x 1 runs horizontally, 8 columns of 32 vertically
 /// (rows of 8 adjacent texels load well on SIMD CPUs and GPUs alike).
@@ -23,10 +25,11 @@ const VERTICAL: [(&str, f64); 5] = [
 /// Pixels one workgroup covers along each axis, per pass.
 pub(crate) const GROUP: [(u32, u32); 2] = [(64, 1), (8, 32)];
 
-/// The horizontal and the vertical kernel.
-pub(crate) fn kernels(device: &wgpu::Device) -> [Kernel; 2] {
+/// The horizontal and the vertical kernel, each with and without bent normals
+/// (`get(&[bent])`).
+pub(crate) fn kernels(device: &wgpu::Device) -> [Variants; 2] {
     [0u32, 1].map(|axis| {
-        Kernel::new(
+        Variants::new(
             device,
             if axis == 0 {
                 "sao blur horizontal"
@@ -38,8 +41,11 @@ pub(crate) fn kernels(device: &wgpu::Device) -> [Kernel; 2] {
                 Slot::Uniform,
                 Slot::Texture,
                 Slot::Storage(wgpu::TextureFormat::Rg32Float),
+                Slot::Texture,
+                Slot::Storage(wgpu::TextureFormat::Rgba16Float),
             ],
-            &if axis == 0 { HORIZONTAL } else { VERTICAL },
+            if axis == 0 { &HORIZONTAL } else { &VERTICAL },
+            &["BENT_NORMALS"],
         )
     })
 }

@@ -174,6 +174,59 @@ impl Kernel {
     }
 }
 
+/// One pass compiled for every combination of its on/off override constants
+/// (`flags`, each 0 or 1), all sharing one bind-group layout, so one bind
+/// group works with any of them.
+pub(crate) struct Variants {
+    kernels: Vec<Kernel>,
+}
+
+impl Variants {
+    /// Compiles `2^flags.len()` pipelines: `base` constants plus each flag
+    /// combination. Variant index bit i is flag i.
+    pub fn new(
+        device: &wgpu::Device,
+        label: &'static str,
+        source: &str,
+        slots: &[Slot],
+        base: &[(&str, f64)],
+        flags: &[&'static str],
+    ) -> Self {
+        let constants = |index: usize| -> Vec<(&str, f64)> {
+            let mut c = base.to_vec();
+            for (bit, flag) in flags.iter().enumerate() {
+                c.push((flag, f64::from(u8::from(index >> bit & 1 == 1))));
+            }
+            c
+        };
+        let first = Kernel::new(device, label, source, slots, &constants(0));
+        let rest: Vec<Kernel> = (1..1usize << flags.len())
+            .map(|i| first.variant(device, label, source, &constants(i)))
+            .collect();
+        Self {
+            kernels: std::iter::once(first).chain(rest).collect(),
+        }
+    }
+
+    /// The variant with flag i set to `on[i]`.
+    pub fn get(&self, on: &[bool]) -> &Kernel {
+        let index = on
+            .iter()
+            .enumerate()
+            .fold(0, |acc, (bit, &set)| acc | usize::from(set) << bit);
+        &self.kernels[index]
+    }
+
+    /// A bind group for every variant (they share the layout).
+    pub fn bind(
+        &self,
+        device: &wgpu::Device,
+        resources: &[wgpu::BindingResource<'_>],
+    ) -> wgpu::BindGroup {
+        self.kernels[0].bind(device, resources)
+    }
+}
+
 /// A 2D texture with the usages every SAO target needs.
 pub(crate) fn target(
     device: &wgpu::Device,

@@ -9,6 +9,12 @@
 //! 2. [`SaoPass::MipPyramid`]: rotated-grid point-sampled z mips.
 //! 3. [`SaoPass::Sampling`]: spiral taps, the estimator, 2x2 smoothing.
 //! 4. [`SaoPass::BlurHorizontal`], [`SaoPass::BlurVertical`]: bilateral reconstruction.
+//! 5. [`SaoPass::Upsample`]: joint bilateral upsample, only when sampling ran
+//!    at half or quarter [`Resolution`].
+//!
+//! Optional: bent normals ([`SaoSettings::bent_normals`]), accumulated by the
+//! sampling pass, blurred with the same weights, read from
+//! [`SaoNode::bent_normals`].
 //!
 //! ```no_run
 //! # fn frame(device: &wgpu::Device, queue: &wgpu::Queue, depth: &wgpu::Texture) -> Result<(), sao::SaoError> {
@@ -39,8 +45,10 @@ mod mip_downsample;
 mod node;
 mod sample_ao;
 mod settings;
+mod targets;
 mod timing;
 mod uniforms;
+mod upsample;
 
 pub use camera::{DepthConvention, Projection, SaoCamera};
 pub use error::SaoError;

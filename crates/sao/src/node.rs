@@ -3,16 +3,14 @@
 //! (`encode`).
 
 use crate::camera::CameraConstants;
-use crate::gpu::{Kernel, level_view, target};
+use crate::gpu::{Kernel, Variants, target};
+use crate::targets::{AO_FORMAT, BENT_FORMAT, Shape, Targets, Z_FORMAT};
 use crate::timing::Timestamps;
 use crate::uniforms::{GpuParams, derive};
 use crate::{
     NormalEncoding, SaoCamera, SaoDescriptor, SaoError, SaoInputs, SaoPass, SaoSettings,
-    SaoTimings, bilateral_blur, linear_depth, mip_downsample, sample_ao,
+    SaoTimings, bilateral_blur, linear_depth, mip_downsample, sample_ao, upsample,
 };
-
-const AO_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rg32Float;
-const Z_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Float;
 
 /// Screen-space ambient obscurance for one view. See the crate docs for the
 /// frame protocol (`prepare`, then `encode`, then read `output`).
@@ -20,53 +18,17 @@ pub struct SaoNode {
     linear: Kernel,
     mip: Kernel,
     sample: sample_ao::Sampling,
-    blur: [Kernel; 2],
+    blur: [Variants; 2],
+    upsample: Variants,
     uniform: wgpu::Buffer,
-    no_normals: wgpu::TextureView,
+    /// 1x1 stand-ins bound where a variant does not use a slot: a sampled
+    /// float texture and an Rgba16Float storage texture.
+    unused_texture: wgpu::TextureView,
+    unused_storage: wgpu::TextureView,
     timestamps: Option<Timestamps>,
     timestamp_period: f32,
     targets: Targets,
     bound: Option<Bound>,
-}
-
-/// Size-dependent textures.
-struct Targets {
-    width: u32,
-    height: u32,
-    max_mip: u32,
-    pyramid: wgpu::Texture,
-    pyramid_view: wgpu::TextureView,
-    levels: Vec<wgpu::TextureView>,
-    /// [output, blur scratch]; the sampling pass and the vertical blur write 0.
-    ao: [wgpu::Texture; 2],
-    ao_views: [wgpu::TextureView; 2],
-}
-
-impl Targets {
-    fn new(device: &wgpu::Device, width: u32, height: u32, max_mip: u32) -> Self {
-        let pyramid = target(
-            device,
-            "sao z pyramid",
-            Z_FORMAT,
-            width,
-            height,
-            max_mip + 1,
-        );
-        let ao = [
-            target(device, "sao visibility", AO_FORMAT, width, height, 1),
-            target(device, "sao blur scratch", AO_FORMAT, width, height, 1),
-        ];
-        Self {
-            width,
-            height,
-            max_mip,
-            pyramid_view: pyramid.create_view(&Default::default()),
-            levels: (0..=max_mip).map(|m| level_view(&pyramid, m)).collect(),
-            ao_views: [0, 1].map(|i| ao[i].create_view(&Default::default())),
-            pyramid,
-            ao,
-        }
-    }
 }
 
 /// Bind groups for one (targets, inputs) pair and what this frame runs.
@@ -77,6 +39,7 @@ struct Bound {
     mips: Vec<wgpu::BindGroup>,
     sample: wgpu::BindGroup,
     blur: [wgpu::BindGroup; 2],
+    upsample: Option<wgpu::BindGroup>,
     use_normals: bool,
     estimator: crate::Estimator,
     run_mips: bool,
@@ -147,7 +110,7 @@ impl SaoNode {
                 short.join(", ")
             )));
         }
-        for format in [Z_FORMAT, AO_FORMAT] {
+        for format in [Z_FORMAT, AO_FORMAT, BENT_FORMAT] {
             let usages = adapter.get_texture_format_features(format).allowed_usages;
             if !usages.contains(wgpu::TextureUsages::STORAGE_BINDING) {
                 return Err(SaoError::Unsupported(format!(
@@ -173,32 +136,30 @@ impl SaoNode {
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        let no_normals = device
-            .create_texture(&wgpu::TextureDescriptor {
-                label: Some("sao no normals"),
-                size: wgpu::Extent3d {
-                    width: 1,
-                    height: 1,
-                    depth_or_array_layers: 1,
-                },
-                mip_level_count: 1,
-                sample_count: 1,
-                dimension: wgpu::TextureDimension::D2,
-                format: wgpu::TextureFormat::Rgba8Unorm,
-                usage: wgpu::TextureUsages::TEXTURE_BINDING,
-                view_formats: &[],
-            })
-            .create_view(&Default::default());
+        let unused =
+            |label| target(device, label, BENT_FORMAT, 1, 1, 1).create_view(&Default::default());
         Ok(Self {
             linear: linear_depth::kernel(device),
             mip: mip_downsample::kernel(device),
             sample: sample_ao::Sampling::new(device),
             blur: bilateral_blur::kernels(device),
+            upsample: upsample::kernels(device),
             uniform,
-            no_normals,
+            unused_texture: unused("sao unused texture"),
+            unused_storage: unused("sao unused storage"),
             timestamps: desc.timestamps.then(|| Timestamps::new(device)),
             timestamp_period: 1.0,
-            targets: Targets::new(device, 1, 1, 0),
+            targets: Targets::new(
+                device,
+                Shape {
+                    width: 1,
+                    height: 1,
+                    max_mip: 0,
+                    level: 0,
+                    work: (1, 1),
+                    bent: false,
+                },
+            ),
             bound: None,
         })
     }
@@ -262,10 +223,17 @@ impl SaoNode {
         queue.write_buffer(&self.uniform, 0, bytemuck::bytes_of(&derived.params));
         self.timestamp_period = queue.get_timestamp_period();
 
-        let t = &self.targets;
-        let resized = (t.width, t.height, t.max_mip) != (width, height, derived.max_mip);
+        let shape = Shape {
+            width,
+            height,
+            max_mip: derived.max_mip,
+            level: derived.level,
+            work: derived.work,
+            bent: settings.bent_normals,
+        };
+        let resized = self.targets.shape != shape;
         if resized {
-            self.targets = Targets::new(device, width, height, derived.max_mip);
+            self.targets = Targets::new(device, shape);
         }
         let normals = inputs.normals.as_ref().map(|n| n.texture.clone());
         let same_inputs = self
@@ -318,26 +286,43 @@ impl SaoNode {
                 )
             })
             .collect();
-        let use_normals = normal_view.is_some();
-        let sample = self
-            .sample
-            .kernel(use_normals, crate::Estimator::Reference)
-            .bind(
-                device,
-                &[
-                    u.clone(),
-                    R::TextureView(&t.pyramid_view),
-                    R::TextureView(normal_view.as_ref().unwrap_or(&self.no_normals)),
-                    R::TextureView(&t.ao_views[0]),
-                ],
-            );
+        // Bent-normal views of the chain, or the stand-ins.
+        let bent = |i: usize| t.bent.as_ref().map(|c| &c.work[i].view);
+        let bent_read = |i| R::TextureView(bent(i).unwrap_or(&self.unused_texture));
+        let bent_write = |i| R::TextureView(bent(i).unwrap_or(&self.unused_storage));
+        let sample = self.sample.0.bind(
+            device,
+            &[
+                u.clone(),
+                R::TextureView(&t.pyramid_view),
+                R::TextureView(normal_view.as_ref().unwrap_or(&self.unused_texture)),
+                R::TextureView(&t.ao.work[0].view),
+                bent_write(0),
+            ],
+        );
         let blur = [(0, 1), (1, 0)].map(|(src, dst)| {
             self.blur[src].bind(
                 device,
                 &[
                     u.clone(),
-                    R::TextureView(&t.ao_views[src]),
-                    R::TextureView(&t.ao_views[dst]),
+                    R::TextureView(&t.ao.work[src].view),
+                    R::TextureView(&t.ao.work[dst].view),
+                    bent_read(src),
+                    bent_write(dst),
+                ],
+            )
+        });
+        let upsample = t.ao.full.as_ref().map(|full| {
+            let bent_full = t.bent.as_ref().and_then(|c| c.full.as_ref());
+            self.upsample.bind(
+                device,
+                &[
+                    u.clone(),
+                    R::TextureView(&t.pyramid_view),
+                    R::TextureView(&t.ao.work[0].view),
+                    bent_read(0),
+                    R::TextureView(&full.view),
+                    R::TextureView(bent_full.map_or(&self.unused_storage, |b| &b.view)),
                 ],
             )
         });
@@ -348,7 +333,8 @@ impl SaoNode {
             mips,
             sample,
             blur,
-            use_normals,
+            upsample,
+            use_normals: normal_view.is_some(),
             estimator: crate::Estimator::Reference,
             run_mips: false,
             run_blur: false,
@@ -367,7 +353,7 @@ impl SaoNode {
             SaoPass::MipPyramid => b.run_mips,
             SaoPass::BlurHorizontal | SaoPass::BlurVertical => b.run_blur,
             SaoPass::LinearDepth | SaoPass::Sampling => true,
-            SaoPass::Upsample => false,
+            SaoPass::Upsample => b.upsample.is_some(),
         }
     }
 
@@ -389,8 +375,10 @@ impl SaoNode {
         if !self.runs(pass) {
             return;
         }
-        let t = &self.targets;
-        let (w, h) = (t.width, t.height);
+        let shape = &self.targets.shape;
+        let (w, h) = (shape.width, shape.height);
+        let (ww, wh) = shape.work;
+        let bent = shape.bent;
         let mut cpass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
             label: Some(pass.label()),
             timestamp_writes: self.timestamps.as_ref().map(|ts| ts.writes(pass)),
@@ -406,19 +394,23 @@ impl SaoNode {
             }
             SaoPass::Sampling => self
                 .sample
-                .kernel(b.use_normals, b.estimator)
-                .dispatch(&mut cpass, &b.sample, w, h),
+                .kernel(b.use_normals, b.estimator, bent)
+                .dispatch(&mut cpass, &b.sample, ww, wh),
             SaoPass::BlurHorizontal | SaoPass::BlurVertical => {
                 let i = usize::from(pass == SaoPass::BlurVertical);
                 let (gx, gy) = bilateral_blur::GROUP[i];
-                self.blur[i].dispatch_groups(
+                self.blur[i].get(&[bent]).dispatch_groups(
                     &mut cpass,
                     &b.blur[i],
-                    w.div_ceil(gx),
-                    h.div_ceil(gy),
+                    ww.div_ceil(gx),
+                    wh.div_ceil(gy),
                 );
             }
-            SaoPass::Upsample => {}
+            SaoPass::Upsample => {
+                if let Some(bg) = &b.upsample {
+                    self.upsample.get(&[bent]).dispatch(&mut cpass, bg, w, h);
+                }
+            }
         }
     }
 
@@ -435,7 +427,7 @@ impl SaoNode {
     /// in [0, 1] (1 = sky or beyond the effect's range). Not filterable: read it
     /// with `textureLoad`. Usages: `TEXTURE_BINDING | STORAGE_BINDING | COPY_SRC`.
     pub fn output(&self) -> &wgpu::TextureView {
-        &self.targets.ao_views[0]
+        &self.targets.ao.output().view
     }
 
     /// The bent normals, when [`SaoSettings::bent_normals`] is on (`None`
@@ -445,12 +437,17 @@ impl SaoNode {
     /// direction; `.w` = 1 on geometry, 0 on sky (where `.xyz` = (0, 0, 1)).
     /// Usages: `TEXTURE_BINDING | STORAGE_BINDING | COPY_SRC`.
     pub fn bent_normals(&self) -> Option<&wgpu::TextureView> {
-        None
+        self.targets.bent.as_ref().map(|c| &c.output().view)
+    }
+
+    /// The texture behind [`Self::bent_normals`].
+    pub fn bent_normals_texture(&self) -> Option<&wgpu::Texture> {
+        self.targets.bent.as_ref().map(|c| &c.output().texture)
     }
 
     /// The texture behind [`Self::output`], e.g. for `copy_texture_to_buffer`.
     pub fn output_texture(&self) -> &wgpu::Texture {
-        &self.targets.ao[0]
+        &self.targets.ao.output().texture
     }
 
     /// The z pyramid: R32Float, the input's size, [`Self::mip_levels`] levels,
@@ -461,7 +458,14 @@ impl SaoNode {
 
     /// Levels in the z pyramid (1 = mip 0 only).
     pub fn mip_levels(&self) -> u32 {
-        self.targets.max_mip + 1
+        self.targets.shape.max_mip + 1
+    }
+
+    /// The size sampling and the blur ran at in the last `prepare`: the
+    /// input's size at [`crate::Resolution::Full`], `floor(size / 2^level)`
+    /// otherwise (see [`crate::Resolution::level`]).
+    pub fn working_size(&self) -> (u32, u32) {
+        self.targets.shape.work
     }
 
     /// Blocks until the GPU has finished the last submitted `encode` and

@@ -1,21 +1,20 @@
 //! Pass 3 (`sample_ao.wgsl`). Reads the z pyramid (all levels) and, in its
 //! normal-buffer variants, the engine's view-space normals; writes
-//! (visibility, blur key) as Rg32Float.
+//! (visibility, blur key) as Rg32Float at the working level and, in its
+//! bent-normal variants, the bent normals as Rgba16Float.
 
 use crate::Estimator;
-use crate::gpu::{Kernel, Slot};
+use crate::gpu::{Kernel, Slot, Variants};
 
 const SOURCE: &str = include_str!("../shaders/sample_ao.wgsl");
 
-/// The sampling pass compiled once per (normal source, estimator), all
-/// sharing one bind-group layout.
-pub(crate) struct Sampling {
-    variants: Vec<Kernel>,
-}
+/// The sampling pass compiled once per (normal source, estimator, bent
+/// normals), all sharing one bind-group layout.
+pub(crate) struct Sampling(pub Variants);
 
 impl Sampling {
     pub fn new(device: &wgpu::Device) -> Self {
-        let first = Kernel::new(
+        Self(Variants::new(
             device,
             "sao sampling",
             SOURCE,
@@ -24,38 +23,16 @@ impl Sampling {
                 Slot::Texture,
                 Slot::Texture,
                 Slot::Storage(wgpu::TextureFormat::Rg32Float),
+                Slot::Storage(wgpu::TextureFormat::Rgba16Float),
             ],
-            &[("USE_NORMAL_BUFFER", 0.0), ("ESTIMATOR", 0.0)],
-        );
-        // Index normals * 2 + estimator; `first` is (no normal buffer, paper).
-        let rest: Vec<Kernel> = [
-            (false, Estimator::Reference),
-            (true, Estimator::Paper),
-            (true, Estimator::Reference),
-        ]
-        .into_iter()
-        .map(|(normals, estimator)| {
-            let constants = [
-                ("USE_NORMAL_BUFFER", f64::from(u8::from(normals))),
-                ("ESTIMATOR", Self::code(estimator)),
-            ];
-            first.variant(device, "sao sampling", SOURCE, &constants)
-        })
-        .collect();
-        Self {
-            variants: std::iter::once(first).chain(rest).collect(),
-        }
+            &[],
+            &["USE_NORMAL_BUFFER", "ESTIMATOR", "BENT_NORMALS"],
+        ))
     }
 
-    fn code(estimator: Estimator) -> f64 {
-        match estimator {
-            Estimator::Paper => 0.0,
-            Estimator::Reference => 1.0,
-        }
-    }
-
-    /// The variant for a normal source and estimator.
-    pub fn kernel(&self, normals: bool, estimator: Estimator) -> &Kernel {
-        &self.variants[usize::from(normals) * 2 + Self::code(estimator) as usize]
+    /// The variant for a normal source, estimator and bent-normal output.
+    pub fn kernel(&self, normals: bool, estimator: Estimator, bent: bool) -> &Kernel {
+        self.0
+            .get(&[normals, estimator == Estimator::Reference, bent])
     }
 }

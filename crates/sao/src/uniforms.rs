@@ -19,6 +19,7 @@ pub(crate) struct GpuParams {
     ao2: [f32; 4],
     counts: [i32; 4],
     counts2: [i32; 4],
+    res: [i32; 4],
     blur: [f32; 4],
     blur_weights: [f32; 16],
     taps: [[f32; 4]; 99],
@@ -29,6 +30,24 @@ pub(crate) struct Derived {
     pub params: GpuParams,
     /// Highest mip level the pyramid needs (0: no pyramid pass).
     pub max_mip: u32,
+    /// The pyramid level sampling and the blur run on (0: full resolution).
+    pub level: u32,
+    /// That level's size.
+    pub work: (u32, u32),
+}
+
+/// log2 of the smaller side: the highest level that is at least 1 texel on
+/// each side.
+fn size_cap(width: u32, height: u32) -> u32 {
+    31 - width.min(height).leading_zeros()
+}
+
+/// The level a resolution runs on for this input: the asked one, or lower if
+/// the input is too small for it to be at least 2 texels on each side.
+pub(crate) fn working_level(s: &SaoSettings, width: u32, height: u32) -> u32 {
+    s.resolution
+        .level()
+        .min(size_cap(width, height).saturating_sub(1))
 }
 
 /// Highest pyramid level any tap can read: taps at h px read floor(log2 h) - log2 q,
@@ -45,7 +64,7 @@ pub(crate) fn needed_max_mip(
         return 0;
     }
     let by_disk = (largest_disk_px.log2().floor() as i64 - i64::from(s.log2_q)).max(0) as u32;
-    let by_size = 31 - width.min(height).leading_zeros();
+    let by_size = size_cap(width, height);
     by_disk.min(by_size).min(s.max_mip_level)
 }
 
@@ -116,7 +135,10 @@ pub(crate) fn derive(
     let err = depth_error_model(cam, depth_format);
     let max_disk = f64::from(width.max(height));
     let largest_disk_px = cam.disk_radius_px(r, -near).min(max_disk);
-    let max_mip = needed_max_mip(s, largest_disk_px, width, height);
+    let level = working_level(s, width, height);
+    // The working level must exist even when taps need no pyramid.
+    let max_mip = needed_max_mip(s, largest_disk_px, width, height).max(level);
+    let work = ((width >> level).max(1), (height >> level).max(1));
     let f = |v: f64| v as f32;
     let mut blur_weights = [0.0f32; 16];
     for (slot, g) in blur_weights
@@ -155,6 +177,7 @@ pub(crate) fn derive(
             width as i32,
             height as i32,
         ],
+        res: [level as i32, work.0 as i32, work.1 as i32, 0],
         blur: [
             s.edge_sharpness,
             match normals {
@@ -167,5 +190,10 @@ pub(crate) fn derive(
         blur_weights,
         taps,
     };
-    Derived { params, max_mip }
+    Derived {
+        params,
+        max_mip,
+        level,
+        work,
+    }
 }

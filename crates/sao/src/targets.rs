@@ -1,0 +1,105 @@
+//! The node's size-dependent textures: the z pyramid, the working pair of
+//! (visibility, key) textures at the working level, the full-resolution output
+//! when the working level is reduced, and the bent normals only when asked for.
+
+use crate::gpu::{level_view, target};
+
+pub(crate) const AO_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rg32Float;
+pub(crate) const Z_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Float;
+pub(crate) const BENT_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
+
+/// What the targets are sized for; a change reallocates them.
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+pub(crate) struct Shape {
+    pub width: u32,
+    pub height: u32,
+    pub max_mip: u32,
+    /// Working level (0: full resolution) and its size.
+    pub level: u32,
+    pub work: (u32, u32),
+    pub bent: bool,
+}
+
+/// A texture and its full view.
+pub(crate) struct Target {
+    pub texture: wgpu::Texture,
+    pub view: wgpu::TextureView,
+}
+
+impl Target {
+    fn new(
+        device: &wgpu::Device,
+        label: &str,
+        format: wgpu::TextureFormat,
+        size: (u32, u32),
+    ) -> Self {
+        let texture = target(device, label, format, size.0, size.1, 1);
+        Self {
+            view: texture.create_view(&Default::default()),
+            texture,
+        }
+    }
+}
+
+/// One quantity (visibility or bent normals) through the passes: sampling
+/// writes `work[0]`, the horizontal blur `work[1]`, the vertical blur
+/// `work[0]` again; at a reduced level the upsample writes `full`.
+pub(crate) struct Chain {
+    pub work: [Target; 2],
+    pub full: Option<Target>,
+}
+
+impl Chain {
+    fn new(device: &wgpu::Device, name: &str, format: wgpu::TextureFormat, shape: &Shape) -> Self {
+        let work = [format!("sao {name}"), format!("sao {name} blur scratch")]
+            .map(|label| Target::new(device, &label, format, shape.work));
+        let full = (shape.level > 0).then(|| {
+            Target::new(
+                device,
+                &format!("sao {name} full resolution"),
+                format,
+                (shape.width, shape.height),
+            )
+        });
+        Self { work, full }
+    }
+
+    /// The final (full-resolution) result.
+    pub fn output(&self) -> &Target {
+        self.full.as_ref().unwrap_or(&self.work[0])
+    }
+}
+
+pub(crate) struct Targets {
+    pub shape: Shape,
+    pub pyramid: wgpu::Texture,
+    pub pyramid_view: wgpu::TextureView,
+    pub levels: Vec<wgpu::TextureView>,
+    pub ao: Chain,
+    pub bent: Option<Chain>,
+}
+
+impl Targets {
+    pub fn new(device: &wgpu::Device, shape: Shape) -> Self {
+        let pyramid = target(
+            device,
+            "sao z pyramid",
+            Z_FORMAT,
+            shape.width,
+            shape.height,
+            shape.max_mip + 1,
+        );
+        Self {
+            pyramid_view: pyramid.create_view(&Default::default()),
+            levels: (0..=shape.max_mip)
+                .map(|m| level_view(&pyramid, m))
+                .collect(),
+            pyramid,
+            ao: Chain::new(device, "visibility", AO_FORMAT, &shape),
+            bent: shape
+                .bent
+                .then(|| Chain::new(device, "bent normals", BENT_FORMAT, &shape)),
+            shape,
+        }
+    }
+}
