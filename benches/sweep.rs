@@ -41,6 +41,10 @@ struct Args {
     /// Also write a Chrome trace (chrome://tracing, Perfetto) of every case's passes.
     #[arg(long)]
     trace: Option<PathBuf>,
+    /// Only these groups (frontier, blur, precision, radius, resolution,
+    /// reduced, bent, coverage), comma-separated.
+    #[arg(long, value_delimiter = ',')]
+    groups: Option<Vec<String>>,
     /// cargo bench passes --bench; ignored.
     #[arg(long, hide = true)]
     bench: bool,
@@ -71,7 +75,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let gpu = Gpu::new()?;
     eprintln!("adapter: {}", gpu.describe());
     let sweep = Sweep::new(&gpu, config);
-    let cases = sweep.cases();
+    let mut cases = sweep.cases();
+    if let Some(groups) = &args.groups {
+        cases.retain(|c| groups.iter().any(|g| g == c.group));
+    }
     let bar = ProgressBar::new(cases.len() as u64).with_style(ProgressStyle::with_template(
         "{elapsed_precise} [{bar:40}] {pos}/{len} {msg}",
     )?);

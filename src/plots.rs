@@ -73,7 +73,10 @@ pub fn write_plots(report: &Report, dir: &Path) -> Vec<Plot> {
     if let Some(first) = report.config.scenes.first() {
         let bars: Vec<&CaseResult> = ok(report, "frontier")
             .filter(|c| {
-                &c.case.scene == first && c.case.blur && [3, 11, 64].contains(&c.case.samples)
+                &c.case.scene == first
+                    && c.case.blur
+                    && c.case.resolution == sao::Resolution::Full
+                    && [3, 11, 64].contains(&c.case.samples)
             })
             .chain(ok(report, "resolution"))
             .collect();
@@ -155,10 +158,17 @@ fn frontier_plot(root: &Root, scene: &str, cases: &[&CaseResult], adapter: &str)
         .x_desc("whole node, ms (median)")
         .y_desc("RMSE vs converged screen-space reference")
         .draw()?;
-    for (blur, color) in [(true, BLUE), (false, RED)] {
+    use sao::Resolution as R;
+    let series = [
+        ("full res, blur on", true, R::Full, BLUE),
+        ("full res, blur off", false, R::Full, RED),
+        ("half res", true, R::Half, GREEN),
+        ("quarter res", true, R::Quarter, MAGENTA),
+    ];
+    for (name, blur, resolution, color) in series {
         let pts: Vec<(f64, f64, String)> = cases
             .iter()
-            .filter(|c| c.case.blur == blur)
+            .filter(|c| c.case.blur == blur && c.case.resolution == resolution)
             .map(|c| (time(c), rmse(c), format!("s={}", c.case.samples)))
             .collect();
         chart
@@ -166,7 +176,7 @@ fn frontier_plot(root: &Root, scene: &str, cases: &[&CaseResult], adapter: &str)
                 pts.iter()
                     .map(|(x, y, _)| Circle::new((*x, *y), 4, color.filled())),
             )?
-            .label(if blur { "blur on" } else { "blur off" })
+            .label(name)
             .legend(move |(x, y)| Circle::new((x, y), 4, color.filled()));
         chart.draw_series(pts.iter().map(|(x, y, s)| {
             Text::new(

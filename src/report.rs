@@ -74,6 +74,17 @@ pub fn label(c: &CaseResult) -> String {
     if !k.pyramid {
         s += " no pyramid";
     }
+    match k.resolution {
+        sao::Resolution::Full => {}
+        sao::Resolution::Half => s += " half res",
+        sao::Resolution::Quarter => s += " quarter res",
+    }
+    if k.bent_normals {
+        s += " + bent normals";
+    }
+    if let Some(p) = k.pitch_deg {
+        let _ = write!(s, " pitch +{p} deg");
+    }
     s
 }
 
@@ -127,6 +138,7 @@ fn markdown(report: &Report, plots: &[Result<std::path::PathBuf, String>]) -> St
         }
     }
     checks(&mut md, report);
+    effects(&mut md, report);
     presets(&mut md, report);
     let _ = writeln!(md, "\n## Every case\n");
     let _ = writeln!(
@@ -240,7 +252,22 @@ fn checks(md: &mut String, report: &Report) {
             t.total_ms, t.x_floor, t.floor_ms
         );
     }
-    for c in ok(report, "frontier").filter(|c| c.case.samples == 11 && c.case.blur) {
+    for c in ok(report, "reduced") {
+        let t = c.timing.as_ref().expect("timed");
+        let _ = writeln!(
+            md,
+            "- {} at {}x{}, s = 11: {:.2} ms = {:.2}x the copy floor (target for half: <= 4x on lavapipe); RMSE against full resolution more than 3 px from depth edges {:.4} (target <= 0.03)",
+            label(c),
+            c.case.width,
+            c.case.height,
+            t.total_ms,
+            t.x_floor,
+            c.rmse_vs_full.unwrap_or(f64::NAN)
+        );
+    }
+    for c in ok(report, "frontier").filter(|c| {
+        c.case.samples == 11 && c.case.blur && c.case.resolution == sao::Resolution::Full
+    }) {
         if let Some(a) = &c.accuracy {
             let _ = writeln!(
                 md,
@@ -248,6 +275,93 @@ fn checks(md: &mut String, report: &Report) {
                 short(&c.case.scene),
                 a.rmse,
                 a.rmse_vs_traced
+            );
+        }
+    }
+}
+
+/// What each optional effect costs, per pass, and that sky costs nothing.
+fn effects(md: &mut String, report: &Report) {
+    let bent: Vec<&CaseResult> = ok(report, "bent").collect();
+    if !bent.is_empty() {
+        let _ = writeln!(md, "\n## Bent normals: cost per pass\n");
+        let _ = writeln!(md, "| settings | size | whole node ms | per pass ms |");
+        let _ = writeln!(md, "|---|---|---|---|");
+        for c in &bent {
+            let t = c.timing.as_ref().expect("timed");
+            let passes: Vec<String> = t
+                .passes
+                .iter()
+                .map(|p| format!("{} {:.2}", p.pass.trim_start_matches("sao "), p.ms))
+                .collect();
+            let _ = writeln!(
+                md,
+                "| {} | {}x{} | {:.2} | {} |",
+                label(c),
+                c.case.width,
+                c.case.height,
+                t.total_ms,
+                passes.join(", ")
+            );
+        }
+        for res in [sao::Resolution::Full, sao::Resolution::Half] {
+            let pick = |on: bool| {
+                bent.iter()
+                    .find(|c| c.case.resolution == res && c.case.bent_normals == on)
+            };
+            if let (Some(off), Some(on)) = (pick(false), pick(true)) {
+                let _ = writeln!(
+                    md,
+                    "\n{res:?} resolution: bent normals cost {:.1}% over plain AO (whole node {:.2} -> {:.2} ms).",
+                    100.0 * (time(on) / time(off) - 1.0),
+                    time(off),
+                    time(on)
+                );
+            }
+        }
+    }
+    let mut coverage: Vec<&CaseResult> = ok(report, "coverage").collect();
+    if !coverage.is_empty() {
+        coverage.sort_by(|a, b| b.coverage.total_cmp(&a.coverage));
+        let _ = writeln!(md, "\n## Sky costs nothing: time against covered pixels\n");
+        let _ = writeln!(
+            md,
+            "| view | covered | whole node ms | sampling ms | blurs ms |"
+        );
+        let _ = writeln!(md, "|---|---|---|---|---|");
+        let pass = |c: &CaseResult, names: &[&str]| -> f64 {
+            c.timing.as_ref().map_or(0.0, |t| {
+                t.passes
+                    .iter()
+                    .filter(|p| names.contains(&p.pass))
+                    .map(|p| p.ms)
+                    .sum()
+            })
+        };
+        let blurs = ["sao blur horizontal", "sao blur vertical"];
+        for c in &coverage {
+            let _ = writeln!(
+                md,
+                "| {} | {:.1}% | {:.2} | {:.2} | {:.2} |",
+                label(c),
+                100.0 * c.coverage,
+                time(c),
+                pass(c, &["sao sampling"]),
+                pass(c, &blurs)
+            );
+        }
+        let (most, least) = (coverage[0], coverage[coverage.len() - 1]);
+        if most.coverage > least.coverage {
+            let _ = writeln!(
+                md,
+                "\nFrom {:.1}% to {:.1}% covered, sampling time goes {:.2} -> {:.2} ms ({:.2}x) and the blurs {:.2} -> {:.2} ms.",
+                100.0 * most.coverage,
+                100.0 * least.coverage,
+                pass(most, &["sao sampling"]),
+                pass(least, &["sao sampling"]),
+                pass(least, &["sao sampling"]) / pass(most, &["sao sampling"]).max(1e-9),
+                pass(most, &blurs),
+                pass(least, &blurs)
             );
         }
     }

@@ -8,8 +8,8 @@
 use crate::bench::{CopyFloor, Stats, time_submission};
 use crate::{Gpu, SceneRun};
 use rayon::prelude::*;
-use sao::{DepthConvention, SaoCamera, SaoPass, SaoSettings};
-use sao_scene::Scene;
+use sao::{DepthConvention, Resolution, SaoCamera, SaoPass, SaoSettings};
+use sao_scene::{Scene, View};
 use sao_truth::metrics::{edge_mask, errors, flip_mean, ssim};
 use sao_truth::{Falloff, RayTracer};
 use serde::Serialize;
@@ -45,6 +45,9 @@ pub struct SweepConfig {
     pub reference_steps: (u32, u32),
     /// Rays per pixel of the ray-traced reference.
     pub rays: u32,
+    /// Camera pitches above the scene's own view, degrees, of the coverage
+    /// group (more sky as it rises).
+    pub pitches_deg: Vec<f32>,
 }
 
 impl SweepConfig {
@@ -75,6 +78,7 @@ impl SweepConfig {
             warmup: 2,
             reference_steps: (32, 64),
             rays: 256,
+            pitches_deg: vec![0.0, 10.0, 20.0, 30.0, 45.0, 60.0],
         }
     }
 
@@ -97,6 +101,7 @@ impl SweepConfig {
             warmup: 1,
             reference_steps: (16, 32),
             rays: 32,
+            pitches_deg: vec![0.0, 20.0, 45.0],
         }
     }
 
@@ -115,6 +120,7 @@ impl SweepConfig {
             warmup: 1,
             reference_steps: (8, 16),
             rays: 8,
+            pitches_deg: vec![0.0, 45.0],
         }
     }
 }
@@ -163,6 +169,13 @@ pub struct Case {
     pub infinite_far: bool,
     /// Score against the references.
     pub accuracy: bool,
+    /// Where sampling and the blur run.
+    #[serde(serialize_with = "ser_debug")]
+    pub resolution: Resolution,
+    /// Bent normals written too.
+    pub bent_normals: bool,
+    /// Camera pitched up from the scene's view by this many degrees.
+    pub pitch_deg: Option<f32>,
 }
 
 fn ser_debug_list<T: std::fmt::Debug, S: serde::Serializer>(
@@ -239,6 +252,11 @@ pub struct CaseResult {
     pub timing: Option<Timing>,
     /// Errors (absent if not asked for or failed).
     pub accuracy: Option<Accuracy>,
+    /// Reduced-resolution cases of the `reduced` group: RMSE against the same
+    /// settings at full resolution, more than 3 px from depth edges.
+    pub rmse_vs_full: Option<f64>,
+    /// Fraction of pixels covered by geometry (not sky).
+    pub coverage: f64,
     /// Why the case failed; the sweep goes on.
     pub error: Option<String>,
 }
@@ -318,7 +336,7 @@ pub struct Sweep<'a> {
 }
 
 #[derive(Clone, PartialEq)]
-struct RunKey(String, u32, u32, wgpu::TextureFormat, bool);
+struct RunKey(String, u32, u32, wgpu::TextureFormat, bool, Option<u32>);
 
 impl<'a> Sweep<'a> {
     /// Loads every scene (a failure is recorded, not fatal).
@@ -361,6 +379,9 @@ impl<'a> Sweep<'a> {
             depth_format: wgpu::TextureFormat::Depth32Float,
             infinite_far: false,
             accuracy: true,
+            resolution: Resolution::Full,
+            bent_normals: false,
+            pitch_deg: None,
         };
         let mut out = Vec::new();
         for scene in &c.scenes {
@@ -369,6 +390,13 @@ impl<'a> Sweep<'a> {
                     out.push(Case {
                         samples,
                         blur,
+                        ..base("frontier", scene, c.accuracy_size)
+                    });
+                }
+                for resolution in [Resolution::Half, Resolution::Quarter] {
+                    out.push(Case {
+                        samples,
+                        resolution,
                         ..base("frontier", scene, c.accuracy_size)
                     });
                 }
@@ -411,6 +439,30 @@ impl<'a> Sweep<'a> {
             out.push(Case {
                 accuracy: false,
                 ..base("resolution", first, size)
+            });
+        }
+        for resolution in [Resolution::Half, Resolution::Quarter] {
+            out.push(Case {
+                resolution,
+                accuracy: false,
+                ..base("reduced", first, c.timing_size)
+            });
+        }
+        for resolution in [Resolution::Full, Resolution::Half] {
+            for bent_normals in [false, true] {
+                out.push(Case {
+                    resolution,
+                    bent_normals,
+                    accuracy: false,
+                    ..base("bent", first, c.timing_size)
+                });
+            }
+        }
+        for &pitch in &c.pitches_deg {
+            out.push(Case {
+                pitch_deg: Some(pitch),
+                accuracy: false,
+                ..base("coverage", first, c.timing_size)
             });
         }
         out
@@ -496,6 +548,8 @@ impl<'a> Sweep<'a> {
             radius: 0.0,
             timing: None,
             accuracy: None,
+            rmse_vs_full: None,
+            coverage: 0.0,
             error: None,
             case,
         };
@@ -526,6 +580,8 @@ impl<'a> Sweep<'a> {
             blur: case.blur,
             blur_radius: case.blur_radius,
             blur_stride: case.blur_stride,
+            resolution: case.resolution,
+            bent_normals: case.bent_normals,
             ..Default::default()
         };
         settings.validate().map_err(|e| e.to_string())?;
@@ -540,12 +596,36 @@ impl<'a> Sweep<'a> {
             case.height,
             case.depth_format,
             case.infinite_far,
+            case.pitch_deg.map(f32::to_bits),
         );
         let gpu = self.gpu;
         let run = self.scene_run(&scene, key)?;
-        run.render(gpu, &settings, case.normals == Normals::Buffer)
-            .map_err(|e| e.to_string())?;
+        let normals = case.normals == Normals::Buffer;
+        if case.group == "reduced" {
+            let full = SaoSettings {
+                resolution: Resolution::Full,
+                ..settings
+            };
+            run.render(gpu, &full, normals).map_err(|e| e.to_string())?;
+            let full_vis = run.visibility(gpu);
+            let z = gpu.read_f32(run.node.linear_depth(), 0, 1);
+            run.render(gpu, &settings, normals)
+                .map_err(|e| e.to_string())?;
+            let sky = |v: f32| sao_cpu::is_sky(f64::from(v));
+            let edges = edge_mask(&z, case.width, case.height, 0.05, 3, sky);
+            let away: Vec<bool> = z.iter().zip(&edges).map(|(&v, &e)| !e && !sky(v)).collect();
+            out.rmse_vs_full = Some(errors(&run.visibility(gpu), &full_vis, &away).rmse);
+        } else {
+            run.render(gpu, &settings, normals)
+                .map_err(|e| e.to_string())?;
+        }
         let vis = run.visibility(gpu);
+        let z = gpu.read_f32(run.node.linear_depth(), 0, 1);
+        out.coverage = z
+            .iter()
+            .filter(|&&v| !sao_cpu::is_sky(f64::from(v)))
+            .count() as f64
+            / z.len().max(1) as f64;
         if let Some(key) = reference {
             let r = &self.references[&key];
             let e = errors(&vis, &r.screen, &r.geometry);
@@ -579,8 +659,11 @@ impl<'a> Sweep<'a> {
                 .device
                 .features()
                 .contains(wgpu::Features::TIMESTAMP_QUERY);
+            let view = key.5.map_or(scene.view, |bits| {
+                pitched(&scene.view, f32::from_bits(bits))
+            });
             let run = SceneRun::new(
-                self.gpu, scene, scene.view, camera, key.3, true, key.1, key.2, timestamps,
+                self.gpu, scene, view, camera, key.3, true, key.1, key.2, timestamps,
             )
             .map_err(|e| e.to_string())?;
             self.run = Some((key, run));
@@ -610,7 +693,14 @@ impl<'a> Sweep<'a> {
         h: u32,
         radius: f32,
     ) -> Result<Vec<f32>, String> {
-        let key = RunKey(name.into(), w, h, wgpu::TextureFormat::Depth32Float, false);
+        let key = RunKey(
+            name.into(),
+            w,
+            h,
+            wgpu::TextureFormat::Depth32Float,
+            false,
+            None,
+        );
         let gpu = self.gpu;
         let run = self.scene_run(scene, key)?;
         let settings = SaoSettings {
@@ -765,6 +855,20 @@ impl<'a> Sweep<'a> {
                 .collect(),
             timestamp_total_ms: stamp,
         })
+    }
+}
+
+/// `view` with its line of sight raised by `degrees` (eye fixed), capped
+/// short of straight up.
+pub fn pitched(view: &View, degrees: f32) -> View {
+    let d = view.target - view.eye;
+    let horizontal = glam::DVec2::new(d.x, d.z);
+    let elevation = d.y.atan2(horizontal.length());
+    let raised = (elevation + f64::from(degrees).to_radians()).min(1.5);
+    let along = horizontal.normalize_or(glam::DVec2::X) * raised.cos();
+    View {
+        target: view.eye + d.length() * glam::DVec3::new(along.x, raised.sin(), along.y),
+        ..*view
     }
 }
 

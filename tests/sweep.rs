@@ -40,7 +40,16 @@ fn a_tiny_sweep_is_complete_finite_and_keeps_going_past_bad_cases() {
     assert_eq!(report.cases.len(), cases.len());
 
     // Every group ran on the good scene.
-    for group in ["frontier", "blur", "precision", "radius", "resolution"] {
+    for group in [
+        "frontier",
+        "blur",
+        "precision",
+        "radius",
+        "resolution",
+        "reduced",
+        "bent",
+        "coverage",
+    ] {
         assert!(
             report
                 .cases
@@ -100,7 +109,24 @@ fn a_tiny_sweep_is_complete_finite_and_keeps_going_past_bad_cases() {
             assert!(a.pixels > 0 && a.rmse <= a.p99.max(a.rmse) && a.mae <= a.rmse + 1e-12);
         }
         assert!(c.radius > 0.0 && c.radius.is_finite());
+        assert!((0.0..=1.0).contains(&c.coverage), "coverage {}", c.coverage);
+        assert_eq!(c.rmse_vs_full.is_some(), c.case.group == "reduced");
+        if let Some(e) = c.rmse_vs_full {
+            assert!(
+                e.is_finite() && (0.0..=1.0).contains(&e),
+                "rmse_vs_full {e}"
+            );
+        }
     }
+    // Raising the camera shows more sky.
+    let mut coverage: Vec<_> = good.iter().filter(|c| c.case.group == "coverage").collect();
+    coverage.sort_by(|a, b| {
+        a.case
+            .pitch_deg
+            .unwrap()
+            .total_cmp(&b.case.pitch_deg.unwrap())
+    });
+    assert!(coverage[0].coverage > coverage[coverage.len() - 1].coverage);
     // The radius group asked for disks in pixels: the world radius follows them.
     let mut radius: Vec<_> = good.iter().filter(|c| c.case.group == "radius").collect();
     radius.sort_by(|a, b| {
@@ -129,6 +155,8 @@ fn a_tiny_sweep_is_complete_finite_and_keeps_going_past_bad_cases() {
             // So are `error` (none) and `accuracy` (checked above) when absent.
             if path.ends_with(".case.radius")
                 || path.ends_with(".case.radius_px")
+                || path.ends_with(".case.pitch_deg")
+                || path.ends_with(".rmse_vs_full")
                 || path.ends_with(".error")
                 || path.ends_with(".accuracy")
             {
@@ -164,6 +192,9 @@ fn a_tiny_sweep_is_complete_finite_and_keeps_going_past_bad_cases() {
     let md = std::fs::read_to_string(dir.join("sweep.md")).unwrap();
     assert!(
         md.contains("## Checks")
+            && md.contains("## Bent normals")
+            && md.contains("## Sky costs nothing")
+            && md.contains("half res")
             && md.contains("failed:")
             && md.contains("llvmpipe") == gpu.describe().contains("llvmpipe")
     );
