@@ -37,6 +37,7 @@
 //! before the pass that reads [`SaoNode::output`].
 
 mod bilateral_blur;
+mod budget;
 mod camera;
 mod error;
 mod gpu;
@@ -50,6 +51,7 @@ mod timing;
 mod uniforms;
 mod upsample;
 
+pub use budget::{BudgetRung, LADDER, SaoBudget};
 pub use camera::{DepthConvention, Projection, SaoCamera};
 pub use error::SaoError;
 pub use node::SaoNode;

@@ -1,0 +1,203 @@
+//! The time-budget controller (issue 8) against a fake GPU whose pass costs
+//! follow a model other than the controller's own, with frame-to-frame noise.
+
+use sao::{LADDER, Resolution, SaoBudget, SaoError, SaoPass, SaoSettings, SaoTimings};
+
+/// Per-pass costs of a made-up adapter at 1080p: sampling pays 3 taps of
+/// overhead (the controller assumes 6), the upsample 1.5x the linear-depth pass
+/// (it assumes 2x), and everything can be scaled (`load`).
+struct FakeGpu {
+    load: f64,
+    frame: u32,
+}
+
+impl FakeGpu {
+    fn cost(&self, resolution: Resolution, samples: u32) -> Vec<(SaoPass, f64)> {
+        let area = 0.25f64.powi(resolution.level() as i32);
+        let mut passes = vec![
+            (SaoPass::LinearDepth, 2.0),
+            (SaoPass::MipPyramid, 0.5),
+            (SaoPass::Sampling, 0.9 * area * (3.0 + f64::from(samples))),
+            (SaoPass::BlurHorizontal, 2.5 * area),
+            (SaoPass::BlurVertical, 2.5 * area),
+        ];
+        if resolution != Resolution::Full {
+            passes.push((SaoPass::Upsample, 3.0));
+        }
+        passes.iter().map(|&(p, ms)| (p, ms * self.load)).collect()
+    }
+
+    fn total(&self, index: usize) -> f64 {
+        let r = LADDER[index];
+        self.cost(r.resolution, r.samples).iter().map(|p| p.1).sum()
+    }
+
+    /// One frame at `settings`: +-4 % deterministic noise per pass.
+    fn run(&mut self, settings: &SaoSettings) -> SaoTimings {
+        self.frame += 1;
+        let passes = self
+            .cost(settings.resolution, settings.samples)
+            .into_iter()
+            .enumerate()
+            .map(|(i, (p, ms))| {
+                let wobble = ((self.frame * 7 + i as u32 * 13) % 9) as f64 / 8.0 - 0.5;
+                (p, ms * (1.0 + 0.08 * wobble))
+            })
+            .collect();
+        SaoTimings { passes }
+    }
+}
+
+fn index_of(budget: &SaoBudget) -> usize {
+    LADDER.iter().position(|&r| r == budget.rung()).unwrap()
+}
+
+/// Runs `frames` frames; returns the rung index after each.
+fn drive(budget: &mut SaoBudget, gpu: &mut FakeGpu, frames: usize) -> Vec<usize> {
+    let base = SaoSettings::default();
+    (0..frames)
+        .map(|_| {
+            let settings = budget.settings(&base);
+            let t = gpu.run(&settings);
+            budget.observe(&t);
+            index_of(budget)
+        })
+        .collect()
+}
+
+#[test]
+fn converges_within_a_few_frames_stays_under_budget_and_does_not_oscillate() {
+    for budget_ms in [6.0, 8.0, 10.0, 14.0, 20.0, 25.0, 30.0, 45.0, 80.0] {
+        let mut gpu = FakeGpu {
+            load: 1.0,
+            frame: 0,
+        };
+        let mut budget = SaoBudget::new(budget_ms, 1920, 1080).unwrap();
+        let path = drive(&mut budget, &mut gpu, 300);
+        // Converged: the rung at frame 15 is kept for the remaining frames.
+        let settled = path[15];
+        let changes = path[15..].windows(2).filter(|w| w[0] != w[1]).count();
+        assert_eq!(changes, 0, "{budget_ms} ms: oscillates: {:?}", &path[..40]);
+        let cost = gpu.total(settled);
+        // Stated margin: once converged the (noise-free) cost is within the budget,
+        // and single noisy frames within 4 % above it.
+        let fits_cheapest = gpu.total(0) <= budget_ms;
+        if fits_cheapest {
+            assert!(
+                cost <= budget_ms,
+                "{budget_ms} ms: rung {settled} costs {cost}"
+            );
+        } else {
+            assert_eq!(settled, 0, "nothing fits: the cheapest rung");
+        }
+        // It uses the budget: no rung that fits with 30 % to spare is skipped.
+        let good = (0..LADDER.len())
+            .rev()
+            .find(|&i| gpu.total(i) <= 0.7 * budget_ms)
+            .unwrap_or(0);
+        assert!(
+            settled >= good,
+            "{budget_ms} ms: settled on rung {settled} ({cost:.2} ms) though rung {good} costs {:.2}",
+            gpu.total(good)
+        );
+        println!("{budget_ms} ms -> {:?} ({cost:.2} ms)", LADDER[settled]);
+    }
+}
+
+#[test]
+fn heavier_frames_move_it_down_promptly_and_it_stays_there() {
+    let mut gpu = FakeGpu {
+        load: 1.0,
+        frame: 0,
+    };
+    let mut budget = SaoBudget::new(20.0, 1920, 1080).unwrap();
+    let before = drive(&mut budget, &mut gpu, 40)[39];
+    gpu.load = 2.5;
+    let after = drive(&mut budget, &mut gpu, 200);
+    assert!(after[10] < before, "{before} -> {:?}", &after[..12]);
+    assert!(gpu.total(after[10]) <= 20.0);
+    assert_eq!(after[10..].windows(2).filter(|w| w[0] != w[1]).count(), 0);
+}
+
+#[test]
+fn wall_clock_totals_work_without_timestamps() {
+    let mut gpu = FakeGpu {
+        load: 1.0,
+        frame: 0,
+    };
+    let mut budget = SaoBudget::new(12.0, 1920, 1080).unwrap();
+    let base = SaoSettings::default();
+    let mut path = Vec::new();
+    for _ in 0..200 {
+        let t = gpu.run(&budget.settings(&base));
+        budget.observe_total_ms(t.total_ms());
+        path.push(index_of(&budget));
+    }
+    assert_eq!(
+        path[20..].windows(2).filter(|w| w[0] != w[1]).count(),
+        0,
+        "{path:?}"
+    );
+    assert!(gpu.total(path[20]) <= 12.0);
+}
+
+#[test]
+fn bad_budgets_are_typed_errors_and_tiny_ones_give_the_cheapest_rung() {
+    for bad in [0.0, -1.0, f64::NAN, f64::INFINITY, f64::NEG_INFINITY, 1e-9] {
+        match SaoBudget::new(bad, 1920, 1080) {
+            Err(SaoError::InvalidSetting { name, .. }) => assert_eq!(name, "budget_ms"),
+            other => panic!("{bad}: {other:?}"),
+        }
+        assert!(SaoBudget::fallback(bad, 1920, 1080).is_err());
+        let mut ok = SaoBudget::new(5.0, 1920, 1080).unwrap();
+        assert!(ok.set_budget(bad).is_err());
+        assert_eq!(ok.budget_ms(), 5.0, "a rejected budget leaves the old one");
+    }
+    let mut tiny = SaoBudget::new(0.01, 1920, 1080).unwrap();
+    assert_eq!(tiny.rung(), LADDER[0]);
+    let mut gpu = FakeGpu {
+        load: 1.0,
+        frame: 0,
+    };
+    assert!(drive(&mut tiny, &mut gpu, 30).iter().all(|&i| i == 0));
+    // Garbage measurements are ignored, not trusted.
+    let t = SaoTimings {
+        passes: vec![(SaoPass::Sampling, f64::NAN), (SaoPass::LinearDepth, -3.0)],
+    };
+    for _ in 0..10 {
+        tiny.observe(&t);
+        tiny.observe_total_ms(f64::NAN);
+    }
+    assert_eq!(tiny.rung(), LADDER[0]);
+    // Zero-sized outputs are treated as one pixel.
+    assert!(SaoBudget::new(1.0, 0, 0).is_ok());
+}
+
+#[test]
+fn the_fallback_table_grows_with_the_budget_and_shrinks_with_the_size() {
+    let index = |r| LADDER.iter().position(|&x| x == r).unwrap();
+    let mut last = 0;
+    for budget in [1.0, 10.0, 50.0, 100.0, 200.0, 400.0, 800.0, 2000.0] {
+        let i = index(SaoBudget::fallback(budget, 1920, 1080).unwrap());
+        assert!(i >= last, "{budget} ms gave a lower rung");
+        last = i;
+    }
+    assert_eq!(last, LADDER.len() - 1);
+    let small = index(SaoBudget::fallback(50.0, 640, 360).unwrap());
+    let big = index(SaoBudget::fallback(50.0, 3840, 2160).unwrap());
+    assert!(small > big);
+    // Settings carry the rung and keep everything else.
+    let b = SaoBudget::new(50.0, 1920, 1080).unwrap();
+    let base = SaoSettings {
+        radius: 2.5,
+        spiral_turns: Some(7),
+        ..Default::default()
+    };
+    let s = b.settings(&base);
+    assert_eq!(
+        (s.resolution, s.samples),
+        (b.rung().resolution, b.rung().samples)
+    );
+    assert_eq!((s.radius, s.spiral_turns), (2.5, None));
+    assert!(s.validate().is_ok());
+}
