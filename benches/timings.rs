@@ -1,10 +1,13 @@
 //! Per-pass GPU timestamps of the SAO node next to the copy floor, measured
 //! in the same run on the same adapter.
 //!
-//! `cargo bench --bench timings -- [--width 1920 --height 1080 --runs 15 --warmup 3 --radius 1.5 --samples 11]`
+//! `cargo bench --bench timings -- [--width 1920 --height 1080 --runs 15 --warmup 3 --radius 1.5 --samples 11 --resolution half --bent-normals]`
+//!
+//! `--ladder` instead times the whole node at every rung of `sao::LADDER`
+//! (the budget controller's table).
 
 use clap::Parser;
-use sao::{SaoPass, SaoSettings};
+use sao::{Resolution, SaoPass, SaoSettings};
 use sao_suite::bench::{CopyFloor, Stats, time_submission};
 use sao_suite::{Gpu, SceneRun};
 
@@ -23,9 +26,73 @@ struct Args {
     radius: f32,
     #[arg(long, default_value_t = 11)]
     samples: u32,
+    /// full, half or quarter.
+    #[arg(long, default_value = "full", value_parser = parse_resolution)]
+    resolution: Resolution,
+    /// Also write bent normals.
+    #[arg(long)]
+    bent_normals: bool,
+    /// Time every rung of the budget ladder instead (whole node, wall clock).
+    #[arg(long)]
+    ladder: bool,
     /// cargo bench passes --bench; ignored.
     #[arg(long, hide = true)]
     bench: bool,
+}
+
+fn parse_resolution(s: &str) -> Result<Resolution, String> {
+    match s {
+        "full" => Ok(Resolution::Full),
+        "half" => Ok(Resolution::Half),
+        "quarter" => Ok(Resolution::Quarter),
+        _ => Err(format!("unknown resolution {s:?} (full, half or quarter)")),
+    }
+}
+
+/// Whole-node wall ms (median) of every ladder rung, next to the floor.
+fn ladder(gpu: &Gpu, run: &mut SceneRun, args: &Args) -> Result<(), Box<dyn std::error::Error>> {
+    let (w, h) = (args.width, args.height);
+    let floor = CopyFloor::new(gpu, w, h);
+    let mp = f64::from(w) * f64::from(h) / 1e6;
+    println!("adapter: {}", gpu.describe());
+    println!(
+        "scene: courtyard, {w}x{h}, r = {} m, {} runs after {} warm-up\n",
+        args.radius, args.runs, args.warmup
+    );
+    println!("| rung | whole node ms (median) | ms per megapixel | x floor |");
+    println!("|---|---|---|---|");
+    let mut table = Vec::new();
+    for rung in sao::LADDER {
+        let settings = SaoSettings {
+            radius: args.radius,
+            samples: rung.samples,
+            resolution: rung.resolution,
+            ..Default::default()
+        };
+        run.render(gpu, &settings, false)?;
+        let (mut walls, mut floors) = (Vec::new(), Vec::new());
+        for i in 0..args.warmup + args.runs {
+            let mut encoder = gpu.device.create_command_encoder(&Default::default());
+            run.node.encode(&mut encoder);
+            let wall = time_submission(gpu, encoder);
+            let (_, f) = floor.run(gpu);
+            if i >= args.warmup {
+                walls.push(wall);
+                floors.push(f);
+            }
+        }
+        let (ms, f) = (Stats::of(&walls).median, Stats::of(&floors).median);
+        println!(
+            "| {:?} s={} | {ms:.2} | {:.1} | {:.2} |",
+            rung.resolution,
+            rung.samples,
+            ms / mp,
+            ms / f
+        );
+        table.push(format!("{:.1}", ms / mp));
+    }
+    println!("\nFALLBACK_MS_PER_MEGAPIXEL = [{}]", table.join(", "));
+    Ok(())
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -41,9 +108,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let scene = sao_scene::procedural::courtyard();
     let (w, h) = (args.width, args.height);
     let mut run = SceneRun::of_scene(&gpu, &scene, w, h, false, true)?;
+    if args.ladder {
+        return ladder(&gpu, &mut run, &args);
+    }
     let settings = SaoSettings {
         radius: args.radius,
         samples: args.samples,
+        resolution: args.resolution,
+        bent_normals: args.bent_normals,
         ..Default::default()
     };
     run.render(&gpu, &settings, false)?; // prepass once; the node re-runs on the same depth
@@ -99,8 +171,17 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
     println!("adapter: {}", gpu.describe());
     println!(
-        "scene: courtyard, {w}x{h}, s = {}, r = {} m, {} runs after {} warm-up\n",
-        args.samples, args.radius, args.runs, args.warmup
+        "scene: courtyard, {w}x{h}, s = {}, r = {} m, {:?} resolution{}, {} runs after {} warm-up\n",
+        args.samples,
+        args.radius,
+        args.resolution,
+        if args.bent_normals {
+            ", bent normals"
+        } else {
+            ""
+        },
+        args.runs,
+        args.warmup
     );
     println!(
         "| pass | wall ms, own submission: median (min..max) | GPU timestamp ms | x floor (medians) | x floor (minima) |"
