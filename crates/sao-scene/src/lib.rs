@@ -4,10 +4,12 @@
 //! depth (+ optional view-space normal) prepass and a shading composite
 //! ([`gpu`]).
 
+pub mod effects;
 mod gltf_load;
 pub mod gpu;
 pub mod procedural;
 
+pub use effects::{Effects, EffectsError};
 pub use gltf_load::{load_gltf, load_gltf_slice};
 
 use glam::{DMat4, DVec3, Vec3};

@@ -1,0 +1,41 @@
+//! The named environments of [`sao_scene::effects::Environment`], generated
+//! in code as radiance functions of a world direction (+y up) and projected
+//! to [`Sh9`] once.
+
+use crate::sh::Sh9;
+use glam::DVec3;
+use sao_scene::effects::Environment;
+
+/// Grid rows for the projection (x 2 columns): far finer than order 2 needs.
+const PROJECTION_ROWS: u32 = 96;
+
+/// Radiance of `env` towards unit world direction `d` (linear RGB, >= 0).
+pub fn radiance(env: Environment, d: DVec3) -> DVec3 {
+    let lobe =
+        |towards: DVec3, sharpness: f64| (sharpness * (d.dot(towards.normalize()) - 1.0)).exp();
+    match env {
+        Environment::Sky => {
+            let up = d.y.clamp(-1.0, 1.0);
+            let zenith = DVec3::new(0.25, 0.45, 0.95);
+            let horizon = DVec3::new(0.85, 0.9, 1.0);
+            let ground = DVec3::new(0.3, 0.25, 0.2);
+            let sky = if up >= 0.0 {
+                horizon.lerp(zenith, up.sqrt())
+            } else {
+                ground.lerp(horizon, (1.0 + up).powi(8))
+            };
+            sky + DVec3::new(3.0, 2.7, 2.2) * lobe(DVec3::new(0.4, 0.8, 0.3), 12.0)
+        }
+        Environment::Studio => {
+            let walls = DVec3::splat(0.35) * (0.75 + 0.25 * d.y);
+            let key = DVec3::new(2.6, 2.5, 2.3) * lobe(DVec3::new(-0.5, 0.75, 0.45), 5.0);
+            let fill = DVec3::new(0.6, 0.7, 0.9) * lobe(DVec3::new(0.8, 0.3, 0.5), 4.0);
+            walls + key + fill
+        }
+    }
+}
+
+/// `env` projected to order-2 spherical harmonics.
+pub fn sh(env: Environment) -> Sh9 {
+    Sh9::project(|d| radiance(env, d), PROJECTION_ROWS)
+}

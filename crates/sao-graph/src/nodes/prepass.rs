@@ -1,0 +1,93 @@
+//! Depth prepass: writes `depth` (Depth32Float) and, when a node that runs
+//! reads them, `normals` (view-space, Rgba16Float) in the same geometry pass.
+//! sao-scene's [`Prepass`] records it; the graph only provides the targets.
+
+use crate::names::{DEPTH, NORMALS};
+use crate::{EncodeContext, Node, NodeIo, PrepareContext, TextureDesc};
+use sao::DepthConvention;
+use sao_scene::gpu::{NORMAL_FORMAT, Prepass, PrepassTargets};
+
+const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
+const TARGET_USAGE: wgpu::TextureUsages = wgpu::TextureUsages::RENDER_ATTACHMENT
+    .union(wgpu::TextureUsages::TEXTURE_BINDING)
+    .union(wgpu::TextureUsages::COPY_SRC);
+
+/// The scene's depth (+ normal) prepass. Follows the frame camera's depth
+/// convention (pipelines rebuilt when it changes).
+pub struct DepthPrepass {
+    convention: DepthConvention,
+    /// [depth only, depth + normals].
+    passes: [Prepass; 2],
+    normals_live: bool,
+}
+
+fn build(device: &wgpu::Device, convention: DepthConvention) -> [Prepass; 2] {
+    let reversed = convention == DepthConvention::ReversedZ;
+    [false, true].map(|normals| Prepass::new(device, DEPTH_FORMAT, normals, reversed))
+}
+
+impl DepthPrepass {
+    /// Compiles both variants for `convention`.
+    pub fn new(device: &wgpu::Device, convention: DepthConvention) -> Self {
+        Self {
+            convention,
+            passes: build(device, convention),
+            normals_live: false,
+        }
+    }
+
+    /// Whether the last prepared frame writes normals.
+    pub fn writes_normals(&self) -> bool {
+        self.normals_live
+    }
+}
+
+impl Node for DepthPrepass {
+    fn name(&self) -> &'static str {
+        "depth prepass"
+    }
+
+    fn io(&self) -> NodeIo {
+        NodeIo::default()
+            .write(DEPTH, TextureDesc::full(DEPTH_FORMAT, TARGET_USAGE))
+            .write(NORMALS, TextureDesc::full(NORMAL_FORMAT, TARGET_USAGE))
+    }
+
+    fn prepare(&mut self, cx: &PrepareContext<'_>) -> Result<(), crate::GraphError> {
+        if cx.frame.camera.depth != self.convention {
+            self.convention = cx.frame.camera.depth;
+            self.passes = build(cx.device, self.convention);
+        }
+        self.normals_live = cx.is_live(NORMALS);
+        Ok(())
+    }
+
+    fn encode(&self, encoder: &mut wgpu::CommandEncoder, cx: &mut EncodeContext<'_>) {
+        let (queue, frame, res) = (cx.queue, cx.frame, cx.resources);
+        let Some(depth) = res.texture(DEPTH) else {
+            return;
+        };
+        let targets = PrepassTargets {
+            depth: depth.clone(),
+            normals: res.texture(NORMALS).filter(|_| self.normals_live).cloned(),
+        };
+        let pass = &self.passes[usize::from(targets.normals.is_some())];
+        let label = if targets.normals.is_some() {
+            "depth+normal prepass"
+        } else {
+            "depth prepass"
+        };
+        let projection = frame.camera.projection_matrix(frame.width, frame.height);
+        cx.bracketed(encoder, label, |e| {
+            pass.encode(
+                queue,
+                e,
+                frame.scene,
+                &targets,
+                &frame.view,
+                projection,
+                frame.visible,
+            )
+        });
+    }
+}
