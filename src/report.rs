@@ -82,9 +82,6 @@ pub fn label(c: &CaseResult) -> String {
     if k.bent_normals {
         s += " + bent normals";
     }
-    if let Some(p) = k.pitch_deg {
-        let _ = write!(s, " pitch +{p} deg");
-    }
     s
 }
 
@@ -343,7 +340,7 @@ fn effects(md: &mut String, report: &Report) {
             let _ = writeln!(
                 md,
                 "| {} | {:.1}% | {:.2} | {:.2} | {:.2} |",
-                label(c),
+                short(&c.case.scene),
                 100.0 * c.coverage,
                 time(c),
                 pass(c, &["sao sampling"]),

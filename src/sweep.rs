@@ -7,6 +7,7 @@
 
 use crate::bench::{CopyFloor, Stats, time_submission};
 use crate::{Gpu, SceneRun};
+use glam::Vec3;
 use rayon::prelude::*;
 use sao::{DepthConvention, Resolution, SaoCamera, SaoPass, SaoSettings};
 use sao_scene::{Scene, View};
@@ -45,9 +46,9 @@ pub struct SweepConfig {
     pub reference_steps: (u32, u32),
     /// Rays per pixel of the ray-traced reference.
     pub rays: u32,
-    /// Camera pitches above the scene's own view, degrees, of the coverage
-    /// group (more sky as it rises).
-    pub pitches_deg: Vec<f32>,
+    /// Half sides (m) of the square ground of the coverage group, seen from
+    /// 10 m straight above: the rest of the view is sky.
+    pub ground_halves: Vec<f32>,
 }
 
 impl SweepConfig {
@@ -78,7 +79,7 @@ impl SweepConfig {
             warmup: 2,
             reference_steps: (32, 64),
             rays: 256,
-            pitches_deg: vec![0.0, 10.0, 20.0, 30.0, 45.0, 60.0],
+            ground_halves: vec![30.0, 7.0, 5.0, 3.5, 2.5, 1.5],
         }
     }
 
@@ -101,7 +102,7 @@ impl SweepConfig {
             warmup: 1,
             reference_steps: (16, 32),
             rays: 32,
-            pitches_deg: vec![0.0, 20.0, 45.0],
+            ground_halves: vec![30.0, 4.0, 2.0],
         }
     }
 
@@ -120,7 +121,7 @@ impl SweepConfig {
             warmup: 1,
             reference_steps: (8, 16),
             rays: 8,
-            pitches_deg: vec![0.0, 45.0],
+            ground_halves: vec![30.0, 2.0],
         }
     }
 }
@@ -174,8 +175,6 @@ pub struct Case {
     pub resolution: Resolution,
     /// Bent normals written too.
     pub bent_normals: bool,
-    /// Camera pitched up from the scene's view by this many degrees.
-    pub pitch_deg: Option<f32>,
 }
 
 fn ser_debug_list<T: std::fmt::Debug, S: serde::Serializer>(
@@ -336,7 +335,7 @@ pub struct Sweep<'a> {
 }
 
 #[derive(Clone, PartialEq)]
-struct RunKey(String, u32, u32, wgpu::TextureFormat, bool, Option<u32>);
+struct RunKey(String, u32, u32, wgpu::TextureFormat, bool);
 
 impl<'a> Sweep<'a> {
     /// Loads every scene (a failure is recorded, not fatal).
@@ -381,7 +380,6 @@ impl<'a> Sweep<'a> {
             accuracy: true,
             resolution: Resolution::Full,
             bent_normals: false,
-            pitch_deg: None,
         };
         let mut out = Vec::new();
         for scene in &c.scenes {
@@ -458,11 +456,11 @@ impl<'a> Sweep<'a> {
                 });
             }
         }
-        for &pitch in &c.pitches_deg {
+        for &half in &c.ground_halves {
+            let scene = format!("{COVERAGE_SCENE}{half}");
             out.push(Case {
-                pitch_deg: Some(pitch),
                 accuracy: false,
-                ..base("coverage", first, c.timing_size)
+                ..base("coverage", &scene, c.timing_size)
             });
         }
         out
@@ -561,7 +559,11 @@ impl<'a> Sweep<'a> {
 
     fn try_case(&mut self, out: &mut CaseResult) -> Result<(), String> {
         let case = out.case.clone();
-        let scene = self.scenes[&case.scene].clone()?;
+        let scene = self
+            .scenes
+            .entry(case.scene.clone())
+            .or_insert_with(|| load(&case.scene).map(Arc::new))
+            .clone()?;
         let radius = match (case.radius, case.radius_px) {
             (Some(r), _) => r,
             (None, Some(px)) => {
@@ -596,7 +598,6 @@ impl<'a> Sweep<'a> {
             case.height,
             case.depth_format,
             case.infinite_far,
-            case.pitch_deg.map(f32::to_bits),
         );
         let gpu = self.gpu;
         let run = self.scene_run(&scene, key)?;
@@ -659,11 +660,8 @@ impl<'a> Sweep<'a> {
                 .device
                 .features()
                 .contains(wgpu::Features::TIMESTAMP_QUERY);
-            let view = key.5.map_or(scene.view, |bits| {
-                pitched(&scene.view, f32::from_bits(bits))
-            });
             let run = SceneRun::new(
-                self.gpu, scene, view, camera, key.3, true, key.1, key.2, timestamps,
+                self.gpu, scene, scene.view, camera, key.3, true, key.1, key.2, timestamps,
             )
             .map_err(|e| e.to_string())?;
             self.run = Some((key, run));
@@ -693,14 +691,7 @@ impl<'a> Sweep<'a> {
         h: u32,
         radius: f32,
     ) -> Result<Vec<f32>, String> {
-        let key = RunKey(
-            name.into(),
-            w,
-            h,
-            wgpu::TextureFormat::Depth32Float,
-            false,
-            None,
-        );
+        let key = RunKey(name.into(), w, h, wgpu::TextureFormat::Depth32Float, false);
         let gpu = self.gpu;
         let run = self.scene_run(scene, key)?;
         let settings = SaoSettings {
@@ -858,20 +849,6 @@ impl<'a> Sweep<'a> {
     }
 }
 
-/// `view` with its line of sight raised by `degrees` (eye fixed), capped
-/// short of straight up.
-pub fn pitched(view: &View, degrees: f32) -> View {
-    let d = view.target - view.eye;
-    let horizontal = glam::DVec2::new(d.x, d.z);
-    let elevation = d.y.atan2(horizontal.length());
-    let raised = (elevation + f64::from(degrees).to_radians()).min(1.5);
-    let along = horizontal.normalize_or(glam::DVec2::X) * raised.cos();
-    View {
-        target: view.eye + d.length() * glam::DVec3::new(along.x, raised.sin(), along.y),
-        ..*view
-    }
-}
-
 /// The CPU model (from /proc/cpuinfo where there is one) and the core count.
 pub fn host_cpu() -> String {
     let model = std::fs::read_to_string("/proc/cpuinfo")
@@ -888,7 +865,38 @@ pub fn host_cpu() -> String {
 }
 
 /// A procedural scene by name, or a glTF file by path.
+/// Scene names starting with this are a square ground of the given half
+/// side with three boxes, seen from 10 m straight above (the coverage group).
+pub const COVERAGE_SCENE: &str = "ground from above, half side ";
+
+fn coverage_scene(half: f32) -> Scene {
+    let b = |x: f32, z: f32, h: f32| {
+        (
+            Vec3::new(x - 0.4, 0.0, z - 0.4),
+            Vec3::new(x + 0.4, h, z + 0.4),
+        )
+    };
+    let view = View {
+        eye: glam::DVec3::new(0.0, 10.0, 0.0),
+        target: glam::DVec3::ZERO,
+        fov_y: 1.0,
+        near: 0.05,
+        far: 100.0,
+    };
+    let extent = 0.6 * half.min(5.0);
+    let boxes = [
+        b(-extent, 0.0, 1.0),
+        b(extent, extent, 0.6),
+        b(0.0, -extent, 1.5),
+    ];
+    sao_scene::procedural::boxes("ground from above", Some(half), &boxes, view)
+}
+
 fn load(name: &str) -> Result<Scene, String> {
+    if let Some(half) = name.strip_prefix(COVERAGE_SCENE) {
+        let half: f32 = half.parse().map_err(|_| format!("{name}: bad half side"))?;
+        return Ok(coverage_scene(half));
+    }
     if name.ends_with(".glb") || name.ends_with(".gltf") {
         sao_scene::load_gltf(name).map_err(|e| format!("{name}: {e}"))
     } else {

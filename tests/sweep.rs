@@ -118,14 +118,12 @@ fn a_tiny_sweep_is_complete_finite_and_keeps_going_past_bad_cases() {
             );
         }
     }
-    // Raising the camera shows more sky.
+    // A smaller ground leaves more sky.
     let mut coverage: Vec<_> = good.iter().filter(|c| c.case.group == "coverage").collect();
-    coverage.sort_by(|a, b| {
-        a.case
-            .pitch_deg
-            .unwrap()
-            .total_cmp(&b.case.pitch_deg.unwrap())
-    });
+    let half = |c: &&&sao_suite::sweep::CaseResult| -> f32 {
+        c.case.scene.rsplit(' ').next().unwrap().parse().unwrap()
+    };
+    coverage.sort_by(|a, b| half(b).total_cmp(&half(a)));
     assert!(coverage[0].coverage > coverage[coverage.len() - 1].coverage);
     // The radius group asked for disks in pixels: the world radius follows them.
     let mut radius: Vec<_> = good.iter().filter(|c| c.case.group == "radius").collect();
@@ -155,7 +153,6 @@ fn a_tiny_sweep_is_complete_finite_and_keeps_going_past_bad_cases() {
             // So are `error` (none) and `accuracy` (checked above) when absent.
             if path.ends_with(".case.radius")
                 || path.ends_with(".case.radius_px")
-                || path.ends_with(".case.pitch_deg")
                 || path.ends_with(".rmse_vs_full")
                 || path.ends_with(".error")
                 || path.ends_with(".accuracy")

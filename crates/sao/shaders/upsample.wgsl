@@ -1,7 +1,9 @@
 // Pass 5 (half and quarter resolution only): the joint bilateral upsample.
-// Reads mip 0 and the working level L of the z pyramid, the (visibility, key)
-// of level L and, with bent normals on, its bent normals; writes the
-// full-resolution (visibility, key) and bent normals.
+// Reads mip 0 of the z pyramid, the (visibility, key) of the working level L
+// and, with bent normals on, its bent normals; writes the full-resolution
+// (visibility, key) and bent normals. A working texel's depth is read back
+// from its key (key = z / z_key_far, clamped at 1 where the disk is under a
+// pixel and A is 1 anyway), so the pass makes one z fetch per pixel, not five.
 // Each pixel blends the four nearest working texels with bilinear weights
 // times a depth weight that reaches 0 at a tolerance, so visibility never
 // crosses a depth edge; when all four lie across an edge, the texel nearest in
@@ -57,13 +59,13 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
         let t = min(t0 + o, last);
         let bx = select(1.0 - f.x, f.x, o.x == 1);
         let by = select(1.0 - f.y, f.y, o.y == 1);
-        let zt = textureLoad(z_pyramid, t, lvl).x;
-        let a = textureLoad(ao_low, t, 0).x;
+        let low = textureLoad(ao_low, t, 0).xy;
+        let a = low.x;
+        let zt = low.y * P.ao2.w;
         var bent = vec3<f32>(0.0, 0.0, 1.0);
         if (BENT_NORMALS) {
             bent = textureLoad(bent_low, t, 0).xyz;
         }
-        // Sky texels are 1e30 away: finite, and always beyond the tolerance.
         let dz = abs(zt - z);
         let w = bx * by * max(0.0, 1.0 - dz / tol);
         sum_a += w * a;

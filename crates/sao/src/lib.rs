@@ -31,6 +31,11 @@
 //! # let _ = visibility; Ok(()) }
 //! ```
 //!
+//! Scaling down: [`SaoSettings::resolution`] runs sampling and the blur at
+//! half or quarter resolution with a depth-aware upsample; [`SaoBudget`]
+//! picks the resolution and sample count each frame from measured per-pass
+//! times to stay under a GPU time budget.
+//!
 //! To schedule it in your own render graph: it reads the depth texture (and the
 //! optional normal texture) you pass to `prepare`, writes only its own textures,
 //! and `encode` may be called into any encoder after your depth prepass and
