@@ -18,18 +18,18 @@ pub fn radiance(env: Environment, d: DVec3) -> DVec3 {
             let up = d.y.clamp(-1.0, 1.0);
             let zenith = DVec3::new(0.25, 0.45, 0.95);
             let horizon = DVec3::new(0.85, 0.9, 1.0);
-            let ground = DVec3::new(0.3, 0.25, 0.2);
+            let ground = DVec3::new(0.32, 0.28, 0.25);
             let sky = if up >= 0.0 {
                 horizon.lerp(zenith, up.sqrt())
             } else {
-                ground.lerp(horizon, (1.0 + up).powi(8))
+                ground.lerp(horizon, (1.0 + up).powi(2))
             };
-            sky + DVec3::new(3.0, 2.7, 2.2) * lobe(DVec3::new(0.4, 0.8, 0.3), 12.0)
+            sky + DVec3::new(1.2, 1.1, 0.9) * lobe(DVec3::new(0.4, 0.8, 0.3), 4.0)
         }
         Environment::Studio => {
             let walls = DVec3::splat(0.35) * (0.75 + 0.25 * d.y);
-            let key = DVec3::new(2.6, 2.5, 2.3) * lobe(DVec3::new(-0.5, 0.75, 0.45), 5.0);
-            let fill = DVec3::new(0.6, 0.7, 0.9) * lobe(DVec3::new(0.8, 0.3, 0.5), 4.0);
+            let key = DVec3::new(1.6, 1.55, 1.45) * lobe(DVec3::new(-0.5, 0.75, 0.45), 3.0);
+            let fill = DVec3::new(0.4, 0.45, 0.6) * lobe(DVec3::new(0.8, 0.3, 0.5), 3.0);
             walls + key + fill
         }
     }

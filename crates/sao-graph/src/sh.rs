@@ -57,16 +57,16 @@ pub fn cone_weights(a: f64) -> [f64; 3] {
 }
 
 impl Sh9 {
-    /// Projects `radiance` (world direction to RGB) with an equal-area grid
-    /// of `n` x `2n` cells (midpoints in cos(theta) and phi), in f64.
+    /// Projects `radiance` (world direction to RGB) in f64 with `n`
+    /// Gauss-Legendre nodes in cos(theta) and `2n` uniform steps in phi: exact
+    /// for environments with no content above band `2n - 3`.
     pub fn project(radiance: impl Fn(DVec3) -> DVec3, n: u32) -> Self {
-        let n = n.max(1);
-        let (rows, cols) = (n, 2 * n);
-        let cell = 4.0 * PI / f64::from(rows * cols);
+        let n = n.max(2);
+        let cols = 2 * n;
         let mut acc = [DVec3::ZERO; 9];
-        for i in 0..rows {
-            let z = 1.0 - 2.0 * (f64::from(i) + 0.5) / f64::from(rows);
+        for (z, weight) in gauss_legendre(n) {
             let r = (1.0 - z * z).max(0.0).sqrt();
+            let cell = weight * 2.0 * PI / f64::from(cols);
             for j in 0..cols {
                 let phi = 2.0 * PI * (f64::from(j) + 0.5) / f64::from(cols);
                 let d = DVec3::new(r * phi.cos(), r * phi.sin(), z);
@@ -103,4 +103,33 @@ impl Sh9 {
         self.weighted(axis.as_dvec3(), cone_weights(f64::from(a)))
             .as_vec3()
     }
+}
+
+/// Nodes and weights of `n`-point Gauss-Legendre quadrature on [-1, 1]
+/// (Newton's iteration on the Legendre recurrence from Chebyshev guesses).
+fn gauss_legendre(n: u32) -> Vec<(f64, f64)> {
+    const NEWTON_STEPS: usize = 100;
+    const TOLERANCE: f64 = 1e-15;
+    let nf = f64::from(n);
+    (0..n)
+        .map(|i| {
+            let mut x = (PI * (f64::from(i) + 0.75) / (nf + 0.5)).cos();
+            let mut derivative = 1.0;
+            for _ in 0..NEWTON_STEPS {
+                // P_n(x) and P_{n-1}(x) by the three-term recurrence.
+                let (mut p, mut prev) = (1.0, 0.0);
+                for k in 1..=n {
+                    let kf = f64::from(k);
+                    (p, prev) = (((2.0 * kf - 1.0) * x * p - (kf - 1.0) * prev) / kf, p);
+                }
+                derivative = nf * (x * p - prev) / (x * x - 1.0);
+                let step = p / derivative;
+                x -= step;
+                if step.abs() < TOLERANCE {
+                    break;
+                }
+            }
+            (x, 2.0 / ((1.0 - x * x) * derivative * derivative))
+        })
+        .collect()
 }
