@@ -16,7 +16,8 @@ pub struct PlannedResource {
     pub writer: usize,
     /// Who provides it.
     pub provider: Provider,
-    /// Whether anything that runs reads it (or it is the output). A dead
+    /// Whether anything that runs reads it (or it is the output, or its
+    /// running writer keeps it: [`NodeIo::write_kept`]). A dead
     /// resource is neither allocated nor, where the writer can skip it, written.
     pub live: bool,
     /// First and last position in [`Plan::order`] where it is used (writer,
@@ -118,6 +119,8 @@ pub fn compile(nodes: &[(&'static str, NodeIo)], output: &'static str) -> Result
                     .max();
                 if name == output {
                     Some((start, usize::MAX))
+                } else if io.kept.contains(&name) {
+                    Some((start, last_read.unwrap_or(start)))
                 } else {
                     last_read.map(|end| (start, end))
                 }

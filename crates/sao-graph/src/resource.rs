@@ -71,6 +71,9 @@ pub struct NodeIo {
     pub reads: Vec<&'static str>,
     /// Names it writes and who provides each.
     pub writes: Vec<(&'static str, Provider)>,
+    /// Written names the node needs even when nothing reads them (a render
+    /// pass's depth attachment): allocated whenever the node runs.
+    pub kept: Vec<&'static str>,
 }
 
 impl NodeIo {
@@ -89,6 +92,13 @@ impl NodeIo {
     pub fn write(mut self, name: &'static str, desc: TextureDesc) -> Self {
         self.writes.push((name, Provider::Graph(desc)));
         self
+    }
+
+    /// Adds a graph-allocated write that is allocated whenever the node runs,
+    /// read or not (e.g. the depth buffer a geometry pass tests against).
+    pub fn write_kept(mut self, name: &'static str, desc: TextureDesc) -> Self {
+        self.kept.push(name);
+        self.write(name, desc)
     }
 
     /// Adds a write the node provides itself.

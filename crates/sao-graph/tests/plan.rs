@@ -217,3 +217,27 @@ fn two_writers_and_a_missing_output_are_rejected() {
         "{err:?}"
     );
 }
+
+#[test]
+fn a_kept_write_is_allocated_while_its_writer_runs() {
+    let nodes = [
+        (
+            "prepass",
+            NodeIo::default()
+                .write_kept("depth", colour())
+                .write("normals", colour()),
+        ),
+        (
+            "shade",
+            NodeIo::default().read("normals").write("out", colour()),
+        ),
+        ("unused", NodeIo::default().write_kept("scratch", colour())),
+    ];
+    let plan = compile(&nodes, "out").unwrap();
+    assert!(
+        plan.is_live("depth"),
+        "nothing reads depth, but the prepass tests against it"
+    );
+    assert_eq!(plan.resource("depth").unwrap().lifetime, Some((0, 0)));
+    assert!(!plan.is_live("scratch"), "a culled node keeps nothing");
+}

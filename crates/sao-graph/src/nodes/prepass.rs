@@ -1,5 +1,6 @@
-//! Depth prepass: writes `depth` (Depth32Float) and, when a node that runs
-//! reads them, `normals` (view-space, Rgba16Float) in the same geometry pass.
+//! Depth prepass: writes `depth` (Depth32Float; kept even when unread, it is
+//! the pass's depth attachment) and, when a node that runs reads them,
+//! `normals` (view-space, Rgba16Float) in the same geometry pass.
 //! sao-scene's [`Prepass`] records it; the graph only provides the targets.
 
 use crate::names::{DEPTH, NORMALS};
@@ -49,7 +50,7 @@ impl Node for DepthPrepass {
 
     fn io(&self) -> NodeIo {
         NodeIo::default()
-            .write(DEPTH, TextureDesc::full(DEPTH_FORMAT, TARGET_USAGE))
+            .write_kept(DEPTH, TextureDesc::full(DEPTH_FORMAT, TARGET_USAGE))
             .write(NORMALS, TextureDesc::full(NORMAL_FORMAT, TARGET_USAGE))
     }
 

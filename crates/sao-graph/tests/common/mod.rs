@@ -30,8 +30,8 @@ pub fn gpu() -> &'static Gpu {
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
             label: Some("sao-graph tests"),
             required_features: sao::SaoNode::required_features() | (adapter.features() & optional),
-            required_limits: sao::SaoNode::required_limits()
-                .using_resolution(wgpu::Limits::default()),
+            required_limits:
+                sao::SaoNode::required_limits().using_resolution(wgpu::Limits::default()),
             ..Default::default()
         }))
         .unwrap_or_else(|e| panic!("request_device failed: {e}"));
@@ -53,7 +53,8 @@ pub fn read_bytes(gpu: &Gpu, texture: &wgpu::Texture) -> Vec<u8> {
         .block_copy_size(None)
         .expect("a colour format");
     let (w, h) = (texture.width(), texture.height());
-    let row = (w * bpp).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
+    let row =
+        (w * bpp).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
     let buffer = gpu.device.create_buffer(&wgpu::BufferDescriptor {
         label: Some("readback"),
         size: u64::from(row * h),
