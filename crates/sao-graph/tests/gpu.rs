@@ -138,20 +138,6 @@ fn environment_lighting_is_darker_at_the_contact_than_in_the_open() {
     );
     let mean =
         |px: &[usize], img: &[f32]| px.iter().map(|&i| img[i]).sum::<f32>() / px.len() as f32;
-    for &i in open
-        .iter()
-        .step_by(open.len() / 5)
-        .chain(dark.iter().step_by(dark.len() / 5))
-    {
-        eprintln!(
-            "px {i}: A {} n {:?} bent {:?} lit {} no-ao {}",
-            ao[i],
-            &normals[4 * i..4 * i + 4],
-            &bent[4 * i..4 * i + 4],
-            lit[i],
-            lit_no_ao[i]
-        );
-    }
     let (d, o) = (mean(&dark, &lit), mean(&open, &lit));
     assert!(d < 0.8 * o, "contact {d} vs open {o} (of 255)");
     // Without AO the same ground pixels are lit alike, and brighter at the contact.
