@@ -429,6 +429,49 @@ fn cases() -> Vec<(String, Check)> {
         }
     }
 
+    // Half and quarter resolution (with and without bent normals) at the same
+    // awkward sizes: odd sides, sides too small for the level, the largest side.
+    for (w, h) in [
+        (1, 1),
+        (2, 2),
+        (3, 5),
+        (7, 1),
+        (5, 5),
+        (17, 9),
+        (1023, 767),
+        (4096, 4),
+        (max, 1),
+    ] {
+        for resolution in [sao::Resolution::Half, sao::Resolution::Quarter] {
+            for format in [D16, D32] {
+                for bent_normals in [false, true] {
+                    let name = format!(
+                        "reduced::{w}x{h}/{resolution:?}/{}{}",
+                        fmt_name(format),
+                        if bent_normals { "/bent" } else { "" }
+                    );
+                    out.push((
+                        name,
+                        Box::new(move |r: &Runner| {
+                            let scene = procedural::box_on_plane();
+                            let v = scene.view;
+                            let depth = DepthConvention::ReversedZ;
+                            let cam = SaoCamera::perspective(v.fov_y, v.near, v.far, depth);
+                            let settings = SaoSettings {
+                                radius: 0.5,
+                                resolution,
+                                bent_normals,
+                                ..Default::default()
+                            };
+                            let o = r.render(&scene, &v, cam, format, (w, h), settings, false)?;
+                            check_range(&o)
+                        }),
+                    ));
+                }
+            }
+        }
+    }
+
     // Radius x sample count, the box-on-plane scene scaled with the radius.
     for radius in [1e-6f64, 1e-3, 1.0, 1e3, 1e6] {
         for samples in [1u32, 2, 3, 11, 99] {

@@ -408,7 +408,8 @@ impl SaoNode {
             }
             SaoPass::Upsample => {
                 if let Some(bg) = &b.upsample {
-                    self.upsample.get(&[bent]).dispatch(&mut cpass, bg, w, h);
+                    // One thread per working texel, each writing its block.
+                    self.upsample.get(&[bent]).dispatch(&mut cpass, bg, ww, wh);
                 }
             }
         }
