@@ -34,6 +34,8 @@ const BENT_MIN_COS: f32 = 0.25;
 var<workgroup> tile_z: array<f32, 100>;
 // Visibility before smoothing, for the 2x2 quad exchange.
 var<workgroup> tile_a: array<f32, 64>;
+// Nonzero when any of the workgroup's texels is geometry.
+var<workgroup> tile_geometry: atomic<u32>;
 
 fn level() -> u32 {
     return u32(P.res.x);
@@ -213,6 +215,9 @@ fn main(
     let size = work_size();
     let lvl = i32(level());
     let origin = vec2<i32>(wid.xy) * 8 - 1;
+    if (li == 0u) {
+        atomicStore(&tile_geometry, 0u);
+    }
     for (var j = i32(li); j < 100; j += 64) {
         let q = origin + vec2<i32>(j % 10, j / 10);
         var zq = SKY_Z;
@@ -227,6 +232,20 @@ fn main(
     let l = vec2<i32>(lid.xy);
     let inside = all(t < size);
     let z = tile_at(l);
+    if (inside && !is_sky(z)) {
+        atomicOr(&tile_geometry, 1u);
+    }
+    // A workgroup of sky only (a uniform decision) stores and leaves before
+    // the smoothing exchange: sky costs the tile load and nothing else.
+    if (workgroupUniformLoad(&tile_geometry) == 0u) {
+        if (inside) {
+            textureStore(ao_out, t, vec4<f32>(1.0, 1.0, 0.0, 0.0));
+            if (BENT_NORMALS) {
+                textureStore(bent_out, t, vec4<f32>(0.0, 0.0, 1.0, 0.0));
+            }
+        }
+        return;
+    }
     var occ = Occlusion(1.0, vec3<f32>(0.0, 0.0, 1.0));
     if (inside && !is_sky(z)) {
         occ = occlusion(t, l, z);
