@@ -5,11 +5,13 @@
 
 use crate::browser::FileBrowser;
 use crate::camera::CameraController;
+use crate::effects::{GraphFrame, SceneEffects};
 use crate::nodes::{NodeMode, NodeTree};
 use crate::render::{FrameParams, Renderer, ViewMode};
 use crate::timings::Timings;
 use crate::{egui, egui_wgpu, wgpu};
 use sao::SaoSettings;
+use sao_scene::effects::{Effects, EffectsOverride};
 use sao_scene::{Scene, View};
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -57,6 +59,7 @@ struct FrameKey {
     ao_only: Vec<bool>,
     options: ViewOptions,
     size: [u32; 2],
+    effects: Effects,
 }
 
 /// A `--screenshot` / `--bench` run: render continuously, then report and exit.
@@ -68,6 +71,9 @@ pub(crate) struct AutoRun {
     requested: bool,
     done: Arc<AtomicBool>,
 }
+
+/// A finished background load: the scene, its effects and an effects error to show.
+type LoadResult = Result<(Scene, SceneEffects, Option<String>), String>;
 
 /// The viewer: state plus [`ViewerApp::ui`].
 pub struct ViewerApp {
@@ -81,13 +87,15 @@ pub struct ViewerApp {
     pub(crate) camera: CameraController,
     pub(crate) settings: SaoSettings,
     pub(crate) options: ViewOptions,
+    pub(crate) effects: SceneEffects,
+    effects_cli: EffectsOverride,
     renderer: Option<Renderer>,
     texture: Option<egui::TextureId>,
     pub(crate) timings: Timings,
     pub(crate) error: Option<String>,
     pub(crate) render_error: Option<String>,
     pub(crate) notice: Option<String>,
-    loading: Option<(PathBuf, Receiver<Result<Scene, String>>)>,
+    loading: Option<(PathBuf, Receiver<LoadResult>)>,
     pub(crate) browser: FileBrowser,
     pub(crate) screenshot_path: String,
     last_key: Option<FrameKey>,
@@ -130,6 +138,8 @@ impl ViewerApp {
                 radius: courtyard.ao_radius,
                 ..Default::default()
             },
+            effects: SceneEffects::procedural(&courtyard, &EffectsOverride::default()),
+            effects_cli: EffectsOverride::default(),
             scene: courtyard,
             scene_generation: 0,
             options: ViewOptions::default(),
@@ -161,6 +171,14 @@ impl ViewerApp {
     /// `--screenshot`/`--bench` run.
     pub fn apply_cli(&mut self, cli: &crate::Cli) -> Result<(), String> {
         self.options.mode = cli.view_mode()?;
+        self.effects_cli = cli.effects_override()?;
+        self.effects.current = self
+            .effects
+            .declared
+            .with(&self.effects_cli, self.scene.ao_radius);
+        if let Some(ao) = self.effects.current.ao {
+            self.settings.radius = ao.radius;
+        }
         self.options.split = cli.split.clamp(0.0, 1.0);
         self.options.render_scale = cli.render_scale.clamp(0.25, 1.0);
         self.node_directives = (cli.ao_only_nodes.clone(), cli.hide_nodes.clone());
@@ -195,8 +213,15 @@ impl ViewerApp {
     pub fn load(&mut self, path: PathBuf) {
         let (tx, rx) = std::sync::mpsc::channel();
         let p = path.clone();
+        let cli = self.effects_cli;
         std::thread::spawn(move || {
-            let _ = tx.send(sao_scene::load_gltf(&p).map_err(|e| e.to_string()));
+            let loaded = sao_scene::load_gltf(&p)
+                .map_err(|e| e.to_string())
+                .map(|scene| {
+                    let (effects, error) = SceneEffects::for_file(&p, &scene, &cli);
+                    (scene, effects, error)
+                });
+            let _ = tx.send(loaded);
         });
         self.notice = Some(format!("loading {} …", path.display()));
         self.loading = Some((path, rx));
@@ -252,9 +277,30 @@ impl ViewerApp {
         self.renderer.as_ref().map_or(0, Renderer::node_builds)
     }
 
-    /// Shows `scene` (replacing the current one), resets camera, nodes and
-    /// the radius to the scene's suggestion.
+    /// The scene's declared effects and what the effects view renders.
+    pub fn effects(&self) -> &SceneEffects {
+        &self.effects
+    }
+
+    /// The effects the effects view renders (the user's override).
+    pub fn effects_mut(&mut self) -> &mut Effects {
+        &mut self.effects.current
+    }
+
+    /// What the render graph recorded in the last effects-view frame.
+    pub fn last_graph_frame(&self) -> Option<&GraphFrame> {
+        self.timings.last().and_then(|s| s.graph.as_ref())
+    }
+
+    /// Shows `scene` (replacing the current one) with the effects its name
+    /// declares in code (the default for other names); resets camera, nodes
+    /// and the radius to the scene's.
     pub fn set_scene(&mut self, scene: Scene) {
+        let effects = SceneEffects::procedural(&scene, &self.effects_cli);
+        self.set_scene_with_effects(scene, effects);
+    }
+
+    fn set_scene_with_effects(&mut self, scene: Scene, effects: SceneEffects) {
         if let Some(r) = &mut self.renderer {
             r.set_scene(&self.device, &scene);
         }
@@ -262,7 +308,8 @@ impl ViewerApp {
         self.camera = CameraController::new(&scene);
         self.camera.distance *= self.dolly;
         self.camera.target.y += self.raise;
-        self.settings.radius = scene.ao_radius;
+        self.settings.radius = effects.current.ao.map_or(scene.ao_radius, |ao| ao.radius);
+        self.effects = effects;
         self.scene = scene;
         self.scene_generation += 1;
         self.apply_node_directives();
@@ -294,9 +341,9 @@ impl ViewerApp {
         self.loading = None;
         self.notice = None;
         match result {
-            Ok(scene) => {
-                self.error = None;
-                self.set_scene(scene);
+            Ok((scene, effects, effects_error)) => {
+                self.error = effects_error;
+                self.set_scene_with_effects(scene, effects);
             }
             Err(e) => self.error = Some(format!("{e} — still showing {}", self.scene.name)),
         }
@@ -337,6 +384,7 @@ impl ViewerApp {
             ao_only,
             options: self.options.clone(),
             size,
+            effects: self.effects.current,
         };
         let continuous = self.options.continuous || self.auto.is_some();
         if !continuous && self.last_key.as_ref() == Some(&key) && self.texture.is_some() {
@@ -359,6 +407,7 @@ impl ViewerApp {
             mip: self.options.mip,
             prepass_normals: self.options.prepass_normals,
             depth_range: depth_range(&self.scene, &key.view),
+            effects: &self.effects.current,
         };
         match renderer.render(&self.device, &self.queue, size[0], size[1], &params) {
             Ok(stats) => {
@@ -385,7 +434,7 @@ impl ViewerApp {
                 }
                 self.render_size = size;
             }
-            Err(e) => self.render_error = Some(format!("SAO: {e}")),
+            Err(e) => self.render_error = Some(e.to_string()),
         }
         self.last_key = Some(key);
         self.texture

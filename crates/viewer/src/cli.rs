@@ -11,7 +11,8 @@ use std::path::PathBuf;
 pub struct Cli {
     /// A .gltf / .glb file; the procedural courtyard when absent.
     pub scene: Option<PathBuf>,
-    /// Initial view: with-ao, without-ao, ao-only, split, depth, normals, mip.
+    /// Initial view: with-ao, without-ao, ao-only, split, depth, normals, mip,
+    /// effects (the scene's declared effects through the render graph).
     #[arg(long, default_value = "with-ao")]
     pub view: String,
     /// Split view divider position, 0..1 from the left.
@@ -51,9 +52,19 @@ pub struct Cli {
     /// Hide these nodes (by exact node name; repeatable).
     #[arg(long = "hide-node")]
     pub hide_nodes: Vec<String>,
+    /// Override the scene's declared effects, e.g. `ao=off`, `env=studio,bent=on`,
+    /// `radius=0.5`, `none` (drop them), `env=off`.
+    #[arg(long, default_value = "")]
+    pub effects: String,
 }
 
 impl Cli {
+    /// The overrides named by `--effects`.
+    pub fn effects_override(&self) -> Result<sao_scene::effects::EffectsOverride, String> {
+        sao_scene::effects::EffectsOverride::parse(&self.effects, "--effects")
+            .map_err(|e| e.to_string())
+    }
+
     /// The view mode named by `--view`.
     pub fn view_mode(&self) -> Result<crate::ViewMode, String> {
         use crate::ViewMode as V;
@@ -65,6 +76,7 @@ impl Cli {
             "depth" => V::LinearDepth,
             "normals" => V::Normals,
             "mip" => V::Mip,
+            "effects" => V::SceneEffects,
             other => return Err(format!("unknown --view `{other}`")),
         })
     }

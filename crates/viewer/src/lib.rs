@@ -13,6 +13,7 @@ mod app;
 mod browser;
 mod camera;
 mod cli;
+mod effects;
 mod nodes;
 mod render;
 mod screenshot;
@@ -22,8 +23,9 @@ mod ui;
 pub use app::{ViewOptions, ViewerApp};
 pub use camera::{CameraController, CameraMode};
 pub use cli::Cli;
+pub use effects::{GraphFrame, GraphPass, SceneEffects};
 pub use nodes::{NodeMode, NodeTree};
-pub use render::{FrameStats, Renderer, ViewMode};
+pub use render::{FrameStats, RenderError, Renderer, ViewMode};
 
 use eframe::{egui, egui_wgpu, wgpu};
 use std::sync::Arc;

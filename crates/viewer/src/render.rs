@@ -4,10 +4,13 @@
 //! app and the tests drive it alike. Pipelines and the node are built once
 //! (per scene for the geometry); targets are reallocated only on resize.
 
+use crate::effects::{EffectsRenderer, GraphFrame};
 use crate::wgpu;
 use glam::{DVec3, Vec3};
 use sao::{DepthConvention, NormalEncoding, NormalInput, SaoCamera, SaoDescriptor, SaoError};
 use sao::{SaoInputs, SaoNode, SaoSettings, SaoTimings};
+use sao_graph::GraphError;
+use sao_scene::Effects;
 use sao_scene::gpu::{GpuScene, Prepass, PrepassTargets};
 use sao_scene::{Scene, View};
 use std::time::Instant;
@@ -33,11 +36,14 @@ pub enum ViewMode {
     Normals,
     /// One level of the node's z pyramid, upscaled.
     Mip,
+    /// The scene's declared effects (after overrides) through the
+    /// `sao_graph` render graph: only the passes they need run.
+    SceneEffects,
 }
 
 impl ViewMode {
     /// Every mode, in menu order.
-    pub const ALL: [ViewMode; 7] = [
+    pub const ALL: [ViewMode; 8] = [
         Self::WithAo,
         Self::WithoutAo,
         Self::AoOnly,
@@ -45,6 +51,7 @@ impl ViewMode {
         Self::LinearDepth,
         Self::Normals,
         Self::Mip,
+        Self::SceneEffects,
     ];
 
     /// Menu label.
@@ -57,6 +64,7 @@ impl ViewMode {
             Self::LinearDepth => "Linear depth",
             Self::Normals => "Reconstructed normals",
             Self::Mip => "Z mip level",
+            Self::SceneEffects => "Scene effects (render graph)",
         }
     }
 
@@ -86,6 +94,8 @@ pub struct FrameParams<'a> {
     pub prepass_normals: bool,
     /// Distances shown white and black by the depth views, world units.
     pub depth_range: (f32, f32),
+    /// What [`ViewMode::SceneEffects`] renders.
+    pub effects: &'a Effects,
 }
 
 /// Measurements of one rendered frame.
@@ -98,6 +108,35 @@ pub struct FrameStats {
     pub wall_ms: f64,
     /// Whether the targets were (re)allocated this frame.
     pub reallocated: bool,
+    /// In [`ViewMode::SceneEffects`]: the passes the graph recorded (with
+    /// their GPU times) and the nodes it culled.
+    pub graph: Option<GraphFrame>,
+}
+
+/// Why a frame could not be rendered.
+#[derive(Debug)]
+pub enum RenderError {
+    /// The SAO node rejected its inputs or settings.
+    Sao(SaoError),
+    /// The effects graph could not be built or run.
+    Graph(GraphError),
+}
+
+impl std::fmt::Display for RenderError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::Sao(e) => write!(f, "SAO: {e}"),
+            Self::Graph(e) => write!(f, "effects graph: {e}"),
+        }
+    }
+}
+
+impl std::error::Error for RenderError {}
+
+impl From<SaoError> for RenderError {
+    fn from(e: SaoError) -> Self {
+        Self::Sao(e)
+    }
 }
 
 struct Targets {
@@ -117,6 +156,7 @@ pub struct Renderer {
     uniform: wgpu::Buffer,
     targets: Option<Targets>,
     node_builds: u32,
+    effects: Option<EffectsRenderer>,
 }
 
 impl Renderer {
@@ -152,6 +192,7 @@ impl Renderer {
             uniform,
             targets: None,
             node_builds: 1,
+            effects: None,
         })
     }
 
@@ -184,7 +225,7 @@ impl Renderer {
         width: u32,
         height: u32,
         params: &FrameParams<'_>,
-    ) -> Result<FrameStats, SaoError> {
+    ) -> Result<FrameStats, RenderError> {
         let start = Instant::now();
         let reallocated = self
             .targets
@@ -195,6 +236,27 @@ impl Renderer {
         }
         let t = self.targets.as_ref().expect("allocated above");
         let camera = Self::camera(&params.view);
+        if params.mode == ViewMode::SceneEffects {
+            let graph = EffectsRenderer::render(
+                &mut self.effects,
+                device,
+                queue,
+                &self.gpu_scene,
+                params.effects,
+                params.view,
+                camera,
+                params.visible,
+                *params.settings,
+                &t.color,
+            )
+            .map_err(RenderError::Graph)?;
+            return Ok(FrameStats {
+                passes: None,
+                wall_ms: start.elapsed().as_secs_f64() * 1e3,
+                reallocated,
+                graph: Some(graph),
+            });
+        }
         let inputs = SaoInputs {
             depth: &t.main.depth,
             normals: t
@@ -246,11 +308,12 @@ impl Renderer {
         let passes = self.node.read_timings(device)?;
         device
             .poll(wgpu::PollType::wait_indefinitely())
-            .map_err(|e| SaoError::Readback(e.to_string()))?;
+            .map_err(|e| RenderError::Sao(SaoError::Readback(e.to_string())))?;
         Ok(FrameStats {
             passes,
             wall_ms: start.elapsed().as_secs_f64() * 1e3,
             reallocated,
+            graph: None,
         })
     }
 
@@ -268,7 +331,8 @@ impl Renderer {
             format: COLOR_FORMAT,
             usage: wgpu::TextureUsages::STORAGE_BINDING
                 | wgpu::TextureUsages::TEXTURE_BINDING
-                | wgpu::TextureUsages::COPY_SRC,
+                | wgpu::TextureUsages::COPY_SRC
+                | wgpu::TextureUsages::COPY_DST,
             view_formats: &[wgpu::TextureFormat::Rgba8UnormSrgb],
         });
         let color_srgb = color.create_view(&wgpu::TextureViewDescriptor {

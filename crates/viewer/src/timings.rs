@@ -2,6 +2,7 @@
 //! timestamps, the wall-clock render time and the frame interval, with the
 //! table and plot that show them.
 
+use crate::effects::GraphFrame;
 use crate::egui;
 use crate::render::FrameStats;
 use sao::SaoPass;
@@ -19,6 +20,8 @@ pub struct Sample {
     pub render_ms: f64,
     /// GPU timestamp per pass that ran, milliseconds.
     pub passes: Vec<(SaoPass, f64)>,
+    /// In the effects view: what the render graph recorded and culled.
+    pub graph: Option<GraphFrame>,
 }
 
 /// The rolling history.
@@ -42,6 +45,7 @@ impl Timings {
                 .as_ref()
                 .map(|t| t.passes.clone())
                 .unwrap_or_default(),
+            graph: stats.graph.clone(),
         });
         self.frames += 1;
     }
@@ -81,9 +85,39 @@ impl Timings {
         (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
     }
 
+    /// The passes the render graph recorded in the last effects-view frame
+    /// (node, pass, GPU ms when timed) and the nodes it culled.
+    fn graph_ui(graph: &GraphFrame, ui: &mut egui::Ui) {
+        egui::Grid::new("graph passes")
+            .striped(true)
+            .show(ui, |ui| {
+                ui.strong("render graph: node");
+                ui.strong("pass that ran");
+                ui.strong("GPU ms");
+                ui.end_row();
+                for p in &graph.passes {
+                    ui.label(p.node);
+                    ui.label(&p.pass);
+                    ui.label(p.ms.map_or("—".into(), |m| format!("{m:.3}")));
+                    ui.end_row();
+                }
+            });
+        let culled = if graph.culled.is_empty() {
+            "none".to_string()
+        } else {
+            graph.culled.join(", ")
+        };
+        ui.label(format!("culled (not recorded): {culled}"))
+            .on_hover_text("Nodes whose outputs nothing the scene's effects need reads: never prepared, no textures allocated.");
+    }
+
     /// The table and the rolling plot.
     pub fn ui(&self, ui: &mut egui::Ui) {
         let last = self.last();
+        if let Some(graph) = last.and_then(|s| s.graph.as_ref()) {
+            Self::graph_ui(graph, ui);
+            ui.separator();
+        }
         egui::Grid::new("timings table").striped(true).show(ui, |ui| {
             ui.strong("GPU timestamps");
             ui.strong("last ms");

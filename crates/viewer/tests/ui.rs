@@ -264,3 +264,46 @@ fn dropping_a_gltf_loads_it() {
     eprintln!("thymus vs courtyard: mean abs diff {d:.2}");
     assert!(d > 5.0, "the dropped scene looks like the old one ({d:.3})");
 }
+
+#[test]
+fn the_scene_effects_view_runs_only_what_the_effects_need() {
+    let mut h = harness(None);
+    // The courtyard declares AO with bent normals and the sky, in code.
+    let declared = h.state().effects().declared;
+    assert!(declared.ao.is_some_and(|a| a.bent_normals) && declared.environment.is_some());
+    let (plain, rect) = view_picture(&mut h);
+    h.get_by_label("Scene effects (render graph)").click();
+    let (lit, _) = view_picture(&mut h);
+    let d = mean_abs_diff(&plain, &lit, rect).unwrap();
+    eprintln!("environment-lit vs shaded with AO: mean abs diff {d:.2}");
+    assert!(
+        d > 2.0,
+        "the effects view looks like the plain one ({d:.3})"
+    );
+    let frame = h
+        .state()
+        .last_graph_frame()
+        .expect("rendered through the graph")
+        .clone();
+    let nodes: Vec<_> = frame.passes.iter().map(|p| p.node).collect();
+    assert!(
+        nodes.contains(&"sao") && nodes.contains(&"environment lighting"),
+        "{nodes:?}"
+    );
+    assert!(frame.culled.contains(&"shading"), "{:?}", frame.culled);
+
+    // AO off (the panel's checkbox): no SAO pass is recorded, the picture changes.
+    h.get_by_label("AO (SAO)").click();
+    let (no_ao, _) = view_picture(&mut h);
+    assert!(h.state().effects().current.ao.is_none());
+    let frame = h.state().last_graph_frame().expect("rendered").clone();
+    assert!(
+        frame.passes.iter().all(|p| p.node != "sao"),
+        "{:?}",
+        frame.passes
+    );
+    assert!(frame.culled.contains(&"sao"));
+    let d = mean_abs_diff(&lit, &no_ao, rect).unwrap();
+    eprintln!("without AO vs with: mean abs diff {d:.2}");
+    assert!(d > 0.5, "turning AO off changed nothing ({d:.3})");
+}

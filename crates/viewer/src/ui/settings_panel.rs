@@ -5,11 +5,15 @@ use crate::app::ViewerApp;
 use crate::egui;
 use crate::render::ViewMode;
 use sao::{Estimator, Quality, SaoSettings};
+use sao_scene::effects::{AoEffect, Effects, Environment, EnvironmentEffect};
 
 pub(super) fn show(app: &mut ViewerApp, ui: &mut egui::Ui) {
     egui::CollapsingHeader::new("View")
         .default_open(true)
         .show(ui, |ui| view_options(app, ui));
+    egui::CollapsingHeader::new("Scene effects")
+        .default_open(true)
+        .show(ui, |ui| scene_effects(app, ui));
     egui::CollapsingHeader::new("SAO settings")
         .default_open(true)
         .show(ui, |ui| sao_settings(app, ui));
@@ -40,6 +44,96 @@ fn view_options(app: &mut ViewerApp, ui: &mut egui::Ui) {
         .on_hover_text("Feed the prepass's view-space normals to the node; off: the node reconstructs them from depth (the paper's setting)");
     ui.add(egui::Slider::new(&mut o.render_scale, 0.25..=1.0).text("render scale"))
         .on_hover_text("Render resolution relative to the view's size in pixels; lower is faster on software adapters");
+}
+
+/// The scene's declared effects and the user's override of them (what the
+/// "Scene effects" view renders through the render graph).
+fn scene_effects(app: &mut ViewerApp, ui: &mut egui::Ui) {
+    let declared = app.effects.declared;
+    ui.label(format!("Declared by {}:", app.effects.origin));
+    ui.weak(describe(&declared));
+    let scene_radius = app.scene.ao_radius;
+    let e = &mut app.effects.current;
+    let mut ao = e.ao.is_some();
+    if ui
+        .checkbox(&mut ao, "AO (SAO)")
+        .on_hover_text("Off: the graph culls the SAO node; none of its passes run")
+        .changed()
+    {
+        e.ao = ao.then_some(AoEffect {
+            radius: app.settings.radius,
+            bent_normals: false,
+        });
+    }
+    if let Some(a) = &mut e.ao {
+        ui.checkbox(&mut a.bent_normals, "bent normals")
+            .on_hover_text("Computed only when environment lighting reads them (the cone axis)");
+        // The radius slider below is the AO radius.
+        a.radius = app.settings.radius;
+    }
+    let mut env_on = e.environment.is_some();
+    if ui
+        .checkbox(&mut env_on, "environment lighting")
+        .on_hover_text("SH environment in a cone around the bent normal whose width follows the visibility; off: the plain sun + ambient shading")
+        .changed()
+    {
+        e.environment = env_on.then_some(EnvironmentEffect {
+            environment: Environment::Sky,
+            intensity: 1.0,
+        });
+    }
+    if let Some(env) = &mut e.environment {
+        egui::ComboBox::from_label("environment")
+            .selected_text(env.environment.name())
+            .show_ui(ui, |ui| {
+                for choice in Environment::ALL {
+                    ui.selectable_value(&mut env.environment, choice, choice.name());
+                }
+            });
+        ui.add(egui::Slider::new(&mut env.intensity, 0.0..=4.0).text("intensity"))
+            .on_hover_text("Multiplies the environment's radiance; 0..=100 in files");
+    }
+    ui.horizontal(|ui| {
+        if ui
+            .button("Reset to the scene's")
+            .on_hover_text("Drop the overrides made here")
+            .clicked()
+        {
+            app.effects.current = declared;
+            app.settings.radius = declared.ao.map_or(scene_radius, |a| a.radius);
+        }
+        if ui
+            .button("Show")
+            .on_hover_text("Switch the view to the scene's effects through the render graph")
+            .clicked()
+        {
+            app.options.mode = ViewMode::SceneEffects;
+        }
+    });
+}
+
+fn describe(e: &Effects) -> String {
+    let ao = e.ao.map_or("no AO".to_string(), |a| {
+        format!(
+            "AO r = {:.3}{}",
+            a.radius,
+            if a.bent_normals {
+                " + bent normals"
+            } else {
+                ""
+            }
+        )
+    });
+    let env = e
+        .environment
+        .map_or("no environment lighting".to_string(), |v| {
+            format!(
+                "environment `{}` x {:.2}",
+                v.environment.name(),
+                v.intensity
+            )
+        });
+    format!("{ao}; {env}")
 }
 
 /// A slider row with a tooltip naming the unit and valid range.
