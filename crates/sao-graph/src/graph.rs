@@ -138,10 +138,10 @@ impl Graph {
                 .iter()
                 .filter(|r| r.writer == i && r.live)
             {
-                if r.provider == Provider::Node {
-                    if let Some(res) = self.nodes[i].provide(r.name) {
-                        self.resources.insert(r.name, res);
-                    }
+                if r.provider == Provider::Node
+                    && let Some(res) = self.nodes[i].provide(r.name)
+                {
+                    self.resources.insert(r.name, res);
                 }
             }
         }

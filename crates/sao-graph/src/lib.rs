@@ -68,6 +68,8 @@
 //! # Ok(()) }
 //! ```
 
+#![warn(missing_docs)]
+
 mod build;
 pub mod environment;
 mod error;

@@ -16,7 +16,7 @@ use std::f64::consts::PI;
 const Y0: f64 = 0.282_094_791_773_878_1; // 1 / (2 sqrt(pi))
 const Y1: f64 = 0.488_602_511_902_919_9; // sqrt(3 / (4 pi))
 const Y2_OFF: f64 = 1.092_548_430_592_079_2; // sqrt(15 / (4 pi))
-const Y2_ZZ: f64 = 0.315_391_565_252_520_0; // sqrt(5 / (16 pi))
+const Y2_ZZ: f64 = 0.315_391_565_252_520; // sqrt(5 / (16 pi))
 const Y2_XY: f64 = 0.546_274_215_296_039_6; // sqrt(15 / (16 pi))
 
 /// Which band each of the 9 coefficients belongs to.
