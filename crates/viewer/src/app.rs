@@ -86,6 +86,10 @@ pub struct ViewerApp {
     pub(crate) nodes: NodeTree,
     pub(crate) camera: CameraController,
     pub(crate) settings: SaoSettings,
+    /// Budget mode: picks resolution and samples each frame (None: off).
+    pub(crate) budget: Option<sao::SaoBudget>,
+    /// The budget the UI edits, milliseconds.
+    pub(crate) budget_ms: f64,
     pub(crate) options: ViewOptions,
     pub(crate) effects: SceneEffects,
     effects_cli: EffectsOverride,
@@ -138,6 +142,8 @@ impl ViewerApp {
                 radius: courtyard.ao_radius,
                 ..Default::default()
             },
+            budget: None,
+            budget_ms: 100.0,
             effects: SceneEffects::procedural(&courtyard, &EffectsOverride::default()),
             effects_cli: EffectsOverride::default(),
             scene: courtyard,
@@ -181,6 +187,10 @@ impl ViewerApp {
         }
         self.options.split = cli.split.clamp(0.0, 1.0);
         self.options.render_scale = cli.render_scale.clamp(0.25, 1.0);
+        self.settings.resolution = cli.resolution()?;
+        if let Some(ms) = cli.budget_ms {
+            self.set_budget(Some(ms))?;
+        }
         self.node_directives = (cli.ao_only_nodes.clone(), cli.hide_nodes.clone());
         if !(cli.dolly.is_finite() && cli.dolly > 0.0) {
             return Err(format!("--dolly must be > 0 (got {})", cli.dolly));
@@ -275,6 +285,37 @@ impl ViewerApp {
     /// How many times the SAO node was built (1 for the app's lifetime).
     pub fn node_builds(&self) -> u32 {
         self.renderer.as_ref().map_or(0, Renderer::node_builds)
+    }
+
+    /// Turns budget mode on with `ms` milliseconds (`None`: off). A bad
+    /// budget (zero, negative, NaN, under 0.01 ms) is refused with the
+    /// node's error and leaves the mode as it was.
+    pub fn set_budget(&mut self, ms: Option<f64>) -> Result<(), String> {
+        match ms {
+            None => self.budget = None,
+            Some(ms) => {
+                let [w, h] = self.render_size;
+                match &mut self.budget {
+                    Some(b) => b.set_budget(ms),
+                    None => sao::SaoBudget::new(ms, w, h).map(|b| self.budget = Some(b)),
+                }
+                .map_err(|e| e.to_string())?;
+                self.budget_ms = ms;
+            }
+        }
+        Ok(())
+    }
+
+    /// The rung budget mode runs (None when off).
+    pub fn budget_rung(&self) -> Option<sao::BudgetRung> {
+        self.budget.as_ref().map(sao::SaoBudget::rung)
+    }
+
+    /// The settings the next frame uses: the user's, or budget mode's choice.
+    pub(crate) fn frame_settings(&self) -> SaoSettings {
+        self.budget
+            .as_ref()
+            .map_or(self.settings, |b| b.settings(&self.settings))
     }
 
     /// The scene's declared effects and what the effects view renders.
@@ -374,19 +415,20 @@ impl ViewerApp {
     /// Renders the view at `size` pixels if anything changed (or always when
     /// continuous) and returns the egui texture that shows it.
     pub(crate) fn render_view(&mut self, size: [u32; 2]) -> Option<egui::TextureId> {
+        let settings = self.frame_settings();
         let renderer = self.renderer.as_mut()?;
         let (drawn, ao_only) = self.nodes.effective();
         let key = FrameKey {
             scene: self.scene_generation,
             view: self.camera.view(),
-            settings: self.settings,
+            settings,
             drawn,
             ao_only,
             options: self.options.clone(),
             size,
             effects: self.effects.current,
         };
-        let continuous = self.options.continuous || self.auto.is_some();
+        let continuous = self.options.continuous || self.auto.is_some() || self.budget.is_some();
         if !continuous && self.last_key.as_ref() == Some(&key) && self.texture.is_some() {
             self.last_frame_start = None;
             return self.texture;
@@ -399,7 +441,7 @@ impl ViewerApp {
         self.last_frame_start = Some(start);
         let params = FrameParams {
             view: key.view,
-            settings: &self.settings,
+            settings: &key.settings,
             visible: &key.drawn,
             ao_only: &key.ao_only,
             mode: self.options.mode,
@@ -413,6 +455,7 @@ impl ViewerApp {
             Ok(stats) => {
                 self.render_error = None;
                 self.timings.push(&stats, interval);
+                feed_budget(&mut self.budget, self.render_size, &stats, size);
                 let view = renderer.color_view().expect("rendered");
                 let mut egui_renderer = self.egui_renderer.write();
                 match self.texture {
@@ -522,4 +565,29 @@ fn depth_range(scene: &Scene, view: &View) -> (f32, f32) {
     let d = (centre - view.eye).length();
     let near = (d - radius).max(view.near);
     ((near) as f32, (d + radius).max(near * 1.01) as f32)
+}
+
+/// Feeds a frame's cost to budget mode: the node's timestamps where they
+/// account for at least a quarter of the frame's wall time, otherwise
+/// (lavapipe's timestamps read near zero) the whole render's wall time. A
+/// new size restarts its predictions instead.
+fn feed_budget(
+    budget: &mut Option<sao::SaoBudget>,
+    last_size: [u32; 2],
+    stats: &crate::render::FrameStats,
+    size: [u32; 2],
+) {
+    let Some(b) = budget else { return };
+    if size != last_size {
+        b.resize(size[0], size[1]);
+        return;
+    }
+    match stats
+        .passes
+        .as_ref()
+        .filter(|t| t.total_ms() >= 0.25 * stats.wall_ms)
+    {
+        Some(t) => b.observe(t),
+        None => b.observe_total_ms(stats.wall_ms),
+    };
 }

@@ -56,6 +56,13 @@ pub struct Cli {
     /// `radius=0.5`, `none` (drop them), `env=off`.
     #[arg(long, default_value = "")]
     pub effects: String,
+    /// Where SAO samples: full, half or quarter resolution.
+    #[arg(long, default_value = "full")]
+    pub resolution: String,
+    /// Budget mode: keep SAO under this many milliseconds per frame by choosing
+    /// resolution and sample count from measured times.
+    #[arg(long)]
+    pub budget_ms: Option<f64>,
 }
 
 impl Cli {
@@ -63,6 +70,20 @@ impl Cli {
     pub fn effects_override(&self) -> Result<sao_scene::effects::EffectsOverride, String> {
         sao_scene::effects::EffectsOverride::parse(&self.effects, "--effects")
             .map_err(|e| e.to_string())
+    }
+
+    /// The resolution named by `--resolution`.
+    pub fn resolution(&self) -> Result<sao::Resolution, String> {
+        Ok(match self.resolution.as_str() {
+            "full" => sao::Resolution::Full,
+            "half" => sao::Resolution::Half,
+            "quarter" => sao::Resolution::Quarter,
+            other => {
+                return Err(format!(
+                    "unknown --resolution `{other}` (full, half or quarter)"
+                ));
+            }
+        })
     }
 
     /// The view mode named by `--view`.

@@ -307,3 +307,35 @@ fn the_scene_effects_view_runs_only_what_the_effects_need() {
     eprintln!("without AO vs with: mean abs diff {d:.2}");
     assert!(d > 0.5, "turning AO off changed nothing ({d:.3})");
 }
+
+#[test]
+fn budget_mode_picks_settings_live_and_refuses_bad_budgets() {
+    let mut h = harness(None);
+    // Off by default; the checkbox turns it on with the field's budget.
+    assert!(h.state().budget_rung().is_none());
+    h.get_by_label("time budget").click();
+    h.run();
+    assert!(h.state().budget_rung().is_some(), "the checkbox turns it on");
+    // A budget nothing can meet ends on the cheapest rung; the panel says so.
+    h.state_mut().set_budget(Some(0.01)).unwrap();
+    for _ in 0..8 {
+        h.step();
+    }
+    h.run();
+    assert_eq!(h.state().budget_rung(), Some(sao::LADDER[0]));
+    assert!(h.query_by_label_contains("budget picks: Quarter resolution, s = 6").is_some());
+    // Bad budgets are refused with the node's error and change nothing.
+    for bad in [0.0, -5.0, f64::NAN, f64::INFINITY] {
+        let e = h.state_mut().set_budget(Some(bad)).unwrap_err();
+        assert!(e.contains("budget_ms"), "{e}");
+        assert_eq!(h.state().budget_rung(), Some(sao::LADDER[0]));
+    }
+    // A budget far above the view's cost ends on the most accurate rung.
+    h.state_mut().set_budget(Some(1.0e4)).unwrap();
+    for _ in 0..8 {
+        h.step();
+    }
+    assert_eq!(h.state().budget_rung(), Some(sao::LADDER[sao::LADDER.len() - 1]));
+    h.state_mut().set_budget(None).unwrap();
+    assert!(h.state().budget_rung().is_none());
+}

@@ -4,7 +4,7 @@
 use crate::app::ViewerApp;
 use crate::egui;
 use crate::render::ViewMode;
-use sao::{Estimator, Quality, SaoSettings};
+use sao::{Estimator, Quality, Resolution, SaoSettings};
 use sao_scene::effects::{AoEffect, Effects, Environment, EnvironmentEffect};
 
 pub(super) fn show(app: &mut ViewerApp, ui: &mut egui::Ui) {
@@ -16,7 +16,10 @@ pub(super) fn show(app: &mut ViewerApp, ui: &mut egui::Ui) {
         .show(ui, |ui| scene_effects(app, ui));
     egui::CollapsingHeader::new("SAO settings")
         .default_open(true)
-        .show(ui, |ui| sao_settings(app, ui));
+        .show(ui, |ui| {
+            budget(app, ui);
+            sao_settings(app, ui);
+        });
     egui::CollapsingHeader::new("Timings").default_open(true).show(ui, |ui| {
         ui.label(format!("Adapter: {}", app.adapter));
         ui.checkbox(&mut app.options.continuous, "Render continuously")
@@ -136,6 +139,40 @@ fn describe(e: &Effects) -> String {
     format!("{ao}; {env}")
 }
 
+/// Budget mode: a time budget instead of fixed resolution and samples.
+fn budget(app: &mut ViewerApp, ui: &mut egui::Ui) {
+    let mut on = app.budget.is_some();
+    ui.horizontal(|ui| {
+        ui.checkbox(&mut on, "time budget").on_hover_text(
+            "Choose resolution and sample count each frame to stay under the budget, from measured times (GPU timestamps, or the render's wall time where they disagree). Renders continuously.",
+        );
+        let mut ms = app.budget_ms;
+        ui.add_enabled(
+            on,
+            egui::DragValue::new(&mut ms)
+                .range(0.01..=10_000.0)
+                .speed(1.0)
+                .suffix(" ms"),
+        )
+        .on_hover_text("Milliseconds per frame; >= 0.01");
+        if on != app.budget.is_some() || ms != app.budget_ms {
+            if let Err(e) = app.set_budget(on.then_some(ms)) {
+                app.error = Some(e);
+            }
+        }
+    });
+    if let Some(b) = &app.budget {
+        let r = b.rung();
+        let measured = b
+            .measured_ms()
+            .map_or_else(|| "measuring".to_string(), |ms| format!("{ms:.1} ms"));
+        ui.label(format!(
+            "budget picks: {:?} resolution, s = {} ({measured})",
+            r.resolution, r.samples
+        ));
+    }
+}
+
 /// A slider row with a tooltip naming the unit and valid range.
 fn slider<N: egui::emath::Numeric>(
     ui: &mut egui::Ui,
@@ -191,14 +228,36 @@ fn sao_settings(app: &mut ViewerApp, ui: &mut egui::Ui) {
         ),
         true,
     );
-    slider(
-        ui,
-        &mut s.samples,
-        1..=99,
-        "samples s (taps)",
-        "Taps per pixel; 1..=99",
-        false,
-    );
+    let budgeted = app.budget.is_some();
+    ui.add_enabled_ui(!budgeted, |ui| {
+        ui.horizontal(|ui| {
+            ui.label("resolution");
+            for (r, name, help) in [
+                (Resolution::Full, "full", "Sample every pixel"),
+                (
+                    Resolution::Half,
+                    "half",
+                    "Sample and blur at half resolution, then a depth-aware upsample",
+                ),
+                (
+                    Resolution::Quarter,
+                    "quarter",
+                    "Sample and blur at quarter resolution, then a depth-aware upsample",
+                ),
+            ] {
+                ui.selectable_value(&mut s.resolution, r, name)
+                    .on_hover_text(help);
+            }
+        });
+        slider(
+            ui,
+            &mut s.samples,
+            1..=99,
+            "samples s (taps)",
+            "Taps per pixel; 1..=99",
+            false,
+        );
+    });
     let mut auto_turns = s.spiral_turns.is_none();
     ui.horizontal(|ui| {
         ui.checkbox(&mut auto_turns, "auto turns")
