@@ -315,7 +315,10 @@ fn budget_mode_picks_settings_live_and_refuses_bad_budgets() {
     assert!(h.state().budget_rung().is_none());
     h.get_by_label("time budget").click();
     h.run();
-    assert!(h.state().budget_rung().is_some(), "the checkbox turns it on");
+    assert!(
+        h.state().budget_rung().is_some(),
+        "the checkbox turns it on"
+    );
     // A budget nothing can meet ends on the cheapest rung; the panel says so.
     h.state_mut().set_budget(Some(0.01)).unwrap();
     for _ in 0..8 {
@@ -323,7 +326,10 @@ fn budget_mode_picks_settings_live_and_refuses_bad_budgets() {
     }
     h.run();
     assert_eq!(h.state().budget_rung(), Some(sao::LADDER[0]));
-    assert!(h.query_by_label_contains("budget picks: Quarter resolution, s = 6").is_some());
+    assert!(
+        h.query_by_label_contains("budget picks: Quarter resolution, s = 6")
+            .is_some()
+    );
     // Bad budgets are refused with the node's error and change nothing.
     for bad in [0.0, -5.0, f64::NAN, f64::INFINITY] {
         let e = h.state_mut().set_budget(Some(bad)).unwrap_err();
@@ -335,7 +341,10 @@ fn budget_mode_picks_settings_live_and_refuses_bad_budgets() {
     for _ in 0..8 {
         h.step();
     }
-    assert_eq!(h.state().budget_rung(), Some(sao::LADDER[sao::LADDER.len() - 1]));
+    assert_eq!(
+        h.state().budget_rung(),
+        Some(sao::LADDER[sao::LADDER.len() - 1])
+    );
     h.state_mut().set_budget(None).unwrap();
     assert!(h.state().budget_rung().is_none());
 }

@@ -155,10 +155,10 @@ fn budget(app: &mut ViewerApp, ui: &mut egui::Ui) {
                 .suffix(" ms"),
         )
         .on_hover_text("Milliseconds per frame; >= 0.01");
-        if on != app.budget.is_some() || ms != app.budget_ms {
-            if let Err(e) = app.set_budget(on.then_some(ms)) {
-                app.error = Some(e);
-            }
+        if (on != app.budget.is_some() || ms != app.budget_ms)
+            && let Err(e) = app.set_budget(on.then_some(ms))
+        {
+            app.error = Some(e);
         }
     });
     if let Some(b) = &app.budget {
