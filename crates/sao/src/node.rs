@@ -408,8 +408,7 @@ impl SaoNode {
             }
             SaoPass::Upsample => {
                 if let Some(bg) = &b.upsample {
-                    // One thread per working texel, each writing its block.
-                    self.upsample.get(&[bent]).dispatch(&mut cpass, bg, ww, wh);
+                    self.upsample.get(&[bent]).dispatch(&mut cpass, bg, w, h);
                 }
             }
         }
