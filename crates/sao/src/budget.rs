@@ -40,6 +40,9 @@ pub const LADDER: [BudgetRung; 8] = [
 
 /// Per-pixel overhead of the sampling pass in units of one tap (fetch the
 /// tile, rebuild the normal, store): its time goes as `(OVERHEAD + s)`.
+/// llvmpipe measures about 17 (the ladder timings: 12.9 ms a tap at 1080p);
+/// a smaller value over-predicts what more taps cost, so moves up are
+/// cautious and moves down are never short.
 const SAMPLING_OVERHEAD_TAPS: f64 = 6.0;
 /// The upsample's cost relative to the linear-depth pass (both one thread per
 /// full-resolution pixel; the upsample reads five texels instead of one).
@@ -61,12 +64,13 @@ pub const MIN_BUDGET_MS: f64 = 0.01;
 
 /// Milliseconds per megapixel of each rung of [`LADDER`], used before any
 /// measurement and by [`SaoBudget::fallback`] when the adapter has no
-/// timestamps: measured on llvmpipe (Mesa 22.3.6, 2-core AMD EPYC) by
-/// `cargo bench --bench sweep -- --groups frontier`. Real GPUs are one to two
-/// orders of magnitude faster, so the table is deliberately conservative:
-/// feed measured times whenever there are any.
+/// timestamps: whole node, wall clock, medians of 7 runs on llvmpipe (LLVM
+/// 15.0.6, Mesa 22.3.6, 2-core AMD EPYC) at 1920x1080 on the courtyard, by
+/// `cargo bench --bench timings -- --ladder`. Real GPUs are one to two orders
+/// of magnitude faster, so the table is deliberately conservative: feed
+/// measured times whenever there are any.
 pub const FALLBACK_MS_PER_MEGAPIXEL: [f64; 8] =
-    [50.0, 60.0, 80.0, 110.0, 220.0, 300.0, 430.0, 710.0];
+    [48.8, 50.5, 103.0, 108.8, 292.5, 322.7, 374.8, 503.8];
 
 /// Keeps the node's GPU time under a budget by choosing [`BudgetRung`]s.
 ///
