@@ -42,7 +42,8 @@ pub const LADDER: [BudgetRung; 8] = [
 /// tile, rebuild the normal, store): its time goes as `(OVERHEAD + s)`.
 /// llvmpipe measures about 17 (the ladder timings: 12.9 ms a tap at 1080p);
 /// a smaller value over-predicts what more taps cost, so moves up are
-/// cautious and moves down are never short.
+/// cautious; a move down may land a rung too high, which the next
+/// measurements correct.
 const SAMPLING_OVERHEAD_TAPS: f64 = 6.0;
 /// The upsample's cost relative to the linear-depth pass (both one thread per
 /// full-resolution pixel; the upsample reads five texels instead of one).
