@@ -4,7 +4,7 @@
 //! `cargo bench --bench timings -- [--width 1920 --height 1080 --runs 15 --warmup 3 --radius 1.5 --samples 11 --resolution half --bent-normals]`
 //!
 //! `--ladder` instead times the whole node at every rung of `sao::LADDER`
-//! (the budget controller's table).
+//! (the budget controller's candidates).
 
 use clap::Parser;
 use sao::{Resolution, SaoPass, SaoSettings};
@@ -67,6 +67,7 @@ fn ladder(gpu: &Gpu, run: &mut SceneRun, args: &Args) -> Result<(), Box<dyn std:
             radius: args.radius,
             samples: rung.samples,
             resolution: rung.resolution,
+            blur: rung.blur,
             ..Default::default()
         };
         run.render(gpu, &settings, false)?;
@@ -83,15 +84,16 @@ fn ladder(gpu: &Gpu, run: &mut SceneRun, args: &Args) -> Result<(), Box<dyn std:
         }
         let (ms, f) = (Stats::of(&walls).median, Stats::of(&floors).median);
         println!(
-            "| {:?} s={} | {ms:.2} | {:.1} | {:.2} |",
+            "| {:?} s={}{} | {ms:.2} | {:.1} | {:.2} |",
             rung.resolution,
             rung.samples,
+            if rung.blur { "" } else { " no blur" },
             ms / mp,
             ms / f
         );
         table.push(format!("{:.1}", ms / mp));
     }
-    println!("\nFALLBACK_MS_PER_MEGAPIXEL = [{}]", table.join(", "));
+    println!("\nms per megapixel: [{}]", table.join(", "));
     Ok(())
 }
 

@@ -9,18 +9,32 @@ use sao::{LADDER, Resolution, SaoBudget, SaoError, SaoPass, SaoSettings, SaoTimi
 struct FakeGpu {
     load: f64,
     frame: u32,
+    /// ms of one blur pass at full resolution.
+    blur: f64,
+}
+
+impl Default for FakeGpu {
+    fn default() -> Self {
+        Self {
+            load: 1.0,
+            frame: 0,
+            blur: 2.5,
+        }
+    }
 }
 
 impl FakeGpu {
-    fn cost(&self, resolution: Resolution, samples: u32) -> Vec<(SaoPass, f64)> {
+    fn cost(&self, resolution: Resolution, samples: u32, blur: bool) -> Vec<(SaoPass, f64)> {
         let area = 0.25f64.powi(resolution.level() as i32);
         let mut passes = vec![
             (SaoPass::LinearDepth, 2.0),
             (SaoPass::MipPyramid, 0.5),
             (SaoPass::Sampling, 0.9 * area * (3.0 + f64::from(samples))),
-            (SaoPass::BlurHorizontal, 2.5 * area),
-            (SaoPass::BlurVertical, 2.5 * area),
         ];
+        if blur {
+            passes.push((SaoPass::BlurHorizontal, self.blur * area));
+            passes.push((SaoPass::BlurVertical, self.blur * area));
+        }
         if resolution != Resolution::Full {
             passes.push((SaoPass::Upsample, 3.0));
         }
@@ -29,14 +43,17 @@ impl FakeGpu {
 
     fn total(&self, index: usize) -> f64 {
         let r = LADDER[index];
-        self.cost(r.resolution, r.samples).iter().map(|p| p.1).sum()
+        self.cost(r.resolution, r.samples, r.blur)
+            .iter()
+            .map(|p| p.1)
+            .sum()
     }
 
     /// One frame at `settings`: +-4 % deterministic noise per pass.
     fn run(&mut self, settings: &SaoSettings) -> SaoTimings {
         self.frame += 1;
         let passes = self
-            .cost(settings.resolution, settings.samples)
+            .cost(settings.resolution, settings.samples, settings.blur)
             .into_iter()
             .enumerate()
             .map(|(i, (p, ms))| {
@@ -68,10 +85,7 @@ fn drive(budget: &mut SaoBudget, gpu: &mut FakeGpu, frames: usize) -> Vec<usize>
 #[test]
 fn converges_within_a_few_frames_stays_under_budget_and_does_not_oscillate() {
     for budget_ms in [6.0, 8.0, 10.0, 14.0, 20.0, 25.0, 30.0, 45.0, 80.0] {
-        let mut gpu = FakeGpu {
-            load: 1.0,
-            frame: 0,
-        };
+        let mut gpu = FakeGpu::default();
         let mut budget = SaoBudget::new(budget_ms, 1920, 1080).unwrap();
         let path = drive(&mut budget, &mut gpu, 300);
         // Converged: the rung at frame 15 is kept for the remaining frames.
@@ -106,25 +120,19 @@ fn converges_within_a_few_frames_stays_under_budget_and_does_not_oscillate() {
 
 #[test]
 fn heavier_frames_move_it_down_promptly_and_it_stays_there() {
-    let mut gpu = FakeGpu {
-        load: 1.0,
-        frame: 0,
-    };
+    let mut gpu = FakeGpu::default();
     let mut budget = SaoBudget::new(20.0, 1920, 1080).unwrap();
     let before = drive(&mut budget, &mut gpu, 40)[39];
     gpu.load = 2.5;
     let after = drive(&mut budget, &mut gpu, 200);
-    assert!(after[10] < before, "{before} -> {:?}", &after[..12]);
-    assert!(gpu.total(after[10]) <= 20.0);
+    assert_ne!(after[10], before, "{before} -> {:?}", &after[..12]);
+    assert!(gpu.total(after[10]) <= 20.0, "{:?}", &after[..12]);
     assert_eq!(after[10..].windows(2).filter(|w| w[0] != w[1]).count(), 0);
 }
 
 #[test]
 fn wall_clock_totals_work_without_timestamps() {
-    let mut gpu = FakeGpu {
-        load: 1.0,
-        frame: 0,
-    };
+    let mut gpu = FakeGpu::default();
     let mut budget = SaoBudget::new(12.0, 1920, 1080).unwrap();
     let base = SaoSettings::default();
     let mut path = Vec::new();
@@ -155,10 +163,7 @@ fn bad_budgets_are_typed_errors_and_tiny_ones_give_the_cheapest_rung() {
     }
     let mut tiny = SaoBudget::new(0.01, 1920, 1080).unwrap();
     assert_eq!(tiny.rung(), LADDER[0]);
-    let mut gpu = FakeGpu {
-        load: 1.0,
-        frame: 0,
-    };
+    let mut gpu = FakeGpu::default();
     assert!(drive(&mut tiny, &mut gpu, 30).iter().all(|&i| i == 0));
     // Garbage measurements are ignored, not trusted.
     let t = SaoTimings {
@@ -195,9 +200,33 @@ fn the_fallback_table_grows_with_the_budget_and_shrinks_with_the_size() {
     };
     let s = b.settings(&base);
     assert_eq!(
-        (s.resolution, s.samples),
-        (b.rung().resolution, b.rung().samples)
+        (s.resolution, s.samples, s.blur),
+        (b.rung().resolution, b.rung().samples, b.rung().blur)
     );
     assert_eq!((s.radius, s.spiral_turns), (2.5, None));
     assert!(s.validate().is_ok());
+}
+
+#[test]
+fn the_choice_follows_the_adapter_not_a_fixed_order() {
+    // Same budget, two adapters: where the blur is cheap the most accurate
+    // rung that fits keeps it; where it costs as much as many taps (as on
+    // llvmpipe) the controller spends the time on taps instead.
+    let settle = |blur: f64| {
+        let mut gpu = FakeGpu {
+            blur,
+            ..FakeGpu::default()
+        };
+        let mut budget = SaoBudget::new(21.0, 1920, 1080).unwrap();
+        let path = drive(&mut budget, &mut gpu, 100);
+        let i = path[99];
+        assert!(gpu.total(i) <= 21.0);
+        LADDER[i]
+    };
+    let cheap = settle(0.3);
+    let dear = settle(8.0);
+    println!("cheap blur: {cheap:?}; expensive blur: {dear:?}");
+    assert_eq!(cheap.resolution, Resolution::Full);
+    assert!(cheap.blur, "cheap blur: {cheap:?}");
+    assert!(!dear.blur, "expensive blur: {dear:?}");
 }

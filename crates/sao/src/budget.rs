@@ -1,41 +1,62 @@
 //! [`SaoBudget`]: quality chosen from measured cost. Each frame it hands out
-//! settings (a rung of a ladder of sample count x resolution), reads back what
-//! that frame cost, and predicts every other rung's cost from the per-pass
-//! times with a small pass model, so it moves straight to the best rung that
-//! fits instead of stepping one sample at a time.
+//! settings (a rung of [`LADDER`]: resolution, sample count, blur on or off),
+//! reads back what the frame cost, refines a small per-pass cost model of the
+//! adapter, and predicts every rung's cost from it, so it moves straight to
+//! the most accurate rung that fits instead of stepping one sample at a time.
+//! The rungs' accuracy is the adapter-independent half of the frontier
+//! (measured once by the sweep); their cost is the adapter-dependent half
+//! (measured here, every frame).
 
 use crate::{Resolution, SaoError, SaoPass, SaoSettings, SaoTimings};
 
-/// One quality level the budget controller can pick.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+/// One configuration the budget controller can pick.
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct BudgetRung {
     /// Where sampling and the blur run.
     pub resolution: Resolution,
     /// Taps per pixel.
     pub samples: u32,
+    /// Bilateral blur on (with the base settings' radius and stride).
+    pub blur: bool,
+    /// Mean RMSE against the converged screen-space reference over the six
+    /// sweep scenes at 640x360 (what the ladder is ordered by).
+    pub rmse: f32,
 }
 
-const fn rung(resolution: Resolution, samples: u32) -> BudgetRung {
+const fn rung(resolution: Resolution, samples: u32, blur: bool, rmse: f32) -> BudgetRung {
     BudgetRung {
         resolution,
         samples,
+        blur,
+        rmse,
     }
 }
 
-/// The rungs, cheapest first, each more accurate than the one before: the
-/// Pareto frontier of error against time measured by the sweep
-/// (`cargo bench --bench sweep -- --groups frontier --scenes courtyard,box_on_plane`,
-/// RMSE against the converged screen-space reference at 640x360). Dominated
-/// settings (slower and less accurate than another) are left out.
-pub const LADDER: [BudgetRung; 8] = [
-    rung(Resolution::Quarter, 6),
-    rung(Resolution::Quarter, 11),
-    rung(Resolution::Half, 6),
-    rung(Resolution::Half, 11),
-    rung(Resolution::Full, 6),
-    rung(Resolution::Full, 11),
-    rung(Resolution::Full, 20),
-    rung(Resolution::Full, 40),
+/// The rungs, least accurate first: configurations from the sweep's frontier
+/// (`cargo bench --bench sweep`, docs/sweep: mean RMSE over courtyard,
+/// box_on_plane, the medical body, the Japanese garden, Sponza's curtains and
+/// dragon_res3 at 640x360, blur R = 2 x stride 1). Which of them is cheapest for
+/// its accuracy depends on the adapter (on llvmpipe the blur costs as much as
+/// a dozen taps, so blur-off rungs win at full resolution); the controller
+/// measures that and picks the most accurate rung predicted to fit.
+pub const LADDER: [BudgetRung; 17] = [
+    rung(Resolution::Quarter, 5, true, 0.2288),
+    rung(Resolution::Quarter, 11, true, 0.2211),
+    rung(Resolution::Quarter, 24, true, 0.2156),
+    rung(Resolution::Half, 5, true, 0.1755),
+    rung(Resolution::Half, 11, true, 0.1662),
+    rung(Resolution::Half, 24, true, 0.1598),
+    rung(Resolution::Full, 5, true, 0.1305),
+    rung(Resolution::Full, 8, false, 0.1298),
+    rung(Resolution::Full, 8, true, 0.1139),
+    rung(Resolution::Full, 11, false, 0.1093),
+    rung(Resolution::Full, 11, true, 0.1060),
+    rung(Resolution::Full, 16, true, 0.1004),
+    rung(Resolution::Full, 16, false, 0.0913),
+    rung(Resolution::Full, 24, false, 0.0683),
+    rung(Resolution::Full, 32, false, 0.0573),
+    rung(Resolution::Full, 48, false, 0.0478),
+    rung(Resolution::Full, 64, false, 0.0434),
 ];
 
 /// Per-pixel overhead of the sampling pass in units of one tap (fetch the
@@ -45,33 +66,133 @@ pub const LADDER: [BudgetRung; 8] = [
 /// cautious; a move down may land a rung too high, which the next
 /// measurements correct.
 const SAMPLING_OVERHEAD_TAPS: f64 = 6.0;
-/// The upsample's cost relative to the linear-depth pass (both one thread per
-/// full-resolution pixel; the upsample reads five texels instead of one).
-const UPSAMPLE_PER_LINEAR_DEPTH: f64 = 2.0;
-/// Weight of a new frame in the running mean of each pass's time.
+
+/// The cost model before any measurement, per megapixel of output: measured
+/// on llvmpipe (LLVM 15.0.6, Mesa 22.3.6, 2-core AMD EPYC), courtyard at
+/// 1920x1080, by `cargo bench --bench timings -- --runs 9` and
+/// `-- --resolution half`: linear depth 16.4 ms, pyramid 5.6 ms, sampling
+/// 364.1 ms at s = 11, one blur pass 143.7 ms, upsample 41.9 ms. Real GPUs are
+/// one to two orders of magnitude faster, so without measurements the
+/// controller is deliberately conservative: feed it measured times.
+pub const PRIOR_MS_PER_MEGAPIXEL: PriorCosts = PriorCosts {
+    linear_depth: 7.9,
+    pyramid: 2.7,
+    tap: 10.3,
+    blur_pass_per_tap: 6.7,
+    upsample_per_linear_depth: 2.6,
+};
+
+/// The controller's cost model (see [`PRIOR_MS_PER_MEGAPIXEL`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PriorCosts {
+    /// Linear-depth pass, ms per megapixel.
+    pub linear_depth: f64,
+    /// Pyramid pass, ms per megapixel.
+    pub pyramid: f64,
+    /// Sampling pass per unit of `(overhead + s)` at full resolution, ms per megapixel.
+    pub tap: f64,
+    /// One blur pass in units of `tap` (same working area).
+    pub blur_pass_per_tap: f64,
+    /// The upsample in units of the linear-depth pass.
+    pub upsample_per_linear_depth: f64,
+}
+
+/// Weight of a new frame in the running means.
 const SMOOTHING: f64 = 0.3;
 /// Frames measured at a rung before it is judged (the first after a change
 /// may include allocation).
 const SETTLE_FRAMES: u32 = 3;
-/// Move up only when the predicted cost is at most this fraction of the budget.
+/// Move up only to a rung predicted at most this fraction of the budget.
 pub const UP_FRACTION: f64 = 0.8;
-/// Move down when the smoothed cost exceeds the budget; go to a rung predicted
-/// at most this fraction of it.
+/// Over budget: move to the best rung predicted at most this fraction of it.
 pub const DOWN_FRACTION: f64 = 0.9;
-/// Frames spent below a learnt ceiling before it is lifted by one rung.
-pub const CEILING_FRAMES: u32 = 600;
+/// A rung measured over budget is not chosen again for this many frames.
+pub const RETRY_FRAMES: u32 = 600;
 /// Budgets below this many milliseconds are rejected as absurd.
 pub const MIN_BUDGET_MS: f64 = 0.01;
 
-/// Milliseconds per megapixel of each rung of [`LADDER`], used before any
-/// measurement and by [`SaoBudget::fallback`] when the adapter has no
-/// timestamps: whole node, wall clock, medians of 7 runs on llvmpipe (LLVM
-/// 15.0.6, Mesa 22.3.6, 2-core AMD EPYC) at 1920x1080 on the courtyard, by
-/// `cargo bench --bench timings -- --ladder`. Real GPUs are one to two orders
-/// of magnitude faster, so the table is deliberately conservative: feed
-/// measured times whenever there are any.
-pub const FALLBACK_MS_PER_MEGAPIXEL: [f64; 8] =
-    [48.8, 50.5, 103.0, 108.8, 292.5, 322.7, 374.8, 503.8];
+/// The learnt model, in ms at the current output size. Each term starts from
+/// the prior and is replaced by its first measurement, then smoothed.
+#[derive(Clone, Copy, Debug)]
+struct Model {
+    linear: Term,
+    pyramid: Term,
+    /// Sampling ms per unit of (overhead + s) at full resolution.
+    tap: Term,
+    blur_per_tap: Term,
+    upsample_per_linear: Term,
+}
+
+/// A model term: its value and whether it has been measured yet.
+#[derive(Clone, Copy, Debug)]
+struct Term {
+    value: f64,
+    measured: bool,
+}
+
+impl Term {
+    fn prior(value: f64) -> Self {
+        Self {
+            value,
+            measured: false,
+        }
+    }
+
+    /// Takes a measurement: the first replaces the prior, later ones are smoothed.
+    fn observe(&mut self, new: f64) {
+        if !new.is_finite() || new < 0.0 {
+            return;
+        }
+        if self.measured {
+            self.value += SMOOTHING * (new - self.value);
+        } else {
+            self.value = new;
+            self.measured = true;
+        }
+    }
+}
+
+impl Model {
+    fn prior(pixels: f64) -> Self {
+        let p = PRIOR_MS_PER_MEGAPIXEL;
+        let mp = pixels / 1e6;
+        Self {
+            linear: Term::prior(p.linear_depth * mp),
+            pyramid: Term::prior(p.pyramid * mp),
+            tap: Term::prior(p.tap * mp),
+            blur_per_tap: Term::prior(p.blur_pass_per_tap),
+            upsample_per_linear: Term::prior(p.upsample_per_linear_depth),
+        }
+    }
+
+    fn predict(&self, r: &BudgetRung) -> f64 {
+        let area = area(r.resolution);
+        let (linear, tap) = (self.linear.value, self.tap.value);
+        let sampling = tap * area * (SAMPLING_OVERHEAD_TAPS + f64::from(r.samples));
+        let blur = if r.blur {
+            2.0 * self.blur_per_tap.value * tap * area
+        } else {
+            0.0
+        };
+        let upsample = if r.resolution == Resolution::Full {
+            0.0
+        } else {
+            self.upsample_per_linear.value * linear
+        };
+        linear + self.pyramid.value + sampling + blur + upsample
+    }
+
+    /// Multiplies the size-dependent terms by `k`.
+    fn scale(&mut self, k: f64) {
+        for t in [&mut self.linear, &mut self.pyramid, &mut self.tap] {
+            t.value *= k;
+        }
+    }
+}
+
+fn area(resolution: Resolution) -> f64 {
+    0.25f64.powi(resolution.level() as i32)
+}
 
 /// Keeps the node's GPU time under a budget by choosing [`BudgetRung`]s.
 ///
@@ -89,31 +210,33 @@ pub struct SaoBudget {
     budget_ms: f64,
     pixels: f64,
     current: usize,
-    /// Smoothed ms per pass at the current rung (index = `SaoPass as usize`).
-    passes: [Option<f64>; 6],
+    model: Model,
+    /// Smoothed total of the current rung (None until measured there).
+    measured: Option<f64>,
     frames_here: u32,
-    /// Lowest rung index found over budget by measurement: never predicted
-    /// back into (no oscillation), until the budget or the size changes.
-    ceiling: usize,
+    /// Frames until each rung may be chosen again after it was measured over budget.
+    retry: [u32; LADDER.len()],
 }
 
 impl SaoBudget {
     /// A controller for `budget_ms` milliseconds of GPU time at a
-    /// `width` x `height` output. The first rung comes from
-    /// [`FALLBACK_MS_PER_MEGAPIXEL`]. `budget_ms` must be finite and at
-    /// least [`MIN_BUDGET_MS`]; a budget smaller than the cheapest rung needs
-    /// is valid and gives the cheapest rung.
+    /// `width` x `height` output; the first rung comes from the prior model.
+    /// `budget_ms` must be finite and at least [`MIN_BUDGET_MS`]; a budget
+    /// smaller than the cheapest rung needs is valid and gives the cheapest.
     pub fn new(budget_ms: f64, width: u32, height: u32) -> Result<Self, SaoError> {
         Self::check(budget_ms)?;
         let pixels = f64::from(width.max(1)) * f64::from(height.max(1));
-        Ok(Self {
+        let mut b = Self {
             budget_ms,
             pixels,
-            current: Self::fallback_index(budget_ms, pixels),
-            passes: [None; 6],
+            current: 0,
+            model: Model::prior(pixels),
+            measured: None,
             frames_here: 0,
-            ceiling: LADDER.len(),
-        })
+            retry: [0; LADDER.len()],
+        };
+        b.current = b.best_fitting(DOWN_FRACTION).unwrap_or(0);
+        Ok(b)
     }
 
     fn check(budget_ms: f64) -> Result<(), SaoError> {
@@ -128,44 +251,33 @@ impl SaoBudget {
         }
     }
 
-    fn fallback_index(budget_ms: f64, pixels: f64) -> usize {
-        let mp = pixels / 1e6;
-        (0..LADDER.len())
-            .rev()
-            .find(|&i| FALLBACK_MS_PER_MEGAPIXEL[i] * mp <= budget_ms * DOWN_FRACTION)
-            .unwrap_or(0)
-    }
-
-    /// The rung the table gives for a budget at a size, without measuring
-    /// (adapters without timestamps). Same validation as [`Self::new`].
+    /// The rung the prior model gives for a budget at a size, without
+    /// measuring (adapters without timestamps). Same validation as [`Self::new`].
     pub fn fallback(budget_ms: f64, width: u32, height: u32) -> Result<BudgetRung, SaoError> {
-        Self::check(budget_ms)?;
-        let pixels = f64::from(width.max(1)) * f64::from(height.max(1));
-        Ok(LADDER[Self::fallback_index(budget_ms, pixels)])
+        Self::new(budget_ms, width, height).map(|b| b.rung())
     }
 
-    /// Changes the budget (keeps what was measured, forgets the ceiling).
+    /// Changes the budget (keeps the model, forgets which rungs were over).
     pub fn set_budget(&mut self, budget_ms: f64) -> Result<(), SaoError> {
         Self::check(budget_ms)?;
         self.budget_ms = budget_ms;
-        self.ceiling = LADDER.len();
-        if self.measured_ms().is_none() {
-            self.current = Self::fallback_index(budget_ms, self.pixels);
+        self.retry = [0; LADDER.len()];
+        if self.measured.is_none() {
+            self.current = self.best_fitting(DOWN_FRACTION).unwrap_or(0);
         }
         Ok(())
     }
 
-    /// Changes the output size: predictions restart from the table.
+    /// Changes the output size: the model scales with the pixel count and
+    /// the rung is chosen again from it.
     pub fn resize(&mut self, width: u32, height: u32) {
         let pixels = f64::from(width.max(1)) * f64::from(height.max(1));
-        *self = Self {
-            budget_ms: self.budget_ms,
-            pixels,
-            current: Self::fallback_index(self.budget_ms, pixels),
-            passes: [None; 6],
-            frames_here: 0,
-            ceiling: LADDER.len(),
-        };
+        self.model.scale(pixels / self.pixels);
+        self.pixels = pixels;
+        self.measured = None;
+        self.frames_here = 0;
+        self.retry = [0; LADDER.len()];
+        self.current = self.best_fitting(DOWN_FRACTION).unwrap_or(0);
     }
 
     /// The budget, milliseconds.
@@ -178,134 +290,132 @@ impl SaoBudget {
         LADDER[self.current]
     }
 
-    /// `base` with the current rung's resolution and sample count (spiral
-    /// turns follow the sample count).
+    /// `base` with the current rung's resolution, sample count and blur
+    /// switch (spiral turns follow the sample count; blur radius and stride
+    /// stay the base's).
     pub fn settings(&self, base: &SaoSettings) -> SaoSettings {
         let r = self.rung();
         SaoSettings {
             resolution: r.resolution,
             samples: r.samples,
             spiral_turns: None,
+            blur: r.blur,
             ..*base
         }
     }
 
-    /// The smoothed time of the current rung, ms (`None` before a measurement).
+    /// The smoothed time of the current rung, ms (`None` before a measurement there).
     pub fn measured_ms(&self) -> Option<f64> {
-        let total: f64 = self.passes.iter().flatten().sum();
-        self.passes.iter().any(Option::is_some).then_some(total)
+        self.measured
     }
 
-    /// The predicted cost of `LADDER[index]`, ms, from the current rung's
-    /// measured passes; `None` before any measurement.
-    pub fn predicted_ms(&self, index: usize) -> Option<f64> {
-        self.measured_ms()?;
-        let ms = |p: SaoPass| self.passes[p as usize].unwrap_or(0.0);
-        let (from, to) = (LADDER[self.current], LADDER[index]);
-        let area = |r: BudgetRung| 0.25f64.powi(r.resolution.level() as i32);
-        let work = area(to) / area(from);
-        let taps = (SAMPLING_OVERHEAD_TAPS + f64::from(to.samples))
-            / (SAMPLING_OVERHEAD_TAPS + f64::from(from.samples));
-        let upsample = match (from.resolution, to.resolution) {
-            (_, Resolution::Full) => 0.0,
-            (Resolution::Full, _) => UPSAMPLE_PER_LINEAR_DEPTH * ms(SaoPass::LinearDepth),
-            _ => ms(SaoPass::Upsample),
-        };
-        Some(
-            ms(SaoPass::LinearDepth)
-                + ms(SaoPass::MipPyramid)
-                + ms(SaoPass::Sampling) * work * taps
-                + (ms(SaoPass::BlurHorizontal) + ms(SaoPass::BlurVertical)) * work
-                + upsample,
-        )
+    /// The model's predicted cost of `LADDER[index]`, ms.
+    pub fn predicted_ms(&self, index: usize) -> f64 {
+        self.model.predict(&LADDER[index.min(LADDER.len() - 1)])
     }
 
     /// Feeds the per-pass GPU times of a frame rendered with
     /// [`Self::settings`] ([`crate::SaoNode::read_timings`]); returns true if
-    /// the rung changed for the next frame.
+    /// the rung changed for the next frame. Non-finite or negative times are
+    /// ignored.
     pub fn observe(&mut self, timings: &SaoTimings) -> bool {
-        let mut frame = [None; 6];
-        for &(pass, ms) in &timings.passes {
-            if ms.is_finite() && ms >= 0.0 {
-                frame[pass as usize] = Some(ms);
-            }
+        let ms = |p: SaoPass| {
+            timings
+                .passes
+                .iter()
+                .find(|(q, v)| *q == p && v.is_finite() && *v >= 0.0)
+                .map(|x| x.1)
+        };
+        let r = self.rung();
+        let (Some(linear), Some(sampling)) = (ms(SaoPass::LinearDepth), ms(SaoPass::Sampling))
+        else {
+            return false;
+        };
+        let m = &mut self.model;
+        m.linear.observe(linear);
+        m.pyramid.observe(ms(SaoPass::MipPyramid).unwrap_or(0.0));
+        let units = area(r.resolution) * (SAMPLING_OVERHEAD_TAPS + f64::from(r.samples));
+        let tap = sampling / units;
+        m.tap.observe(tap);
+        if let (true, Some(h), Some(v)) = (
+            r.blur,
+            ms(SaoPass::BlurHorizontal),
+            ms(SaoPass::BlurVertical),
+        ) && tap > 0.0
+        {
+            m.blur_per_tap
+                .observe(0.5 * (h + v) / (tap * area(r.resolution)));
         }
-        self.absorb(frame)
+        if let Some(up) = ms(SaoPass::Upsample)
+            && linear > 0.0
+        {
+            m.upsample_per_linear.observe(up / linear);
+        }
+        let total: f64 = timings
+            .passes
+            .iter()
+            .filter(|p| p.1.is_finite() && p.1 >= 0.0)
+            .map(|p| p.1)
+            .sum();
+        self.judge(total)
     }
 
     /// Feeds a frame's total time from any other clock (e.g. the wall time
-    /// of its submission) when there are no timestamps. It is split over the
-    /// passes as the table's rungs split theirs, so predictions are coarser.
+    /// of its submission) when there are no timestamps: the whole model is
+    /// scaled toward it, keeping the prior's split between passes.
     pub fn observe_total_ms(&mut self, total_ms: f64) -> bool {
         if !total_ms.is_finite() || total_ms < 0.0 {
             return false;
         }
-        // Typical split at full resolution (llvmpipe, 1080p, s = 11):
-        // linear depth 4%, pyramid 1%, sampling 51%, blurs 22% each; reduced
-        // levels shrink sampling and blurs by the area and add the upsample.
-        let r = self.rung();
-        let area = 0.25f64.powi(r.resolution.level() as i32);
-        let taps =
-            (SAMPLING_OVERHEAD_TAPS + f64::from(r.samples)) / (SAMPLING_OVERHEAD_TAPS + 11.0);
-        let upsample = if r.resolution == Resolution::Full {
-            0.0
-        } else {
-            0.08
-        };
-        let shares = [
-            0.04,
-            0.01,
-            0.51 * area * taps,
-            0.22 * area,
-            0.22 * area,
-            upsample,
-        ];
-        let sum: f64 = shares.iter().sum();
-        self.absorb(shares.map(|s| Some(total_ms * s / sum)))
+        let predicted = self.model.predict(&self.rung());
+        if predicted > 0.0 {
+            // The first total replaces the prior's scale; later ones are smoothed.
+            let k = total_ms / predicted;
+            let step = if self.model.tap.measured {
+                SMOOTHING
+            } else {
+                1.0
+            };
+            self.model.scale(1.0 + step * (k - 1.0));
+            self.model.tap.measured = true;
+        }
+        self.judge(total_ms)
     }
 
-    fn absorb(&mut self, frame: [Option<f64>; 6]) -> bool {
-        for (smoothed, new) in self.passes.iter_mut().zip(frame) {
-            *smoothed = match (*smoothed, new) {
-                (Some(old), Some(new)) => Some(old + SMOOTHING * (new - old)),
-                (None, new) => new,
-                (old, None) => old,
-            };
+    /// The most accurate allowed rung predicted within `fraction` of the budget.
+    fn best_fitting(&self, fraction: f64) -> Option<usize> {
+        (0..LADDER.len())
+            .rev()
+            .find(|&i| self.retry[i] == 0 && self.predicted_ms(i) <= self.budget_ms * fraction)
+    }
+
+    fn judge(&mut self, total: f64) -> bool {
+        for r in &mut self.retry {
+            *r = r.saturating_sub(1);
         }
+        let smoothed = match self.measured {
+            Some(m) => m + SMOOTHING * (total - m),
+            None => total,
+        };
+        self.measured = Some(smoothed);
         self.frames_here += 1;
         if self.frames_here < SETTLE_FRAMES {
             return false;
         }
-        // A ceiling learnt long ago may no longer hold (the scene changed):
-        // allow one more try of the rung above every CEILING_FRAMES frames.
-        if self.frames_here.is_multiple_of(CEILING_FRAMES) && self.ceiling < LADDER.len() {
-            self.ceiling += 1;
-        }
-        let measured = self.measured_ms().unwrap_or(0.0);
-        let next = if measured > self.budget_ms {
-            // Over budget: remember it, and go to the best rung predicted to fit well.
-            self.ceiling = self.ceiling.min(self.current);
-            (0..self.current)
-                .rev()
-                .find(|&i| self.fits(i, DOWN_FRACTION))
-                .unwrap_or(0)
+        let next = if smoothed > self.budget_ms {
+            self.retry[self.current] = RETRY_FRAMES;
+            self.best_fitting(DOWN_FRACTION).unwrap_or(0)
         } else {
-            (self.current + 1..self.ceiling)
-                .rev()
-                .find(|&i| self.fits(i, UP_FRACTION))
+            self.best_fitting(UP_FRACTION)
+                .filter(|&i| i > self.current)
                 .unwrap_or(self.current)
         };
         if next == self.current {
             return false;
         }
         self.current = next;
-        self.passes = [None; 6];
+        self.measured = None;
         self.frames_here = 0;
         true
-    }
-
-    fn fits(&self, index: usize, fraction: f64) -> bool {
-        self.predicted_ms(index)
-            .is_some_and(|ms| ms <= self.budget_ms * fraction)
     }
 }

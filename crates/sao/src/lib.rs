@@ -56,7 +56,7 @@ mod timing;
 mod uniforms;
 mod upsample;
 
-pub use budget::{BudgetRung, LADDER, SaoBudget};
+pub use budget::{BudgetRung, LADDER, PRIOR_MS_PER_MEGAPIXEL, PriorCosts, SaoBudget};
 pub use camera::{DepthConvention, Projection, SaoCamera};
 pub use error::SaoError;
 pub use node::SaoNode;

@@ -326,10 +326,12 @@ fn budget_mode_picks_settings_live_and_refuses_bad_budgets() {
     }
     h.run();
     assert_eq!(h.state().budget_rung(), Some(sao::LADDER[0]));
-    assert!(
-        h.query_by_label_contains("budget picks: Quarter resolution, s = 6")
-            .is_some()
+    let cheapest = sao::LADDER[0];
+    let label = format!(
+        "budget picks: {:?} resolution, s = {}",
+        cheapest.resolution, cheapest.samples
     );
+    assert!(h.query_by_label_contains(&label).is_some(), "{label}");
     // Bad budgets are refused with the node's error and change nothing.
     for bad in [0.0, -5.0, f64::NAN, f64::INFINITY] {
         let e = h.state_mut().set_budget(Some(bad)).unwrap_err();

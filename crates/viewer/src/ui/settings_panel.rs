@@ -167,8 +167,10 @@ fn budget(app: &mut ViewerApp, ui: &mut egui::Ui) {
             .measured_ms()
             .map_or_else(|| "measuring".to_string(), |ms| format!("{ms:.1} ms"));
         ui.label(format!(
-            "budget picks: {:?} resolution, s = {} ({measured})",
-            r.resolution, r.samples
+            "budget picks: {:?} resolution, s = {}, blur {} ({measured})",
+            r.resolution,
+            r.samples,
+            if r.blur { "on" } else { "off" }
         ));
     }
 }
