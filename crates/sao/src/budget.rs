@@ -103,13 +103,13 @@ const SMOOTHING: f64 = 0.3;
 /// may include allocation).
 const SETTLE_FRAMES: u32 = 3;
 /// Move up only to a rung predicted at most this fraction of the budget.
-pub const UP_FRACTION: f64 = 0.8;
+const UP_FRACTION: f64 = 0.8;
 /// Over budget: move to the best rung predicted at most this fraction of it.
-pub const DOWN_FRACTION: f64 = 0.9;
+const DOWN_FRACTION: f64 = 0.9;
 /// A rung measured over budget is not chosen again for this many frames.
-pub const RETRY_FRAMES: u32 = 600;
+const RETRY_FRAMES: u32 = 600;
 /// Budgets below this many milliseconds are rejected as absurd.
-pub const MIN_BUDGET_MS: f64 = 0.01;
+const MIN_BUDGET_MS: f64 = 0.01;
 
 /// The learnt model, in ms at the current output size. Each term starts from
 /// the prior and is replaced by its first measurement, then smoothed.
@@ -196,6 +196,11 @@ fn area(resolution: Resolution) -> f64 {
 
 /// Keeps the node's GPU time under a budget by choosing [`BudgetRung`]s.
 ///
+/// After 3 frames at a rung it judges the smoothed total: over the budget, it
+/// moves to the most accurate rung predicted at <= 90% of it and does not
+/// retry the one that was over for 600 frames; under, it moves up only to a
+/// rung predicted at <= 80%. Budgets must be finite and >= 0.01 ms.
+///
 /// ```
 /// # use sao::{SaoBudget, SaoSettings};
 /// let mut budget = SaoBudget::new(4.0, 1920, 1080).unwrap(); // 4 ms
@@ -221,7 +226,7 @@ pub struct SaoBudget {
 impl SaoBudget {
     /// A controller for `budget_ms` milliseconds of GPU time at a
     /// `width` x `height` output; the first rung comes from the prior model.
-    /// `budget_ms` must be finite and at least [`MIN_BUDGET_MS`]; a budget
+    /// `budget_ms` must be finite and at least 0.01 ms; a budget
     /// smaller than the cheapest rung needs is valid and gives the cheapest.
     pub fn new(budget_ms: f64, width: u32, height: u32) -> Result<Self, SaoError> {
         Self::check(budget_ms)?;
