@@ -9,6 +9,7 @@ use crate::effects::{GraphFrame, SceneEffects};
 use crate::nodes::{NodeMode, NodeTree};
 use crate::render::{FrameParams, Renderer, ViewMode};
 use crate::timings::Timings;
+use crate::vertex_ao::{AoMethod, SceneKey, VertexAoJobs, VertexAoStatus};
 use crate::{egui, egui_wgpu, wgpu};
 use sao::SaoSettings;
 use sao_scene::effects::{Effects, EffectsOverride};
@@ -60,6 +61,8 @@ struct FrameKey {
     options: ViewOptions,
     size: [u32; 2],
     effects: Effects,
+    /// The method drawn (SAO until the scene's vertex AO is attached).
+    ao_method: AoMethod,
 }
 
 /// A `--screenshot` / `--bench` run: render continuously, then report and exit.
@@ -91,6 +94,13 @@ pub struct ViewerApp {
     /// The budget the UI edits, milliseconds.
     pub(crate) budget_ms: f64,
     pub(crate) options: ViewOptions,
+    /// The AO method the user chose for this scene.
+    pub(crate) ao_method: AoMethod,
+    /// What a new scene starts with (`--ao-method`, else SAO).
+    ao_method_default: AoMethod,
+    vertex_ao: VertexAoJobs,
+    /// The scene generation whose vertex AO is attached to the renderer.
+    vertex_ao_attached: Option<u64>,
     pub(crate) effects: SceneEffects,
     effects_cli: EffectsOverride,
     renderer: Option<Renderer>,
@@ -149,6 +159,10 @@ impl ViewerApp {
             scene: courtyard,
             scene_generation: 0,
             options: ViewOptions::default(),
+            ao_method: AoMethod::Sao,
+            ao_method_default: AoMethod::Sao,
+            vertex_ao: VertexAoJobs::default(),
+            vertex_ao_attached: None,
             renderer,
             texture: None,
             timings: Timings::default(),
@@ -177,6 +191,8 @@ impl ViewerApp {
     /// `--screenshot`/`--bench` run.
     pub fn apply_cli(&mut self, cli: &crate::Cli) -> Result<(), String> {
         self.options.mode = cli.view_mode()?;
+        self.ao_method_default = cli.ao_method().map_err(|e| e.to_string())?;
+        self.ao_method = self.ao_method_default;
         self.effects_cli = cli.effects_override()?;
         self.effects.current = self
             .effects
@@ -282,6 +298,13 @@ impl ViewerApp {
         self.timings.frames()
     }
 
+    /// Whether the per-pixel vertex-AO target exists (only after a frame drew vertex AO).
+    pub fn vertex_ao_target_allocated(&self) -> bool {
+        self.renderer
+            .as_ref()
+            .is_some_and(Renderer::vertex_ao_target_allocated)
+    }
+
     /// How many times the SAO node was built (1 for the app's lifetime).
     pub fn node_builds(&self) -> u32 {
         self.renderer.as_ref().map_or(0, Renderer::node_builds)
@@ -353,7 +376,73 @@ impl ViewerApp {
         self.effects = effects;
         self.scene = scene;
         self.scene_generation += 1;
+        self.ao_method = self.ao_method_default;
+        self.vertex_ao_attached = None;
         self.apply_node_directives();
+    }
+
+    /// The AO method chosen for this scene (what the view shows once its
+    /// vertex AO is in; SAO until then).
+    pub fn ao_method(&self) -> AoMethod {
+        self.ao_method
+    }
+
+    /// Chooses the AO method for this scene; vertex AO starts computing in
+    /// the background on the next frame if it is not cached.
+    pub fn set_ao_method(&mut self, method: AoMethod) {
+        self.ao_method = method;
+    }
+
+    /// The method the view draws now: the chosen one, or SAO while the
+    /// scene's vertex AO is computing or failed.
+    pub fn drawn_ao_method(&self) -> AoMethod {
+        if self.vertex_ao_attached == Some(self.scene_generation) {
+            self.ao_method
+        } else {
+            AoMethod::Sao
+        }
+    }
+
+    /// Where the current scene's vertex AO stands.
+    pub fn vertex_ao_status(&self) -> VertexAoStatus {
+        self.vertex_ao.status(SceneKey::of(&self.scene))
+    }
+
+    /// The chosen method needs vertex AO that is neither attached nor failed.
+    fn vertex_ao_pending(&self) -> bool {
+        self.ao_method.needs_vertex_ao()
+            && self.vertex_ao_attached != Some(self.scene_generation)
+            && !matches!(self.vertex_ao_status(), VertexAoStatus::Failed(_))
+    }
+
+    /// Whether a vertex AO computation (for this or an earlier scene) is running.
+    pub(crate) fn vertex_ao_busy(&self) -> bool {
+        self.vertex_ao.busy()
+    }
+
+    /// Starts the scene's vertex AO when the chosen method needs it, takes
+    /// finished results and attaches the current scene's to the renderer.
+    fn drive_vertex_ao(&mut self, ctx: &egui::Context) {
+        self.vertex_ao.poll();
+        if !self.ao_method.needs_vertex_ao() {
+            return;
+        }
+        let key = SceneKey::of(&self.scene);
+        match self.vertex_ao.status(key) {
+            VertexAoStatus::NotComputed => self.vertex_ao.request(&self.scene),
+            VertexAoStatus::Ready(ao) if self.vertex_ao_attached != Some(self.scene_generation) => {
+                if let Some(r) = &mut self.renderer {
+                    match r.set_vertex_ao(&self.device, &ao.per_object) {
+                        Ok(()) => self.vertex_ao_attached = Some(self.scene_generation),
+                        Err(e) => self.vertex_ao.fail(key, e.to_string()),
+                    }
+                }
+            }
+            _ => {}
+        }
+        if self.vertex_ao.busy() {
+            ctx.request_repaint_after(std::time::Duration::from_millis(100));
+        }
     }
 
     /// `--ao-only-node` / `--hide-node` names that exist in this scene.
@@ -405,6 +494,7 @@ impl ViewerApp {
         if let Some(path) = self.browser.ui(&ctx) {
             self.load(path);
         }
+        self.drive_vertex_ao(&ctx);
         crate::ui::panels(self, ui);
         if self.loading.is_some() {
             ctx.request_repaint_after(std::time::Duration::from_millis(30));
@@ -416,6 +506,7 @@ impl ViewerApp {
     /// continuous) and returns the egui texture that shows it.
     pub(crate) fn render_view(&mut self, size: [u32; 2]) -> Option<egui::TextureId> {
         let settings = self.frame_settings();
+        let ao_method = self.drawn_ao_method();
         let renderer = self.renderer.as_mut()?;
         let (drawn, ao_only) = self.nodes.effective();
         let key = FrameKey {
@@ -427,6 +518,7 @@ impl ViewerApp {
             options: self.options.clone(),
             size,
             effects: self.effects.current,
+            ao_method,
         };
         let continuous = self.options.continuous || self.auto.is_some() || self.budget.is_some();
         if !continuous && self.last_key.as_ref() == Some(&key) && self.texture.is_some() {
@@ -450,6 +542,7 @@ impl ViewerApp {
             prepass_normals: self.options.prepass_normals,
             depth_range: depth_range(&self.scene, &key.view),
             effects: &self.effects.current,
+            ao_method: key.ao_method,
         };
         match renderer.render(&self.device, &self.queue, size[0], size[1], &params) {
             Ok(stats) => {
@@ -500,7 +593,7 @@ impl ViewerApp {
 
     fn step_auto_run(&mut self, ctx: &egui::Context, auto: &mut AutoRun) {
         ctx.request_repaint();
-        if self.loading.is_some() {
+        if self.loading.is_some() || self.vertex_ao_pending() {
             return;
         }
         if auto.counted < auto.frames + 1 {
@@ -525,6 +618,17 @@ impl ViewerApp {
                 self.timings.median_interval_ms(n).unwrap_or(f64::NAN),
                 self.timings.median_render_ms(n).unwrap_or(f64::NAN),
             );
+            match self.vertex_ao_status() {
+                VertexAoStatus::Ready(ao) if self.ao_method.needs_vertex_ao() => println!(
+                    "AO method: {}; vertex AO: {} vertices, {} pass(es), computed in {:.2} s",
+                    self.ao_method.describe(),
+                    ao.vertices,
+                    ao.passes,
+                    ao.elapsed.as_secs_f64()
+                ),
+                VertexAoStatus::Failed(e) => println!("vertex AO failed: {e}"),
+                _ => println!("AO method: {}", self.drawn_ao_method().describe()),
+            }
             match (auto.path.clone(), auto.window) {
                 (Some(path), true) => {
                     let done = auto.done.clone();

@@ -59,6 +59,10 @@ pub struct Cli {
     /// Where SAO samples: full, half or quarter resolution.
     #[arg(long, default_value = "full")]
     pub resolution: String,
+    /// AO method a scene starts with: sao, vertex (per-vertex disk AO,
+    /// computed in the background on first use) or both (their product).
+    #[arg(long, default_value = "sao")]
+    pub ao_method: String,
     /// Budget mode: keep SAO under this many milliseconds per frame by choosing
     /// resolution and sample count from measured times.
     #[arg(long)]
@@ -70,6 +74,11 @@ impl Cli {
     pub fn effects_override(&self) -> Result<sao_scene::effects::EffectsOverride, String> {
         sao_scene::effects::EffectsOverride::parse(&self.effects, "--effects")
             .map_err(|e| e.to_string())
+    }
+
+    /// The AO method named by `--ao-method`.
+    pub fn ao_method(&self) -> Result<crate::AoMethod, crate::UnknownAoMethod> {
+        self.ao_method.parse()
     }
 
     /// The resolution named by `--resolution`.

@@ -1,5 +1,6 @@
-// The viewer's composite: one compute pass from the prepass targets and the
-// SAO node's output to the Rgba8Unorm image egui shows. The shading formula
+// The viewer's composite: one compute pass from the prepass targets, the
+// SAO node's output and (for the vertex-AO methods) the prepass's
+// interpolated per-vertex accessibility to the Rgba8Unorm image egui shows. The shading formula
 // is the scene crate's shade.wgsl (grey material, sun + sky ambient, ambient
 // times visibility); the debug views read the node's z pyramid.
 struct Params {
@@ -18,7 +19,9 @@ struct Params {
     has_mask: u32,
     // Distances mapped to white and black by the depth views, world units.
     depth_range: vec2<f32>,
-    _pad: vec2<f32>,
+    // Visibility used by the AO views: AO_SAO, AO_VERTEX or AO_BOTH.
+    ao_method: u32,
+    _pad: f32,
 }
 @group(0) @binding(0) var<uniform> P: Params;
 @group(0) @binding(1) var normals: texture_2d<f32>;
@@ -27,6 +30,12 @@ struct Params {
 @group(0) @binding(4) var depth_all: texture_depth_2d;
 @group(0) @binding(5) var depth_ao_only: texture_depth_2d;
 @group(0) @binding(6) var out_color: texture_storage_2d<rgba8unorm, write>;
+// Per-vertex accessibility; a 1x1 stand-in when ao_method is AO_SAO.
+@group(0) @binding(7) var vertex_ao: texture_2d<f32>;
+
+const AO_SAO: u32 = 0u;
+const AO_VERTEX: u32 = 1u;
+const AO_BOTH: u32 = 2u;
 
 const SKY = vec3<f32>(0.62, 0.72, 0.86);
 
@@ -49,6 +58,23 @@ fn depth_grey(z: f32) -> vec3<f32> {
 // `p` clamped into a texture of `size` texels (every load below goes through it).
 fn inside(p: vec2<i32>, size: vec2<u32>) -> vec2<i32> {
     return clamp(p, vec2<i32>(0), vec2<i32>(size) - 1);
+}
+
+// The visibility of the selected AO method at `p`, given SAO's `sao`.
+fn visibility(p: vec2<i32>, sao: f32) -> f32 {
+    let v = clamp(textureLoad(vertex_ao, inside(p, textureDimensions(vertex_ao)), 0).x, 0.0, 1.0);
+    let s = clamp(sao, 0.0, 1.0);
+    switch P.ao_method {
+        case AO_VERTEX: {
+            return v;
+        }
+        case AO_BOTH: {
+            return s * v;
+        }
+        case AO_SAO, default: {
+            return s;
+        }
+    }
 }
 
 fn cs_pos(p: vec2<i32>) -> vec3<f32> {
@@ -76,7 +102,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
         return;
     }
     let nw = textureLoad(normals, inside(p, textureDimensions(normals)), 0);
-    let a = textureLoad(ao, inside(p, textureDimensions(ao)), 0).x;
+    let a = visibility(p, textureLoad(ao, inside(p, textureDimensions(ao)), 0).x);
     let z = textureLoad(zpyr, inside(p, textureDimensions(zpyr, 0)), 0).x;
     var c: vec3<f32>;
     switch P.mode {

@@ -1,7 +1,8 @@
 //! The SAO demo viewer: a glTF (or the procedural courtyard) rendered with the
 //! `sao` node into offscreen textures and shown as an egui image, with
-//! per-node visibility and display mode, every SAO setting, debug views and
-//! live per-pass GPU timings.
+//! per-node visibility and display mode, every SAO setting, debug views,
+//! live per-pass GPU timings, and a second AO method (per-vertex disk AO,
+//! computed once per scene in the background) alone or times SAO.
 //!
 //! [`ViewerApp`] holds all state and draws the whole UI into an [`egui::Ui`],
 //! so `main.rs` (eframe) and the egui_kittest tests drive the same code. Its
@@ -19,6 +20,7 @@ mod render;
 mod screenshot;
 mod timings;
 mod ui;
+mod vertex_ao;
 
 pub use app::{ViewOptions, ViewerApp};
 pub use camera::{CameraController, CameraMode};
@@ -26,6 +28,10 @@ pub use cli::Cli;
 pub use effects::{GraphFrame, GraphPass, SceneEffects};
 pub use nodes::{NodeMode, NodeTree};
 pub use render::{FrameStats, RenderError, Renderer, ViewMode};
+pub use vertex_ao::{
+    AoMethod, ComputedVertexAo, ONE_PASS_ABOVE_VERTICES, UnknownAoMethod, VertexAoStatus,
+    settings_for,
+};
 
 use eframe::{egui, egui_wgpu, wgpu};
 use std::sync::Arc;

@@ -5,13 +5,14 @@
 //! (per scene for the geometry); targets are reallocated only on resize.
 
 use crate::effects::{EffectsRenderer, GraphFrame};
+use crate::vertex_ao::AoMethod;
 use crate::wgpu;
 use glam::{DVec3, Vec3};
 use sao::{DepthConvention, NormalEncoding, NormalInput, SaoCamera, SaoDescriptor, SaoError};
 use sao::{SaoInputs, SaoNode, SaoSettings, SaoTimings};
 use sao_graph::GraphError;
 use sao_scene::Effects;
-use sao_scene::gpu::{GpuScene, Prepass, PrepassTargets};
+use sao_scene::gpu::{GpuScene, Prepass, PrepassTargets, VERTEX_AO_FORMAT, VertexAoError};
 use sao_scene::{Scene, View};
 use std::time::Instant;
 
@@ -96,6 +97,10 @@ pub struct FrameParams<'a> {
     pub depth_range: (f32, f32),
     /// What [`ViewMode::SceneEffects`] renders.
     pub effects: &'a Effects,
+    /// Which visibility the shaded, AO-only and split views use. A vertex-AO
+    /// method on a scene without vertex AO attached
+    /// ([`Renderer::set_vertex_ao`]) draws SAO. The effects view ignores it.
+    pub ao_method: AoMethod,
 }
 
 /// Measurements of one rendered frame.
@@ -120,6 +125,8 @@ pub enum RenderError {
     Sao(SaoError),
     /// The effects graph could not be built or run.
     Graph(GraphError),
+    /// The vertex-AO prepass refused its target.
+    VertexAo(VertexAoError),
 }
 
 impl std::fmt::Display for RenderError {
@@ -127,6 +134,7 @@ impl std::fmt::Display for RenderError {
         match self {
             Self::Sao(e) => write!(f, "SAO: {e}"),
             Self::Graph(e) => write!(f, "effects graph: {e}"),
+            Self::VertexAo(e) => write!(f, "vertex AO: {e}"),
         }
     }
 }
@@ -144,12 +152,19 @@ struct Targets {
     mask: PrepassTargets,
     color: wgpu::Texture,
     color_srgb: wgpu::TextureView,
+    /// Interpolated per-vertex accessibility; allocated on the first frame
+    /// that draws vertex AO.
+    vertex_ao: Option<wgpu::Texture>,
 }
 
 /// The viewer's GPU pipeline for one scene.
 pub struct Renderer {
     gpu_scene: GpuScene,
     prepass: Prepass,
+    /// The prepass that also writes accessibility, built on first use.
+    vertex_ao_prepass: Option<Prepass>,
+    /// 1x1 stand-in bound where no accessibility target exists (never read then).
+    no_vertex_ao: wgpu::TextureView,
     mask_prepass: Prepass,
     node: SaoNode,
     pipeline: wgpu::ComputePipeline,
@@ -183,9 +198,23 @@ impl Renderer {
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
+        let no_vertex_ao = device
+            .create_texture(&wgpu::TextureDescriptor {
+                label: Some("no vertex AO"),
+                size: wgpu::Extent3d::default(),
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format: VERTEX_AO_FORMAT,
+                usage: wgpu::TextureUsages::TEXTURE_BINDING,
+                view_formats: &[],
+            })
+            .create_view(&Default::default());
         Ok(Self {
             gpu_scene: GpuScene::new(device, scene),
             prepass: Prepass::new(device, DEPTH_FORMAT, true, true),
+            vertex_ao_prepass: None,
+            no_vertex_ao,
             mask_prepass: Prepass::new(device, DEPTH_FORMAT, false, true),
             node,
             pipeline,
@@ -196,9 +225,29 @@ impl Renderer {
         })
     }
 
-    /// Replaces the geometry; pipelines, node and targets stay.
+    /// Replaces the geometry (without vertex AO); pipelines, node and targets stay.
     pub fn set_scene(&mut self, device: &wgpu::Device, scene: &Scene) {
         self.gpu_scene = GpuScene::new(device, scene);
+    }
+
+    /// Attaches the scene's per-vertex AO (per object, per vertex: bent
+    /// normal xyz, accessibility; see `sao_vertex_ao::VertexAo::interleaved`).
+    pub fn set_vertex_ao(
+        &mut self,
+        device: &wgpu::Device,
+        per_object: &[Vec<[f32; 4]>],
+    ) -> Result<(), VertexAoError> {
+        self.gpu_scene.set_vertex_ao(device, per_object)
+    }
+
+    /// Whether the scene has vertex AO attached.
+    pub fn has_vertex_ao(&self) -> bool {
+        self.gpu_scene.has_vertex_ao()
+    }
+
+    /// Whether the accessibility target is allocated (only once a frame drew vertex AO).
+    pub fn vertex_ao_target_allocated(&self) -> bool {
+        self.targets.as_ref().is_some_and(|t| t.vertex_ao.is_some())
     }
 
     /// How many times the SAO node was built (stays 1: it is never rebuilt,
@@ -233,6 +282,21 @@ impl Renderer {
             .is_none_or(|t| (t.color.width(), t.color.height()) != (width, height));
         if reallocated {
             self.targets = Some(self.allocate(device, width, height));
+        }
+        let method = if self.gpu_scene.has_vertex_ao() {
+            params.ao_method
+        } else {
+            AoMethod::Sao
+        };
+        let draws_vertex_ao = method.needs_vertex_ao() && params.mode != ViewMode::SceneEffects;
+        if draws_vertex_ao {
+            let prepass = self
+                .vertex_ao_prepass
+                .get_or_insert_with(|| Prepass::with_vertex_ao(device, DEPTH_FORMAT, true, true));
+            let t = self.targets.as_mut().expect("allocated above");
+            if t.vertex_ao.is_none() {
+                t.vertex_ao = prepass.vertex_ao_target(device, width, height);
+            }
         }
         let t = self.targets.as_ref().expect("allocated above");
         let camera = Self::camera(&params.view);
@@ -274,15 +338,33 @@ impl Renderer {
 
         let projection = camera.projection_matrix(width, height);
         let mut encoder = device.create_command_encoder(&Default::default());
-        self.prepass.encode(
-            queue,
-            &mut encoder,
-            &self.gpu_scene,
-            &t.main,
-            &params.view,
-            projection,
-            params.visible,
-        );
+        match (
+            draws_vertex_ao,
+            &self.vertex_ao_prepass,
+            t.vertex_ao.as_ref(),
+        ) {
+            (true, Some(prepass), Some(target)) => prepass
+                .encode_with_vertex_ao(
+                    queue,
+                    &mut encoder,
+                    &self.gpu_scene,
+                    &t.main,
+                    target,
+                    &params.view,
+                    projection,
+                    params.visible,
+                )
+                .map_err(RenderError::VertexAo)?,
+            _ => self.prepass.encode(
+                queue,
+                &mut encoder,
+                &self.gpu_scene,
+                &t.main,
+                &params.view,
+                projection,
+                params.visible,
+            ),
+        }
         let mask: Vec<bool> = params
             .visible
             .iter()
@@ -302,8 +384,13 @@ impl Renderer {
             );
         }
         self.node.encode(&mut encoder);
-        self.write_params(queue, params, width, height, has_mask);
-        self.encode_display(device, &mut encoder, has_mask);
+        let method = if draws_vertex_ao {
+            method
+        } else {
+            AoMethod::Sao
+        };
+        self.write_params(queue, params, width, height, has_mask, method);
+        self.encode_display(device, &mut encoder, has_mask, method);
         queue.submit([encoder.finish()]);
         let passes = self.node.read_timings(device)?;
         device
@@ -345,6 +432,7 @@ impl Renderer {
             mask: self.mask_prepass.targets(device, width, height),
             color,
             color_srgb,
+            vertex_ao: None,
         }
     }
 
@@ -355,6 +443,7 @@ impl Renderer {
         width: u32,
         height: u32,
         has_mask: bool,
+        method: AoMethod,
     ) {
         let view_matrix = params.view.view_matrix();
         let sun = view_matrix
@@ -380,6 +469,7 @@ impl Renderer {
         let near = near.max(1e-6);
         data[12] = near.to_bits();
         data[13] = far.max(near * 1.001).to_bits();
+        data[14] = method.code();
         queue.write_buffer(&self.uniform, 0, bytemuck::cast_slice(&data));
     }
 
@@ -388,6 +478,7 @@ impl Renderer {
         device: &wgpu::Device,
         encoder: &mut wgpu::CommandEncoder,
         has_mask: bool,
+        method: AoMethod,
     ) {
         let t = self.targets.as_ref().expect("allocated");
         let view = |tex: &wgpu::Texture| tex.create_view(&Default::default());
@@ -400,6 +491,11 @@ impl Renderer {
             &t.main.depth
         });
         let out = view(&t.color);
+        let vertex_ao = t
+            .vertex_ao
+            .as_ref()
+            .filter(|_| method.needs_vertex_ao())
+            .map(view);
         use wgpu::BindingResource as R;
         let resources = [
             self.uniform.as_entire_binding(),
@@ -409,6 +505,7 @@ impl Renderer {
             R::TextureView(&depth_all),
             R::TextureView(&depth_mask),
             R::TextureView(&out),
+            R::TextureView(vertex_ao.as_ref().unwrap_or(&self.no_vertex_ao)),
         ];
         let entries: Vec<wgpu::BindGroupEntry> = resources
             .into_iter()

@@ -1,14 +1,17 @@
 //! egui_kittest UI tests on the real wgpu path (lavapipe on CI): the viewer
 //! starts and draws the courtyard; switching to AO-only changes the picture;
 //! hiding an organ of the medical scene changes it; a bad file shows an error
-//! and keeps the scene. Pictures are compared with each other (mean absolute
+//! and keeps the scene; vertex AO (computed in the background) changes the
+//! AO-only picture and "both" is darker than either alone. Pictures are compared with each other (mean absolute
 //! difference inside the view), never with committed goldens, because
 //! software rasterizers differ across CPUs.
 
 use eframe::{egui, egui_wgpu};
 use egui_kittest::kittest::Queryable;
 use egui_kittest::{Harness, wgpu::WgpuTestRenderer};
-use sao_viewer::{NodeMode, ViewerApp, mean_abs_diff};
+use sao_viewer::{
+    AoMethod, Cli, NodeMode, UnknownAoMethod, VertexAoStatus, ViewerApp, mean_abs_diff,
+};
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
@@ -349,4 +352,159 @@ fn budget_mode_picks_settings_live_and_refuses_bad_budgets() {
     );
     h.state_mut().set_budget(None).unwrap();
     assert!(h.state().budget_rung().is_none());
+}
+
+/// Steps until the chosen vertex-AO method is drawn (its vertex AO computed
+/// in the background and attached); fails on a computation error.
+fn wait_vertex_ao(h: &mut Harness<'static, ViewerApp>) {
+    let start = Instant::now();
+    loop {
+        h.step();
+        match h.state().vertex_ao_status() {
+            VertexAoStatus::Ready(_) if h.state().drawn_ao_method() == h.state().ao_method() => {
+                break;
+            }
+            VertexAoStatus::Failed(e) => panic!("vertex AO failed: {e}"),
+            _ => {}
+        }
+        assert!(
+            start.elapsed() < Duration::from_secs(180),
+            "vertex AO timed out"
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    h.run();
+}
+
+/// Mean luminance (0..=255, gamma-encoded) over the view.
+fn mean_luminance(img: &image::RgbaImage, r: egui::Rect) -> f64 {
+    let (mut sum, mut n) = (0.0, 0u64);
+    for y in r.min.y as u32..r.max.y as u32 {
+        for x in r.min.x as u32..r.max.x as u32 {
+            let p = img.get_pixel(x, y);
+            sum += (f64::from(p[0]) + f64::from(p[1]) + f64::from(p[2])) / 3.0;
+            n += 1;
+        }
+    }
+    sum / n as f64
+}
+
+#[test]
+fn vertex_ao_changes_the_ao_only_picture_and_both_is_darkest() {
+    let mut h = harness(None);
+    assert_eq!(h.state().ao_method(), AoMethod::Sao);
+    h.get_by_label("AO only").click();
+    let (sao, rect) = view_picture(&mut h);
+    assert!(
+        !h.state().vertex_ao_target_allocated(),
+        "the vertex-AO target exists before vertex AO was used"
+    );
+    h.get_by_label("Vertex AO").click();
+    h.step();
+    h.step();
+    // Computing in the background, SAO still drawn meanwhile (a small scene
+    // may already be done).
+    if let VertexAoStatus::Computing { .. } = h.state().vertex_ao_status() {
+        assert_eq!(h.state().drawn_ao_method(), AoMethod::Sao);
+        assert!(h.query_by_label_contains("computing vertex AO").is_some());
+    }
+    wait_vertex_ao(&mut h);
+    assert!(h.state().vertex_ao_target_allocated());
+    let (vertex, rect_v) = view_picture(&mut h);
+    assert_eq!(rect, rect_v, "the panel's status text moved the view");
+    let d = mean_abs_diff(&sao, &vertex, rect).unwrap();
+    eprintln!("AO only, vertex AO vs SAO: mean abs diff {d:.2}");
+    assert!(d > 2.0, "vertex AO looks like SAO ({d:.3})");
+
+    h.get_by_label("Both").click();
+    let (both, rect_b) = view_picture(&mut h);
+    assert_eq!(rect, rect_b);
+    let [ls, lv, lb] = [&sao, &vertex, &both].map(|i| mean_luminance(i, rect));
+    eprintln!("AO only, mean luminance: SAO {ls:.2}, vertex {lv:.2}, both {lb:.2}");
+    // The product of two visibilities in [0, 1] is at most either; allow
+    // for 8-bit rounding.
+    assert!(
+        lb <= ls + 0.5 && lb <= lv + 0.5,
+        "both is lighter than one alone"
+    );
+    assert!(lb < ls - 0.5 || lb < lv - 0.5, "both darkens nothing");
+
+    // Back to SAO: the SAO picture again, nothing recomputed.
+    h.get_by_label("SAO").click();
+    let (again, _) = view_picture(&mut h);
+    let same = mean_abs_diff(&sao, &again, rect).unwrap();
+    assert!(
+        same < 0.5,
+        "SAO changed by {same:.3} after a vertex-AO round trip"
+    );
+    assert!(matches!(
+        h.state().vertex_ao_status(),
+        VertexAoStatus::Ready(_)
+    ));
+
+    // A new scene starts with SAO again.
+    h.get_by_label("Vertex AO").click();
+    h.run();
+    h.state_mut()
+        .set_scene(sao_scene::procedural::box_on_plane());
+    h.run();
+    assert_eq!(h.state().ao_method(), AoMethod::Sao);
+    assert_eq!(h.state().drawn_ao_method(), AoMethod::Sao);
+}
+
+#[test]
+fn a_bad_mesh_reports_a_vertex_ao_error_in_the_window() {
+    let mut h = harness(None);
+    let mut scene = sao_scene::procedural::box_on_plane();
+    scene.objects[1].positions[0] = glam::Vec3::NAN;
+    h.state_mut().set_scene(scene);
+    h.run();
+    h.get_by_label("Vertex AO").click();
+    let start = Instant::now();
+    let message = loop {
+        h.step();
+        if let VertexAoStatus::Failed(e) = h.state().vertex_ao_status() {
+            break e;
+        }
+        assert!(start.elapsed() < Duration::from_secs(60), "no error came");
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    h.run();
+    eprintln!("vertex AO error: {message}");
+    assert!(message.contains("non-finite position"), "{message}");
+    assert!(
+        h.query_by_label_contains("vertex AO failed").is_some(),
+        "the error is not shown in the window"
+    );
+    assert_eq!(h.state().drawn_ao_method(), AoMethod::Sao);
+}
+
+#[test]
+fn an_unknown_ao_method_is_a_typed_error() {
+    use clap::Parser;
+    let parse = |v: &str| Cli::try_parse_from(["sao-viewer", "--ao-method", v]).unwrap();
+    assert_eq!(
+        parse("ssao").ao_method(),
+        Err(UnknownAoMethod("ssao".into()))
+    );
+    assert_eq!(
+        Cli::try_parse_from(["sao-viewer"]).unwrap().ao_method(),
+        Ok(AoMethod::Sao)
+    );
+    for (name, method) in [
+        ("sao", AoMethod::Sao),
+        ("vertex", AoMethod::Vertex),
+        ("both", AoMethod::Both),
+    ] {
+        assert_eq!(parse(name).ao_method(), Ok(method));
+    }
+    let mut h = harness(None);
+    let e = h.state_mut().apply_cli(&parse("Vertex")).unwrap_err();
+    assert!(e.contains("--ao-method `Vertex`"), "{e}");
+    // A valid one is what every scene starts with.
+    h.state_mut().apply_cli(&parse("both")).unwrap();
+    assert_eq!(h.state().ao_method(), AoMethod::Both);
+    h.state_mut()
+        .set_scene(sao_scene::procedural::box_on_plane());
+    assert_eq!(h.state().ao_method(), AoMethod::Both);
 }

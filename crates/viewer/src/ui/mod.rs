@@ -87,6 +87,14 @@ fn toolbar(app: &mut ViewerApp, ui: &mut egui::Ui) {
             }
         });
     }
+    if app.ao_method.needs_vertex_ao()
+        && let crate::vertex_ao::VertexAoStatus::Failed(e) = app.vertex_ao_status()
+    {
+        ui.colored_label(
+            ui.visuals().error_fg_color,
+            format!("Error: vertex AO failed: {e} — showing SAO"),
+        );
+    }
     if let Some(e) = &app.render_error {
         ui.colored_label(ui.visuals().error_fg_color, format!("Error: {e}"));
     }

@@ -4,6 +4,7 @@
 use crate::app::ViewerApp;
 use crate::egui;
 use crate::render::ViewMode;
+use crate::vertex_ao::{AoMethod, ONE_PASS_ABOVE_VERTICES, VertexAoStatus};
 use sao::{Estimator, Quality, Resolution, SaoSettings};
 use sao_scene::effects::{AoEffect, Effects, Environment, EnvironmentEffect};
 
@@ -29,10 +30,14 @@ pub(super) fn show(app: &mut ViewerApp, ui: &mut egui::Ui) {
 }
 
 fn view_options(app: &mut ViewerApp, ui: &mut egui::Ui) {
+    ao_method(app, ui);
     let o = &mut app.options;
-    for mode in ViewMode::ALL {
-        ui.selectable_value(&mut o.mode, mode, mode.label());
-    }
+    // Wrapped rows, so the AO method row above costs no height.
+    ui.horizontal_wrapped(|ui| {
+        for mode in ViewMode::ALL {
+            ui.selectable_value(&mut o.mode, mode, mode.label());
+        }
+    });
     if o.mode == ViewMode::Split {
         ui.add(egui::Slider::new(&mut o.split, 0.0..=1.0).text("divider"))
             .on_hover_text("Or drag the divider in the view");
@@ -47,6 +52,81 @@ fn view_options(app: &mut ViewerApp, ui: &mut egui::Ui) {
         .on_hover_text("Feed the prepass's view-space normals to the node; off: the node reconstructs them from depth (the paper's setting)");
     ui.add(egui::Slider::new(&mut o.render_scale, 0.25..=1.0).text("render scale"))
         .on_hover_text("Render resolution relative to the view's size in pixels; lower is faster on software adapters");
+}
+
+/// SAO, vertex AO or both for this scene (one row), and, once a vertex-AO
+/// method is chosen, where its computation stands.
+fn ao_method(app: &mut ViewerApp, ui: &mut egui::Ui) {
+    let vertices: usize = app.scene.objects.iter().map(|o| o.positions.len()).sum();
+    let one_pass = if vertices > ONE_PASS_ABOVE_VERTICES {
+        format!(
+            " This scene has {vertices} vertices (over {ONE_PASS_ABOVE_VERTICES}): 1 pass instead of the mean of 2, about half the time, somewhat darker."
+        )
+    } else {
+        String::new()
+    };
+    ui.horizontal_wrapped(|ui| {
+        ui.label("AO:");
+        for method in AoMethod::ALL {
+            let tip = match method {
+                AoMethod::Sao => "Screen-space SAO, every frame (the SAO settings below)".to_string(),
+                AoMethod::Vertex => format!(
+                    "Per-vertex disk AO (Bunnell): computed once per scene on the CPU in the background (SAO meanwhile), then free per frame; sees geometry hidden from the depth buffer.{one_pass}"
+                ),
+                AoMethod::Both => "SAO visibility times vertex AO accessibility".to_string(),
+            };
+            ui.selectable_value(&mut app.ao_method, method, method.label())
+                .on_hover_text(tip);
+        }
+    });
+    if !app.ao_method.needs_vertex_ao() {
+        return;
+    }
+    let passes = |n: u32| if n == 1 { "1 pass" } else { "2 passes" };
+    match app.vertex_ao_status() {
+        VertexAoStatus::NotComputed => {
+            ui.horizontal_wrapped(|ui| {
+                ui.spinner();
+                ui.label(if app.vertex_ao_busy() {
+                    "waiting for the previous scene's vertex AO; SAO meanwhile"
+                } else {
+                    "starting vertex AO…"
+                });
+            });
+        }
+        VertexAoStatus::Computing {
+            started,
+            vertices,
+            passes: n,
+        } => {
+            ui.horizontal_wrapped(|ui| {
+                ui.spinner();
+                ui.label(format!(
+                    "computing vertex AO… {:.0} s; SAO meanwhile",
+                    started.elapsed().as_secs_f64()
+                ))
+                .on_hover_text(format!("{vertices} vertices, {}.{one_pass}", passes(n)));
+            });
+        }
+        VertexAoStatus::Ready(ao) => {
+            ui.weak(format!(
+                "vertex AO: {} vertices, {}, {:.2} s",
+                ao.vertices,
+                passes(ao.passes),
+                ao.elapsed.as_secs_f64()
+            ))
+            .on_hover_text(format!(
+                "Computed once on the CPU for this scene.{one_pass}"
+            ));
+        }
+        VertexAoStatus::Failed(e) => {
+            ui.colored_label(
+                ui.visuals().error_fg_color,
+                "no vertex AO (see the error above); SAO shown",
+            )
+            .on_hover_text(e);
+        }
+    }
 }
 
 /// The scene's declared effects and the user's override of them (what the

@@ -58,7 +58,7 @@ pub(super) fn show(app: &mut ViewerApp, ui: &mut egui::Ui) {
         painter.text(
             rect.right_top() + egui::vec2(-8.0, 8.0),
             egui::Align2::RIGHT_TOP,
-            "after: SAO",
+            format!("after: {}", app.drawn_ao_method().describe()),
             font,
             color,
         );
