@@ -71,9 +71,20 @@ impl Kernel {
         pass.dispatch_workgroups(width.div_ceil(GROUP_SIDE), height.div_ceil(GROUP_SIDE), 1);
     }
 
-    /// The pass label.
-    pub fn label(&self) -> &'static str {
-        self.label
+    /// Records the kernel as one timed pass of the graph over `bound` (its
+    /// bind group and grid, from the node's `prepare`); nothing when unbound.
+    pub fn encode(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        cx: &mut crate::EncodeContext<'_>,
+        bound: Option<&(wgpu::BindGroup, (u32, u32))>,
+    ) {
+        let Some((bind_group, size)) = bound else {
+            return;
+        };
+        cx.compute_pass(encoder, self.label, |e, ts| {
+            self.record(e, bind_group, *size, ts)
+        });
     }
 }
 

@@ -153,11 +153,6 @@ impl Node for EnvLighting {
     }
 
     fn encode(&self, encoder: &mut wgpu::CommandEncoder, cx: &mut EncodeContext<'_>) {
-        let Some((bind_group, size)) = &self.bound else {
-            return;
-        };
-        cx.compute_pass(encoder, self.kernel.label(), |e, ts| {
-            self.kernel.record(e, bind_group, *size, ts)
-        });
+        self.kernel.encode(encoder, cx, self.bound.as_ref());
     }
 }
