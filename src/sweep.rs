@@ -602,31 +602,29 @@ impl<'a> Sweep<'a> {
         let gpu = self.gpu;
         let run = self.scene_run(&scene, key)?;
         let normals = case.normals == Normals::Buffer;
-        if case.group == "reduced" {
+        // Reduced cases are also scored against the same settings at full
+        // resolution, rendered first on the same prepass.
+        let full_vis = if case.group == "reduced" {
             let full = SaoSettings {
                 resolution: Resolution::Full,
                 ..settings
             };
             run.render(gpu, &full, normals).map_err(|e| e.to_string())?;
-            let full_vis = run.visibility(gpu);
-            let z = gpu.read_f32(run.node.linear_depth(), 0, 1);
-            run.render(gpu, &settings, normals)
-                .map_err(|e| e.to_string())?;
-            let sky = |v: f32| sao_cpu::is_sky(f64::from(v));
-            let edges = edge_mask(&z, case.width, case.height, 0.05, 3, sky);
-            let away: Vec<bool> = z.iter().zip(&edges).map(|(&v, &e)| !e && !sky(v)).collect();
-            out.rmse_vs_full = Some(errors(&run.visibility(gpu), &full_vis, &away).rmse);
+            Some(run.visibility(gpu))
         } else {
-            run.render(gpu, &settings, normals)
-                .map_err(|e| e.to_string())?;
-        }
+            None
+        };
+        run.render(gpu, &settings, normals)
+            .map_err(|e| e.to_string())?;
         let vis = run.visibility(gpu);
         let z = gpu.read_f32(run.node.linear_depth(), 0, 1);
-        out.coverage = z
-            .iter()
-            .filter(|&&v| !sao_cpu::is_sky(f64::from(v)))
-            .count() as f64
-            / z.len().max(1) as f64;
+        let sky = |v: f32| sao_cpu::is_sky(f64::from(v));
+        if let Some(full_vis) = full_vis {
+            let edges = edge_mask(&z, case.width, case.height, 0.05, 3, sky);
+            let away: Vec<bool> = z.iter().zip(&edges).map(|(&v, &e)| !e && !sky(v)).collect();
+            out.rmse_vs_full = Some(errors(&vis, &full_vis, &away).rmse);
+        }
+        out.coverage = z.iter().filter(|&&v| !sky(v)).count() as f64 / z.len().max(1) as f64;
         if let Some(key) = reference {
             let r = &self.references[&key];
             let e = errors(&vis, &r.screen, &r.geometry);
