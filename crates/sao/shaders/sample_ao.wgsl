@@ -31,11 +31,11 @@ const BENT_MIN_COS: f32 = 0.25;
 
 // The workgroup's 8x8 texels plus a 1-texel apron of level-L depth; texels
 // outside the level hold SKY_Z. Index (ly + 1) * 10 + (lx + 1).
-var<workgroup> tile_z: array<f32, 100>;
+
 // Visibility before smoothing, for the 2x2 quad exchange.
-var<workgroup> tile_a: array<f32, 64>;
+
 // Nonzero when any of the workgroup's texels is geometry.
-var<workgroup> tile_geometry: atomic<u32>;
+
 
 fn level() -> u32 {
     return u32(P.res.x);
@@ -46,13 +46,15 @@ fn texel_pos(t: vec2<i32>, z: f32) -> vec3<f32> {
     return view_pos(vec2<f32>(source_pixel(t, level())) + 0.5, z);
 }
 
-fn tile_at(l: vec2<i32>) -> f32 {
-    return tile_z[(l.y + 1) * 10 + l.x + 1];
+fn z_at(q: vec2<i32>) -> f32 {
+    let size = work_size();
+    let v = textureLoad(z_pyramid, clamp(q, vec2<i32>(0), size - 1), i32(level())).x;
+    return select(SKY_Z, v, all(q >= vec2<i32>(0)) && all(q < size));
 }
 
 // Depth difference to the neighbour at local `l + dir`; sky / outside loses.
 fn neighbour_dz(l: vec2<i32>, dir: vec2<i32>, z: f32) -> f32 {
-    let zq = tile_at(l + dir);
+    let zq = z_at(l + dir);
     return select(zq - z, 3.0e38, is_sky(zq));
 }
 
@@ -61,8 +63,8 @@ fn neighbour_dz(l: vec2<i32>, dir: vec2<i32>, z: f32) -> f32 {
 // silhouettes). Neighbours are placed at their own source pixels, so the step
 // is exact at every level. Sky on both sides: a step in the image plane.
 fn tangent(t: vec2<i32>, l: vec2<i32>, axis: vec2<i32>, z: f32, c: vec3<f32>) -> vec3<f32> {
-    let d_fwd = neighbour_dz(l, axis, z);
-    let d_back = neighbour_dz(l, -axis, z);
+    let d_fwd = neighbour_dz(t, axis, z);
+    let d_back = neighbour_dz(t, -axis, z);
     let fwd = abs(d_fwd) <= abs(d_back);
     let d = select(d_back, d_fwd, fwd);
     let dz = select(d, 0.0, abs(d) > 1.0e38);
@@ -205,73 +207,42 @@ fn pair(a: f32, za: f32, b: f32, zb: f32, thr: f32) -> f32 {
     return select(a, 0.5 * (a + b), !is_sky(za) && !is_sky(zb) && abs(zb - za) < thr);
 }
 
+// One invocation per aligned 2x2 quad of working texels (texel k of the
+// quad at q0 + (k & 1, k >> 1)), so the quad smoothing is an exchange between
+// its own values: no workgroup memory, no barrier.
 @compute @workgroup_size(8, 8)
-fn main(
-    @builtin(global_invocation_id) gid: vec3<u32>,
-    @builtin(workgroup_id) wid: vec3<u32>,
-    @builtin(local_invocation_id) lid: vec3<u32>,
-    @builtin(local_invocation_index) li: u32,
-) {
+fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let size = work_size();
-    let lvl = i32(level());
-    let origin = vec2<i32>(wid.xy) * 8 - 1;
-    if (li == 0u) {
-        atomicStore(&tile_geometry, 0u);
-    }
-    for (var j = i32(li); j < 100; j += 64) {
-        let q = origin + vec2<i32>(j % 10, j / 10);
-        var zq = SKY_Z;
-        if (all(q >= vec2<i32>(0)) && all(q < size)) {
-            zq = textureLoad(z_pyramid, q, lvl).x;
-        }
-        tile_z[j] = zq;
-    }
-    workgroupBarrier();
-
-    let t = vec2<i32>(gid.xy);
-    let l = vec2<i32>(lid.xy);
-    let inside = all(t < size);
-    let z = tile_at(l);
-    if (inside && !is_sky(z)) {
-        atomicOr(&tile_geometry, 1u);
-    }
-    // A workgroup of sky only (a uniform decision) stores and leaves before
-    // the smoothing exchange: sky costs the tile load and nothing else.
-    if (workgroupUniformLoad(&tile_geometry) == 0u) {
-        if (inside) {
-            textureStore(ao_out, t, vec4<f32>(1.0, 1.0, 0.0, 0.0));
-            if (BENT_NORMALS) {
-                textureStore(bent_out, t, vec4<f32>(0.0, 0.0, 1.0, 0.0));
-            }
-        }
+    let q0 = vec2<i32>(gid.xy) * 2;
+    if (any(q0 >= size)) {
         return;
     }
-    var occ = Occlusion(1.0, vec3<f32>(0.0, 0.0, 1.0));
-    if (inside && !is_sky(z)) {
-        occ = occlusion(t, l, z);
+    var z: array<f32, 4>;
+    var a: array<f32, 4>;
+    var bent: array<vec3<f32>, 4>;
+    for (var k = 0; k < 4; k += 1) {
+        let t = q0 + vec2<i32>(k & 1, k >> 1u);
+        z[k] = z_at(t);
+        var occ = Occlusion(1.0, vec3<f32>(0.0, 0.0, 1.0));
+        if (!is_sky(z[k])) {
+            occ = occlusion(t, t, z[k]);
+        }
+        a[k] = occ.a;
+        bent[k] = occ.bent;
     }
-    var a = occ.a;
-    // 2x2 depth-aware smoothing, the compute form of the paper's quad trick
-    // A -= dA/dx * ((x & 1) - 0.5), then the same in y on the x-smoothed
-    // values. One exchange of raw A suffices: the y partner's x-smoothed value
-    // needs only it and the diagonal pixel. Outside texels are sky, so they
-    // never pair.
-    tile_a[li] = a;
-    workgroupBarrier();
     let thr = P.ao2.z;
-    let lx = l ^ vec2<i32>(1, 0);
-    let ly = l ^ vec2<i32>(0, 1);
-    let ld = l ^ vec2<i32>(1, 1);
-    let a_y = tile_a[u32(ly.y * 8 + ly.x)];
-    let a_self = pair(a, z, tile_a[u32(lx.y * 8 + lx.x)], tile_at(lx), thr);
-    let a_other = pair(a_y, tile_at(ly), tile_a[u32(ld.y * 8 + ld.x)], tile_at(ld), thr);
-    a = pair(a_self, z, a_other, tile_at(ly), thr);
-
-    if (inside) {
-        let key = clamp(z / P.ao2.w, 0.0, 1.0);
-        textureStore(ao_out, t, vec4<f32>(a, key, 0.0, 0.0));
+    for (var k = 0; k < 4; k += 1) {
+        let t = q0 + vec2<i32>(k & 1, k >> 1u);
+        if (any(t >= size)) {
+            continue;
+        }
+        let a_self = pair(a[k], z[k], a[k ^ 1], z[k ^ 1], thr);
+        let a_other = pair(a[k ^ 2], z[k ^ 2], a[k ^ 3], z[k ^ 3], thr);
+        let smoothed = pair(a_self, z[k], a_other, z[k ^ 2], thr);
+        let key = clamp(z[k] / P.ao2.w, 0.0, 1.0);
+        textureStore(ao_out, t, vec4<f32>(smoothed, key, 0.0, 0.0));
         if (BENT_NORMALS) {
-            textureStore(bent_out, t, vec4<f32>(occ.bent, select(1.0, 0.0, is_sky(z))));
+            textureStore(bent_out, t, vec4<f32>(bent[k], select(1.0, 0.0, is_sky(z[k]))));
         }
     }
 }

@@ -79,7 +79,7 @@ impl SaoNode {
 
     /// Limits the node needs: wgpu's downlevel defaults (compute shaders,
     /// one storage texture per stage, 64-invocation workgroups, a 1.8 KB
-    /// uniform block, 12 KB of workgroup memory).
+    /// uniform block, no workgroup memory).
     pub fn required_limits() -> wgpu::Limits {
         wgpu::Limits::downlevel_defaults()
     }
@@ -395,16 +395,12 @@ impl SaoNode {
             SaoPass::Sampling => self
                 .sample
                 .kernel(b.use_normals, b.estimator, bent)
-                .dispatch(&mut cpass, &b.sample, ww, wh),
+                .dispatch(&mut cpass, &b.sample, ww.div_ceil(2), wh.div_ceil(2)),
             SaoPass::BlurHorizontal | SaoPass::BlurVertical => {
                 let i = usize::from(pass == SaoPass::BlurVertical);
-                let (gx, gy) = bilateral_blur::GROUP[i];
-                self.blur[i].get(&[bent]).dispatch_groups(
-                    &mut cpass,
-                    &b.blur[i],
-                    ww.div_ceil(gx),
-                    wh.div_ceil(gy),
-                );
+                self.blur[i]
+                    .get(&[bent])
+                    .dispatch(&mut cpass, &b.blur[i], ww, wh);
             }
             SaoPass::Upsample => {
                 if let Some(bg) = &b.upsample {

@@ -120,7 +120,7 @@ pub struct SaoSettings {
     /// 17-pixel footprint smears contact shadows; see [`Quality::Medium`]); 1..=15.
     pub blur_radius: u32,
     /// Pixels between blur taps. Default 1 (the reference uses 2; 3 leaves a
-    /// faint checkerboard); 1..=8, and `blur_radius * blur_stride` at most 64.
+    /// faint checkerboard); 1..=8.
     pub blur_stride: u32,
     /// How strongly the blur stops at depth edges (reference `EDGE_SHARPNESS`).
     /// Default 1.0; finite, 0..=100 (0 ignores depth).
@@ -258,13 +258,6 @@ impl SaoSettings {
         int("max_mip_level", self.max_mip_level, 0, 12, "0..=12")?;
         int("blur_radius", self.blur_radius, 1, 15, "1..=15")?;
         int("blur_stride", self.blur_stride, 1, 8, "1..=8")?;
-        if self.blur_radius * self.blur_stride > 64 {
-            return Err(SaoError::InvalidSetting {
-                name: "blur_stride",
-                value: f64::from(self.blur_stride),
-                valid: "1..=8 with blur_radius * blur_stride <= 64",
-            });
-        }
         float(
             "edge_sharpness",
             self.edge_sharpness,
