@@ -48,41 +48,41 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let t0 = vec2<i32>(floor(u));
     let f = u - vec2<f32>(t0);
     let tol = DEPTH_TOLERANCE_PER_PX * scale * abs(z) + P.ao2.z;
-    var sum_a = 0.0;
-    var sum_w = 0.0;
-    var sum_bent = vec3<f32>(0.0);
-    var best_dz = 3.0e38;
-    var best_a = 1.0;
-    var best_bent = vec3<f32>(0.0, 0.0, 1.0);
-    for (var k = 0; k < 4; k += 1) {
-        let o = vec2<i32>(k & 1, k >> 1u);
-        let t = min(t0 + o, last);
-        let bx = select(1.0 - f.x, f.x, o.x == 1);
-        let by = select(1.0 - f.y, f.y, o.y == 1);
-        let low = textureLoad(ao_low, t, 0).xy;
-        let a = low.x;
-        let zt = low.y * P.ao2.w;
-        var bent = vec3<f32>(0.0, 0.0, 1.0);
-        if (BENT_NORMALS) {
-            bent = textureLoad(bent_low, t, 0).xyz;
-        }
-        let dz = abs(zt - z);
-        let w = bx * by * max(0.0, 1.0 - dz / tol);
-        sum_a += w * a;
-        sum_w += w;
-        sum_bent += w * bent;
-        if (dz < best_dz) {
-            best_dz = dz;
-            best_a = a;
-            best_bent = bent;
+    let t1 = min(t0 + 1, last);
+    let taps = array<vec2<i32>, 4>(t0, vec2<i32>(t1.x, t0.y), vec2<i32>(t0.x, t1.y), t1);
+    let bilinear = vec4<f32>((1.0 - f.x) * (1.0 - f.y), f.x * (1.0 - f.y), (1.0 - f.x) * f.y, f.x * f.y);
+    let l0 = textureLoad(ao_low, taps[0], 0).xy;
+    let l1 = textureLoad(ao_low, taps[1], 0).xy;
+    let l2 = textureLoad(ao_low, taps[2], 0).xy;
+    let l3 = textureLoad(ao_low, taps[3], 0).xy;
+    let av = vec4<f32>(l0.x, l1.x, l2.x, l3.x);
+    // A working texel's depth from its key.
+    let dz = abs(vec4<f32>(l0.y, l1.y, l2.y, l3.y) * P.ao2.w - z);
+    let w = bilinear * max(vec4<f32>(0.0), 1.0 - dz / tol);
+    let sum_w = w.x + w.y + w.z + w.w;
+    // The texel nearest in depth, for when all four are across an edge.
+    var best = 0;
+    var best_dz = dz.x;
+    for (var k = 1; k < 4; k += 1) {
+        if (dz[k] < best_dz) {
+            best_dz = dz[k];
+            best = k;
         }
     }
-    var a = best_a;
-    var bent = best_bent;
+    var a = av[best];
     if (sum_w > MIN_WEIGHT) {
-        a = sum_a / sum_w;
+        a = dot(w, av) / sum_w;
+    }
+    var bent = vec3<f32>(0.0, 0.0, 1.0);
+    if (BENT_NORMALS) {
+        let b0 = textureLoad(bent_low, taps[0], 0).xyz;
+        let b1 = textureLoad(bent_low, taps[1], 0).xyz;
+        let b2 = textureLoad(bent_low, taps[2], 0).xyz;
+        let b3 = textureLoad(bent_low, taps[3], 0).xyz;
+        let sum_bent = w.x * b0 + w.y * b1 + w.z * b2 + w.w * b3;
+        let best_bent = textureLoad(bent_low, taps[best], 0).xyz;
         let len2 = dot(sum_bent, sum_bent);
-        bent = select(best_bent, sum_bent * inverseSqrt(max(len2, 1.0e-30)), len2 > 1.0e-12);
+        bent = select(best_bent, sum_bent * inverseSqrt(max(len2, 1.0e-30)), sum_w > MIN_WEIGHT && len2 > 1.0e-12);
     }
     let key = clamp(z / P.ao2.w, 0.0, 1.0);
     textureStore(ao_out, p, vec4<f32>(clamp(a, 0.0, 1.0), key, 0.0, 0.0));
