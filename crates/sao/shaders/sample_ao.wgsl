@@ -218,11 +218,29 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
         return;
     }
     var z: array<f32, 4>;
+    var geometry = false;
+    for (var k = 0; k < 4; k += 1) {
+        z[k] = z_at(q0 + vec2<i32>(k & 1, k >> 1u));
+        geometry = geometry || !is_sky(z[k]);
+    }
+    // An all-sky quad stores and leaves; llvmpipe skips the rest for a
+    // SIMD group whose lanes have all left, so sky costs next to nothing.
+    if (!geometry) {
+        for (var k = 0; k < 4; k += 1) {
+            let t = q0 + vec2<i32>(k & 1, k >> 1u);
+            if (all(t < size)) {
+                textureStore(ao_out, t, vec4<f32>(1.0, 1.0, 0.0, 0.0));
+                if (BENT_NORMALS) {
+                    textureStore(bent_out, t, vec4<f32>(0.0, 0.0, 1.0, 0.0));
+                }
+            }
+        }
+        return;
+    }
     var a: array<f32, 4>;
     var bent: array<vec3<f32>, 4>;
     for (var k = 0; k < 4; k += 1) {
         let t = q0 + vec2<i32>(k & 1, k >> 1u);
-        z[k] = z_at(t);
         var occ = Occlusion(1.0, vec3<f32>(0.0, 0.0, 1.0));
         if (!is_sky(z[k])) {
             occ = occlusion(t, t, z[k]);
