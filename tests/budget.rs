@@ -4,7 +4,7 @@
 use sao::{LADDER, Resolution, SaoBudget, SaoError, SaoPass, SaoSettings, SaoTimings};
 
 /// Per-pass costs of a made-up adapter at 1080p: sampling pays 3 taps of
-/// overhead (the controller assumes 6), the upsample 1.5x the linear-depth pass
+/// overhead (the controller assumes 7.5), the upsample 1.5x the linear-depth pass
 /// (it assumes 2x), and everything can be scaled (`load`).
 struct FakeGpu {
     load: f64,
@@ -211,16 +211,19 @@ fn the_fallback_table_grows_with_the_budget_and_shrinks_with_the_size() {
 fn the_choice_follows_the_adapter_not_a_fixed_order() {
     // Same budget, two adapters: where the blur is cheap the most accurate
     // rung that fits keeps it; where it costs as much as many taps (as on
-    // llvmpipe) the controller spends the time on taps instead.
+    // llvmpipe) the controller spends the time on taps instead. At 18.5 ms the
+    // fake's full s = 11 with blur (15.7 ms with a cheap blur) fits inside the
+    // 80% step-up margin of the first model, and s = 16 without blur (19.6 ms,
+    // the next more accurate rung) does not fit at all.
     let settle = |blur: f64| {
         let mut gpu = FakeGpu {
             blur,
             ..FakeGpu::default()
         };
-        let mut budget = SaoBudget::new(21.0, 1920, 1080).unwrap();
+        let mut budget = SaoBudget::new(18.5, 1920, 1080).unwrap();
         let path = drive(&mut budget, &mut gpu, 100);
         let i = path[99];
-        assert!(gpu.total(i) <= 21.0);
+        assert!(gpu.total(i) <= 18.5);
         LADDER[i]
     };
     let cheap = settle(0.3);

@@ -59,27 +59,26 @@ pub const LADDER: [BudgetRung; 17] = [
     rung(Resolution::Full, 64, false, 0.0434),
 ];
 
-/// Per-pixel overhead of the sampling pass in units of one tap (fetch the
-/// tile, rebuild the normal, store): its time goes as `(OVERHEAD + s)`.
-/// llvmpipe measures about 17 (the ladder timings: 12.9 ms a tap at 1080p);
-/// a smaller value over-predicts what more taps cost, so moves up are
-/// cautious; a move down may land a rung too high, which the next
-/// measurements correct.
-const SAMPLING_OVERHEAD_TAPS: f64 = 6.0;
+/// Per-pixel overhead of the sampling pass in units of one tap (load the
+/// quad's depths, rebuild the normals, store): its time goes as
+/// `(OVERHEAD + s)`. Measured on llvmpipe at 1080p (`cargo bench --bench
+/// timings -- --runs 9 --samples 1|11|21`: 106.3, 226.1, 356.5 ms, 12.5 ms a
+/// tap): 7.5.
+const SAMPLING_OVERHEAD_TAPS: f64 = 7.5;
 
 /// The cost model before any measurement, per megapixel of output: measured
 /// on llvmpipe (LLVM 15.0.6, Mesa 22.3.6, 2-core AMD EPYC), courtyard at
 /// 1920x1080, by `cargo bench --bench timings -- --runs 9` and
-/// `-- --resolution half`: linear depth 16.4 ms, pyramid 5.6 ms, sampling
-/// 364.1 ms at s = 11, one blur pass 143.7 ms, upsample 41.9 ms. Real GPUs are
+/// `-- --resolution half`: linear depth 16.4 ms, pyramid 5.7 ms, sampling
+/// 226.1 ms at s = 11, one blur pass 54.6 ms, upsample 39.4 ms. Real GPUs are
 /// one to two orders of magnitude faster, so without measurements the
 /// controller is deliberately conservative: feed it measured times.
 pub const PRIOR_MS_PER_MEGAPIXEL: PriorCosts = PriorCosts {
     linear_depth: 7.9,
     pyramid: 2.7,
-    tap: 10.3,
-    blur_pass_per_tap: 6.7,
-    upsample_per_linear_depth: 2.6,
+    tap: 6.0,
+    blur_pass_per_tap: 4.4,
+    upsample_per_linear_depth: 2.4,
 };
 
 /// The controller's cost model (see [`PRIOR_MS_PER_MEGAPIXEL`]).
