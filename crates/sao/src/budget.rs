@@ -36,8 +36,8 @@ const fn rung(resolution: Resolution, samples: u32, blur: bool, rmse: f32) -> Bu
 /// (`cargo bench --bench sweep`, docs/sweep: mean RMSE over courtyard,
 /// box_on_plane, the medical body, the Japanese garden, Sponza's curtains and
 /// dragon_res3 at 640x360, blur R = 2 x stride 1). Which of them is cheapest for
-/// its accuracy depends on the adapter (on llvmpipe the blur costs as much as
-/// a dozen taps, so blur-off rungs win at full resolution); the controller
+/// its accuracy depends on the adapter (on llvmpipe one blur pass costs about
+/// 4.4 taps; from s = 16 on the rungs without blur are also the more accurate); the controller
 /// measures that and picks the most accurate rung predicted to fit.
 pub const LADDER: [BudgetRung; 17] = [
     rung(Resolution::Quarter, 5, true, 0.2288),

@@ -140,6 +140,6 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
             }
         }
     }
-    // Gamma-encoded like shade.wgsl; egui samples it through an sRGB view.
+    // Gamma-encoded like shade.wgsl; egui shows Rgba8Unorm values as gamma-space colours.
     textureStore(out_color, p, vec4<f32>(pow(clamp(c, vec3<f32>(0.0), vec3<f32>(1.0)), vec3<f32>(1.0 / 2.2)), 1.0));
 }

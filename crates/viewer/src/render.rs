@@ -151,7 +151,11 @@ struct Targets {
     main: PrepassTargets,
     mask: PrepassTargets,
     color: wgpu::Texture,
-    color_srgb: wgpu::TextureView,
+    /// The view egui samples: plain Rgba8Unorm, so the gamma-encoded values
+    /// the display pass stores reach the window as they are (egui-wgpu wants
+    /// gamma-space Rgba8Unorm textures; an sRGB view would decode them once
+    /// more, darkening the window, and llvmpipe filters sRGB far slower).
+    color_view: wgpu::TextureView,
     /// Interpolated per-vertex accessibility; allocated on the first frame
     /// that draws vertex AO.
     vertex_ao: Option<wgpu::Texture>,
@@ -420,10 +424,9 @@ impl Renderer {
                 | wgpu::TextureUsages::TEXTURE_BINDING
                 | wgpu::TextureUsages::COPY_SRC
                 | wgpu::TextureUsages::COPY_DST,
-            view_formats: &[wgpu::TextureFormat::Rgba8UnormSrgb],
+            view_formats: &[],
         });
-        let color_srgb = color.create_view(&wgpu::TextureViewDescriptor {
-            format: Some(wgpu::TextureFormat::Rgba8UnormSrgb),
+        let color_view = color.create_view(&wgpu::TextureViewDescriptor {
             usage: Some(wgpu::TextureUsages::TEXTURE_BINDING),
             ..Default::default()
         });
@@ -431,7 +434,7 @@ impl Renderer {
             main: self.prepass.targets(device, width, height),
             mask: self.mask_prepass.targets(device, width, height),
             color,
-            color_srgb,
+            color_view,
             vertex_ao: None,
         }
     }
@@ -529,9 +532,9 @@ impl Renderer {
         pass.dispatch_workgroups(t.color.width().div_ceil(8), t.color.height().div_ceil(8), 1);
     }
 
-    /// The last frame's image as an sRGB view (what egui shows), if any.
+    /// The last frame's gamma-encoded image (what egui shows), if any.
     pub fn color_view(&self) -> Option<&wgpu::TextureView> {
-        self.targets.as_ref().map(|t| &t.color_srgb)
+        self.targets.as_ref().map(|t| &t.color_view)
     }
 
     /// Copies the last frame's image to the CPU (gamma-encoded RGBA8).

@@ -1,5 +1,6 @@
 //! egui_kittest UI tests on the real wgpu path (lavapipe on CI): the viewer
-//! starts and draws the courtyard; switching to AO-only changes the picture;
+//! starts and draws the courtyard; the window shows the render's pixels
+//! unchanged; switching to AO-only changes the picture;
 //! hiding an organ of the medical scene changes it; a bad file shows an error
 //! and keeps the scene; vertex AO (computed in the background) changes the
 //! AO-only picture and "both" is darker than either alone. Pictures are compared with each other (mean absolute
@@ -137,6 +138,40 @@ fn starts_and_draws_the_courtyard() {
     h.set_size(egui::vec2(700.0, 500.0));
     h.run();
     assert_eq!(h.state().node_builds(), 1);
+}
+
+#[test]
+fn the_window_shows_the_render_unchanged() {
+    // The offscreen image holds gamma-encoded RGBA8; egui must show those
+    // values as they are (an sRGB view decoded them a second time once,
+    // darkening the window by about 50 levels while saved PNGs looked right).
+    let mut h = harness(None);
+    let (window, rect) = view_picture(&mut h);
+    let path = std::env::temp_dir().join(format!("sao-viewer-render-{}.png", std::process::id()));
+    h.state().save_view_png(&path).expect("save the render");
+    let render = image::open(&path).expect("read the render back").to_rgba8();
+    std::fs::remove_file(&path).ok();
+    let ppp = h.ctx.pixels_per_point();
+    let origin = (h.state().view_rect().unwrap().min.to_vec2() * ppp).round();
+    let (mut sum, mut n) = (0.0f64, 0u64);
+    for y in rect.min.y as u32..rect.max.y as u32 {
+        for x in rect.min.x as u32..rect.max.x as u32 {
+            let (rx, ry) = (x - origin.x as u32, y - origin.y as u32);
+            if rx >= render.width() || ry >= render.height() {
+                continue;
+            }
+            let (p, q) = (window.get_pixel(x, y), render.get_pixel(rx, ry));
+            sum += (0..3).map(|c| f64::from(p[c].abs_diff(q[c]))).sum::<f64>() / 3.0;
+            n += 1;
+        }
+    }
+    assert!(n > 10_000, "too few compared pixels: {n}");
+    let mean = sum / n as f64;
+    eprintln!("window vs render: mean |difference| {mean:.3} over {n} px");
+    assert!(
+        mean < 2.0,
+        "the window differs from the render by {mean:.2} levels"
+    );
 }
 
 #[test]

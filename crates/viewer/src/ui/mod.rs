@@ -12,12 +12,22 @@ use crate::egui;
 
 /// Lays out every panel into `ui`.
 pub(crate) fn panels(app: &mut ViewerApp, ui: &mut egui::Ui) {
-    egui::Panel::top("toolbar").show(ui, |ui| toolbar(app, ui));
-    egui::Panel::bottom("status").show(ui, |ui| status(app, ui));
+    // Panels paint no fill of their own: the window is cleared to the same
+    // colour (`PANEL_CLEAR`), and a CPU rasterizer pays for every painted
+    // pixel (on llvmpipe the fills cost as much as the view image).
+    let frame = egui::Frame::side_top_panel(ui.style()).fill(egui::Color32::TRANSPARENT);
+    egui::Panel::top("toolbar")
+        .frame(frame)
+        .show(ui, |ui| toolbar(app, ui));
+    egui::Panel::bottom("status")
+        .frame(frame)
+        .show(ui, |ui| status(app, ui));
     egui::Panel::left("scene")
+        .frame(frame)
         .default_size(250.0)
         .show(ui, |ui| scene_panel::show(app, ui));
     egui::Panel::right("settings")
+        .frame(frame)
         .default_size(300.0)
         .show(ui, |ui| {
             egui::ScrollArea::vertical().show(ui, |ui| settings_panel::show(app, ui));
