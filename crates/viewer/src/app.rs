@@ -118,6 +118,8 @@ pub struct ViewerApp {
     pub(crate) render_size: [u32; 2],
     auto: Option<AutoRun>,
     node_directives: (Vec<String>, Vec<String>),
+    /// Whether the SAO node ran in the last rendered frame.
+    sao_ran: bool,
     dolly: f64,
     raise: f64,
 }
@@ -178,6 +180,7 @@ impl ViewerApp {
             render_size: [0, 0],
             auto: None,
             node_directives: Default::default(),
+            sao_ran: false,
             dolly: 1.0,
             raise: 0.0,
         };
@@ -303,6 +306,12 @@ impl ViewerApp {
         self.renderer
             .as_ref()
             .is_some_and(Renderer::vertex_ao_target_allocated)
+    }
+
+    /// Whether the SAO node ran in the last rendered frame (not where the view
+    /// shows vertex AO alone, or no AO).
+    pub fn sao_ran_last_frame(&self) -> bool {
+        self.sao_ran
     }
 
     /// How many times the SAO node was built (1 for the app's lifetime).
@@ -548,6 +557,7 @@ impl ViewerApp {
             Ok(stats) => {
                 self.render_error = None;
                 self.timings.push(&stats, interval);
+                self.sao_ran = stats.sao_ran;
                 feed_budget(&mut self.budget, self.render_size, &stats, size);
                 let view = renderer.color_view().expect("rendered");
                 let mut egui_renderer = self.egui_renderer.write();
@@ -684,6 +694,9 @@ fn feed_budget(
     let Some(b) = budget else { return };
     if size != last_size {
         b.resize(size[0], size[1]);
+        return;
+    }
+    if !stats.sao_ran {
         return;
     }
     match stats

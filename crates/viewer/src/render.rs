@@ -113,6 +113,9 @@ pub struct FrameStats {
     pub wall_ms: f64,
     /// Whether the targets were (re)allocated this frame.
     pub reallocated: bool,
+    /// Whether the SAO node ran (it is skipped where the view shows neither
+    /// its visibility nor its depth pyramid, e.g. vertex AO alone).
+    pub sao_ran: bool,
     /// In [`ViewMode::SceneEffects`]: the passes the graph recorded (with
     /// their GPU times) and the nodes it culled.
     pub graph: Option<GraphFrame>,
@@ -322,6 +325,7 @@ impl Renderer {
                 passes: None,
                 wall_ms: start.elapsed().as_secs_f64() * 1e3,
                 reallocated,
+                sao_ran: true,
                 graph: Some(graph),
             });
         }
@@ -387,16 +391,31 @@ impl Renderer {
                 &mask,
             );
         }
-        self.node.encode(&mut encoder);
         let method = if draws_vertex_ao {
             method
         } else {
             AoMethod::Sao
         };
+        // The node runs only when the view shows SAO or its depth pyramid.
+        let runs_sao = match params.mode {
+            ViewMode::WithAo | ViewMode::AoOnly | ViewMode::Split => method != AoMethod::Vertex,
+            ViewMode::WithoutAo => false,
+            // (SceneEffects never gets here: the graph rendered it above.)
+            ViewMode::LinearDepth | ViewMode::Normals | ViewMode::Mip | ViewMode::SceneEffects => {
+                true
+            }
+        };
+        if runs_sao {
+            self.node.encode(&mut encoder);
+        }
         self.write_params(queue, params, width, height, has_mask, method);
         self.encode_display(device, &mut encoder, has_mask, method);
         queue.submit([encoder.finish()]);
-        let passes = self.node.read_timings(device)?;
+        let passes = if runs_sao {
+            self.node.read_timings(device)?
+        } else {
+            None
+        };
         device
             .poll(wgpu::PollType::wait_indefinitely())
             .map_err(|e| RenderError::Sao(SaoError::Readback(e.to_string())))?;
@@ -404,6 +423,7 @@ impl Renderer {
             passes,
             wall_ms: start.elapsed().as_secs_f64() * 1e3,
             reallocated,
+            sao_ran: runs_sao,
             graph: None,
         })
     }

@@ -430,6 +430,7 @@ fn vertex_ao_changes_the_ao_only_picture_and_both_is_darkest() {
     assert_eq!(h.state().ao_method(), AoMethod::Sao);
     h.get_by_label("AO only").click();
     let (sao, rect) = view_picture(&mut h);
+    assert!(h.state().sao_ran_last_frame());
     assert!(
         !h.state().vertex_ao_target_allocated(),
         "the vertex-AO target exists before vertex AO was used"
@@ -450,10 +451,19 @@ fn vertex_ao_changes_the_ao_only_picture_and_both_is_darkest() {
     let d = mean_abs_diff(&sao, &vertex, rect).unwrap();
     eprintln!("AO only, vertex AO vs SAO: mean abs diff {d:.2}");
     assert!(d > 2.0, "vertex AO looks like SAO ({d:.3})");
+    // Vertex AO alone does not need the node: it is not run.
+    assert!(
+        !h.state().sao_ran_last_frame(),
+        "SAO ran under vertex AO alone"
+    );
 
     h.get_by_label("Both").click();
     let (both, rect_b) = view_picture(&mut h);
     assert_eq!(rect, rect_b);
+    assert!(
+        h.state().sao_ran_last_frame(),
+        "SAO did not run for \"both\""
+    );
     let [ls, lv, lb] = [&sao, &vertex, &both].map(|i| mean_luminance(i, rect));
     eprintln!("AO only, mean luminance: SAO {ls:.2}, vertex {lv:.2}, both {lb:.2}");
     // The product of two visibilities in [0, 1] is at most either; allow
