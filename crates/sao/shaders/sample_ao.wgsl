@@ -29,14 +29,6 @@ const BENT_MIN_COS: f32 = 0.25;
 @group(0) @binding(3) var ao_out: texture_storage_2d<rg32float, write>;
 @group(0) @binding(4) var bent_out: texture_storage_2d<rgba16float, write>;
 
-// The workgroup's 8x8 texels plus a 1-texel apron of level-L depth; texels
-// outside the level hold SKY_Z. Index (ly + 1) * 10 + (lx + 1).
-
-// Visibility before smoothing, for the 2x2 quad exchange.
-
-// Nonzero when any of the workgroup's texels is geometry.
-
-
 fn level() -> u32 {
     return u32(P.res.x);
 }
@@ -46,15 +38,16 @@ fn texel_pos(t: vec2<i32>, z: f32) -> vec3<f32> {
     return view_pos(vec2<f32>(source_pixel(t, level())) + 0.5, z);
 }
 
+// Depth of working texel q; SKY_Z outside the level (the load is clamped).
 fn z_at(q: vec2<i32>) -> f32 {
     let size = work_size();
     let v = textureLoad(z_pyramid, clamp(q, vec2<i32>(0), size - 1), i32(level())).x;
     return select(SKY_Z, v, all(q >= vec2<i32>(0)) && all(q < size));
 }
 
-// Depth difference to the neighbour at local `l + dir`; sky / outside loses.
-fn neighbour_dz(l: vec2<i32>, dir: vec2<i32>, z: f32) -> f32 {
-    let zq = z_at(l + dir);
+// Depth difference to the neighbour at `t + dir`; sky / outside loses.
+fn neighbour_dz(t: vec2<i32>, dir: vec2<i32>, z: f32) -> f32 {
+    let zq = z_at(t + dir);
     return select(zq - z, 3.0e38, is_sky(zq));
 }
 
@@ -62,7 +55,7 @@ fn neighbour_dz(l: vec2<i32>, dir: vec2<i32>, z: f32) -> f32 {
 // here), from the side with the smaller depth difference (no black lines at
 // silhouettes). Neighbours are placed at their own source pixels, so the step
 // is exact at every level. Sky on both sides: a step in the image plane.
-fn tangent(t: vec2<i32>, l: vec2<i32>, axis: vec2<i32>, z: f32, c: vec3<f32>) -> vec3<f32> {
+fn tangent(t: vec2<i32>, axis: vec2<i32>, z: f32, c: vec3<f32>) -> vec3<f32> {
     let d_fwd = neighbour_dz(t, axis, z);
     let d_back = neighbour_dz(t, -axis, z);
     let fwd = abs(d_fwd) <= abs(d_back);
@@ -82,7 +75,7 @@ fn safe_normalize(v: vec3<f32>, fallback: vec3<f32>) -> vec3<f32> {
 }
 
 // The normal at working texel t (full-resolution pixel c0, position c).
-fn surface_normal(t: vec2<i32>, c0: vec2<i32>, l: vec2<i32>, c: vec3<f32>) -> vec3<f32> {
+fn surface_normal(t: vec2<i32>, c0: vec2<i32>, c: vec3<f32>) -> vec3<f32> {
     let toward_eye = safe_normalize(-c, vec3<f32>(0.0, 0.0, 1.0));
     if (USE_NORMAL_BUFFER) {
         let dims = vec2<i32>(textureDimensions(normals_in));
@@ -91,8 +84,8 @@ fn surface_normal(t: vec2<i32>, c0: vec2<i32>, l: vec2<i32>, c: vec3<f32>) -> ve
         return safe_normalize(n, toward_eye);
     }
     // Texel y grows downwards, so dy points to -y: cross(dy, dx) faces the eye.
-    let dx = tangent(t, l, vec2<i32>(1, 0), c.z, c);
-    let dy = tangent(t, l, vec2<i32>(0, 1), c.z, c);
+    let dx = tangent(t, vec2<i32>(1, 0), c.z, c);
+    let dy = tangent(t, vec2<i32>(0, 1), c.z, c);
     return safe_normalize(cross(dy, dx), toward_eye);
 }
 
@@ -120,11 +113,11 @@ fn bend(n: vec3<f32>, occluded: vec3<f32>) -> vec3<f32> {
     return normalize(across + max(along, BENT_MIN_COS) * n);
 }
 
-// Occlusion at a non-sky working texel t (local l, depth z).
-fn occlusion(t: vec2<i32>, l: vec2<i32>, z: f32) -> Occlusion {
+// Occlusion at a non-sky working texel t (depth z).
+fn occlusion(t: vec2<i32>, z: f32) -> Occlusion {
     let c0 = source_pixel(t, level());
     let c = view_pos(vec2<f32>(c0) + 0.5, z);
-    let n = surface_normal(t, c0, l, c);
+    let n = surface_normal(t, c0, c);
     let r_px = disk_radius_px(z);
     if (r_px <= MIN_DISK_PX) {
         return Occlusion(1.0, n);
@@ -243,11 +236,15 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
         let t = q0 + vec2<i32>(k & 1, k >> 1u);
         var occ = Occlusion(1.0, vec3<f32>(0.0, 0.0, 1.0));
         if (!is_sky(z[k])) {
-            occ = occlusion(t, t, z[k]);
+            occ = occlusion(t, z[k]);
         }
         a[k] = occ.a;
         bent[k] = occ.bent;
     }
+    // 2x2 depth-aware smoothing, the compute form of the paper's quad trick
+    // A -= dA/dx * ((x & 1) - 0.5), then the same in y on the x-smoothed
+    // values: texel k pairs with k ^ 1 in x; its y partner k ^ 2 was
+    // x-smoothed with k ^ 3. Outside texels are sky, so they never pair.
     let thr = P.ao2.z;
     for (var k = 0; k < 4; k += 1) {
         let t = q0 + vec2<i32>(k & 1, k >> 1u);
