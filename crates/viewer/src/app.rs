@@ -104,7 +104,8 @@ pub struct ViewerApp {
     pub(crate) effects: SceneEffects,
     effects_cli: EffectsOverride,
     renderer: Option<Renderer>,
-    texture: Option<egui::TextureId>,
+    /// Whether the view texture exists and the blit shows it.
+    shown: bool,
     pub(crate) timings: Timings,
     pub(crate) error: Option<String>,
     pub(crate) render_error: Option<String>,
@@ -131,6 +132,7 @@ impl ViewerApp {
     /// adapter is reported in the window, not by a panic.
     pub fn new(render_state: &egui_wgpu::RenderState, scene: Option<PathBuf>) -> Self {
         let courtyard = sao_scene::procedural::courtyard();
+        crate::blit::ViewBlit::install(render_state);
         let info = render_state.adapter.get_info();
         let adapter = format!("{} ({}, {:?})", info.name, info.driver, info.backend);
         let mut error = None;
@@ -166,7 +168,7 @@ impl ViewerApp {
             vertex_ao: VertexAoJobs::default(),
             vertex_ao_attached: None,
             renderer,
-            texture: None,
+            shown: false,
             timings: Timings::default(),
             error,
             render_error: None,
@@ -512,11 +514,13 @@ impl ViewerApp {
     }
 
     /// Renders the view at `size` pixels if anything changed (or always when
-    /// continuous) and returns the egui texture that shows it.
-    pub(crate) fn render_view(&mut self, size: [u32; 2]) -> Option<egui::TextureId> {
+    /// continuous); false when there is nothing to show.
+    pub(crate) fn render_view(&mut self, size: [u32; 2]) -> bool {
         let settings = self.frame_settings();
         let ao_method = self.drawn_ao_method();
-        let renderer = self.renderer.as_mut()?;
+        let Some(renderer) = self.renderer.as_mut() else {
+            return false;
+        };
         let (drawn, ao_only) = self.nodes.effective();
         let key = FrameKey {
             scene: self.scene_generation,
@@ -530,9 +534,9 @@ impl ViewerApp {
             ao_method,
         };
         let continuous = self.options.continuous || self.auto.is_some() || self.budget.is_some();
-        if !continuous && self.last_key.as_ref() == Some(&key) && self.texture.is_some() {
+        if !continuous && self.last_key.as_ref() == Some(&key) && self.shown {
             self.last_frame_start = None;
-            return self.texture;
+            return true;
         }
         let start = Instant::now();
         let interval = self
@@ -559,31 +563,21 @@ impl ViewerApp {
                 self.timings.push(&stats, interval);
                 self.sao_ran = stats.sao_ran;
                 feed_budget(&mut self.budget, self.render_size, &stats, size);
-                let view = renderer.color_view().expect("rendered");
-                let mut egui_renderer = self.egui_renderer.write();
-                match self.texture {
-                    Some(id) if stats.reallocated => egui_renderer
-                        .update_egui_texture_from_wgpu_texture(
-                            &self.device,
-                            view,
-                            wgpu::FilterMode::Linear,
-                            id,
-                        ),
-                    Some(_) => {}
-                    None => {
-                        self.texture = Some(egui_renderer.register_native_texture(
-                            &self.device,
-                            view,
-                            wgpu::FilterMode::Linear,
-                        ))
-                    }
+                if stats.reallocated || !self.shown {
+                    let view = renderer.color_view().expect("rendered");
+                    crate::blit::ViewBlit::set_view(
+                        &mut self.egui_renderer.write(),
+                        &self.device,
+                        view,
+                    );
+                    self.shown = true;
                 }
                 self.render_size = size;
             }
             Err(e) => self.render_error = Some(e.to_string()),
         }
         self.last_key = Some(key);
-        self.texture
+        self.shown
     }
 
     /// Saves the current view (the render alone) as PNG.

@@ -1,5 +1,5 @@
 //! The SAO demo viewer: a glTF (or the procedural courtyard) rendered with the
-//! `sao` node into offscreen textures and shown as an egui image, with
+//! `sao` node into offscreen textures and shown inside egui's render pass, with
 //! per-node visibility and display mode, every SAO setting, debug views,
 //! live per-pass GPU timings, and a second AO method (per-vertex disk AO,
 //! computed once per scene in the background) alone or times SAO.
@@ -11,6 +11,7 @@
 //! [`wgpu_setup`]'s device descriptor.
 
 mod app;
+mod blit;
 mod browser;
 mod camera;
 mod cli;
@@ -23,6 +24,7 @@ mod ui;
 mod vertex_ao;
 
 pub use app::{ViewOptions, ViewerApp};
+pub use blit::ViewBlit;
 pub use camera::{CameraController, CameraMode};
 pub use cli::Cli;
 pub use effects::{GraphFrame, GraphPass, SceneEffects};

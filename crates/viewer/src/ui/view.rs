@@ -18,14 +18,12 @@ pub(super) fn show(app: &mut ViewerApp, ui: &mut egui::Ui) {
     if rect.width() < 1.0 || rect.height() < 1.0 {
         return;
     }
-    let Some(texture) = app.render_view(size) else {
+    if !app.render_view(size) {
         ui.centered_and_justified(|ui| ui.label("No renderer: see the error above."));
         return;
-    };
-    let response = ui.put(
-        rect,
-        egui::Image::from_texture((texture, rect.size())).sense(egui::Sense::click_and_drag()),
-    );
+    }
+    let response = ui.allocate_rect(rect, egui::Sense::click_and_drag());
+    ui.painter().add(crate::blit::ViewBlit::callback(rect));
     app.view_rect = Some(rect);
 
     let mut divider_active = false;
