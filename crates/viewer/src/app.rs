@@ -31,7 +31,8 @@ pub struct ViewOptions {
     pub mip: u32,
     /// Feed the prepass's normals to the node instead of reconstructing them.
     pub prepass_normals: bool,
-    /// Render resolution relative to the view's size in pixels (0.25..=1).
+    /// Render resolution relative to the view's size in pixels (0.25..=1);
+    /// the app starts at 1, or [`CPU_RENDER_SCALE`] on a CPU adapter.
     pub render_scale: f32,
     /// Render every frame (for live timings) instead of only on change.
     pub continuous: bool,
@@ -64,6 +65,11 @@ struct FrameKey {
     /// The method drawn (SAO until the scene's vertex AO is attached).
     ao_method: AoMethod,
 }
+
+/// The render scale a CPU adapter (lavapipe) starts with: at 1280x720 it
+/// took the courtyard's frame from about 160 to about 70 ms on a 2-core
+/// machine. The view options' slider and `--render-scale` change it.
+pub const CPU_RENDER_SCALE: f32 = 0.5;
 
 /// A `--screenshot` / `--bench` run: render continuously, then report and exit.
 pub(crate) struct AutoRun {
@@ -135,6 +141,14 @@ impl ViewerApp {
         crate::blit::ViewBlit::install(render_state);
         let info = render_state.adapter.get_info();
         let adapter = format!("{} ({}, {:?})", info.name, info.driver, info.backend);
+        let options = ViewOptions {
+            render_scale: if info.device_type == wgpu::DeviceType::Cpu {
+                CPU_RENDER_SCALE
+            } else {
+                1.0
+            },
+            ..ViewOptions::default()
+        };
         let mut error = None;
         let renderer = match sao::SaoNode::check_support(&render_state.adapter)
             .and_then(|()| Renderer::new(&render_state.device, &courtyard))
@@ -162,7 +176,7 @@ impl ViewerApp {
             effects_cli: EffectsOverride::default(),
             scene: courtyard,
             scene_generation: 0,
-            options: ViewOptions::default(),
+            options,
             ao_method: AoMethod::Sao,
             ao_method_default: AoMethod::Sao,
             vertex_ao: VertexAoJobs::default(),
@@ -207,7 +221,9 @@ impl ViewerApp {
             self.settings.radius = ao.radius;
         }
         self.options.split = cli.split.clamp(0.0, 1.0);
-        self.options.render_scale = cli.render_scale.clamp(0.25, 1.0);
+        if let Some(scale) = cli.render_scale {
+            self.options.render_scale = scale.clamp(0.25, 1.0);
+        }
         self.settings.resolution = cli.resolution()?;
         if let Some(ms) = cli.budget_ms {
             self.set_budget(Some(ms))?;

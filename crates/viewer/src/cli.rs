@@ -37,9 +37,11 @@ pub struct Cli {
     /// Like `--screenshot` without saving: print the median frame time and exit.
     #[arg(long)]
     pub bench: bool,
-    /// Render resolution relative to the view's pixels, 0.25..=1.
-    #[arg(long, default_value_t = 1.0)]
-    pub render_scale: f32,
+    /// Render resolution relative to the view's pixels, 0.25..=1. Default 1,
+    /// or 0.5 on a CPU adapter (lavapipe), where a full-size view costs
+    /// about 2x the frame time.
+    #[arg(long)]
+    pub render_scale: Option<f32>,
     /// Multiply the initial camera distance by this (e.g. 0.5 to get closer).
     #[arg(long, default_value_t = 1.0)]
     pub dolly: f64,

@@ -23,7 +23,7 @@ mod timings;
 mod ui;
 mod vertex_ao;
 
-pub use app::{ViewOptions, ViewerApp};
+pub use app::{CPU_RENDER_SCALE, ViewOptions, ViewerApp};
 pub use blit::ViewBlit;
 pub use camera::{CameraController, CameraMode};
 pub use cli::Cli;

@@ -146,6 +146,7 @@ fn the_window_shows_the_render_unchanged() {
     // values as they are (an sRGB view decoded them a second time once,
     // darkening the window by about 50 levels while saved PNGs looked right).
     let mut h = harness(None);
+    h.state_mut().options_mut().render_scale = 1.0; // one texel per pixel
     let (window, rect) = view_picture(&mut h);
     let path = std::env::temp_dir().join(format!("sao-viewer-render-{}.png", std::process::id()));
     h.state().save_view_png(&path).expect("save the render");

@@ -119,10 +119,15 @@ fn status(app: &ViewerApp, ui: &mut egui::Ui) {
             app.nodes.len()
         ));
         ui.separator();
-        ui.label(format!(
-            "view {}×{} px",
-            app.render_size[0], app.render_size[1]
-        ));
+        let scale = app.options.render_scale;
+        ui.label(if scale < 1.0 {
+            format!(
+                "view {}×{} px (render scale {scale:.2})",
+                app.render_size[0], app.render_size[1]
+            )
+        } else {
+            format!("view {}×{} px", app.render_size[0], app.render_size[1])
+        });
         ui.separator();
         ui.label(format!("adapter: {}", app.adapter));
         if let Some(n) = &app.notice {
