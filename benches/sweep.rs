@@ -5,11 +5,13 @@
 //!
 //! `cargo bench --bench sweep -- --quick` (a few minutes on lavapipe), or the
 //! full sweep: `cargo bench --bench sweep` (the shared scenes, 1080p timings).
+//! After the SAO cases it times vertex AO ([`sao_suite::vertex_ao`]) unless
+//! `--groups` leaves `vertex_ao` out.
 
 use clap::Parser;
 use indicatif::{ProgressBar, ProgressStyle};
 use sao_suite::sweep::{Sweep, SweepConfig};
-use sao_suite::{Gpu, report};
+use sao_suite::{Gpu, report, vertex_ao};
 use std::path::PathBuf;
 
 #[derive(Parser)]
@@ -42,9 +44,15 @@ struct Args {
     #[arg(long)]
     trace: Option<PathBuf>,
     /// Only these groups (frontier, blur, precision, radius, resolution,
-    /// reduced, bent, coverage), comma-separated.
+    /// reduced, bent, coverage, vertex_ao), comma-separated.
     #[arg(long, value_delimiter = ',')]
     groups: Option<Vec<String>>,
+    /// Vertex AO scenes instead of the preset's, comma-separated.
+    #[arg(long, value_delimiter = ',')]
+    vertex_scenes: Option<Vec<String>>,
+    /// Seconds per vertex AO measurement above which it is extrapolated, not run.
+    #[arg(long)]
+    vertex_limit_s: Option<f64>,
     /// cargo bench passes --bench; ignored.
     #[arg(long, hide = true)]
     bench: bool,
@@ -72,6 +80,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     if let Some(v) = args.rays {
         config.rays = v.max(1);
     }
+    if let Some(v) = args.vertex_scenes {
+        config.vertex_ao.scenes = v;
+    }
+    if let Some(v) = args.vertex_limit_s {
+        config.vertex_ao.limit_s = v;
+    }
     let gpu = Gpu::new()?;
     eprintln!("adapter: {}", gpu.describe());
     let sweep = Sweep::new(&gpu, config);
@@ -82,7 +96,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let bar = ProgressBar::new(cases.len() as u64).with_style(ProgressStyle::with_template(
         "{elapsed_precise} [{bar:40}] {pos}/{len} {msg}",
     )?);
-    let report = sweep.run(cases, |r| {
+    let mut report = sweep.run(cases, |r| {
         bar.set_message(format!("{} {}", r.case.group, report::short(&r.case.scene)));
         if let Some(e) = &r.error {
             bar.println(format!(
@@ -93,6 +107,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         bar.inc(1);
     });
     bar.finish();
+    if args
+        .groups
+        .as_ref()
+        .is_none_or(|g| g.iter().any(|g| g == "vertex_ao"))
+    {
+        report.vertex_ao =
+            vertex_ao::run(&gpu, &report.config.vertex_ao, |line| eprintln!("{line}"));
+    }
     for file in report::write_all(&report, &args.out)? {
         println!("wrote {}", file.display());
     }
@@ -102,5 +124,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
     let failed = report.cases.iter().filter(|c| c.error.is_some()).count();
     println!("{} cases, {failed} failed", report.cases.len());
+    let failed = report
+        .vertex_ao
+        .iter()
+        .filter(|r| r.error.is_some())
+        .count();
+    println!(
+        "{} vertex AO scenes, {failed} failed",
+        report.vertex_ao.len()
+    );
     Ok(())
 }

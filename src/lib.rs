@@ -6,6 +6,7 @@ pub mod bench;
 pub mod plots;
 pub mod report;
 pub mod sweep;
+pub mod vertex_ao;
 
 use glam::DMat4;
 use sao::{DepthConvention, SaoCamera, SaoDescriptor, SaoInputs, SaoNode, SaoSettings};

@@ -137,6 +137,7 @@ fn markdown(report: &Report, plots: &[Result<std::path::PathBuf, String>]) -> St
     checks(&mut md, report);
     effects(&mut md, report);
     presets(&mut md, report);
+    vertex_ao(&mut md, report);
     let _ = writeln!(md, "\n## Every case\n");
     let _ = writeln!(
         md,
@@ -415,6 +416,116 @@ fn presets(md: &mut String, report: &Report) {
             .collect::<Vec<_>>()
             .join("; ")
     );
+}
+
+/// The vertex AO group: builds, the hierarchy's error, and what each sum
+/// costs on each device (measured, or extrapolated and not run).
+fn vertex_ao(md: &mut String, report: &Report) {
+    if report.vertex_ao.is_empty() {
+        return;
+    }
+    let c = &report.config.vertex_ao;
+    let mb = |bytes: usize| bytes as f64 / 1e6;
+    let _ = writeln!(md, "\n## Vertex AO: time to compute\n");
+    let _ = writeln!(
+        md,
+        "adapter: {}; CPU: rayon on {}. {} passes, descend {}; medians of up to {} runs (no warm-up), fewer where another run would pass the {} s limit; a measurement estimated above the limit is extrapolated, not run (estimates: see how each was made below). Memory: elements + the tree walked (the flat list for the exact sum), plus for the GPU the buffers it allocates (nodes 48 B and weights 4 B per node, 64 B per receiver, a 32 B uniform).\n",
+        report.adapter, report.cpu, c.passes, c.descend, c.runs, c.limit_s
+    );
+    let _ = writeln!(
+        md,
+        "| scene | triangles | elements (build ms, MB) | tree nodes (build ms, MB) | flat list (build ms, MB) | hierarchy vs exact, pass 1: RMSE / max / bias (receivers) | nodes visited per receiver |"
+    );
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|");
+    for r in &report.vertex_ao {
+        let build = |b: &Option<crate::vertex_ao::Build>| {
+            b.as_ref().map_or_else(String::new, |b| {
+                format!("{} ({:.1} ms, {:.2} MB)", b.count, b.ms, mb(b.bytes))
+            })
+        };
+        let (check, visits) = r.check.as_ref().map_or_else(Default::default, |k| {
+            (
+                format!(
+                    "{:.4} / {:.4} / {:+.4} ({})",
+                    k.rmse, k.max, k.bias, k.receivers
+                ),
+                format!("{:.0}", k.mean_visits),
+            )
+        });
+        let (name, tris) = match &r.error {
+            Some(e) => (r.scene.as_str(), format!("failed: {e}")),
+            None => (short(&r.scene), r.triangles.to_string()),
+        };
+        let _ = writeln!(
+            md,
+            "| {name} | {tris} | {} | {} | {} | {check} | {visits} |",
+            build(&r.elements),
+            build(&r.tree),
+            build(&r.flat)
+        );
+    }
+    let _ = writeln!(md);
+    let _ = writeln!(
+        md,
+        "| scene | triangles | elements | method | device | ms median (min..max), runs | estimated beforehand | memory MB | hierarchy RMSE vs exact |"
+    );
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|");
+    for r in report.vertex_ao.iter().filter(|r| r.error.is_none()) {
+        let n = r.elements.as_ref().map_or(0, |b| b.count);
+        for m in &r.measurements {
+            let time = match (&m.time, &m.error) {
+                (_, Some(e)) => format!("failed: {e}"),
+                (Some(t), None) => format!(
+                    "{:.1} ({:.1}..{:.1}), {}",
+                    t.median_ms, t.min_ms, t.max_ms, t.runs
+                ),
+                (None, None) => format!(
+                    "~{:.1} s extrapolated ({})",
+                    m.estimate_s.unwrap_or_default(),
+                    m.estimate_how.as_deref().unwrap_or_default()
+                ),
+            };
+            let estimate = match (m.extrapolated, m.estimate_s) {
+                (false, Some(e)) => format!("{e:.3} s"),
+                _ => String::new(),
+            };
+            let rmse = match (m.sum, &r.check) {
+                (crate::vertex_ao::Sum::Hierarchical, Some(k)) => format!("{:.4}", k.rmse),
+                _ => String::new(),
+            };
+            let _ = writeln!(
+                md,
+                "| {} | {} | {n} | {} | {} | {time} | {estimate} | {:.2} | {rmse} |",
+                short(&r.scene),
+                r.triangles,
+                m.sum,
+                m.device,
+                mb(m.host_bytes + m.device_bytes)
+            );
+        }
+    }
+    let estimated: Vec<String> = report
+        .vertex_ao
+        .iter()
+        .flat_map(|r| r.measurements.iter().map(move |m| (r, m)))
+        .filter(|(_, m)| !m.extrapolated && m.estimate_how.is_some())
+        .map(|(r, m)| {
+            format!(
+                "{} {} {}: {}",
+                short(&r.scene),
+                m.sum,
+                m.device,
+                m.estimate_how.as_deref().unwrap_or_default()
+            )
+        })
+        .collect();
+    if !estimated.is_empty() {
+        let _ = writeln!(
+            md,
+            "\nHow the estimates of the measured rows were made: {}.",
+            estimated.join("; ")
+        );
+    }
 }
 
 /// A Chrome trace (the JSON array format of chrome://tracing and Perfetto):

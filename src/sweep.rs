@@ -6,6 +6,7 @@
 //! [`crate::report`] turns the [`Report`] into JSON, Markdown and plots.
 
 use crate::bench::{CopyFloor, Stats, time_submission};
+use crate::vertex_ao::{VertexAoConfig, VertexAoResult};
 use crate::{Gpu, SceneRun};
 use glam::Vec3;
 use rayon::prelude::*;
@@ -49,6 +50,8 @@ pub struct SweepConfig {
     /// Half sides (m) of the square ground of the coverage group, seen from
     /// 10 m straight above: the rest of the view is sky.
     pub ground_halves: Vec<f32>,
+    /// The vertex AO group (its own scenes; run after the SAO cases).
+    pub vertex_ao: VertexAoConfig,
 }
 
 impl SweepConfig {
@@ -80,6 +83,14 @@ impl SweepConfig {
             reference_steps: (32, 64),
             rays: 256,
             ground_halves: vec![30.0, 7.0, 5.0, 3.5, 2.5, 1.5],
+            vertex_ao: VertexAoConfig {
+                scenes: vec![
+                    shared("classic/dragon_res4.glb"),
+                    shared("classic/dragon_res3.glb"),
+                    shared("medical/hra_vh_male_organs.glb"),
+                ],
+                ..Default::default()
+            },
         }
     }
 
@@ -103,6 +114,11 @@ impl SweepConfig {
             reference_steps: (16, 32),
             rays: 32,
             ground_halves: vec![30.0, 4.0, 2.0],
+            vertex_ao: VertexAoConfig {
+                scenes: vec!["courtyard".into()],
+                limit_s: 30.0,
+                ..Default::default()
+            },
         }
     }
 
@@ -122,6 +138,12 @@ impl SweepConfig {
             reference_steps: (8, 16),
             rays: 8,
             ground_halves: vec![30.0, 2.0],
+            vertex_ao: VertexAoConfig {
+                scenes: vec!["box_on_plane".into()],
+                runs: 2,
+                limit_s: 10.0,
+                ..Default::default()
+            },
         }
     }
 }
@@ -298,6 +320,9 @@ pub struct Report {
     pub scenes: Vec<SceneInfo>,
     /// Every case, in sweep order.
     pub cases: Vec<CaseResult>,
+    /// The vertex AO group, per scene ([`Sweep::run`] leaves it empty: fill
+    /// it with [`crate::vertex_ao::run`]).
+    pub vertex_ao: Vec<VertexAoResult>,
 }
 
 /// Are this adapter's timestamps real? Compared on the first timed case.
@@ -504,6 +529,7 @@ impl<'a> Sweep<'a> {
             timestamp_check: self.check,
             scenes,
             cases: results,
+            vertex_ao: Vec::new(),
         }
     }
 
@@ -862,7 +888,6 @@ pub fn host_cpu() -> String {
     format!("{model}, {cores} cores")
 }
 
-/// A procedural scene by name, or a glTF file by path.
 /// Scene names starting with this are a square ground of the given half
 /// side with three boxes, seen from 10 m straight above (the coverage group).
 pub const COVERAGE_SCENE: &str = "ground from above, half side ";
@@ -890,7 +915,9 @@ fn coverage_scene(half: f32) -> Scene {
     sao_scene::procedural::boxes("ground from above", Some(half), &boxes, view)
 }
 
-fn load(name: &str) -> Result<Scene, String> {
+/// A procedural scene by name, a coverage scene ([`COVERAGE_SCENE`]), or a
+/// glTF file by path (`.glb` / `.gltf`).
+pub(crate) fn load(name: &str) -> Result<Scene, String> {
     if let Some(half) = name.strip_prefix(COVERAGE_SCENE) {
         let half: f32 = half.parse().map_err(|_| format!("{name}: bad half side"))?;
         return Ok(coverage_scene(half));

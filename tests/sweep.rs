@@ -1,12 +1,15 @@
 //! A short run of the accuracy-versus-time harness (the same code as
 //! `cargo bench --bench sweep`): every group at a tiny size, one bad scene and
 //! one out-of-range setting that must be recorded as failures while the rest
-//! of the run goes on, and the files it writes.
+//! of the run goes on, and the files it writes; then the vertex AO group on
+//! the same tiny preset (every sum measured on both devices) and with a 0 s
+//! limit (every sum extrapolated, none run).
 
 mod common;
 
 use sao_suite::report;
-use sao_suite::sweep::{Sweep, SweepConfig};
+use sao_suite::sweep::{Report, Sweep, SweepConfig};
+use sao_suite::vertex_ao::{self, Device, Sum, VertexAoConfig, VertexAoResult};
 use serde_json::Value;
 
 /// Every number under `v`, with its path; NaN and inf become JSON null, so a
@@ -32,11 +35,14 @@ fn a_tiny_sweep_is_complete_finite_and_keeps_going_past_bad_cases() {
     let mut config = SweepConfig::tiny();
     config.scenes.push("no/such/scene.glb".into());
     config.samples.push(0); // out of range: recorded, not fatal
+    config.vertex_ao.scenes.push("no/such/scene.glb".into());
     let sweep = Sweep::new(gpu, config.clone());
     let cases = sweep.cases();
     let mut seen = 0;
-    let report = sweep.run(cases.clone(), |_| seen += 1);
+    let mut report = sweep.run(cases.clone(), |_| seen += 1);
     assert_eq!(seen, cases.len());
+    report.vertex_ao = vertex_ao::run(gpu, &config.vertex_ao, |_| {});
+    check_vertex_ao(&report.vertex_ao);
     assert_eq!(report.cases.len(), cases.len());
 
     // Every group ran on the good scene.
@@ -194,13 +200,157 @@ fn a_tiny_sweep_is_complete_finite_and_keeps_going_past_bad_cases() {
             && md.contains("half res")
             && md.contains("failed:")
             && md.contains("llvmpipe") == gpu.describe().contains("llvmpipe")
+            && md.contains("## Vertex AO: time to compute")
+            && md.contains("| exact | GPU | ")
     );
     let back: Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("sweep.json")).unwrap()).unwrap();
     // (Floats may print differently on the way back; the structure may not.)
     assert_eq!(back["cases"].as_array().map(Vec::len), Some(cases.len()));
     assert_eq!(back["scenes"], json["scenes"]);
+    let flags = |v: &Value| -> Vec<Value> {
+        let m = v["vertex_ao"][0]["measurements"].as_array().cloned();
+        m.unwrap_or_default()
+            .iter()
+            .map(|m| m["extrapolated"].clone())
+            .collect()
+    };
+    assert_eq!(flags(&back).len(), 4);
+    assert_eq!(flags(&back), flags(&json));
     let trace: Value = serde_json::from_str(&report::chrome_trace(&report)).unwrap();
     assert!(trace.as_array().unwrap().len() >= good.len());
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Every number under `v` is finite; only fields named in `absent` may be null.
+fn all_finite(v: &Value, what: &str, absent: &[&str]) {
+    let mut all = Vec::new();
+    numbers(v, what, &mut all);
+    assert!(!all.is_empty());
+    for (path, v) in all {
+        let field = path.rsplit('.').next().unwrap_or_default();
+        assert!(
+            absent.contains(&field) || v.is_some_and(f64::is_finite),
+            "{path} is not a finite number"
+        );
+    }
+}
+
+/// The tiny preset's vertex AO: box_on_plane built, checked and measured
+/// (not extrapolated) by both sums on both devices; the bad path recorded.
+fn check_vertex_ao(results: &[VertexAoResult]) {
+    assert_eq!(results.len(), 2);
+    let bad = &results[1];
+    let e = bad.error.as_deref().expect("a missing file must fail");
+    assert!(
+        e.contains("no/such/scene.glb") && bad.measurements.is_empty(),
+        "{e}"
+    );
+    let r = &results[0];
+    assert_eq!(
+        (r.scene.as_str(), r.error.as_deref()),
+        ("box_on_plane", None)
+    );
+    let (elements, tree, flat) = (
+        r.elements.as_ref().unwrap(),
+        r.tree.as_ref().unwrap(),
+        r.flat.as_ref().unwrap(),
+    );
+    let scene = sao_scene::procedural::by_name("box_on_plane").unwrap();
+    let want = sao_vertex_ao::Elements::from_scene(&scene).unwrap();
+    assert_eq!((elements.count, elements.bytes), (want.len(), want.bytes()));
+    assert!(r.triangles > 0 && flat.count > 0 && tree.count > flat.count);
+    assert_eq!(tree.bytes, 48 * tree.count);
+    let check = r.check.as_ref().unwrap();
+    assert_eq!(check.receivers, want.len().min(200));
+    assert!(check.rmse <= check.max && check.max <= 1.0, "{check:?}");
+    assert_eq!(r.measurements.len(), 4);
+    let mut mean = Vec::new();
+    for m in &r.measurements {
+        let what = format!("{} {}", m.sum, m.device);
+        assert!(!m.extrapolated && m.error.is_none(), "{what}: {m:?}");
+        let t = m.time.as_ref().unwrap();
+        assert!(
+            t.runs >= 1 && t.min_ms > 0.0 && t.min_ms <= t.median_ms && t.median_ms <= t.max_ms
+        );
+        assert!(m.estimate_s.unwrap() > 0.0 && !m.estimate_how.as_ref().unwrap().is_empty());
+        let walked = if m.sum == Sum::Exact { flat } else { tree };
+        assert_eq!(m.host_bytes, elements.bytes + walked.bytes, "{what}");
+        let device = match m.device {
+            Device::Cpu => 0,
+            Device::Gpu => vertex_ao::gpu_buffer_bytes(elements.count, walked.count),
+        };
+        assert_eq!(m.device_bytes, device, "{what}");
+        let a = m.mean_accessibility.unwrap();
+        assert!(a > 0.0 && a < 1.0, "{what}: mean accessibility {a}");
+        mean.push((m.sum, m.device, a));
+    }
+    // The GPU computed the same sums as the CPU.
+    for (sum, device, a) in &mean {
+        if *device == Device::Gpu {
+            let cpu = mean
+                .iter()
+                .find(|m| m.0 == *sum && m.1 == Device::Cpu)
+                .unwrap();
+            assert!((a - cpu.2).abs() < 1e-3, "{sum}: GPU {a} vs CPU {}", cpu.2);
+        }
+    }
+    all_finite(
+        &serde_json::to_value(r).unwrap(),
+        "vertex_ao[0]",
+        &["error"],
+    );
+}
+
+#[test]
+fn vertex_ao_over_its_limit_is_extrapolated_not_run() {
+    let gpu = common::gpu();
+    let config = VertexAoConfig {
+        limit_s: 0.0,
+        ..SweepConfig::tiny().vertex_ao
+    };
+    let mut lines = Vec::new();
+    let results = vertex_ao::run(gpu, &config, |l| lines.push(l));
+    let r = &results[0];
+    assert!(r.error.is_none() && r.elements.is_some() && r.tree.is_some() && r.check.is_some());
+    assert_eq!(r.measurements.len(), 4);
+    for m in &r.measurements {
+        assert!(
+            m.extrapolated && m.time.is_none() && m.error.is_none(),
+            "{m:?}"
+        );
+        assert!(m.mean_accessibility.is_none());
+        let how = m.estimate_how.as_deref().unwrap();
+        let clue = match m.device {
+            Device::Cpu => "cpu::gather",
+            Device::Gpu => "GPU/CPU ratio",
+        };
+        assert!(how.contains(clue), "{how}");
+        assert!(m.estimate_s.is_some_and(|e| e > 0.0 && e.is_finite()));
+    }
+    assert!(lines.iter().filter(|l| l.contains("extrapolated")).count() == 4);
+    let absent = ["error", "time", "mean_accessibility"];
+    all_finite(&serde_json::to_value(r).unwrap(), "vertex_ao[0]", &absent);
+
+    // The Markdown says so, with how each figure was obtained.
+    let mut report: Report = Sweep::new(gpu, SweepConfig::tiny()).run(Vec::new(), |_| {});
+    report.config.vertex_ao = config;
+    report.vertex_ao = results;
+    let dir = std::env::temp_dir().join(format!("sao-vertex-test-{}", std::process::id()));
+    report::write_all(&report, &dir).expect("writes");
+    let md = std::fs::read_to_string(dir.join("sweep.md")).unwrap();
+    assert_eq!(md.matches(" s extrapolated (").count(), 4, "{md}");
+    let _ = std::fs::remove_dir_all(&dir);
+
+    // A limit that is not a number is an error for every scene, not a panic.
+    let bad = VertexAoConfig {
+        limit_s: f64::NAN,
+        ..SweepConfig::tiny().vertex_ao
+    };
+    let results = vertex_ao::run(gpu, &bad, |_| {});
+    assert!(
+        results
+            .iter()
+            .all(|r| r.error.as_deref().is_some_and(|e| e.contains("limit_s")))
+    );
 }
