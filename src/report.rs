@@ -91,6 +91,11 @@ fn markdown(report: &Report, plots: &[Result<std::path::PathBuf, String>]) -> St
     let _ = writeln!(md, "# SAO sweep\n");
     let _ = writeln!(md, "adapter: {}  ", report.adapter);
     let _ = writeln!(md, "host CPU: {}  ", report.cpu);
+    if report.cases.is_empty() {
+        // A run of the vertex AO group alone: no SAO case, no SAO section.
+        vertex_ao(&mut md, report);
+        return md;
+    }
     let _ = writeln!(md, "per-pass times: {}  ", report.pass_source);
     let t = &report.timestamp_check;
     let _ = writeln!(
@@ -252,9 +257,15 @@ fn checks(md: &mut String, report: &Report) {
     }
     for c in ok(report, "reduced") {
         let t = c.timing.as_ref().expect("timed");
+        // Issue 8 sets targets for half resolution only.
+        let (x_target, rmse_target) = if c.case.resolution == sao::Resolution::Half {
+            (" (target <= 4x on lavapipe)", " (target <= 0.03)")
+        } else {
+            ("", "")
+        };
         let _ = writeln!(
             md,
-            "- {} at {}x{}, s = 11: {:.2} ms = {:.2}x the copy floor (target for half: <= 4x on lavapipe); RMSE against full resolution more than 3 px from depth edges {:.4} (target <= 0.03)",
+            "- {} at {}x{}, s = 11: {:.2} ms = {:.2}x the copy floor{x_target}; RMSE against full resolution more than 3 px from depth edges {:.4}{rmse_target}",
             label(c),
             c.case.width,
             c.case.height,

@@ -340,6 +340,8 @@ fn vertex_ao_over_its_limit_is_extrapolated_not_run() {
     report::write_all(&report, &dir).expect("writes");
     let md = std::fs::read_to_string(dir.join("sweep.md")).unwrap();
     assert_eq!(md.matches(" s extrapolated (").count(), 4, "{md}");
+    // With no SAO case there is no SAO section (and nothing reads NaN).
+    assert!(!md.contains("## Scenes") && !md.contains("NaN"), "{md}");
     let _ = std::fs::remove_dir_all(&dir);
 
     // A limit that is not a number is an error for every scene, not a panic.
