@@ -149,7 +149,8 @@ impl Kernel {
         })
     }
 
-    /// Records one dispatch covering `width` x `height` pixels in 8x8 groups.
+    /// Records one dispatch of `width` x `height` invocations in 8x8 groups
+    /// (one per pixel, or per 2x2 quad for the sampling pass).
     pub fn dispatch(
         &self,
         pass: &mut wgpu::ComputePass<'_>,
@@ -157,20 +158,9 @@ impl Kernel {
         width: u32,
         height: u32,
     ) {
-        self.dispatch_groups(pass, bind_group, width.div_ceil(8), height.div_ceil(8));
-    }
-
-    /// Records one dispatch of `x` by `y` workgroups.
-    pub fn dispatch_groups(
-        &self,
-        pass: &mut wgpu::ComputePass<'_>,
-        bind_group: &wgpu::BindGroup,
-        x: u32,
-        y: u32,
-    ) {
         pass.set_pipeline(&self.pipeline);
         pass.set_bind_group(0, bind_group, &[]);
-        pass.dispatch_workgroups(x, y, 1);
+        pass.dispatch_workgroups(width.div_ceil(8), height.div_ceil(8), 1);
     }
 }
 
