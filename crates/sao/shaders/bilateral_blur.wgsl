@@ -9,6 +9,9 @@
 
 // 0: horizontal, 1: vertical.
 override AXIS: u32 = 0u;
+// Taps on each side, R (the same as the uniform's counts2.x): a constant trip
+// count lets the compiler unroll the tap loop.
+override BLUR_RADIUS: i32 = 2;
 // Also blur the bent normals.
 override BENT_NORMALS: bool = false;
 
@@ -67,7 +70,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
         bent = g0 * load_bent(p, size).xyz;
     }
     let sharp = P.blur.x * KEY_SCALE;
-    for (var k = 1; k <= P.counts2.x; k += 1) {
+    for (var k = 1; k <= BLUR_RADIUS; k += 1) {
         let g = TAP_FLOOR + gauss(k);
         let off = axis * (k * stride);
         let lo = load_ao(p - off, size);

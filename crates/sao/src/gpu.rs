@@ -164,6 +164,19 @@ impl Kernel {
     }
 }
 
+/// `base` plus each flag set to bit i of `index` (0 or 1).
+fn flag_constants<'a>(
+    base: &[(&'a str, f64)],
+    flags: &[&'a str],
+    index: usize,
+) -> Vec<(&'a str, f64)> {
+    let mut c = base.to_vec();
+    for (bit, flag) in flags.iter().enumerate() {
+        c.push((*flag, f64::from(u8::from(index >> bit & 1 == 1))));
+    }
+    c
+}
+
 /// One pass compiled for every combination of its on/off override constants
 /// (`flags`, each 0 or 1), all sharing one bind-group layout, so one bind
 /// group works with any of them.
@@ -182,20 +195,38 @@ impl Variants {
         base: &[(&str, f64)],
         flags: &[&'static str],
     ) -> Self {
-        let constants = |index: usize| -> Vec<(&str, f64)> {
-            let mut c = base.to_vec();
-            for (bit, flag) in flags.iter().enumerate() {
-                c.push((flag, f64::from(u8::from(index >> bit & 1 == 1))));
-            }
-            c
-        };
-        let first = Kernel::new(device, label, source, slots, &constants(0));
+        let first = Kernel::new(
+            device,
+            label,
+            source,
+            slots,
+            &flag_constants(base, flags, 0),
+        );
         let rest: Vec<Kernel> = (1..1usize << flags.len())
-            .map(|i| first.variant(device, label, source, &constants(i)))
+            .map(|i| first.variant(device, label, source, &flag_constants(base, flags, i)))
             .collect();
         Self {
             kernels: std::iter::once(first).chain(rest).collect(),
         }
+    }
+
+    /// The same pass compiled again with other `base` constants (same
+    /// flags); it shares this one's bind-group layout, so bind groups made
+    /// for either work with both.
+    pub fn with_base(
+        &self,
+        device: &wgpu::Device,
+        label: &'static str,
+        source: &str,
+        base: &[(&str, f64)],
+        flags: &[&'static str],
+    ) -> Self {
+        let kernels = (0..1usize << flags.len())
+            .map(|i| {
+                self.kernels[0].variant(device, label, source, &flag_constants(base, flags, i))
+            })
+            .collect();
+        Self { kernels }
     }
 
     /// The variant with flag i set to `on[i]`.

@@ -18,7 +18,7 @@ pub struct SaoNode {
     linear: Kernel,
     mip: Kernel,
     sample: sample_ao::Sampling,
-    blur: [Variants; 2],
+    blur: bilateral_blur::Blur,
     upsample: Variants,
     uniform: wgpu::Buffer,
     /// 1x1 stand-ins bound where a variant does not use a slot: a sampled
@@ -142,7 +142,7 @@ impl SaoNode {
             linear: linear_depth::kernel(device),
             mip: mip_downsample::kernel(device),
             sample: sample_ao::Sampling::new(device),
-            blur: bilateral_blur::kernels(device),
+            blur: bilateral_blur::Blur::new(device, SaoSettings::default().blur_radius),
             upsample: upsample::kernels(device),
             uniform,
             unused_texture: unused("sao unused texture"),
@@ -205,6 +205,7 @@ impl SaoNode {
         }
         camera.validate()?;
         settings.validate()?;
+        self.blur.set_radius(device, settings.blur_radius);
 
         let cam = CameraConstants::new(camera, width, height);
         let encoding = inputs
@@ -301,7 +302,7 @@ impl SaoNode {
             ],
         );
         let blur = [(0, 1), (1, 0)].map(|(src, dst)| {
-            self.blur[src].bind(
+            self.blur.kernels[src].bind(
                 device,
                 &[
                     u.clone(),
@@ -398,7 +399,7 @@ impl SaoNode {
                 .dispatch(&mut cpass, &b.sample, ww.div_ceil(2), wh.div_ceil(2)),
             SaoPass::BlurHorizontal | SaoPass::BlurVertical => {
                 let i = usize::from(pass == SaoPass::BlurVertical);
-                self.blur[i]
+                self.blur.kernels[i]
                     .get(&[bent])
                     .dispatch(&mut cpass, &b.blur[i], ww, wh);
             }

@@ -118,6 +118,8 @@ pub struct SaoSettings {
     /// Blur taps on each side of the centre, `R`. Default 2 (the reference
     /// uses 4 with stride 2: measured against the converged estimator, that
     /// 17-pixel footprint smears contact shadows; see [`Quality::Medium`]); 1..=15.
+    /// The blur passes are compiled for it: a new value recompiles their
+    /// pipelines in the next `prepare` (a constant tap count runs faster).
     pub blur_radius: u32,
     /// Pixels between blur taps. Default 1 (the reference uses 2; 3 leaves a
     /// faint checkerboard); 1..=8.
