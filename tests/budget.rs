@@ -141,12 +141,14 @@ fn wall_clock_totals_work_without_timestamps() {
         budget.observe_total_ms(t.total_ms());
         path.push(index_of(&budget));
     }
+    // Totals alone move the model more slowly than per-pass times (every
+    // term is scaled together): with the llvmpipe priors it settles at frame 21.
     assert_eq!(
-        path[20..].windows(2).filter(|w| w[0] != w[1]).count(),
+        path[25..].windows(2).filter(|w| w[0] != w[1]).count(),
         0,
         "{path:?}"
     );
-    assert!(gpu.total(path[20]) <= 12.0);
+    assert!(gpu.total(path[25]) <= 12.0);
 }
 
 #[test]

@@ -37,7 +37,7 @@ const fn rung(resolution: Resolution, samples: u32, blur: bool, rmse: f32) -> Bu
 /// box_on_plane, the medical body, the Japanese garden, Sponza's curtains and
 /// dragon_res3 at 640x360, blur R = 2 x stride 1). Which of them is cheapest for
 /// its accuracy depends on the adapter (on llvmpipe one blur pass costs about
-/// 4.4 taps; from s = 16 on the rungs without blur are also the more accurate); the controller
+/// 3.1 taps; from s = 16 on the rungs without blur are also the more accurate); the controller
 /// measures that and picks the most accurate rung predicted to fit.
 pub const LADDER: [BudgetRung; 17] = [
     rung(Resolution::Quarter, 5, true, 0.2288),
@@ -69,15 +69,15 @@ const SAMPLING_OVERHEAD_TAPS: f64 = 7.5;
 /// The cost model before any measurement, per megapixel of output: measured
 /// on llvmpipe (LLVM 15.0.6, Mesa 22.3.6, 2-core AMD EPYC), courtyard at
 /// 1920x1080, by `cargo bench --bench timings -- --runs 9` and
-/// `-- --resolution half`: linear depth 16.4 ms, pyramid 5.7 ms, sampling
-/// 226.1 ms at s = 11, one blur pass 54.6 ms, upsample 39.4 ms. Real GPUs are
+/// `-- --resolution half`: linear depth 16.7 ms, pyramid 5.5 ms, sampling
+/// 226.1 ms at s = 11, one blur pass 38.3 ms, upsample 39.4 ms. Real GPUs are
 /// one to two orders of magnitude faster, so without measurements the
 /// controller is deliberately conservative: feed it measured times.
 pub const PRIOR_MS_PER_MEGAPIXEL: PriorCosts = PriorCosts {
-    linear_depth: 7.9,
+    linear_depth: 8.0,
     pyramid: 2.7,
     tap: 6.0,
-    blur_pass_per_tap: 4.4,
+    blur_pass_per_tap: 3.1,
     upsample_per_linear_depth: 2.4,
 };
 
