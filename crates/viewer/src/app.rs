@@ -67,7 +67,7 @@ struct FrameKey {
 }
 
 /// The render scale a CPU adapter (lavapipe) starts with: at 1280x720 it
-/// took the courtyard's frame from about 160 to about 70 ms on a 2-core
+/// takes the courtyard's frame from about 150 to about 70 ms on a 2-core
 /// machine. The view options' slider and `--render-scale` change it.
 pub const CPU_RENDER_SCALE: f32 = 0.5;
 
