@@ -11,7 +11,7 @@
 use clap::Parser;
 use indicatif::{ProgressBar, ProgressStyle};
 use sao_suite::sweep::{Sweep, SweepConfig};
-use sao_suite::{Gpu, report, vertex_ao};
+use sao_suite::{Gpu, calibrate, report, vertex_ao};
 use std::path::PathBuf;
 
 #[derive(Parser)]
@@ -53,6 +53,14 @@ struct Args {
     /// Seconds per vertex AO measurement above which it is extrapolated, not run.
     #[arg(long)]
     vertex_limit_s: Option<f64>,
+    /// Fit the estimator's constants to the truth instead of sweeping
+    /// ([`sao_suite::calibrate`]): writes calibration.json and calibration.md
+    /// into --out.
+    #[arg(long)]
+    calibrate: bool,
+    /// With --calibrate: the small test configuration.
+    #[arg(long)]
+    tiny: bool,
     /// cargo bench passes --bench; ignored.
     #[arg(long, hide = true)]
     bench: bool,
@@ -60,6 +68,30 @@ struct Args {
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args = Args::parse();
+    if args.calibrate {
+        let gpu = Gpu::new()?;
+        eprintln!("adapter: {}", gpu.describe());
+        let mut config = if args.tiny {
+            calibrate::CalibrationConfig::tiny()
+        } else {
+            calibrate::CalibrationConfig::full(&args.shared_scenes)
+        };
+        if let Some(v) = args.rays {
+            config.rays = v.max(1);
+        }
+        if let Some(v) = args.scenes {
+            // Training scenes only; the held-out set stays the preset's.
+            config.training = v;
+        }
+        let report = calibrate::run(&gpu, config, |line| eprintln!("{line}"));
+        std::fs::create_dir_all(&args.out)?;
+        let json = args.out.join("calibration.json");
+        std::fs::write(&json, serde_json::to_string_pretty(&report)?)?;
+        let md = args.out.join("calibration.md");
+        std::fs::write(&md, calibrate::markdown(&report))?;
+        println!("wrote {}\nwrote {}", json.display(), md.display());
+        return Ok(());
+    }
     let mut config = if args.quick {
         SweepConfig::quick()
     } else {

@@ -3,6 +3,7 @@
 //! depth prepass and runs the SAO node over it.
 
 pub mod bench;
+pub mod calibrate;
 pub mod plots;
 pub mod report;
 pub mod sweep;

@@ -156,7 +156,7 @@ fn frontier_plot(root: &Root, scene: &str, cases: &[&CaseResult], adapter: &str)
     chart
         .configure_mesh()
         .x_desc("whole node, ms (median)")
-        .y_desc("RMSE vs converged screen-space reference")
+        .y_desc("RMSE vs ray-traced truth (reference falloff)")
         .draw()?;
     use sao::Resolution as R;
     let series = [

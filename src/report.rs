@@ -56,9 +56,30 @@ pub fn time(c: &CaseResult) -> f64 {
     c.timing.as_ref().map_or(f64::NAN, |t| t.total_ms)
 }
 
-/// RMSE against the screen-space reference of a scored case.
+/// RMSE against the ray-traced truth (reference falloff, geometry pixels)
+/// of a scored case.
 pub fn rmse(c: &CaseResult) -> f64 {
     c.accuracy.as_ref().map_or(f64::NAN, |a| a.rmse)
+}
+
+/// Signed mean error against the truth of a scored case.
+pub fn bias(c: &CaseResult) -> f64 {
+    c.accuracy.as_ref().map_or(f64::NAN, |a| a.bias)
+}
+
+/// Is `c` the default configuration (s = 11, blur, full resolution, the
+/// calibrated constants)?
+pub fn is_default(c: &CaseResult) -> bool {
+    let d = sao::SaoSettings::default();
+    let k = &c.case;
+    k.samples == d.samples
+        && k.blur == d.blur
+        && k.resolution == d.resolution
+        && k.pyramid
+        && (k.blur_radius, k.blur_stride) == (d.blur_radius, d.blur_stride)
+        && k.thickness == d.thickness
+        && !k.authors
+        && !k.bent_normals
 }
 
 /// A short label of the settings that vary in the sweep.
@@ -81,6 +102,16 @@ pub fn label(c: &CaseResult) -> String {
     }
     if k.bent_normals {
         s += " + bent normals";
+    }
+    if k.authors {
+        s += " authors' constants";
+    } else if k.thickness != defaults.thickness {
+        match k.thickness {
+            Some(t) => {
+                let _ = write!(s, " thickness {t}r");
+            }
+            None => s += " thickness inf",
+        }
     }
     s
 }
@@ -112,29 +143,31 @@ fn markdown(report: &Report, plots: &[Result<std::path::PathBuf, String>]) -> St
     );
     let _ = writeln!(
         md,
-        "{} timed runs after {} warm-up per case, medians; references: {}x{} stratified taps (screen space), {} rays/pixel (ray-traced). x floor = whole node / R32Float copy pass, same size, interleaved in the same run.\n",
-        c.runs, c.warmup, c.reference_steps.0, c.reference_steps.1, c.rays
+        "{} timed runs after {} warm-up per case, medians. Accuracy is against the truth: ray-traced obscurance of the real geometry, {} cosine-weighted rays a pixel bounded at r with the reference falloff (1 - t^2/r^2)^3, geometry pixels only (sky masked out of every metric); bias = mean(SAO - truth), negative = too dark. \"Noise\" = RMSE against the same estimator converged ({}x{} stratified taps from mip 0, no blur), which is not the truth. x floor = whole node / R32Float copy pass, same size, interleaved in the same run.\n",
+        c.runs, c.warmup, c.rays, c.reference_steps.0, c.reference_steps.1
     );
     let _ = writeln!(md, "## Scenes\n");
     let _ = writeln!(
         md,
-        "| scene | triangles | radius | median depth | gap between the references (RMSE) |"
+        "| scene | triangles | radius | median depth | covered | converged estimator vs truth: RMSE | its bias |"
     );
-    let _ = writeln!(md, "|---|---|---|---|---|");
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|");
     for s in &report.scenes {
         match &s.error {
             Some(e) => {
-                let _ = writeln!(md, "| {} | failed: {e} | | | |", s.name);
+                let _ = writeln!(md, "| {} | failed: {e} | | | | | |", s.name);
             }
             None => {
                 let _ = writeln!(
                     md,
-                    "| {} | {} | {} | {:.2} | {:.4} |",
+                    "| {} | {} | {} | {:.2} | {:.1}% | {:.4} | {:+.4} |",
                     short(&s.name),
                     s.triangles,
                     s.radius,
                     s.median_depth,
-                    s.reference_gap_rmse
+                    100.0 * s.coverage,
+                    s.reference_gap_rmse,
+                    s.reference_gap_bias
                 );
             }
         }
@@ -146,11 +179,11 @@ fn markdown(report: &Report, plots: &[Result<std::path::PathBuf, String>]) -> St
     let _ = writeln!(md, "\n## Every case\n");
     let _ = writeln!(
         md,
-        "| group | scene | size | settings | depth | normals | r | ms | x floor | RMSE | p99 | SSIM | FLIP | edge RMSE | RMSE vs traced | per pass ms |"
+        "| group | scene | size | settings | depth | normals | r | ms | x floor | RMSE | bias | p99 | SSIM | FLIP | edge RMSE | noise | per pass ms |"
     );
     let _ = writeln!(
         md,
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
     );
     for r in &report.cases {
         let k = &r.case;
@@ -170,16 +203,16 @@ fn markdown(report: &Report, plots: &[Result<std::path::PathBuf, String>]) -> St
             r.radius
         );
         if let Some(e) = &r.error {
-            let _ = writeln!(md, "{head} failed: {e} | | | | | | | | |");
+            let _ = writeln!(md, "{head} failed: {e} | | | | | | | | | |");
             continue;
         }
         let tm = r.timing.as_ref().expect("ok case has timing");
         let acc = r.accuracy.as_ref().map_or_else(
-            || "| | | | | |".to_string(),
+            || "| | | | | | |".to_string(),
             |a| {
                 format!(
-                    "{:.4} | {:.4} | {:.4} | {:.4} | {:.4} | {:.4} |",
-                    a.rmse, a.p99, a.ssim, a.flip, a.edge_rmse, a.rmse_vs_traced
+                    "{:.4} | {:+.4} | {:.4} | {:.4} | {:.4} | {:.4} | {:.4} |",
+                    a.rmse, a.bias, a.p99, a.ssim, a.flip, a.edge_rmse, a.noise_rmse
                 )
             },
         );
@@ -274,16 +307,73 @@ fn checks(md: &mut String, report: &Report) {
             c.rmse_vs_full.unwrap_or(f64::NAN)
         );
     }
-    for c in ok(report, "frontier").filter(|c| {
-        c.case.samples == 11 && c.case.blur && c.case.resolution == sao::Resolution::Full
-    }) {
-        if let Some(a) = &c.accuracy {
+    for scene in &report.config.scenes {
+        let cases: Vec<&CaseResult> = report
+            .cases
+            .iter()
+            .filter(|c| &c.case.scene == scene && c.error.is_none())
+            .collect();
+        let Some(d) = cases
+            .iter()
+            .find(|c| c.case.group == "frontier" && is_default(c))
+        else {
+            continue;
+        };
+        let authors = cases.iter().find(|c| c.case.group == "authors");
+        let dominated = cases
+            .iter()
+            .filter(|c| c.case.group == "frontier")
+            .find(|c| time(c) < time(d) && rmse(c) < rmse(d));
+        let _ = writeln!(
+            md,
+            "- defaults on {}: RMSE {:.4} against the truth, bias {:+.4} (target |bias| <= 0.02){}; {}",
+            short(scene),
+            rmse(d),
+            bias(d),
+            authors.map_or_else(String::new, |a| format!(
+                "; the authors' constants {:.4}, bias {:+.4} ({:.2}x)",
+                rmse(a),
+                bias(a),
+                rmse(d) / rmse(a)
+            )),
+            match dominated {
+                None => "on the truth frontier".to_string(),
+                Some(c) => format!(
+                    "NOT on the truth frontier ({} is faster and closer: {:.2} ms, {:.4})",
+                    label(c),
+                    time(c),
+                    rmse(c)
+                ),
+            }
+        );
+        let mut no_blur: Vec<&&CaseResult> = cases
+            .iter()
+            .filter(|c| {
+                c.case.group == "frontier"
+                    && !c.case.blur
+                    && c.case.resolution == sao::Resolution::Full
+            })
+            .collect();
+        no_blur.sort_by_key(|c| c.case.samples);
+        let worst = no_blur
+            .windows(2)
+            .map(|w| (rmse(w[1]) - rmse(w[0]), w[1].case.samples))
+            .max_by(|a, b| a.0.total_cmp(&b.0));
+        if let Some((rise, s)) = worst {
             let _ = writeln!(
                 md,
-                "- defaults on {}: RMSE {:.4} against the screen-space reference (target <= 0.03), {:.4} against the ray-traced one",
-                short(&c.case.scene),
-                a.rmse,
-                a.rmse_vs_traced
+                "  - without blur, RMSE against the truth over s = {}: {} (largest rise {:+.4} at s = {s}; target <= 0.003)",
+                no_blur
+                    .iter()
+                    .map(|c| c.case.samples.to_string())
+                    .collect::<Vec<_>>()
+                    .join(", "),
+                no_blur
+                    .iter()
+                    .map(|c| format!("{:.4}", rmse(c)))
+                    .collect::<Vec<_>>()
+                    .join(", "),
+                rise
             );
         }
     }
@@ -376,57 +466,107 @@ fn effects(md: &mut String, report: &Report) {
     }
 }
 
-/// For budgets in multiples of the copy floor (portable across adapters), the
-/// most accurate frontier setting of the first scene that fits.
+/// Each frontier setting (by label) on every scene that measured it: per
+/// scene (x floor, RMSE against the truth).
+pub fn settings_table(report: &Report) -> Vec<(String, Vec<(f64, f64)>)> {
+    let scenes: Vec<&String> = report.config.scenes.iter().collect();
+    let mut out: Vec<(String, Vec<(f64, f64)>)> = Vec::new();
+    for c in ok(report, "frontier") {
+        let Some(t) = &c.timing else { continue };
+        if c.accuracy.is_none() || !scenes.contains(&&c.case.scene) {
+            continue;
+        }
+        let l = label(c);
+        match out.iter_mut().find(|(k, _)| *k == l) {
+            Some((_, v)) => v.push((t.x_floor, rmse(c))),
+            None => out.push((l, vec![(t.x_floor, rmse(c))])),
+        }
+    }
+    let n = report
+        .config
+        .scenes
+        .iter()
+        .filter(|s| ok(report, "frontier").any(|c| &c.case.scene == *s))
+        .count();
+    out.retain(|(_, v)| v.len() == n && n > 0);
+    out
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    v.sort_by(f64::total_cmp);
+    let m = v.len() / 2;
+    if v.len() % 2 == 1 {
+        v[m]
+    } else {
+        0.5 * (v[m - 1] + v[m])
+    }
+}
+
+/// For budgets in multiples of the copy floor (portable across adapters):
+/// among the settings that fit the budget on every scene (their largest x
+/// floor), the one with the lowest median RMSE against the truth over all
+/// scenes; its worst scene beside it.
 fn presets(md: &mut String, report: &Report) {
-    let Some(first) = report.config.scenes.first() else {
-        return;
-    };
-    let front = frontier(ok(report, "frontier").filter(|c| &c.case.scene == first));
-    if front.is_empty() {
+    let table = settings_table(report);
+    if table.is_empty() {
         return;
     }
     let _ = writeln!(
         md,
-        "\n## Recommended settings per time budget ({}, read off the frontier)\n",
-        short(first)
+        "\n## Recommended settings per time budget (all {} scenes, against the truth)\n",
+        table[0].1.len()
     );
     let _ = writeln!(
         md,
-        "| budget (x copy floor) | setting | x floor | ms here | RMSE |"
+        "Chosen by the median RMSE over the scenes among settings whose slowest scene fits the budget.\n"
+    );
+    let _ = writeln!(
+        md,
+        "| budget (x copy floor) | setting | x floor (slowest scene) | median RMSE | worst-scene RMSE |"
     );
     let _ = writeln!(md, "|---|---|---|---|---|");
+    let summary: Vec<(&String, f64, f64, f64)> = table
+        .iter()
+        .map(|(l, v)| {
+            let x = v.iter().map(|p| p.0).fold(0.0, f64::max);
+            let e: Vec<f64> = v.iter().map(|p| p.1).collect();
+            let worst = e.iter().copied().fold(0.0, f64::max);
+            (l, x, median(e), worst)
+        })
+        .collect();
     for budget in [4.0, 8.0, 16.0, 32.0, 64.0] {
-        let pick = front
+        let pick = summary
             .iter()
-            .filter(|c| c.timing.as_ref().is_some_and(|t| t.x_floor <= budget))
-            .min_by(|a, b| rmse(a).total_cmp(&rmse(b)));
+            .filter(|p| p.1 <= budget)
+            .min_by(|a, b| a.2.total_cmp(&b.2));
         match pick {
-            Some(c) => {
-                let t = c.timing.as_ref().expect("timed");
-                let _ = writeln!(
-                    md,
-                    "| {budget} | {} | {:.2} | {:.2} | {:.4} |",
-                    label(c),
-                    t.x_floor,
-                    t.total_ms,
-                    rmse(c)
-                );
+            Some((l, x, m, w)) => {
+                let _ = writeln!(md, "| {budget} | {l} | {x:.2} | {m:.4} | {w:.4} |");
             }
             None => {
                 let _ = writeln!(md, "| {budget} | nothing measured fits | | | |");
             }
         }
     }
-    let _ = writeln!(
-        md,
-        "\nFrontier points: {}",
-        front
-            .iter()
-            .map(|c| format!("{} ({:.2} ms, {:.4})", label(c), time(c), rmse(c)))
-            .collect::<Vec<_>>()
-            .join("; ")
-    );
+    for scene in &report.config.scenes {
+        let front = frontier(ok(report, "frontier").filter(|c| &c.case.scene == scene));
+        if front.is_empty() {
+            continue;
+        }
+        let _ = writeln!(
+            md,
+            "\nTruth frontier of {}: {}",
+            short(scene),
+            front
+                .iter()
+                .map(|c| format!("{} ({:.2} ms, {:.4})", label(c), time(c), rmse(c)))
+                .collect::<Vec<_>>()
+                .join("; ")
+        );
+    }
 }
 
 /// The vertex AO group: builds, the hierarchy's error, and what each sum

@@ -47,6 +47,9 @@ pub struct SweepConfig {
     pub reference_steps: (u32, u32),
     /// Rays per pixel of the ray-traced reference.
     pub rays: u32,
+    /// Thickness values (units of r, `None`: infinite) of the thickness group,
+    /// run on every scene at the default taps.
+    pub thicknesses: Vec<Option<f32>>,
     /// Half sides (m) of the square ground of the coverage group, seen from
     /// 10 m straight above: the rest of the view is sky.
     pub ground_halves: Vec<f32>,
@@ -82,6 +85,7 @@ impl SweepConfig {
             warmup: 2,
             reference_steps: (32, 64),
             rays: 256,
+            thicknesses: vec![None, Some(0.5), Some(0.25), Some(0.1)],
             ground_halves: vec![30.0, 7.0, 5.0, 3.5, 2.5, 1.5],
             vertex_ao: VertexAoConfig {
                 scenes: vec![
@@ -113,6 +117,7 @@ impl SweepConfig {
             warmup: 1,
             reference_steps: (16, 32),
             rays: 32,
+            thicknesses: vec![None, Some(0.25)],
             ground_halves: vec![30.0, 4.0, 2.0],
             vertex_ao: VertexAoConfig {
                 scenes: vec!["courtyard".into()],
@@ -137,6 +142,7 @@ impl SweepConfig {
             warmup: 1,
             reference_steps: (8, 16),
             rays: 8,
+            thicknesses: vec![None, Some(0.25)],
             ground_halves: vec![30.0, 2.0],
             vertex_ao: VertexAoConfig {
                 scenes: vec!["box_on_plane".into()],
@@ -197,6 +203,11 @@ pub struct Case {
     pub resolution: Resolution,
     /// Bent normals written too.
     pub bent_normals: bool,
+    /// Assumed surface thickness in units of r (`None`: infinitely thick).
+    pub thickness: Option<f32>,
+    /// The original authors' constants ([`sao::AUTHORS`]) instead of the
+    /// calibrated ones.
+    pub authors: bool,
 }
 
 fn ser_debug_list<T: std::fmt::Debug, S: serde::Serializer>(
@@ -239,25 +250,31 @@ pub struct Timing {
     pub timestamp_total_ms: f64,
 }
 
-/// Errors of one case against the references (geometry pixels only).
+/// Errors of one case, geometry pixels only (sky is masked out of every
+/// figure). The truth is the ray-traced obscurance of the real geometry with
+/// the reference falloff `(1 - t^2/r^2)^3` ([`sao_truth::Falloff::Reference`]).
 #[derive(Clone, Debug, Serialize)]
 pub struct Accuracy {
-    /// RMSE against the converged screen-space reference.
+    /// RMSE against the ray-traced truth.
     pub rmse: f64,
+    /// Signed mean error against it (negative: darker than the truth).
+    pub bias: f64,
     /// Mean absolute error against it.
     pub mae: f64,
     /// 99th-percentile absolute error against it.
     pub p99: f64,
-    /// Mean SSIM against it (whole image, 8-bit).
+    /// Mean SSIM against it over geometry pixels (8-bit).
     pub ssim: f64,
-    /// Mean FLIP against it (whole image, 8-bit grey).
+    /// Mean FLIP against it over geometry pixels (8-bit grey).
     pub flip: f64,
-    /// RMSE within 2 px of depth edges (halos, silhouette lines, sky bleed).
+    /// RMSE against it on geometry pixels within 2 px of depth edges (halos,
+    /// silhouette lines, sky bleed).
     pub edge_rmse: f64,
-    /// Pixels in that edge band.
+    /// Geometry pixels in that edge band.
     pub edge_pixels: usize,
-    /// RMSE against the ray-traced obscurance of the real geometry.
-    pub rmse_vs_traced: f64,
+    /// Estimator noise: RMSE against the same estimator converged (2048
+    /// stratified taps from mip 0, no blur), which is not the truth.
+    pub noise_rmse: f64,
     /// Geometry pixels compared.
     pub pixels: usize,
 }
@@ -293,9 +310,14 @@ pub struct SceneInfo {
     pub radius: f32,
     /// Median camera-space depth of its geometry pixels at the accuracy size.
     pub median_depth: f64,
-    /// RMSE between the two references at its own radius: the estimator's own
-    /// limit (geometry hidden from the depth buffer).
+    /// RMSE of the converged estimator against the truth at its own radius:
+    /// what no number of taps can remove (the estimator's form, geometry
+    /// hidden from the depth buffer).
     pub reference_gap_rmse: f64,
+    /// Signed mean of the same difference.
+    pub reference_gap_bias: f64,
+    /// Fraction of the accuracy frame covered by geometry.
+    pub coverage: f64,
     /// Why it could not be used.
     pub error: Option<String>,
 }
@@ -405,6 +427,8 @@ impl<'a> Sweep<'a> {
             accuracy: true,
             resolution: Resolution::Full,
             bent_normals: false,
+            thickness: SaoSettings::default().thickness,
+            authors: false,
         };
         let mut out = Vec::new();
         for scene in &c.scenes {
@@ -423,6 +447,18 @@ impl<'a> Sweep<'a> {
                         ..base("frontier", scene, c.accuracy_size)
                     });
                 }
+            }
+            // The authors' constants at the default taps, for comparison.
+            out.push(Case {
+                authors: true,
+                thickness: sao::AUTHORS.thickness,
+                ..base("authors", scene, c.accuracy_size)
+            });
+            for &thickness in &c.thicknesses {
+                out.push(Case {
+                    thickness,
+                    ..base("thickness", scene, c.accuracy_size)
+                });
             }
         }
         let Some(first) = c.scenes.first() else {
@@ -544,15 +580,24 @@ impl<'a> Sweep<'a> {
                             && (*w, *h) == self.config.accuracy_size
                             && *r == scene.ao_radius.to_bits()
                     })
-                    .map_or(f64::NAN, |(_, r)| {
-                        errors(&r.screen, &r.traced, &r.geometry).rmse
+                    .map(|(_, r)| {
+                        let e = errors(&r.screen, &r.traced, &r.geometry);
+                        let covered = r.geometry.iter().filter(|&&g| g).count();
+                        (
+                            e.rmse,
+                            e.bias,
+                            covered as f64 / r.geometry.len().max(1) as f64,
+                        )
                     });
+                let (gap, gap_bias, coverage) = gap.unwrap_or((f64::NAN, f64::NAN, f64::NAN));
                 SceneInfo {
                     name: name.into(),
                     triangles: scene.triangle_count(),
                     radius: scene.ao_radius,
                     median_depth: self.median_depth.get(name).copied().unwrap_or(f64::NAN),
                     reference_gap_rmse: gap,
+                    reference_gap_bias: gap_bias,
+                    coverage,
                     error: None,
                 }
             }
@@ -562,6 +607,8 @@ impl<'a> Sweep<'a> {
                 radius: 0.0,
                 median_depth: f64::NAN,
                 reference_gap_rmse: f64::NAN,
+                reference_gap_bias: f64::NAN,
+                coverage: f64::NAN,
                 error: Some(e.clone()),
             },
         }
@@ -610,7 +657,12 @@ impl<'a> Sweep<'a> {
             blur_stride: case.blur_stride,
             resolution: case.resolution,
             bent_normals: case.bent_normals,
-            ..Default::default()
+            thickness: case.thickness,
+            ..if case.authors {
+                SaoSettings::preset(sao::Quality::Authors)
+            } else {
+                SaoSettings::default()
+            }
         };
         settings.validate().map_err(|e| e.to_string())?;
         let reference = if case.accuracy {
@@ -653,17 +705,19 @@ impl<'a> Sweep<'a> {
         out.coverage = z.iter().filter(|&&v| !sky(v)).count() as f64 / z.len().max(1) as f64;
         if let Some(key) = reference {
             let r = &self.references[&key];
-            let e = errors(&vis, &r.screen, &r.geometry);
-            let edges = errors(&vis, &r.screen, &r.edges);
+            let e = errors(&vis, &r.traced, &r.geometry);
+            let edges = errors(&vis, &r.traced, &r.edges);
+            let (w, h) = (case.width, case.height);
             out.accuracy = Some(Accuracy {
                 rmse: e.rmse,
+                bias: e.bias,
                 mae: e.mae,
                 p99: e.p99,
-                ssim: ssim(&vis, &r.screen, case.width, case.height).unwrap_or(f64::NAN),
-                flip: flip_mean(&vis, &r.screen, case.width, case.height).unwrap_or(f64::NAN),
+                ssim: ssim(&vis, &r.traced, w, h, &r.geometry).unwrap_or(f64::NAN),
+                flip: flip_mean(&vis, &r.traced, w, h, &r.geometry).unwrap_or(f64::NAN),
                 edge_rmse: edges.rmse,
                 edge_pixels: edges.count,
-                rmse_vs_traced: errors(&vis, &r.traced, &r.geometry).rmse,
+                noise_rmse: errors(&vis, &r.screen, &r.geometry).rmse,
                 pixels: e.count,
             });
         }
@@ -768,11 +822,17 @@ impl<'a> Sweep<'a> {
                     .insert(name.into(), Stats::of(&depths).median);
             }
         }
+        let geometry: Vec<bool> = z.iter().map(|&v| !sky(v)).collect();
+        let edges = edge_mask(&z, w, h, 0.05, 2, sky)
+            .into_iter()
+            .zip(&geometry)
+            .map(|(e, &g)| e && g)
+            .collect();
         let reference = Reference {
             screen,
             traced,
-            geometry: z.iter().map(|&v| !sky(v)).collect(),
-            edges: edge_mask(&z, w, h, 0.05, 2, sky),
+            geometry,
+            edges,
         };
         self.references.insert(key.clone(), reference);
         Ok(key)

@@ -103,6 +103,16 @@ fn cases() -> Vec<Case> {
             normals: false,
         });
         out.push(Case {
+            name: "thin_surfaces",
+            scene: scene.clone(),
+            camera: SaoCamera::perspective(v.fov_y, v.near, v.far, ReversedZ),
+            settings: SaoSettings {
+                thickness: Some(0.1),
+                ..settings
+            },
+            normals: false,
+        });
+        out.push(Case {
             name: "normal_buffer",
             scene: scene.clone(),
             camera: SaoCamera::perspective(v.fov_y, v.near, v.far, ReversedZ),

@@ -14,6 +14,12 @@
 //! - translation: the scene and camera moved 1e5 units: within 0.01 per pixel
 //!   for Depth32Float (the prepass renders relative to the scene origin in f64).
 //! - continuity: stepping near or far by 1% changes mean visibility by < 5e-3.
+//! - accuracy: RMSE against the ray-traced truth (256 rays, reference falloff,
+//!   geometry pixels) at most a bound read off the calibrated runs, on an
+//!   inside corner (analytic, see tests/truth.rs), a crease, a thin panel and
+//!   a fence; where the calibration matters the authors' constants exceed the
+//!   same bound (checked too, so the bound can fail); and the thickness
+//!   setting against the CPU reference.
 
 mod common;
 
@@ -271,9 +277,97 @@ fn camera_for(kind: &str, view: &View, ortho_height: f64) -> SaoCamera {
 
 type Check = Box<dyn Fn(&Runner) -> Result<(), Failed> + Send + Sync>;
 
+/// (scene, RMSE bound against the truth for the calibrated defaults, whether
+/// the authors' constants must exceed it). Bounds: the calibrated RMSE
+/// measured by this suite at 160x90 (see the README), plus 0.01.
+const ACCURACY_BOUNDS: [(&str, f64, bool); 4] = [
+    ("inside_corner", 0.05, true),
+    ("crease", 0.05, true),
+    ("thin_wall", 0.05, true),
+    ("fence", 0.05, true),
+];
+
+/// RMSE of the node against the traced truth on `name` at 160x90.
+fn truth_rmse(r: &Runner, name: &str, settings: SaoSettings) -> Result<f64, Failed> {
+    let scene = procedural::by_name(name).map_err(|e| e.to_string())?;
+    let (w, h) = (160, 90);
+    let camera = SaoCamera::perspective(
+        scene.view.fov_y,
+        scene.view.near,
+        scene.view.far,
+        DepthConvention::ReversedZ,
+    );
+    let settings = SaoSettings {
+        radius: scene.ao_radius,
+        ..settings
+    };
+    let o = r.render(&scene, &scene.view, camera, D32, (w, h), settings, false)?;
+    check_range(&o)?;
+    let truth = sao_truth::RayTracer::new(&scene).visibility_image(
+        &scene.view,
+        &camera,
+        w,
+        h,
+        scene.ao_radius,
+        256,
+        sao_truth::Falloff::Reference,
+    );
+    let vis: Vec<f32> = o.ao.iter().map(|a| a[0]).collect();
+    let geometry: Vec<bool> = (0..vis.len()).map(|i| !o.sky(i)).collect();
+    Ok(sao_truth::metrics::errors(&vis, &truth, &geometry).rmse)
+}
+
 fn cases() -> Vec<(String, Check)> {
     let mut out: Vec<(String, Check)> = Vec::new();
     let formats = [D16, D24, D32];
+
+    // Accuracy against the ray tracer, with the calibrated and the authors' constants.
+    for (name, bound, authors_fail) in ACCURACY_BOUNDS {
+        out.push((
+            format!("accuracy::{name}/calibrated"),
+            Box::new(move |r: &Runner| {
+                let e = truth_rmse(r, name, SaoSettings::default())?;
+                if e > bound {
+                    return Err(format!("RMSE vs truth {e:.4} > {bound}").into());
+                }
+                Ok(())
+            }),
+        ));
+        if authors_fail {
+            out.push((
+                format!("accuracy::{name}/authors_exceed_the_bound"),
+                Box::new(move |r: &Runner| {
+                    let e = truth_rmse(r, name, SaoSettings::preset(sao::Quality::Authors))?;
+                    if e <= bound {
+                        return Err(format!(
+                            "the authors' constants meet the bound ({e:.4} <= {bound}): it tests nothing"
+                        )
+                        .into());
+                    }
+                    Ok(())
+                }),
+            ));
+        }
+        for t in [0.05f32, 0.2, 1.0] {
+            out.push((
+                format!("accuracy::{name}/thickness_{t}/vs_cpu"),
+                Box::new(move |r: &Runner| {
+                    let scene = procedural::by_name(name).map_err(|e| e.to_string())?;
+                    let v = scene.view;
+                    let camera =
+                        SaoCamera::perspective(v.fov_y, v.near, v.far, DepthConvention::ReversedZ);
+                    let settings = SaoSettings {
+                        radius: scene.ao_radius,
+                        thickness: Some(t),
+                        ..Default::default()
+                    };
+                    let o = r.render(&scene, &v, camera, D32, (64, 48), settings, false)?;
+                    check_range(&o)?;
+                    check_cpu(&o)
+                }),
+            ));
+        }
+    }
 
     // Projection x near x far x depth format, a plane at 45 degrees.
     for kind in ["persp", "persp_rev", "persp_inf", "persp_rev_inf", "ortho"] {

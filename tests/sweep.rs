@@ -107,7 +107,8 @@ fn a_tiny_sweep_is_complete_finite_and_keeps_going_past_bad_cases() {
                 ("p99", a.p99, 1.0),
                 ("flip", a.flip, 1.0),
                 ("edge_rmse", a.edge_rmse, 1.0),
-                ("rmse_vs_traced", a.rmse_vs_traced, 1.0),
+                ("noise_rmse", a.noise_rmse, 1.0),
+                ("bias", a.bias, 1.0),
                 ("ssim", a.ssim, 1.0),
             ] {
                 assert!(v.is_finite() && (-1.0..=hi).contains(&v), "{name} = {v}");

@@ -55,8 +55,8 @@ fn ssim_and_flip_rank_images_by_how_different_they_are() {
     };
     let (small, large) = (noisy(0.03), noisy(0.15));
     let inverse: Vec<f32> = a.iter().map(|v| 1.0 - v).collect();
-    let s = |b: &[f32]| ssim(b, &a, w, h).expect("sizes match");
-    let f = |b: &[f32]| flip_mean(b, &a, w, h).expect("sizes match");
+    let s = |b: &[f32]| ssim(b, &a, w, h, &[]).expect("sizes match");
+    let f = |b: &[f32]| flip_mean(b, &a, w, h, &[]).expect("sizes match");
     assert!(
         (s(&a) - 1.0).abs() < 1e-9,
         "SSIM of an image with itself: {}",
@@ -76,8 +76,8 @@ fn ssim_and_flip_rank_images_by_how_different_they_are() {
         f(&inverse)
     );
     // Sizes that do not match the data are refused, not a panic.
-    assert_eq!(ssim(&a, &a, w + 1, h), None);
-    assert_eq!(flip_mean(&a, &a[1..], w, h), None);
+    assert_eq!(ssim(&a, &a, w + 1, h, &[]), None);
+    assert_eq!(flip_mean(&a, &a[1..], w, h, &[]), None);
 }
 
 #[test]

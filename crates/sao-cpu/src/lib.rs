@@ -314,6 +314,8 @@ struct PixelTaps {
     precision: f64,
     scale: f64,
     contrast: f64,
+    /// 1 / thickness (units of r); 0: infinitely thick.
+    inv_thickness: f64,
     /// Disk radius in pixels.
     r_px: f64,
 }
@@ -376,6 +378,7 @@ impl PixelTaps {
             precision: 2.0 * dz / r + tilt,
             scale: k * f64::from(s.intensity),
             contrast: f64::from(s.contrast),
+            inv_thickness: s.thickness.map_or(0.0, |t| 1.0 / f64::from(t)),
             r_px: 0.0,
         }
     }
@@ -384,15 +387,18 @@ impl PixelTaps {
     fn term(&self, q: [f64; 3]) -> f64 {
         let v = sub(q, self.c).map(|e| e / self.r);
         let (vv, vn) = (dot(v, v), dot(v, self.normal));
-        match self.estimator {
-            Estimator::Paper => {
-                (vn + self.zc / self.r * self.bias - self.precision).max(0.0) / (vv + self.eps)
+        // Thickness: full weight up to t r in front of C, none from 2 t r.
+        let thick = (2.0 - v[2] * self.inv_thickness).clamp(0.0, 1.0);
+        thick
+            * match self.estimator {
+                Estimator::Paper => {
+                    (vn + self.zc / self.r * self.bias - self.precision).max(0.0) / (vv + self.eps)
+                }
+                Estimator::Reference => {
+                    (1.0 - vv).max(0.0).powi(3) * (vn - self.bias - self.precision).max(0.0)
+                        / (vv + self.eps)
+                }
             }
-            Estimator::Reference => {
-                (1.0 - vv).max(0.0).powi(3) * (vn - self.bias - self.precision).max(0.0)
-                    / (vv + self.eps)
-            }
-        }
     }
 
     /// Visibility from the mean term, with the small-disk fade.

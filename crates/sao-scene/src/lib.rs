@@ -163,8 +163,15 @@ impl Scene {
         self.objects.iter().map(|o| o.indices.len() / 3).sum()
     }
 
-    /// A view that frames the bounds from the front-right, above.
+    /// A view from the front-right, above, at the distance where the
+    /// geometry just fills a 16:9 frame (vertical field of view 0.9 rad):
+    /// every vertex (up to 200,000 of them, evenly strided) is projected and
+    /// the camera moved in until the outermost one touches the frame's edge
+    /// (5% margin), so the view is geometry rather than sky.
     pub fn framing_view(&self) -> View {
+        const FOV_Y: f64 = 0.9;
+        const ASPECT: f64 = 16.0 / 9.0;
+        const MARGIN: f64 = 1.05;
         let (lo, hi) = self
             .bounds()
             .unwrap_or((Vec3::splat(-1.0), Vec3::splat(1.0)));
@@ -172,12 +179,44 @@ impl Scene {
         let centre = 0.5 * (lo + hi);
         let extent = (hi - lo).length().max(1e-6);
         let dir = DVec3::new(0.55, 0.45, 1.0).normalize();
+        // Camera basis looking along -dir, y up.
+        let right = DVec3::Y.cross(dir).normalize();
+        let up = dir.cross(right);
+        let ty = (0.5 * FOV_Y).tan() / MARGIN;
+        let tx = ty * ASPECT;
+        let total: usize = self.objects.iter().map(|o| o.positions.len()).sum();
+        let stride = total.div_ceil(200_000).max(1);
+        // A point at offset p from the centre, seen from centre + dir d,
+        // is at depth d - p.dir and inside the frame when |p.right| and
+        // |p.up| are within tx and ty of that depth.
+        let mut distance = 0.0f64;
+        let mut nearest_gap = f64::INFINITY;
+        for (i, p) in self
+            .objects
+            .iter()
+            .flat_map(|o| o.positions.iter())
+            .enumerate()
+        {
+            if i % stride != 0 {
+                continue;
+            }
+            let q = p.as_dvec3() - centre;
+            let along = q.dot(dir);
+            let need = along + (q.dot(right).abs() / tx).max(q.dot(up).abs() / ty);
+            distance = distance.max(need);
+            nearest_gap = nearest_gap.min(-along);
+        }
+        if !distance.is_finite() || distance <= 0.0 {
+            distance = extent * 1.1;
+        }
+        // The nearest vertex lies at least `distance + nearest_gap` away.
+        let closest = (distance + nearest_gap.min(0.0)).max(extent * 1e-3);
         View {
-            eye: self.origin + centre + dir * extent * 1.1,
+            eye: self.origin + centre + dir * distance,
             target: self.origin + centre,
-            fov_y: 0.9,
-            near: extent * 0.01,
-            far: extent * 10.0,
+            fov_y: FOV_Y,
+            near: (closest * 0.5).min(extent * 0.01),
+            far: distance + extent * 2.0,
         }
     }
 }

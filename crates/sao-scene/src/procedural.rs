@@ -5,12 +5,15 @@ use crate::{Object, Scene, SceneError, View};
 use glam::{DVec3, Quat, Vec3};
 
 /// Names accepted by [`by_name`].
-pub const NAMES: [&str; 5] = [
+pub const NAMES: [&str; 8] = [
     "courtyard",
     "plane",
     "box_on_plane",
     "sphere_on_plane",
     "inside_corner",
+    "crease",
+    "thin_wall",
+    "fence",
 ];
 
 /// A procedural scene by name.
@@ -21,6 +24,9 @@ pub fn by_name(name: &str) -> Result<Scene, SceneError> {
         "box_on_plane" => box_on_plane(),
         "sphere_on_plane" => sphere_on_plane(),
         "inside_corner" => inside_corner(),
+        "crease" => crease(),
+        "thin_wall" => thin_wall(),
+        "fence" => fence(),
         other => return Err(SceneError::UnknownScene(other.to_string())),
     })
 }
@@ -299,6 +305,64 @@ pub fn inside_corner() -> Scene {
         view,
         0.5,
     )
+}
+
+/// A long wall (2 m high, 0.4 m deep) standing on the plane: the crease
+/// between wall and floor seen along its length. AO radius 0.5.
+pub fn crease() -> Scene {
+    let mut b = Builder::default();
+    b.aabb(Vec3::new(-20.0, 0.0, -0.4), Vec3::new(20.0, 2.0, 0.0));
+    let view = View {
+        eye: DVec3::new(1.5, 1.6, 3.0),
+        target: DVec3::new(-0.5, 0.2, 0.0),
+        fov_y: 1.0,
+        near: 0.05,
+        far: 200.0,
+    };
+    scene("crease", vec![ground(100.0), b.finish("wall")], view, 0.5)
+}
+
+/// A thin panel (2 cm thick, 1 m high, 3 m wide) standing 5 cm above the
+/// plane, seen from in front and above: the floor behind it is open to the
+/// sky over the panel, but a depth buffer takes the panel for a solid block.
+/// AO radius 0.5.
+pub fn thin_wall() -> Scene {
+    let mut b = Builder::default();
+    b.aabb(Vec3::new(-1.5, 0.05, -0.01), Vec3::new(1.5, 1.05, 0.01));
+    let view = View {
+        eye: DVec3::new(0.6, 1.9, 2.6),
+        target: DVec3::new(0.0, 0.3, -0.8),
+        fov_y: 1.0,
+        near: 0.05,
+        far: 200.0,
+    };
+    scene(
+        "thin_wall",
+        vec![ground(100.0), b.finish("panel")],
+        view,
+        0.5,
+    )
+}
+
+/// A fence of thin posts (4 cm square, 1.2 m high, 0.25 m apart) on the
+/// plane, seen from in front and above. AO radius 0.5.
+pub fn fence() -> Scene {
+    let mut b = Builder::default();
+    for i in -8..=8 {
+        let x = 0.25 * i as f32;
+        b.aabb(
+            Vec3::new(x - 0.02, 0.0, -0.02),
+            Vec3::new(x + 0.02, 1.2, 0.02),
+        );
+    }
+    let view = View {
+        eye: DVec3::new(0.5, 1.7, 2.6),
+        target: DVec3::new(0.0, 0.3, -0.6),
+        fov_y: 1.0,
+        near: 0.05,
+        far: 200.0,
+    };
+    scene("fence", vec![ground(100.0), b.finish("posts")], view, 0.5)
 }
 
 /// The default scene: a Sponza-like courtyard, metres, y up. A 24 x 14 m

@@ -131,6 +131,91 @@ impl RayTracer {
         (1.0 - occlusion / f64::from(side * side)) as f32
     }
 
+    /// The primary ray through the centre of pixel (x, y) of a `width` x
+    /// `height` image (y down): origin (scene-local), unit direction, and the
+    /// unit view axis (camera -z) in scene-local coordinates.
+    #[allow(clippy::too_many_arguments)]
+    fn primary_ray(
+        &self,
+        view_to_world: &glam::DMat4,
+        eye_local: Vec3,
+        camera: &SaoCamera,
+        width: u32,
+        height: u32,
+        x: u32,
+        y: u32,
+    ) -> (Vec3, Vec3) {
+        let aspect = f64::from(width) / f64::from(height);
+        let ndc_x = 2.0 * (f64::from(x) + 0.5) / f64::from(width) - 1.0;
+        let ndc_y = 1.0 - 2.0 * (f64::from(y) + 0.5) / f64::from(height);
+        match camera.projection {
+            Projection::Perspective { fov_y } => {
+                let t = (0.5 * fov_y).tan();
+                let d = view_to_world.transform_vector3(DVec3::new(
+                    ndc_x * t * aspect,
+                    ndc_y * t,
+                    -1.0,
+                ));
+                (eye_local, d.normalize().as_vec3())
+            }
+            Projection::Orthographic { height: oh } => {
+                let offset = DVec3::new(ndc_x * 0.5 * oh * aspect, ndc_y * 0.5 * oh, 0.0);
+                let o = view_to_world.transform_point3(offset) - self.origin;
+                (
+                    o.as_vec3(),
+                    view_to_world
+                        .transform_vector3(DVec3::NEG_Z)
+                        .normalize()
+                        .as_vec3(),
+                )
+            }
+        }
+    }
+
+    /// The visible point of every pixel: `Some((point, unit normal facing
+    /// the ray, camera-space z))` or `None` for sky (nothing between the near
+    /// and far planes). Row-major, y down; the same pixel centres as the
+    /// rasterised prepass.
+    pub fn primary_hits(
+        &self,
+        view: &View,
+        camera: &SaoCamera,
+        width: u32,
+        height: u32,
+    ) -> Vec<Option<(Vec3, Vec3, f64)>> {
+        let world_to_view = view.view_matrix();
+        let view_to_world = world_to_view.inverse();
+        let eye_local = (view.eye - self.origin).as_vec3();
+        let axis = view_to_world
+            .transform_vector3(DVec3::NEG_Z)
+            .normalize()
+            .as_vec3();
+        let near_t = camera.near as f32;
+        let far_t = if camera.far.is_finite() {
+            camera.far as f32
+        } else {
+            f32::MAX
+        };
+        (0..width * height)
+            .into_par_iter()
+            .map(|i| {
+                let (x, y) = (i % width, i / width);
+                let (origin, dir) =
+                    self.primary_ray(&view_to_world, eye_local, camera, width, height, x, y);
+                // The near and far planes bound view depth, not ray length.
+                let cos = dir.dot(axis).max(1e-6);
+                match self.hit(origin, dir, far_t / cos) {
+                    Some((t, n)) if t * cos >= near_t => {
+                        let n = if n.dot(dir) > 0.0 { -n } else { n };
+                        let z = -f64::from(t) * f64::from(cos);
+                        Some((origin + dir * t, n, z))
+                    }
+                    _ => None,
+                }
+            })
+            .collect()
+    }
+
     /// The ray-traced visibility image of `view` through `camera` (sky = 1),
     /// row-major, y down; every pixel traced on all cores.
     #[allow(clippy::too_many_arguments)]
@@ -144,51 +229,12 @@ impl RayTracer {
         rays: u32,
         falloff: Falloff,
     ) -> Vec<f32> {
-        let world_to_view = view.view_matrix();
-        let view_to_world = world_to_view.inverse();
-        let eye_local = (view.eye - self.origin).as_vec3();
-        let aspect = f64::from(width) / f64::from(height);
-        (0..width * height)
-            .into_par_iter()
-            .map(|i| {
-                let (x, y) = (i % width, i / width);
-                let ndc_x = 2.0 * (f64::from(x) + 0.5) / f64::from(width) - 1.0;
-                let ndc_y = 1.0 - 2.0 * (f64::from(y) + 0.5) / f64::from(height);
-                let (origin, dir) = match camera.projection {
-                    Projection::Perspective { fov_y } => {
-                        let t = (0.5 * fov_y).tan();
-                        let d = view_to_world.transform_vector3(DVec3::new(
-                            ndc_x * t * aspect,
-                            ndc_y * t,
-                            -1.0,
-                        ));
-                        (eye_local, d.normalize().as_vec3())
-                    }
-                    Projection::Orthographic { height: oh } => {
-                        let offset = DVec3::new(ndc_x * 0.5 * oh * aspect, ndc_y * 0.5 * oh, 0.0);
-                        let o = view_to_world.transform_point3(offset) - self.origin;
-                        (
-                            o.as_vec3(),
-                            view_to_world
-                                .transform_vector3(DVec3::NEG_Z)
-                                .normalize()
-                                .as_vec3(),
-                        )
-                    }
-                };
-                let near_t = camera.near as f32;
-                let far_t = if camera.far.is_finite() {
-                    camera.far as f32
-                } else {
-                    f32::MAX
-                };
-                match self.hit(origin, dir, far_t) {
-                    Some((t, n)) if t >= near_t => {
-                        let n = if n.dot(dir) > 0.0 { -n } else { n };
-                        self.visibility_at(origin + dir * t, n, radius, rays, falloff, u64::from(i))
-                    }
-                    _ => 1.0,
-                }
+        let hits = self.primary_hits(view, camera, width, height);
+        hits.par_iter()
+            .enumerate()
+            .map(|(i, hit)| match hit {
+                Some((p, n, _)) => self.visibility_at(*p, *n, radius, rays, falloff, i as u64),
+                None => 1.0,
             })
             .collect()
     }

@@ -9,6 +9,9 @@ pub struct Errors {
     pub mae: f64,
     /// 99th percentile of the absolute error (nearest rank).
     pub p99: f64,
+    /// Signed mean error `mean(a - reference)`: negative = darker than the
+    /// reference.
+    pub bias: f64,
     /// Pixels compared.
     pub count: usize,
 }
@@ -17,22 +20,25 @@ pub struct Errors {
 /// `mask` is empty). An empty selection gives zeros with `count` 0.
 pub fn errors(a: &[f32], reference: &[f32], mask: &[bool]) -> Errors {
     assert_eq!(a.len(), reference.len(), "images differ in size");
-    let mut abs: Vec<f64> = a
+    let signed: Vec<f64> = a
         .iter()
         .zip(reference)
         .enumerate()
         .filter(|(i, _)| mask.is_empty() || mask[*i])
-        .map(|(_, (x, y))| (f64::from(*x) - f64::from(*y)).abs())
+        .map(|(_, (x, y))| f64::from(*x) - f64::from(*y))
         .collect();
-    let count = abs.len();
+    let count = signed.len();
     if count == 0 {
         return Errors {
             rmse: 0.0,
             mae: 0.0,
             p99: 0.0,
+            bias: 0.0,
             count,
         };
     }
+    let bias = signed.iter().sum::<f64>() / count as f64;
+    let mut abs: Vec<f64> = signed.iter().map(|e| e.abs()).collect();
     let mae = abs.iter().sum::<f64>() / count as f64;
     let rmse = (abs.iter().map(|e| e * e).sum::<f64>() / count as f64).sqrt();
     abs.sort_by(f64::total_cmp);
@@ -41,6 +47,7 @@ pub fn errors(a: &[f32], reference: &[f32], mask: &[bool]) -> Errors {
         rmse,
         mae,
         p99: abs[rank - 1],
+        bias,
         count,
     }
 }
@@ -101,22 +108,101 @@ fn to_grey8(values: &[f32]) -> Vec<u8> {
         .collect()
 }
 
-/// Mean structural similarity (8x8 windows, `image-compare`'s MSSIM) of two
-/// `width` x `height` visibility images quantised to 8 bits: 1 = identical.
-/// `None` when the sizes do not match the data.
-pub fn ssim(a: &[f32], reference: &[f32], width: u32, height: u32) -> Option<f64> {
+/// Mean of `values` where `mask` is true (all if `mask` is empty); NaN when
+/// nothing is selected or the sizes differ.
+fn masked_mean(values: &[f32], mask: &[bool]) -> f64 {
+    if !mask.is_empty() && mask.len() != values.len() {
+        return f64::NAN;
+    }
+    let (sum, n) = values
+        .iter()
+        .enumerate()
+        .filter(|(i, _)| mask.is_empty() || mask[*i])
+        .fold((0.0f64, 0usize), |(s, n), (_, &v)| {
+            (s + f64::from(v), n + 1)
+        });
+    if n == 0 { f64::NAN } else { sum / n as f64 }
+}
+
+/// Structural similarity (8x8 windows, `image-compare`'s MSSIM) of two
+/// `width` x `height` visibility images quantised to 8 bits, averaged over
+/// the pixels `mask` selects (each pixel scores its window; all pixels if
+/// `mask` is empty): 1 = identical. `None` when the sizes do not match the data.
+pub fn ssim(a: &[f32], reference: &[f32], width: u32, height: u32, mask: &[bool]) -> Option<f64> {
     let img = |v: &[f32]| image::GrayImage::from_raw(width, height, to_grey8(v));
     let (a, b) = (img(a)?, img(reference)?);
-    image_compare::gray_similarity_structure(&image_compare::Algorithm::MSSIMSimple, &a, &b)
+    if mask.is_empty() {
+        return image_compare::gray_similarity_structure(
+            &image_compare::Algorithm::MSSIMSimple,
+            &a,
+            &b,
+        )
         .ok()
-        .map(|s| s.score)
+        .map(|s| s.score);
+    }
+    if mask.len() != a.len() {
+        return None;
+    }
+    Some(masked_ssim(&a, &b, mask))
+}
+
+/// SSIM over the same non-overlapping 8x8 windows as `image-compare`
+/// (standard constants on 8-bit values), each window weighted by how many
+/// of its pixels `mask` selects; NaN if none is selected.
+fn masked_ssim(a: &image::GrayImage, b: &image::GrayImage, mask: &[bool]) -> f64 {
+    const WINDOW: u32 = 8;
+    let (c1, c2) = ((0.01f64 * 255.0).powi(2), (0.03f64 * 255.0).powi(2));
+    let (w, h) = a.dimensions();
+    let (mut total, mut weight) = (0.0f64, 0usize);
+    for y0 in (0..h).step_by(WINDOW as usize) {
+        for x0 in (0..w).step_by(WINDOW as usize) {
+            let pixels: Vec<(u32, u32)> = (y0..(y0 + WINDOW).min(h))
+                .flat_map(|y| (x0..(x0 + WINDOW).min(w)).map(move |x| (x, y)))
+                .collect();
+            let selected = pixels
+                .iter()
+                .filter(|(x, y)| mask[(y * w + x) as usize])
+                .count();
+            if selected == 0 {
+                continue;
+            }
+            let n = pixels.len() as f64;
+            let va = |x: u32, y: u32| f64::from(a.get_pixel(x, y).0[0]);
+            let vb = |x: u32, y: u32| f64::from(b.get_pixel(x, y).0[0]);
+            let ma = pixels.iter().map(|&(x, y)| va(x, y)).sum::<f64>() / n;
+            let mb = pixels.iter().map(|&(x, y)| vb(x, y)).sum::<f64>() / n;
+            let (mut saa, mut sbb, mut sab) = (0.0, 0.0, 0.0);
+            for &(x, y) in &pixels {
+                let (da, db) = (va(x, y) - ma, vb(x, y) - mb);
+                saa += da * da;
+                sbb += db * db;
+                sab += da * db;
+            }
+            let (saa, sbb, sab) = (saa / n, sbb / n, sab / n);
+            let ssim = ((2.0 * ma * mb + c1) * (2.0 * sab + c2))
+                / ((ma * ma + mb * mb + c1) * (saa + sbb + c2));
+            total += ssim * selected as f64;
+            weight += selected;
+        }
+    }
+    if weight == 0 {
+        f64::NAN
+    } else {
+        total / weight as f64
+    }
 }
 
 /// Mean FLIP error (NVIDIA's perceptual metric, `nv-flip`, at its default 67
 /// pixels per degree) of a visibility image shown as grey against the
-/// reference: 0 = indistinguishable, 1 = maximal. `None` when the sizes do
-/// not match the data.
-pub fn flip_mean(a: &[f32], reference: &[f32], width: u32, height: u32) -> Option<f64> {
+/// reference, averaged over the pixels `mask` selects (all if empty):
+/// 0 = indistinguishable, 1 = maximal. `None` when the sizes do not match the data.
+pub fn flip_mean(
+    a: &[f32],
+    reference: &[f32],
+    width: u32,
+    height: u32,
+    mask: &[bool],
+) -> Option<f64> {
     let n = (width as usize).checked_mul(height as usize)?;
     if a.len() != n || reference.len() != n || n == 0 {
         return None;
@@ -127,5 +213,8 @@ pub fn flip_mean(a: &[f32], reference: &[f32], width: u32, height: u32) -> Optio
         nv_flip::FlipImageRgb8::with_data(width, height, &data)
     };
     let map = nv_flip::flip(rgb(reference), rgb(a), nv_flip::DEFAULT_PIXELS_PER_DEGREE);
-    Some(f64::from(nv_flip::FlipPool::from_image(&map).mean()))
+    if mask.is_empty() {
+        return Some(f64::from(nv_flip::FlipPool::from_image(&map).mean()));
+    }
+    Some(masked_mean(&map.to_vec(), mask))
 }

@@ -32,6 +32,8 @@ struct Params {
     // x: edge sharpness; y: normal-buffer encoding (0 signed, 1 unorm); z: largest disk radius in px;
     // w: c of the depth error model.
     blur: vec4<f32>,
+    // x: 1 / thickness (in units of r; 0: infinitely thick surfaces), y, z, w: unused.
+    ao3: vec4<f32>,
     // Normalised Gaussian weights g[0..16), four per vec4.
     blur_weights: array<vec4<f32>, 4>,
     // Spiral taps at phi = 0: xy = unit direction, z = alpha = (i + 0.5) / s.

@@ -144,6 +144,7 @@ fn occlusion(t: vec2<i32>, z: f32) -> Occlusion {
     let log_q = P.counts.y;
     let max_mip = P.counts.z;
     let lowest = i32(level());
+    let inv_t = P.ao3.x;
     var sum = 0.0;
     var toward = vec3<f32>(0.0);
     for (var i = 0; i < s; i += 1) {
@@ -170,6 +171,9 @@ fn occlusion(t: vec2<i32>, z: f32) -> Occlusion {
             let f = max(1.0 - vv, 0.0);
             term = f * f * f * max(vn - ref_bias, 0.0) / (vv + eps);
         }
+        // Thickness: a tap more than t r in front of C (toward the camera)
+        // is a thin surface that hides less; it fades out by 2 t r.
+        term *= clamp(2.0 - v.z * inv_t, 0.0, 1.0);
         term = select(term, 0.0, sky);
         sum += term;
         if (BENT_NORMALS) {

@@ -60,7 +60,9 @@ pub use budget::{BudgetRung, LADDER, PRIOR_MS_PER_MEGAPIXEL, PriorCosts, SaoBudg
 pub use camera::{DepthConvention, Projection, SaoCamera};
 pub use error::SaoError;
 pub use node::SaoNode;
-pub use settings::{Estimator, Quality, Resolution, SaoSettings, spiral_turns_for};
+pub use settings::{
+    AUTHORS, CALIBRATED, Calibration, Estimator, Quality, Resolution, SaoSettings, spiral_turns_for,
+};
 
 /// Options fixed when the node is built.
 #[derive(Clone, Copy, Debug, Default)]

@@ -69,6 +69,10 @@ pub enum Quality {
     High,
     /// 40 taps, blur radius 2, stride 1.
     Ultra,
+    /// [`Quality::Medium`] with the original authors' constants ([`AUTHORS`]:
+    /// intensity 1, contrast 1, infinitely thick surfaces) instead of the
+    /// calibrated ones: the look this crate had before calibration.
+    Authors,
     /// Anything else: the fields were set by hand.
     Custom,
 }
@@ -133,7 +137,45 @@ pub struct SaoSettings {
     /// [`crate::SaoNode::bent_normals`]. Default false: no bent-normal
     /// texture is allocated and no pass writes one.
     pub bent_normals: bool,
+    /// How thick a depth-buffer surface is assumed to be, in units of the
+    /// radius `r`. A tap lying `d` in front of the receiver along the view
+    /// axis (toward the camera) counts fully up to `d = t r`, fades linearly
+    /// and counts nothing from `d = 2 t r` on: a thin curtain or post far in
+    /// front of a wall darkens it less. `None`: infinitely thick (the
+    /// authors' estimator). Since taps beyond `r` add nothing, values of 1 or
+    /// more change nothing. Default: the calibrated value ([`CALIBRATED`]);
+    /// `Some(t)`: finite, 0.01..=1000.
+    pub thickness: Option<f32>,
 }
+
+/// The estimator's free constants fitted to the ray-traced truth (reference
+/// falloff) by `cargo bench --bench sweep -- --calibrate` (see the README's
+/// calibration table): what [`SaoSettings::default`] and every preset except
+/// [`Quality::Authors`] use.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Calibration {
+    /// Intensity `σ`.
+    pub intensity: f32,
+    /// Contrast `k`.
+    pub contrast: f32,
+    /// Thickness in units of `r` (`None`: infinitely thick).
+    pub thickness: Option<f32>,
+}
+
+/// The calibrated constants (see [`Calibration`]).
+pub const CALIBRATED: Calibration = Calibration {
+    intensity: 1.0,
+    contrast: 1.0,
+    thickness: None,
+};
+
+/// The original authors' constants (`σ = 1`, `k = 1`, infinitely thick):
+/// their look, about twice too dark in creases against the ray-traced truth.
+pub const AUTHORS: Calibration = Calibration {
+    intensity: 1.0,
+    contrast: 1.0,
+    thickness: None,
+};
 
 impl Default for SaoSettings {
     fn default() -> Self {
@@ -157,17 +199,22 @@ impl SaoSettings {
     pub fn preset(quality: Quality) -> Self {
         let (samples, blur_radius, blur_stride) = match quality {
             Quality::Low => (6, 2, 2),
-            Quality::Medium | Quality::Custom => (11, 2, 1),
+            Quality::Medium | Quality::Custom | Quality::Authors => (11, 2, 1),
             Quality::High => (20, 2, 1),
             Quality::Ultra => (40, 2, 1),
+        };
+        let constants = if quality == Quality::Authors {
+            AUTHORS
+        } else {
+            CALIBRATED
         };
         Self {
             radius: 1.0,
             samples,
             spiral_turns: None,
-            intensity: 1.0,
+            intensity: constants.intensity,
             bias: 0.01,
-            contrast: 1.0,
+            contrast: constants.contrast,
             epsilon: 0.01,
             log2_q: 3,
             max_mip_level: 5,
@@ -179,21 +226,28 @@ impl SaoSettings {
             edge_sharpness: 1.0,
             resolution: Resolution::Full,
             bent_normals: false,
+            thickness: constants.thickness,
         }
     }
 
     /// Which preset these settings are, ignoring `radius` (a scene property);
     /// [`Quality::Custom`] if none.
     pub fn quality(&self) -> Quality {
-        [Quality::Low, Quality::Medium, Quality::High, Quality::Ultra]
-            .into_iter()
-            .find(|&q| {
-                Self {
-                    radius: self.radius,
-                    ..Self::preset(q)
-                } == *self
-            })
-            .unwrap_or(Quality::Custom)
+        [
+            Quality::Low,
+            Quality::Medium,
+            Quality::High,
+            Quality::Ultra,
+            Quality::Authors,
+        ]
+        .into_iter()
+        .find(|&q| {
+            Self {
+                radius: self.radius,
+                ..Self::preset(q)
+            } == *self
+        })
+        .unwrap_or(Quality::Custom)
     }
 
     /// The spiral turns actually used: the explicit value or the table's.
@@ -268,6 +322,9 @@ impl SaoSettings {
             false,
             "0..=100",
         )?;
+        if let Some(t) = self.thickness {
+            float("thickness", t, 0.01, 1000.0, false, "0.01..=1000")?;
+        }
         Ok(())
     }
 }

@@ -21,6 +21,7 @@ pub(crate) struct GpuParams {
     counts2: [i32; 4],
     res: [i32; 4],
     blur: [f32; 4],
+    ao3: [f32; 4],
     blur_weights: [f32; 16],
     taps: [[f32; 4]; 99],
 }
@@ -187,6 +188,7 @@ pub(crate) fn derive(
             f(max_disk),
             f(err[2]),
         ],
+        ao3: [s.thickness.map_or(0.0, |t| 1.0 / t), 0.0, 0.0, 0.0],
         blur_weights,
         taps,
     };

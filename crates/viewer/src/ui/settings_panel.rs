@@ -276,7 +276,13 @@ fn sao_settings(app: &mut ViewerApp, ui: &mut egui::Ui) {
         egui::ComboBox::from_label("preset")
             .selected_text(format!("{current:?}"))
             .show_ui(ui, |ui| {
-                for q in [Quality::Low, Quality::Medium, Quality::High, Quality::Ultra] {
+                for q in [
+                    Quality::Low,
+                    Quality::Medium,
+                    Quality::High,
+                    Quality::Ultra,
+                    Quality::Authors,
+                ] {
                     if ui
                         .selectable_label(current == q, format!("{q:?}"))
                         .clicked()
@@ -384,6 +390,22 @@ fn sao_settings(app: &mut ViewerApp, ui: &mut egui::Ui) {
         "Exponent on visibility; 0.1..=10",
         true,
     );
+    ui.horizontal(|ui| {
+        let mut finite = s.thickness.is_some();
+        ui.checkbox(&mut finite, "thin surfaces")
+            .on_hover_text("Off: every depth sample is infinitely thick (the authors' estimator)");
+        let mut t = s.thickness.unwrap_or(0.2);
+        ui.add_enabled(
+            finite,
+            egui::Slider::new(&mut t, 0.01..=1.0)
+                .logarithmic(true)
+                .text("thickness t (× r)"),
+        )
+        .on_hover_text(
+            "A tap more than t r in front of the receiver counts less, nothing from 2 t r; 0.01..=1000 (slider to 1)",
+        );
+        s.thickness = finite.then_some(t);
+    });
     slider(
         ui,
         &mut s.epsilon,
