@@ -83,6 +83,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             // Training scenes only; the held-out set stays the preset's.
             config.training = v;
         }
+        config.images = Some(args.out.join("images"));
         let report = calibrate::run(&gpu, config, |line| eprintln!("{line}"));
         std::fs::create_dir_all(&args.out)?;
         let json = args.out.join("calibration.json");

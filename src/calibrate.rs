@@ -11,7 +11,7 @@
 //! geometry pixels only) and the ray-count check (N against 4N rays).
 
 use crate::{Gpu, SceneRun};
-use sao::{Quality, SaoSettings};
+use sao::{Estimator, Quality, SaoSettings};
 use sao_truth::metrics::errors;
 use sao_truth::{Falloff, RayTracer};
 use serde::Serialize;
@@ -35,6 +35,12 @@ pub struct CalibrationConfig {
     pub contrasts: Vec<f32>,
     /// Thicknesses tried (units of r; `None`: infinite).
     pub thicknesses: Vec<Option<f32>>,
+    /// Estimators fitted, each with the whole grid.
+    #[serde(serialize_with = "crate::sweep::ser_debug_list")]
+    pub estimators: Vec<Estimator>,
+    /// Where to write each scene's images (truth, fitted, signed and
+    /// absolute error against the truth); none when `None`.
+    pub images: Option<std::path::PathBuf>,
 }
 
 impl CalibrationConfig {
@@ -64,6 +70,8 @@ impl CalibrationConfig {
             intensities: (1..=20).map(|i| 0.05 * i as f32).collect(),
             contrasts: vec![0.5, 0.7, 0.85, 1.0, 1.25, 1.5],
             thicknesses: vec![None, Some(0.5), Some(0.3), Some(0.2), Some(0.1)],
+            estimators: vec![Estimator::Reference, Estimator::Horizon],
+            images: None,
         }
     }
 
@@ -78,6 +86,8 @@ impl CalibrationConfig {
             intensities: vec![0.5, 1.0],
             contrasts: vec![1.0],
             thicknesses: vec![None, Some(0.25)],
+            estimators: vec![Estimator::Reference, Estimator::Horizon],
+            images: None,
         }
     }
 }
@@ -85,6 +95,9 @@ impl CalibrationConfig {
 /// One point of the grid.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct Constants {
+    /// Estimator.
+    #[serde(serialize_with = "crate::sweep::ser_debug")]
+    pub estimator: Estimator,
     /// Intensity `σ`.
     pub intensity: f32,
     /// Contrast `k`.
@@ -97,6 +110,7 @@ impl Constants {
     fn settings(&self, radius: f32) -> SaoSettings {
         SaoSettings {
             radius,
+            estimator: self.estimator,
             intensity: self.intensity,
             contrast: self.contrast,
             thickness: self.thickness,
@@ -123,16 +137,27 @@ pub struct SceneFit {
     pub training: bool,
     /// Fraction of pixels covered by geometry.
     pub coverage: f64,
-    /// The authors' constants (σ = 1, k = 1, infinitely thick).
+    /// The authors' constants (reference estimator, σ = 1, k = 1, infinitely thick).
     pub authors: Score,
-    /// The fitted constants.
-    pub fitted: Score,
-    /// The best constants for this scene alone (what one global fit gives up).
+    /// With each estimator's fitted constants, in [`CalibrationReport::fits`] order.
+    pub fitted: Vec<Score>,
+    /// The best grid point for this scene alone (what one global fit gives up).
     pub own_best: (Constants, Score),
     /// RMSE between the truth at N and at 4N rays, when checked.
     pub ray_check_rmse: Option<f64>,
     /// Why the scene could not be used.
     pub error: Option<String>,
+}
+
+/// One estimator's fit.
+#[derive(Clone, Debug, Serialize)]
+pub struct EstimatorFit {
+    /// The grid point with the lowest mean training RMSE for this estimator.
+    pub constants: Constants,
+    /// Its mean training RMSE.
+    pub train_rmse: f64,
+    /// Its mean held-out RMSE.
+    pub held_out_rmse: f64,
 }
 
 /// The whole calibration.
@@ -142,12 +167,14 @@ pub struct CalibrationReport {
     pub adapter: String,
     /// What was asked.
     pub config: CalibrationConfig,
-    /// The grid point with the lowest mean training RMSE.
+    /// The best fit over every estimator (lowest mean training RMSE).
     pub fitted: Constants,
     /// Its mean training RMSE.
     pub fitted_train_rmse: f64,
     /// The authors' mean training RMSE.
     pub authors_train_rmse: f64,
+    /// The best fit of each estimator.
+    pub fits: Vec<EstimatorFit>,
     /// Per scene.
     pub scenes: Vec<SceneFit>,
     /// Seconds the run took.
@@ -157,14 +184,17 @@ pub struct CalibrationReport {
 /// Every grid point, in a fixed order.
 fn grid(c: &CalibrationConfig) -> Vec<Constants> {
     let mut out = Vec::new();
-    for &thickness in &c.thicknesses {
-        for &contrast in &c.contrasts {
-            for &intensity in &c.intensities {
-                out.push(Constants {
-                    intensity,
-                    contrast,
-                    thickness,
-                });
+    for &estimator in &c.estimators {
+        for &thickness in &c.thicknesses {
+            for &contrast in &c.contrasts {
+                for &intensity in &c.intensities {
+                    out.push(Constants {
+                        estimator,
+                        intensity,
+                        contrast,
+                        thickness,
+                    });
+                }
             }
         }
     }
@@ -174,6 +204,8 @@ fn grid(c: &CalibrationConfig) -> Vec<Constants> {
 /// Scores of every grid point on one scene, plus the authors' score and the
 /// ray check.
 struct Scored {
+    truth: Vec<f32>,
+    geometry: Vec<bool>,
     coverage: f64,
     grid: Vec<Score>,
     authors: Score,
@@ -237,6 +269,8 @@ fn score_scene(
         .map(&mut score)
         .collect::<Result<Vec<_>, _>>()?;
     Ok(Scored {
+        truth,
+        geometry,
         coverage,
         grid,
         authors,
@@ -245,6 +279,7 @@ fn score_scene(
 }
 
 const AUTHORS_POINT: Constants = Constants {
+    estimator: Estimator::Reference,
     intensity: sao::AUTHORS.intensity,
     contrast: sao::AUTHORS.contrast,
     thickness: sao::AUTHORS.thickness,
@@ -270,64 +305,144 @@ pub fn run(gpu: &Gpu, c: CalibrationConfig, mut log: impl FnMut(&str)) -> Calibr
             (name, training, s)
         })
         .collect();
-    let train: Vec<&Scored> = scored
-        .iter()
-        .filter(|(_, t, _)| *t)
-        .filter_map(|(_, _, s)| s.as_ref().ok())
-        .collect();
-    let mean = |f: &dyn Fn(&Scored) -> f64| -> f64 {
-        train.iter().map(|s| f(s)).sum::<f64>() / train.len().max(1) as f64
+    let mean_over = |training: bool, f: &dyn Fn(&Scored) -> f64| -> f64 {
+        let v: Vec<f64> = scored
+            .iter()
+            .filter(|(_, t, _)| *t == training)
+            .filter_map(|(_, _, s)| s.as_ref().ok())
+            .map(f)
+            .collect();
+        v.iter().sum::<f64>() / v.len().max(1) as f64
     };
-    let (best, best_rmse) = (0..points.len())
-        .map(|i| (i, mean(&|s: &Scored| s.grid[i].rmse)))
-        .min_by(|a, b| a.1.total_cmp(&b.1))
-        .unwrap_or((0, f64::NAN));
-    let authors_train_rmse = mean(&|s: &Scored| s.authors.rmse);
-    let scenes = scored
-        .into_iter()
-        .map(|(name, training, s)| match s {
+    let best_of = |pick: &dyn Fn(&Constants) -> bool| -> Option<usize> {
+        (0..points.len())
+            .filter(|&i| pick(&points[i]))
+            .map(|i| (i, mean_over(true, &|s: &Scored| s.grid[i].rmse)))
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+            .map(|(i, _)| i)
+    };
+    let best_per: Vec<usize> = c
+        .estimators
+        .iter()
+        .filter_map(|&e| best_of(&|k: &Constants| k.estimator == e))
+        .collect();
+    let best = best_of(&|_| true).unwrap_or(0);
+    let fits: Vec<EstimatorFit> = best_per
+        .iter()
+        .map(|&i| EstimatorFit {
+            constants: points[i],
+            train_rmse: mean_over(true, &|s: &Scored| s.grid[i].rmse),
+            held_out_rmse: mean_over(false, &|s: &Scored| s.grid[i].rmse),
+        })
+        .collect();
+    let authors_train_rmse = mean_over(true, &|s: &Scored| s.authors.rmse);
+    let fitted_train_rmse = mean_over(true, &|s: &Scored| s.grid[best].rmse);
+    let mut scenes = Vec::new();
+    for (name, training, s) in scored {
+        match s {
             Ok(s) => {
                 let own = (0..points.len())
                     .min_by(|&a, &b| s.grid[a].rmse.total_cmp(&s.grid[b].rmse))
                     .unwrap_or(0);
-                SceneFit {
+                if let Some(dir) = &c.images
+                    && let Err(e) = write_images(gpu, &c, dir, &name, &s, &points[best])
+                {
+                    log(&format!("{name}: images not written: {e}"));
+                }
+                scenes.push(SceneFit {
                     name,
                     training,
                     coverage: s.coverage,
                     authors: s.authors,
-                    fitted: s.grid[best],
+                    fitted: best_per.iter().map(|&i| s.grid[i]).collect(),
                     own_best: (points[own], s.grid[own]),
                     ray_check_rmse: s.ray_check_rmse,
                     error: None,
-                }
+                });
             }
             Err(e) => {
                 let nan = Score {
                     rmse: f64::NAN,
                     bias: f64::NAN,
                 };
-                SceneFit {
+                scenes.push(SceneFit {
                     name,
                     training,
                     coverage: f64::NAN,
                     authors: nan,
-                    fitted: nan,
+                    fitted: vec![nan; best_per.len()],
                     own_best: (AUTHORS_POINT, nan),
                     ray_check_rmse: None,
                     error: Some(e),
-                }
+                });
             }
-        })
-        .collect();
+        }
+    }
     CalibrationReport {
         adapter: gpu.describe(),
         fitted: points.get(best).copied().unwrap_or(AUTHORS_POINT),
-        fitted_train_rmse: best_rmse,
+        fitted_train_rmse,
         authors_train_rmse,
+        fits,
         config: c,
         scenes,
         seconds: started.elapsed().as_secs_f64(),
     }
+}
+
+/// File-name stem of a scene name or path.
+pub fn stem(name: &str) -> String {
+    let short = crate::report::short(name);
+    short
+        .trim_end_matches(".glb")
+        .trim_end_matches(".gltf")
+        .chars()
+        .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' })
+        .collect()
+}
+
+/// Writes `<scene>_truth.png`, `<scene>_sao.png` (the fitted constants),
+/// `<scene>_error_signed.png` (red: SAO darker than the truth, blue:
+/// lighter; full colour at an error of 0.25) and `<scene>_error_abs.png`
+/// (|error| x 4, grey). Sky is black in the error images.
+fn write_images(
+    gpu: &Gpu,
+    c: &CalibrationConfig,
+    dir: &std::path::Path,
+    name: &str,
+    s: &Scored,
+    k: &Constants,
+) -> Result<(), String> {
+    std::fs::create_dir_all(dir).map_err(|e| e.to_string())?;
+    let scene = crate::sweep::load(name)?;
+    let (w, h) = c.size;
+    let mut run = SceneRun::of_scene(gpu, &scene, w, h, false, false).map_err(|e| e.to_string())?;
+    run.render(gpu, &k.settings(scene.ao_radius), false)
+        .map_err(|e| e.to_string())?;
+    let vis = run.visibility(gpu);
+    let stem = stem(name);
+    let err = |e: image::ImageError| e.to_string();
+    crate::write_grey_png(&dir.join(format!("{stem}_truth.png")), w, h, &s.truth).map_err(err)?;
+    crate::write_grey_png(&dir.join(format!("{stem}_sao.png")), w, h, &vis).map_err(err)?;
+    let diff: Vec<f32> = vis
+        .iter()
+        .zip(&s.truth)
+        .zip(&s.geometry)
+        .map(|((a, t), &g)| if g { a - t } else { 0.0 })
+        .collect();
+    let abs: Vec<f32> = diff.iter().map(|d| 4.0 * d.abs()).collect();
+    crate::write_grey_png(&dir.join(format!("{stem}_error_abs.png")), w, h, &abs).map_err(err)?;
+    let rgb: Vec<u8> = diff
+        .iter()
+        .flat_map(|&d| {
+            let v = ((d.abs() * 4.0).min(1.0) * 255.0).round() as u8;
+            if d < 0.0 { [v, 0, 0] } else { [0, 0, v] }
+        })
+        .collect();
+    image::RgbImage::from_raw(w, h, rgb)
+        .ok_or("size")?
+        .save(dir.join(format!("{stem}_error_signed.png")))
+        .map_err(err)
 }
 
 fn thickness(t: Option<f32>) -> String {
@@ -359,41 +474,78 @@ pub fn markdown(r: &CalibrationReport) -> String {
     let f = r.fitted;
     let _ = writeln!(
         md,
-        "**Fitted** (lowest mean RMSE over the training scenes): intensity σ = {}, contrast k = {}, thickness t = {} r. Mean training RMSE {:.4} (the authors' constants: {:.4}).\n",
+        "**Fitted** (lowest mean RMSE over the training scenes, every estimator): {:?} estimator, intensity σ = {}, contrast k = {}, thickness t = {} r. Mean training RMSE {:.4} (the authors' constants: {:.4}).\n",
+        f.estimator,
         f.intensity,
         f.contrast,
         thickness(f.thickness),
         r.fitted_train_rmse,
         r.authors_train_rmse
     );
+    let _ = writeln!(md, "| estimator | best σ | k | t | mean RMSE, training | mean RMSE, held out |");
+    let _ = writeln!(md, "|---|---|---|---|---|---|");
+    for e in &r.fits {
+        let k = e.constants;
+        let _ = writeln!(
+            md,
+            "| {:?} | {} | {} | {} | {:.4} | {:.4} |",
+            k.estimator,
+            k.intensity,
+            k.contrast,
+            thickness(k.thickness),
+            e.train_rmse,
+            e.held_out_rmse
+        );
+    }
+    let heads: Vec<String> = r
+        .fits
+        .iter()
+        .map(|e| format!("{:?} fitted: RMSE | bias", e.constants.estimator))
+        .collect();
     let _ = writeln!(
         md,
-        "| scene | set | covered | authors: RMSE | bias | fitted: RMSE | bias | fitted / authors | best for this scene alone (σ, k, t): RMSE | N vs 4N rays: RMSE |"
+        "\n| scene | set | covered | authors: RMSE | bias | {} | best for this scene alone (estimator, σ, k, t): RMSE | N vs 4N rays: RMSE |",
+        heads.join(" | ")
     );
-    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(
+        md,
+        "|---|---|---|---|---|{}---|---|",
+        "---|---|".repeat(r.fits.len())
+    );
     for s in &r.scenes {
         let name = crate::report::short(&s.name);
         let set = if s.training { "training" } else { "held out" };
         if let Some(e) = &s.error {
-            let _ = writeln!(md, "| {name} | {set} | failed: {e} | | | | | | | |");
+            let _ = writeln!(md, "| {name} | {set} | failed: {e} |");
             continue;
         }
         let (own, own_score) = s.own_best;
+        let fitted: Vec<String> = s
+            .fitted
+            .iter()
+            .map(|f| format!("{:.4} | {:+.4}", f.rmse, f.bias))
+            .collect();
         let _ = writeln!(
             md,
-            "| {name} | {set} | {:.1}% | {:.4} | {:+.4} | {:.4} | {:+.4} | {:.2} | ({}, {}, {}): {:.4} | {} |",
+            "| {name} | {set} | {:.1}% | {:.4} | {:+.4} | {} | ({:?}, {}, {}, {}): {:.4} | {} |",
             100.0 * s.coverage,
             s.authors.rmse,
             s.authors.bias,
-            s.fitted.rmse,
-            s.fitted.bias,
-            s.fitted.rmse / s.authors.rmse,
+            fitted.join(" | "),
+            own.estimator,
             own.intensity,
             own.contrast,
             thickness(own.thickness),
             own_score.rmse,
             s.ray_check_rmse
                 .map_or_else(String::new, |e| format!("{e:.4}"))
+        );
+    }
+    if let Some(dir) = &r.config.images {
+        let _ = writeln!(
+            md,
+            "\nImages per scene in `{}`: `<scene>_truth.png`, `<scene>_sao.png` (fitted constants), `<scene>_error_signed.png` (red: darker than the truth, blue: lighter, full at 0.25), `<scene>_error_abs.png` (|error| x 4).",
+            dir.display()
         );
     }
     md

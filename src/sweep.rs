@@ -210,14 +210,14 @@ pub struct Case {
     pub authors: bool,
 }
 
-fn ser_debug_list<T: std::fmt::Debug, S: serde::Serializer>(
+pub(crate) fn ser_debug_list<T: std::fmt::Debug, S: serde::Serializer>(
     v: &[T],
     s: S,
 ) -> Result<S::Ok, S::Error> {
     s.collect_seq(v.iter().map(|x| format!("{x:?}")))
 }
 
-fn ser_debug<T: std::fmt::Debug, S: serde::Serializer>(v: &T, s: S) -> Result<S::Ok, S::Error> {
+pub(crate) fn ser_debug<T: std::fmt::Debug, S: serde::Serializer>(v: &T, s: S) -> Result<S::Ok, S::Error> {
     s.serialize_str(&format!("{v:?}"))
 }
 
@@ -975,15 +975,22 @@ fn coverage_scene(half: f32) -> Scene {
     sao_scene::procedural::boxes("ground from above", Some(half), &boxes, view)
 }
 
+/// Fraction of a glTF scene's vertices its harness view keeps in the frame
+/// ([`sao_scene::Scene::filling_view`]): the view fills with geometry.
+pub const FILL_FRACTION: f64 = 0.5;
+
 /// A procedural scene by name, a coverage scene ([`COVERAGE_SCENE`]), or a
-/// glTF file by path (`.glb` / `.gltf`).
+/// glTF file by path (`.glb` / `.gltf`), seen through its filling view
+/// ([`FILL_FRACTION`]).
 pub(crate) fn load(name: &str) -> Result<Scene, String> {
     if let Some(half) = name.strip_prefix(COVERAGE_SCENE) {
         let half: f32 = half.parse().map_err(|_| format!("{name}: bad half side"))?;
         return Ok(coverage_scene(half));
     }
     if name.ends_with(".glb") || name.ends_with(".gltf") {
-        sao_scene::load_gltf(name).map_err(|e| format!("{name}: {e}"))
+        let mut scene = sao_scene::load_gltf(name).map_err(|e| format!("{name}: {e}"))?;
+        scene.view = scene.filling_view(FILL_FRACTION);
+        Ok(scene)
     } else {
         sao_scene::procedural::by_name(name).map_err(|e| e.to_string())
     }

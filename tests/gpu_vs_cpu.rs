@@ -102,6 +102,33 @@ fn cases() -> Vec<Case> {
             },
             normals: false,
         });
+        for (name, samples, thickness) in [
+            ("horizon", 11, None),
+            ("horizon_thin_s20", 20, Some(0.2)),
+        ] {
+            out.push(Case {
+                name,
+                scene: scene.clone(),
+                camera: SaoCamera::perspective(v.fov_y, v.near, v.far, ReversedZ),
+                settings: SaoSettings {
+                    estimator: Estimator::Horizon,
+                    samples,
+                    thickness,
+                    ..settings
+                },
+                normals: false,
+            });
+        }
+        out.push(Case {
+            name: "horizon_ortho",
+            scene: scene.clone(),
+            camera: SaoCamera::orthographic(6.0, v.near, v.far, Standard),
+            settings: SaoSettings {
+                estimator: Estimator::Horizon,
+                ..settings
+            },
+            normals: false,
+        });
         out.push(Case {
             name: "thin_surfaces",
             scene: scene.clone(),

@@ -20,12 +20,18 @@ fn non_sky_min(f: &common::Frame) -> f32 {
 fn a_flat_plane_is_open_at_every_view_angle_up_to_85_degrees() {
     let scene = procedural::plane();
     let mut report = Vec::new();
-    for depth in [DepthConvention::Standard, DepthConvention::ReversedZ] {
+    for (depth, estimator) in [
+        (DepthConvention::Standard, sao::Estimator::Reference),
+        (DepthConvention::ReversedZ, sao::Estimator::Reference),
+        (DepthConvention::Standard, sao::Estimator::Horizon),
+        (DepthConvention::ReversedZ, sao::Estimator::Horizon),
+    ] {
         for normals in [false, true] {
             for angle in [0.0, 20.0, 45.0, 60.0, 70.0, 75.0, 80.0, 85.0] {
                 let view = plane_view(angle, 4.0);
                 let settings = SaoSettings {
                     radius: 1.0,
+                    estimator,
                     ..Default::default()
                 };
                 let f = run_with(
@@ -45,11 +51,11 @@ fn a_flat_plane_is_open_at_every_view_angle_up_to_85_degrees() {
                 );
                 let min = non_sky_min(&f);
                 report.push(format!(
-                    "{depth:?} normals={normals} {angle} deg: min {min:.4}"
+                    "{estimator:?} {depth:?} normals={normals} {angle} deg: min {min:.4}"
                 ));
                 assert!(
                     min >= 0.99,
-                    "{depth:?}, normal buffer {normals}, {angle} deg: min visibility {min}"
+                    "{estimator:?}, {depth:?}, normal buffer {normals}, {angle} deg: min visibility {min}"
                 );
             }
         }
@@ -119,9 +125,15 @@ fn outputs_are_finite_in_unit_range_and_sky_is_exactly_one() {
             SaoCamera::perspective(v.fov_y, v.near, f64::INFINITY, ReversedZ),
             SaoCamera::orthographic(8.0, v.near, v.far, ReversedZ),
         ] {
-            for (w, h) in [(97, 61), (1, 1), (3, 5), (7, 1)] {
+            for ((w, h), estimator) in [(97, 61), (1, 1), (3, 5), (7, 1)]
+                .into_iter()
+                .flat_map(|size| {
+                    [sao::Estimator::Reference, sao::Estimator::Horizon].map(|e| (size, e))
+                })
+            {
                 let s = SaoSettings {
                     radius: scene.ao_radius,
+                    estimator,
                     ..Default::default()
                 };
                 let f = run(&scene, v, cam, &s, w, h);

@@ -366,6 +366,7 @@ impl PixelTaps {
         let k = match s.estimator {
             Estimator::Paper => 2.0,
             Estimator::Reference => 5.0,
+            Estimator::Horizon => 1.0,
         };
         Self {
             estimator: s.estimator,
@@ -394,11 +395,128 @@ impl PixelTaps {
                 Estimator::Paper => {
                     (vn + self.zc / self.r * self.bias - self.precision).max(0.0) / (vv + self.eps)
                 }
-                Estimator::Reference => {
+                Estimator::Reference | Estimator::Horizon => {
                     (1.0 - vv).max(0.0).powi(3) * (vn - self.bias - self.precision).max(0.0)
                         / (vv + self.eps)
                 }
             }
+    }
+
+    /// The camera-space point a tap at pixel offset `off` (rounded to the
+    /// nearest pixel) from (x, y) reads, at the mip its distance h selects;
+    /// None on sky or off the image.
+    fn tap_point(
+        frame: &Frame,
+        s: &SaoSettings,
+        levels: &[Image],
+        (x, y): (i64, i64),
+        off: (f64, f64),
+        h: f64,
+    ) -> Option<[f64; 3]> {
+        let max_mip = (levels.len() - 1) as i64;
+        // Rounded to the nearest pixel, so h >= 1 never lands on (x, y).
+        let qx0 = x + (off.0 + 0.5).floor() as i64;
+        let qy0 = y + (off.1 + 0.5).floor() as i64;
+        let qx = qx0.clamp(0, i64::from(frame.width) - 1);
+        let qy = qy0.clamp(0, i64::from(frame.height) - 1);
+        // Off the image: a clamped tap would not lie on the slice.
+        if (qx, qy) != (qx0, qy0) {
+            return None;
+        }
+        let m = if h < 1.0 {
+            0
+        } else {
+            (h.floor().log2().floor() as i64 - i64::from(s.log2_q)).clamp(0, max_mip)
+        };
+        let lvl = &levels[m as usize];
+        let (tx, ty) = (
+            (qx >> m).min(i64::from(lvl.width) - 1),
+            (qy >> m).min(i64::from(lvl.height) - 1),
+        );
+        let zq = lvl.at(tx, ty);
+        if is_sky(zq) {
+            return None;
+        }
+        let (sx, sy) = source_pixel(levels, tx, ty, m as usize);
+        Some(frame.position(sx as f64 + 0.5, sy as f64 + 0.5, zq))
+    }
+
+    /// [`Estimator::Horizon`]: 1 - the cosine-weighted visible fraction over
+    /// `slices` slices of `steps` steps each way (the node: `ceil(s / 6)` and
+    /// 3; see `horizon` in sample_ao.wgsl). `levels` may hold mip 0 only.
+    #[allow(clippy::too_many_arguments)]
+    fn horizon(
+        &self,
+        frame: &Frame,
+        s: &SaoSettings,
+        levels: &[Image],
+        x: i64,
+        y: i64,
+        slices: u32,
+        steps: u32,
+    ) -> f64 {
+        use std::f64::consts::PI;
+        let view = if frame.perspective {
+            normalize(self.c.map(|e| -e), [0.0, 0.0, 1.0])
+        } else {
+            [0.0, 0.0, 1.0]
+        };
+        let rot = rotation_turns(x, y);
+        let jitter = (rot * 7.0 + 0.5).fract();
+        let n = self.normal;
+        let bias = self.bias + self.precision;
+        let (mut occluded, mut weight) = (0.0, 0.0);
+        for j in 0..slices {
+            let phi = PI * (f64::from(j) + rot) / f64::from(slices);
+            let dir = (phi.cos(), phi.sin());
+            let p1 = frame.position(x as f64 + 0.5 + dir.0, y as f64 + 0.5 + dir.1, self.zc);
+            let along = sub(p1, self.c);
+            let d = dot(along, view);
+            let ortho = normalize(sub(along, view.map(|e| e * d)), [1.0, 0.0, 0.0]);
+            let axis = cross(ortho, view);
+            let na = dot(n, axis);
+            let np = sub(n, axis.map(|e| e * na));
+            let np_len = dot(np, np).sqrt();
+            if np_len < 1e-6 {
+                continue;
+            }
+            let cos_n = (dot(np, view) / np_len).clamp(-1.0, 1.0);
+            let gamma = if dot(ortho, np) >= 0.0 { 1.0 } else { -1.0 } * cos_n.acos();
+            // Each side's horizon as the cosine of its angle from the
+            // projected normal (0: the tangent, open; 1: the normal).
+            let mut cos_h = [0.0f64; 2];
+            for (side, sgn) in [(0usize, 1.0f64), (1, -1.0)] {
+                for k in 0..steps {
+                    let h = (self.r_px * (f64::from(k) + jitter) / f64::from(steps)).max(1.0);
+                    let off = (sgn * dir.0 * h, sgn * dir.1 * h);
+                    let Some(q) = Self::tap_point(frame, s, levels, (x, y), off, h) else {
+                        continue;
+                    };
+                    let v = [0, 1, 2].map(|i| (q[i] - self.c[i]) / self.r - bias * n[i]);
+                    let vv = dot(v, v);
+                    if vv < 1e-12 {
+                        continue;
+                    }
+                    let thick = (2.0 - v[2] * self.inv_thickness).clamp(0.0, 1.0);
+                    let w = (1.0 - vv).max(0.0).powi(3) * thick;
+                    let cand = w * (dot(v, n) / vv.sqrt() / np_len).clamp(0.0, 1.0);
+                    cos_h[side] = cos_h[side].max(cand);
+                }
+            }
+            let arc =
+                |h: f64| 0.25 * (gamma.cos() + 2.0 * h * gamma.sin() - (2.0 * h - gamma).cos());
+            let h0 = gamma + cos_h[0].acos();
+            let h1 = gamma - cos_h[1].acos();
+            let full = np_len * (cos_n + gamma * gamma.sin());
+            let visible = np_len * (arc(h0) + arc(h1));
+            occluded += (full - visible).max(0.0);
+            weight += full;
+        }
+        if weight > 1e-6 {
+            occluded / weight
+        } else {
+            0.0
+        }
     }
 
     /// Visibility from the mean term, with the small-disk fade.
@@ -411,6 +529,9 @@ impl PixelTaps {
         1.0 + (a - 1.0) * (r_px - 3.0).clamp(0.0, 1.0)
     }
 }
+
+/// Steps per side of a slice of the horizon estimator.
+pub const HORIZON_STEPS: u32 = 3;
 
 /// Pass 3 before the 2x2 smoothing: visibility at one non-sky pixel.
 /// `from_depth`: the normal was reconstructed from depth (adds the tilt bias).
@@ -427,6 +548,10 @@ pub fn visibility(
     let Some(taps) = PixelTaps::at(frame, s, levels[0].at(x, y), normal, from_depth, x, y) else {
         return 1.0;
     };
+    if s.estimator == Estimator::Horizon {
+        let slices = s.samples.div_ceil(2 * HORIZON_STEPS);
+        return taps.finish(taps.horizon(frame, s, levels, x, y, slices, HORIZON_STEPS));
+    }
     let r_px = taps.r_px;
     let phi = std::f64::consts::TAU * rotation_turns(x, y);
     let turns = f64::from(s.turns());
@@ -475,6 +600,13 @@ pub fn converged_visibility(
     let Some(taps) = PixelTaps::at(frame, s, z0.at(x, y), normal, from_depth, x, y) else {
         return 1.0;
     };
+    if s.estimator == Estimator::Horizon {
+        // Slices x steps each way from mip 0 (h >= 1 px, so the mip-0
+        // pyramid of one level is what the tap reads).
+        let levels = std::slice::from_ref(z0);
+        let o = taps.horizon(frame, s, levels, x, y, angle_steps, alpha_steps);
+        return taps.finish(o);
+    }
     let r_px = taps.r_px;
     let mut sum = 0.0;
     for i in 0..alpha_steps {

@@ -167,50 +167,90 @@ impl Scene {
     /// geometry just fills a 16:9 frame (vertical field of view 0.9 rad):
     /// every vertex (up to 200,000 of them, evenly strided) is projected and
     /// the camera moved in until the outermost one touches the frame's edge
-    /// (5% margin), so the view is geometry rather than sky.
+    /// (5% margin), so the view is geometry rather than sky. What the viewer
+    /// and the render example open a glTF scene with.
     pub fn framing_view(&self) -> View {
+        self.view_fitting(1.0)
+    }
+
+    /// Like [`Scene::framing_view`], but aimed at the median vertex and as
+    /// close as keeps `fraction` (0..=1) of the vertices inside the frame:
+    /// at 0.5 a tall or sparse model (a standing body's organs, a garden)
+    /// fills the frame instead of leaving it mostly sky. What the accuracy
+    /// harness measures glTF scenes with.
+    pub fn filling_view(&self, fraction: f64) -> View {
+        self.view_fitting(fraction)
+    }
+
+    fn view_fitting(&self, fraction: f64) -> View {
         const FOV_Y: f64 = 0.9;
         const ASPECT: f64 = 16.0 / 9.0;
         const MARGIN: f64 = 1.05;
+        let fraction = if fraction.is_finite() {
+            fraction.clamp(0.0, 1.0)
+        } else {
+            1.0
+        };
         let (lo, hi) = self
             .bounds()
             .unwrap_or((Vec3::splat(-1.0), Vec3::splat(1.0)));
         let (lo, hi) = (lo.as_dvec3(), hi.as_dvec3());
-        let centre = 0.5 * (lo + hi);
         let extent = (hi - lo).length().max(1e-6);
+        let total: usize = self.objects.iter().map(|o| o.positions.len()).sum();
+        let stride = total.div_ceil(200_000).max(1);
+        let points: Vec<DVec3> = self
+            .objects
+            .iter()
+            .flat_map(|o| o.positions.iter())
+            .step_by(stride)
+            .map(|p| p.as_dvec3())
+            .collect();
+        let centre = if fraction >= 1.0 || points.is_empty() {
+            0.5 * (lo + hi)
+        } else {
+            let median = |f: fn(&DVec3) -> f64| {
+                let mut v: Vec<f64> = points.iter().map(f).collect();
+                v.sort_by(f64::total_cmp);
+                v[v.len() / 2]
+            };
+            DVec3::new(median(|p| p.x), median(|p| p.y), median(|p| p.z))
+        };
         let dir = DVec3::new(0.55, 0.45, 1.0).normalize();
         // Camera basis looking along -dir, y up.
         let right = DVec3::Y.cross(dir).normalize();
         let up = dir.cross(right);
         let ty = (0.5 * FOV_Y).tan() / MARGIN;
         let tx = ty * ASPECT;
-        let total: usize = self.objects.iter().map(|o| o.positions.len()).sum();
-        let stride = total.div_ceil(200_000).max(1);
-        // A point at offset p from the centre, seen from centre + dir d,
-        // is at depth d - p.dir and inside the frame when |p.right| and
-        // |p.up| are within tx and ty of that depth.
-        let mut distance = 0.0f64;
-        let mut nearest_gap = f64::INFINITY;
-        for (i, p) in self
-            .objects
+        // A point at offset q from the centre, seen from centre + dir d, is
+        // at depth d - q.dir and inside the frame when |q.right| and |q.up|
+        // are within tx and ty of that depth.
+        let mut needs: Vec<f64> = points
             .iter()
-            .flat_map(|o| o.positions.iter())
-            .enumerate()
-        {
-            if i % stride != 0 {
-                continue;
-            }
-            let q = p.as_dvec3() - centre;
-            let along = q.dot(dir);
-            let need = along + (q.dot(right).abs() / tx).max(q.dot(up).abs() / ty);
-            distance = distance.max(need);
-            nearest_gap = nearest_gap.min(-along);
-        }
-        if !distance.is_finite() || distance <= 0.0 {
+            .map(|p| {
+                let q = *p - centre;
+                q.dot(dir) + (q.dot(right).abs() / tx).max(q.dot(up).abs() / ty)
+            })
+            .filter(|d| d.is_finite())
+            .collect();
+        needs.sort_by(f64::total_cmp);
+        let mut distance = match needs.len() {
+            0 => extent * 1.1,
+            n => needs[((fraction * n as f64).ceil() as usize).clamp(1, n) - 1],
+        };
+        if !distance.is_finite() || distance <= extent * 1e-3 {
             distance = extent * 1.1;
         }
-        // The nearest vertex lies at least `distance + nearest_gap` away.
-        let closest = (distance + nearest_gap.min(0.0)).max(extent * 1e-3);
+        // The nearest vertex in front of the camera bounds the near plane.
+        let closest = points
+            .iter()
+            .map(|p| distance - (*p - centre).dot(dir))
+            .filter(|d| *d > 0.0)
+            .fold(f64::INFINITY, f64::min);
+        let closest = if closest.is_finite() {
+            closest.max(extent * 1e-3)
+        } else {
+            extent * 1e-2
+        };
         View {
             eye: self.origin + centre + dir * distance,
             target: self.origin + centre,

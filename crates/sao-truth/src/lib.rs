@@ -32,7 +32,7 @@ impl Falloff {
     pub fn of(estimator: Estimator) -> Self {
         match estimator {
             Estimator::Paper => Self::Binary,
-            Estimator::Reference => Self::Reference,
+            Estimator::Reference | Estimator::Horizon => Self::Reference,
         }
     }
 

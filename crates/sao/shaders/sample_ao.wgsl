@@ -20,6 +20,12 @@ const TWO_PI: f32 = 6.2831853;
 // 0: the paper's estimator, 1: the reference's falloff estimator.
 override ESTIMATOR: u32 = 1u;
 const PAPER: u32 = 0u;
+// The horizon estimator (cosine-weighted visibility per slice, Jimenez et
+// al. 2016) instead of either sum; ESTIMATOR is then unused.
+override HORIZON: bool = false;
+// Steps per side of a slice (the horizon estimator); slices = ceil(s / (2 K)).
+const HORIZON_STEPS: i32 = 3;
+const PI: f32 = 3.14159265;
 // The bent normal keeps at least this component along n and at most a unit
 // tangential one, so it leans at most atan(1 / 0.25) = 76 degrees from n.
 const BENT_MIN_COS: f32 = 0.25;
@@ -113,6 +119,109 @@ fn bend(n: vec3<f32>, occluded: vec3<f32>) -> vec3<f32> {
     return normalize(across + max(along, BENT_MIN_COS) * n);
 }
 
+// The camera-space point a tap at pixel offset `off` from C0 reads (mip
+// chosen by the offset's length h, as for the spiral taps); w = 1 on sky.
+// The offset is rounded to the nearest pixel (not truncated like the
+// spiral's), so a step of h >= 1 px never lands on C0 itself. w = 1 when
+// the tap is sky or off the image (a clamped tap would not lie on the slice).
+fn tap_point(c0: vec2<i32>, off: vec2<f32>, h: f32, z: f32) -> vec4<f32> {
+    let size = image_size();
+    let q0 = c0 + vec2<i32>(floor(off + 0.5));
+    let q = clamp(q0, vec2<i32>(0), size - 1);
+    let m = u32(clamp(firstLeadingBit(i32(h)) - P.counts.y, i32(level()), P.counts.z));
+    let texel = min(q >> vec2<u32>(m), max((size >> vec2<u32>(m)) - 1, vec2<i32>(0)));
+    let zq = textureLoad(z_pyramid, texel, i32(m)).x;
+    let skip = is_sky(zq) || any(q != q0);
+    let p = view_pos(vec2<f32>(source_pixel(texel, m)) + 0.5, select(zq, z, skip));
+    return vec4<f32>(p, select(0.0, 1.0, skip));
+}
+
+// Twice the cosine-weighted measure of one slice side, from the view vector
+// to its horizon angle h, for a projected normal at angle gamma: the
+// integral of cos(theta - gamma) |sin theta| (Jimenez et al. 2016, eq. 10).
+fn arc(h: f32, gamma: f32) -> f32 {
+    return 0.25 * (cos(gamma) + 2.0 * h * sin(gamma) - cos(2.0 * h - gamma));
+}
+
+// The horizon estimator at C (camera space c, pixel c0, normal n): S slices
+// of the disk, each marched K steps each way; the highest horizon on each
+// side, each tap's elevation faded by the reference falloff (1 - |v|^2)^3
+// and the thickness weight, bounds the visible arc, whose cosine-weighted
+// measure is integrated in closed form. Returns (1 - visibility) and the
+// bent normal.
+fn horizon(t: vec2<i32>, c0: vec2<i32>, c: vec3<f32>, n: vec3<f32>, r_px: f32, bias: f32) -> Occlusion {
+    let view = select(vec3<f32>(0.0, 0.0, 1.0), safe_normalize(-c, vec3<f32>(0.0, 0.0, 1.0)), P.camera.y > 0.5);
+    let inv_r = P.ao.y;
+    let inv_t = P.ao3.x;
+    let s = P.counts.x;
+    let slices = (s + 2 * HORIZON_STEPS - 1) / (2 * HORIZON_STEPS);
+    let hash = u32((3 * t.x) ^ (t.y + t.x * t.y)) & 0xffffu;
+    let rot = fract(f32(hash) * PHI_TURNS_PER_HASH);
+    let jitter = fract(rot * 7.0 + 0.5);
+    var occluded = 0.0;
+    var bent = vec3<f32>(0.0);
+    var weight = 0.0;
+    for (var j = 0; j < slices; j += 1) {
+        let phi = PI * (f32(j) + rot) / f32(slices);
+        let dir = vec2<f32>(cos(phi), sin(phi));
+        // The slice plane holds the view ray through C and the image line along dir.
+        let along = view_pos(vec2<f32>(c0) + 0.5 + dir, c.z) - c;
+        let ortho = safe_normalize(along - dot(along, view) * view, vec3<f32>(1.0, 0.0, 0.0));
+        let axis = cross(ortho, view);
+        let np = n - axis * dot(n, axis);
+        let np_len = length(np);
+        if (np_len < 1.0e-6) {
+            continue;
+        }
+        let cos_n = clamp(dot(np, view) / np_len, -1.0, 1.0);
+        let gamma = select(-1.0, 1.0, dot(ortho, np) >= 0.0) * acos(cos_n);
+        // Each side's horizon as the cosine of its angle from the projected
+        // normal: 0 is the tangent plane (open), 1 the normal (half closed).
+        // A tap's cosine is its direction's component along n over |np|,
+        // exact for a tap in the slice plane, and never above the tangent
+        // for a tap on the surface's plane even when its rounded pixel lies
+        // off the slice's line.
+        var cos_h = vec2<f32>(0.0);
+        for (var side = 0; side < 2; side += 1) {
+            let sgn = select(-1.0, 1.0, side == 0);
+            for (var k = 0; k < HORIZON_STEPS; k += 1) {
+                let h = max(r_px * (f32(k) + jitter) / f32(HORIZON_STEPS), 1.0);
+                let tap = tap_point(c0, sgn * dir * h, h, c.z);
+                // Lowered by the bias along n, so a plane never occludes itself.
+                let v = (tap.xyz - c) * inv_r - bias * n;
+                let vv = dot(v, v);
+                if (tap.w > 0.5 || vv < 1.0e-12) {
+                    continue;
+                }
+                let f = max(1.0 - vv, 0.0);
+                let w = f * f * f * clamp(2.0 - v.z * inv_t, 0.0, 1.0);
+                let cand = w * clamp(dot(v, n) * inverseSqrt(vv) / np_len, 0.0, 1.0);
+                if (side == 0) {
+                    cos_h.x = max(cos_h.x, cand);
+                } else {
+                    cos_h.y = max(cos_h.y, cand);
+                }
+            }
+        }
+        // Side 0 (+dir) is at positive angles from the view vector.
+        let h0 = gamma + acos(cos_h.x);
+        let h1 = gamma - acos(cos_h.y);
+        // The open slice's measure is cos(gamma) + gamma sin(gamma), which
+        // averages to 1 over all slices but not over a few: dividing by it
+        // keeps an open plane at exactly 1 whatever its tilt.
+        let full = np_len * (cos_n + gamma * sin(gamma));
+        let visible = np_len * (arc(h0, gamma) + arc(h1, gamma));
+        occluded += max(full - visible, 0.0);
+        weight += full;
+        if (BENT_NORMALS) {
+            let mid = 0.5 * (h0 + h1);
+            bent += np_len * (cos(mid) * view + sin(mid) * ortho);
+        }
+    }
+    let o = select(0.0, occluded / weight, weight > 1.0e-6);
+    return Occlusion(o, safe_normalize(bent, n));
+}
+
 // Occlusion at a non-sky working texel t (depth z).
 fn occlusion(t: vec2<i32>, z: f32) -> Occlusion {
     let c0 = source_pixel(t, level());
@@ -140,6 +249,23 @@ fn occlusion(t: vec2<i32>, z: f32) -> Occlusion {
     let paper_bias = precision_bias - z * inv_r * P.ao.w;
     let ref_bias = precision_bias + P.ao.w;
     let eps = P.ao2.x;
+    let sigma = P.ao.z;
+    var a: f32;
+    // A = max(0, 1 - sigma (1 - V))^k, V the cosine-weighted visibility.
+    if (HORIZON) {
+        let hz = horizon(t, c0, c, n, r_px, ref_bias);
+        let base = max(0.0, 1.0 - sigma * hz.a);
+        a = base;
+        if (P.ao2.y != 1.0 && base > 0.0) {
+            a = pow(base, P.ao2.y);
+        }
+        let fade = clamp(r_px - MIN_DISK_PX, 0.0, 1.0);
+        var bent = n;
+        if (BENT_NORMALS) {
+            bent = safe_normalize(mix(n, hz.bent, fade), n);
+        }
+        return Occlusion(mix(1.0, clamp(a, 0.0, 1.0), fade), bent);
+    }
     let s = P.counts.x;
     let log_q = P.counts.y;
     let max_mip = P.counts.z;
@@ -181,11 +307,10 @@ fn occlusion(t: vec2<i32>, z: f32) -> Occlusion {
             toward += term * v * inverseSqrt(max(vv, 1.0e-20));
         }
     }
-    let sigma = P.ao.z;
     // Paper: A = max(0, 1 - 2 sigma / s * sum)^k; reference: max(0, 1 - 5 sigma / s * sum)^k.
     let scale = select(5.0, 2.0, ESTIMATOR == PAPER) * sigma / f32(s);
     let base = max(0.0, 1.0 - scale * sum);
-    var a = base;
+    a = base;
     // pow(0, k) would go through log2(0): keep it out of the builtin.
     if (P.ao2.y != 1.0 && base > 0.0) {
         a = pow(base, P.ao2.y);

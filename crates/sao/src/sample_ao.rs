@@ -8,8 +8,8 @@ use crate::gpu::{Kernel, Slot, Variants};
 
 const SOURCE: &str = include_str!("../shaders/sample_ao.wgsl");
 
-/// The sampling pass compiled once per (normal source, estimator, bent
-/// normals), all sharing one bind-group layout.
+/// The sampling pass compiled once per (normal source, sum estimator, bent
+/// normals, horizon estimator), all sharing one bind-group layout.
 pub(crate) struct Sampling(pub Variants);
 
 impl Sampling {
@@ -26,13 +26,17 @@ impl Sampling {
                 Slot::Storage(wgpu::TextureFormat::Rgba16Float),
             ],
             &[],
-            &["USE_NORMAL_BUFFER", "ESTIMATOR", "BENT_NORMALS"],
+            &["USE_NORMAL_BUFFER", "ESTIMATOR", "BENT_NORMALS", "HORIZON"],
         ))
     }
 
     /// The variant for a normal source, estimator and bent-normal output.
     pub fn kernel(&self, normals: bool, estimator: Estimator, bent: bool) -> &Kernel {
-        self.0
-            .get(&[normals, estimator == Estimator::Reference, bent])
+        self.0.get(&[
+            normals,
+            estimator == Estimator::Reference,
+            bent,
+            estimator == Estimator::Horizon,
+        ])
     }
 }

@@ -20,6 +20,16 @@ pub enum Estimator {
     /// is what the authors shipped.
     #[default]
     Reference,
+    /// Derived from the truth's definition instead of a sum of taps: the
+    /// cosine-weighted visible arc of each of `S = ceil(s / 6)` slices of the
+    /// disk (Jimenez et al. 2016, "Practical Real-Time Strategies for
+    /// Accurate Indirect Occlusion"), bounded on each side by the highest
+    /// horizon among 3 taps (mip-pyramid reads, as for the spiral), each
+    /// tap's elevation faded by the reference falloff `(1 - |v|²/r²)³` and
+    /// the thickness weight. `A = max(0, 1 - σ (1 - V))^k` with V the
+    /// visible fraction; an open plane gives exactly 1 at any tilt. Taps per
+    /// pixel: `6 S` (12 at s = 11). `epsilon` is unused.
+    Horizon,
 }
 
 /// At which resolution sampling and the blur run. The linear-depth pass always
