@@ -1,8 +1,10 @@
 //! What the approximations cost in accuracy, per scene: SAO (GPU, given
-//! settings) against the converged screen-space reference (same estimator,
-//! 2048 stratified taps from mip 0, no blur; CPU) and against the ray-traced
-//! obscurance of the real geometry (sao-truth). Also prints the gap between the
-//! two references (the estimator's own limit) and the error near depth edges.
+//! settings) against the truth, the ray-traced obscurance of the real
+//! geometry (sao-truth, the estimator's falloff), with its bias; beside it the
+//! estimator noise (against the same estimator converged: 2048 stratified
+//! taps from mip 0, no blur; CPU), the converged estimator's own distance to
+//! the truth (what more taps cannot remove) and the error near depth edges.
+//! Geometry pixels only.
 //!
 //! `cargo run --release --example accuracy -- [--width 160 --height 90 --rays 256]`
 
@@ -38,7 +40,8 @@ struct Args {
         default_value = "courtyard,box_on_plane,sphere_on_plane,inside_corner"
     )]
     scenes: Vec<String>,
-    /// Also write each scene's images (SAO, both references, |error| x 4) as PNGs here.
+    /// Also write each scene's images (SAO, the converged estimator, the truth,
+    /// |SAO - truth| x 4) as PNGs here.
     #[arg(long)]
     dump: Option<std::path::PathBuf>,
 }
@@ -54,9 +57,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         !args.no_blur
     );
     println!(
-        "\n| scene | r | RMSE vs screen-space ref | p99 | RMSE vs ray-traced | refs gap (RMSE) | edge RMSE vs screen-space |"
+        "\n| scene | r | RMSE vs truth | bias | p99 | noise (RMSE vs converged estimator) | converged estimator vs truth | edge RMSE vs truth |"
     );
-    println!("|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|");
     let mut extra = Vec::new();
     for b in &args.also_blur {
         let parsed = b
@@ -88,13 +91,18 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             Falloff::of(settings.estimator),
         );
         let geometry: Vec<bool> = z.iter().map(|&v| !sao_cpu::is_sky(f64::from(v))).collect();
-        let edges = edge_mask(&z, w, h, 0.05, 2, |v| sao_cpu::is_sky(f64::from(v)));
+        let edges: Vec<bool> = edge_mask(&z, w, h, 0.05, 2, |v| sao_cpu::is_sky(f64::from(v)))
+            .into_iter()
+            .zip(&geometry)
+            .map(|(e, &g)| e && g)
+            .collect();
         if let Some(dir) = &args.dump {
             std::fs::create_dir_all(dir)?;
             let diff: Vec<f32> = sao_img
                 .iter()
-                .zip(&screen)
-                .map(|(a, b)| 4.0 * (a - b).abs())
+                .zip(&traced)
+                .zip(&geometry)
+                .map(|((a, b), &g)| if g { 4.0 * (a - b).abs() } else { 0.0 })
                 .collect();
             for (kind, img) in [
                 ("sao", &sao_img),
@@ -108,13 +116,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let e_screen = errors(&sao_img, &screen, &geometry);
         let e_traced = errors(&sao_img, &traced, &geometry);
         let gap = errors(&screen, &traced, &geometry);
-        let e_edges = errors(&sao_img, &screen, &edges);
+        let e_edges = errors(&sao_img, &traced, &edges);
         println!(
-            "| {name} | {} | {:.4} | {:.4} | {:.4} | {:.4} | {:.4} ({} px) |",
+            "| {name} | {} | {:.4} | {:+.4} | {:.4} | {:.4} | {:.4} | {:.4} ({} px) |",
             settings.radius,
-            e_screen.rmse,
-            e_screen.p99,
             e_traced.rmse,
+            e_traced.bias,
+            e_traced.p99,
+            e_screen.rmse,
             gap.rmse,
             e_edges.rmse,
             e_edges.count
@@ -128,15 +137,16 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             };
             run.render(&gpu, &s, false)?;
             let img = run.visibility(&gpu);
-            let e = errors(&img, &screen, &geometry);
+            let e = errors(&img, &traced, &geometry);
             println!(
-                "| {name}, blur R {blur_radius} x stride {blur_stride} | {} | {:.4} | {:.4} | {:.4} | {:.4} | {:.4} |",
+                "| {name}, blur R {blur_radius} x stride {blur_stride} | {} | {:.4} | {:+.4} | {:.4} | {:.4} | {:.4} | {:.4} |",
                 s.radius,
                 e.rmse,
+                e.bias,
                 e.p99,
-                errors(&img, &traced, &geometry).rmse,
+                errors(&img, &screen, &geometry).rmse,
                 gap.rmse,
-                errors(&img, &screen, &edges).rmse
+                errors(&img, &traced, &edges).rmse
             );
         }
     }

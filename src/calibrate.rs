@@ -279,7 +279,7 @@ fn score_scene(
 }
 
 const AUTHORS_POINT: Constants = Constants {
-    estimator: Estimator::Reference,
+    estimator: sao::AUTHORS.estimator,
     intensity: sao::AUTHORS.intensity,
     contrast: sao::AUTHORS.contrast,
     thickness: sao::AUTHORS.thickness,
@@ -482,7 +482,10 @@ pub fn markdown(r: &CalibrationReport) -> String {
         r.fitted_train_rmse,
         r.authors_train_rmse
     );
-    let _ = writeln!(md, "| estimator | best σ | k | t | mean RMSE, training | mean RMSE, held out |");
+    let _ = writeln!(
+        md,
+        "| estimator | best σ | k | t | mean RMSE, training | mean RMSE, held out |"
+    );
     let _ = writeln!(md, "|---|---|---|---|---|---|");
     for e in &r.fits {
         let k = e.constants;

@@ -307,7 +307,13 @@ fn checks(md: &mut String, report: &Report) {
             c.rmse_vs_full.unwrap_or(f64::NAN)
         );
     }
-    for scene in &report.config.scenes {
+    for (group, scene) in report.config.scenes.iter().map(|s| ("frontier", s)).chain(
+        report
+            .config
+            .large_scenes
+            .iter()
+            .map(|s| ("frontier_large", s)),
+    ) {
         let cases: Vec<&CaseResult> = report
             .cases
             .iter()
@@ -315,19 +321,23 @@ fn checks(md: &mut String, report: &Report) {
             .collect();
         let Some(d) = cases
             .iter()
-            .find(|c| c.case.group == "frontier" && is_default(c))
+            .find(|c| c.case.group == group && is_default(c))
         else {
             continue;
         };
-        let authors = cases.iter().find(|c| c.case.group == "authors");
+        let authors = cases
+            .iter()
+            .find(|c| c.case.group == "authors" && group == "frontier");
         let dominated = cases
             .iter()
-            .filter(|c| c.case.group == "frontier")
+            .filter(|c| c.case.group == group)
             .find(|c| time(c) < time(d) && rmse(c) < rmse(d));
         let _ = writeln!(
             md,
-            "- defaults on {}: RMSE {:.4} against the truth, bias {:+.4} (target |bias| <= 0.02){}; {}",
+            "- defaults on {} at {}x{}: RMSE {:.4} against the truth, bias {:+.4} (target |bias| <= 0.02){}; {}",
             short(scene),
+            d.case.width,
+            d.case.height,
             rmse(d),
             bias(d),
             authors.map_or_else(String::new, |a| format!(
@@ -349,9 +359,7 @@ fn checks(md: &mut String, report: &Report) {
         let mut no_blur: Vec<&&CaseResult> = cases
             .iter()
             .filter(|c| {
-                c.case.group == "frontier"
-                    && !c.case.blur
-                    && c.case.resolution == sao::Resolution::Full
+                c.case.group == group && !c.case.blur && c.case.resolution == sao::Resolution::Full
             })
             .collect();
         no_blur.sort_by_key(|c| c.case.samples);
@@ -551,15 +559,26 @@ fn presets(md: &mut String, report: &Report) {
             }
         }
     }
-    for scene in &report.config.scenes {
-        let front = frontier(ok(report, "frontier").filter(|c| &c.case.scene == scene));
-        if front.is_empty() {
+    for (group, scene) in report.config.scenes.iter().map(|s| ("frontier", s)).chain(
+        report
+            .config
+            .large_scenes
+            .iter()
+            .map(|s| ("frontier_large", s)),
+    ) {
+        let cases: Vec<&CaseResult> = ok(report, group)
+            .filter(|c| &c.case.scene == scene)
+            .collect();
+        let front = frontier(cases.iter().copied());
+        let Some(first) = cases.first() else {
             continue;
-        }
+        };
         let _ = writeln!(
             md,
-            "\nTruth frontier of {}: {}",
+            "\nTruth frontier of {} at {}x{}: {}",
             short(scene),
+            first.case.width,
+            first.case.height,
             front
                 .iter()
                 .map(|c| format!("{} ({:.2} ms, {:.4})", label(c), time(c), rmse(c)))

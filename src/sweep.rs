@@ -26,6 +26,11 @@ pub struct SweepConfig {
     pub scenes: Vec<String>,
     /// Size at which errors (and the time of the error cases) are measured.
     pub accuracy_size: (u32, u32),
+    /// Scenes whose frontier is also measured at [`SweepConfig::large_size`]
+    /// (group `frontier_large`).
+    pub large_scenes: Vec<String>,
+    /// The larger accuracy size.
+    pub large_size: (u32, u32),
     /// Size of the radius sweep (the paper's claim is made at 1920x1080).
     pub timing_size: (u32, u32),
     /// Sizes of the resolution group.
@@ -71,6 +76,11 @@ impl SweepConfig {
                 shared("classic/dragon_res3.glb"),
             ],
             accuracy_size: (640, 360),
+            large_scenes: vec![
+                "courtyard".into(),
+                shared("real/japanese-bridge-garden_plain.glb"),
+            ],
+            large_size: (1280, 720),
             timing_size: (1920, 1080),
             resolutions: vec![(640, 360), (1280, 720), (1920, 1080), (3840, 2160)],
             samples: vec![3, 5, 8, 11, 16, 24, 32, 48, 64],
@@ -104,6 +114,8 @@ impl SweepConfig {
         Self {
             scenes: vec!["courtyard".into(), "box_on_plane".into()],
             accuracy_size: (320, 180),
+            large_scenes: vec!["courtyard".into()],
+            large_size: (640, 360),
             timing_size: (640, 360),
             resolutions: vec![(320, 180), (640, 360), (1280, 720)],
             samples: vec![3, 6, 11, 24, 48],
@@ -132,6 +144,8 @@ impl SweepConfig {
         Self {
             scenes: vec!["box_on_plane".into()],
             accuracy_size: (64, 36),
+            large_scenes: vec!["box_on_plane".into()],
+            large_size: (96, 54),
             timing_size: (64, 36),
             resolutions: vec![(32, 18), (64, 36)],
             samples: vec![3, 11],
@@ -217,7 +231,10 @@ pub(crate) fn ser_debug_list<T: std::fmt::Debug, S: serde::Serializer>(
     s.collect_seq(v.iter().map(|x| format!("{x:?}")))
 }
 
-pub(crate) fn ser_debug<T: std::fmt::Debug, S: serde::Serializer>(v: &T, s: S) -> Result<S::Ok, S::Error> {
+pub(crate) fn ser_debug<T: std::fmt::Debug, S: serde::Serializer>(
+    v: &T,
+    s: S,
+) -> Result<S::Ok, S::Error> {
     s.serialize_str(&format!("{v:?}"))
 }
 
@@ -459,6 +476,24 @@ impl<'a> Sweep<'a> {
                     thickness,
                     ..base("thickness", scene, c.accuracy_size)
                 });
+            }
+        }
+        for scene in &c.large_scenes {
+            for &samples in &c.samples {
+                for blur in [true, false] {
+                    out.push(Case {
+                        samples,
+                        blur,
+                        ..base("frontier_large", scene, c.large_size)
+                    });
+                }
+                for resolution in [Resolution::Half, Resolution::Quarter] {
+                    out.push(Case {
+                        samples,
+                        resolution,
+                        ..base("frontier_large", scene, c.large_size)
+                    });
+                }
             }
         }
         let Some(first) = c.scenes.first() else {

@@ -98,10 +98,12 @@ fn the_truth_is_converged_at_256_rays() {
 }
 
 /// The calibrated defaults against the authors' constants on two small
-/// scenes: RMSE against the truth must drop to at most `ratio` of theirs.
+/// scenes: RMSE against the truth must drop to at most `ratio` of theirs
+/// (measured at 160x90: box_on_plane 0.0110 against 0.0338, inside_corner
+/// 0.0282 against 0.1330).
 #[test]
 fn the_calibrated_defaults_beat_the_authors_constants() {
-    for (name, ratio) in [("box_on_plane", 0.8), ("inside_corner", 0.6)] {
+    for (name, ratio) in [("box_on_plane", 0.5), ("inside_corner", 0.4)] {
         let (w, h) = (160, 90);
         let (calibrated, z, run) = render(name, w, h, SaoSettings::default());
         let (authors, _, _) = render(name, w, h, SaoSettings::preset(Quality::Authors));

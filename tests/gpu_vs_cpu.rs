@@ -102,10 +102,9 @@ fn cases() -> Vec<Case> {
             },
             normals: false,
         });
-        for (name, samples, thickness) in [
-            ("horizon", 11, None),
-            ("horizon_thin_s20", 20, Some(0.2)),
-        ] {
+        for (name, samples, thickness) in
+            [("horizon", 11, None), ("horizon_thin_s20", 20, Some(0.2))]
+        {
             out.push(Case {
                 name,
                 scene: scene.clone(),

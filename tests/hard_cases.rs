@@ -279,12 +279,14 @@ type Check = Box<dyn Fn(&Runner) -> Result<(), Failed> + Send + Sync>;
 
 /// (scene, RMSE bound against the truth for the calibrated defaults, whether
 /// the authors' constants must exceed it). Bounds: the calibrated RMSE
-/// measured by this suite at 160x90 (see the README), plus 0.01.
+/// measured by this suite at 160x90 plus 0.01 (2026-12-15, lavapipe:
+/// inside_corner 0.0282, crease 0.0314, thin_wall 0.0196, fence 0.0177; the
+/// authors' constants 0.1330, 0.0843, 0.0871, 0.0559).
 const ACCURACY_BOUNDS: [(&str, f64, bool); 4] = [
-    ("inside_corner", 0.05, true),
-    ("crease", 0.05, true),
-    ("thin_wall", 0.05, true),
-    ("fence", 0.05, true),
+    ("inside_corner", 0.04, true),
+    ("crease", 0.04, true),
+    ("thin_wall", 0.03, true),
+    ("fence", 0.03, true),
 ];
 
 /// RMSE of the node against the traced truth on `name` at 160x90.
@@ -314,7 +316,12 @@ fn truth_rmse(r: &Runner, name: &str, settings: SaoSettings) -> Result<f64, Fail
     );
     let vis: Vec<f32> = o.ao.iter().map(|a| a[0]).collect();
     let geometry: Vec<bool> = (0..vis.len()).map(|i| !o.sky(i)).collect();
-    Ok(sao_truth::metrics::errors(&vis, &truth, &geometry).rmse)
+    let e = sao_truth::metrics::errors(&vis, &truth, &geometry);
+    eprintln!(
+        "{name}: RMSE vs truth {:.4}, bias {:+.4} (intensity {}, contrast {})",
+        e.rmse, e.bias, settings.intensity, settings.contrast
+    );
+    Ok(e.rmse)
 }
 
 fn cases() -> Vec<(String, Check)> {

@@ -125,11 +125,12 @@ fn outputs_are_finite_in_unit_range_and_sky_is_exactly_one() {
             SaoCamera::perspective(v.fov_y, v.near, f64::INFINITY, ReversedZ),
             SaoCamera::orthographic(8.0, v.near, v.far, ReversedZ),
         ] {
-            for ((w, h), estimator) in [(97, 61), (1, 1), (3, 5), (7, 1)]
-                .into_iter()
-                .flat_map(|size| {
-                    [sao::Estimator::Reference, sao::Estimator::Horizon].map(|e| (size, e))
-                })
+            for ((w, h), estimator) in
+                [(97, 61), (1, 1), (3, 5), (7, 1)]
+                    .into_iter()
+                    .flat_map(|size| {
+                        [sao::Estimator::Reference, sao::Estimator::Horizon].map(|e| (size, e))
+                    })
             {
                 let s = SaoSettings {
                     radius: scene.ao_radius,

@@ -32,23 +32,24 @@ fn settings() -> impl Strategy<Value = SaoSettings> {
         1u32..=8,
         1u32..=4,
         0.2f32..3.0,
+        0usize..3,
         any::<bool>(),
-        any::<bool>(),
+        prop_oneof![Just(None), (0.01f32..2.0).prop_map(Some)],
     )
         .prop_map(
-            |(log_r, samples, blur_radius, blur_stride, intensity, paper, blur)| SaoSettings {
-                radius: 10f32.powf(log_r),
-                samples,
-                blur_radius,
-                blur_stride,
-                intensity,
-                blur,
-                estimator: if paper {
-                    Estimator::Paper
-                } else {
-                    Estimator::Reference
-                },
-                ..Default::default()
+            |(log_r, samples, blur_radius, blur_stride, intensity, estimator, blur, thickness)| {
+                SaoSettings {
+                    radius: 10f32.powf(log_r),
+                    samples,
+                    blur_radius,
+                    blur_stride,
+                    intensity,
+                    blur,
+                    estimator: [Estimator::Paper, Estimator::Reference, Estimator::Horizon]
+                        [estimator],
+                    thickness,
+                    ..Default::default()
+                }
             },
         )
 }
@@ -85,10 +86,10 @@ proptest! {
     #[test]
     fn validation_never_panics(
         radius in any::<f32>(), samples in any::<u32>(), intensity in any::<f32>(), bias in any::<f32>(),
-        contrast in any::<f32>(), epsilon in any::<f32>(), blur_radius in any::<u32>(), blur_stride in any::<u32>(),
+        contrast in any::<f32>(), epsilon in any::<f32>(), blur_radius in any::<u32>(), blur_stride in any::<u32>(), thickness in any::<f32>(),
         near in any::<f64>(), far in any::<f64>(), fov in any::<f64>(),
     ) {
-        let s = SaoSettings { radius, samples, intensity, bias, contrast, epsilon, blur_radius, blur_stride, ..Default::default() };
+        let s = SaoSettings { radius, samples, intensity, bias, contrast, epsilon, blur_radius, blur_stride, thickness: Some(thickness), ..Default::default() };
         let _ = s.validate();
         let _ = SaoCamera::perspective(fov, near, far, DepthConvention::Standard).validate();
         let _ = SaoCamera::orthographic(fov, near, far, DepthConvention::ReversedZ).validate();

@@ -54,6 +54,9 @@ fn a_tiny_sweep_is_complete_finite_and_keeps_going_past_bad_cases() {
         "resolution",
         "reduced",
         "bent",
+        "authors",
+        "thickness",
+        "frontier_large",
         "coverage",
     ] {
         assert!(

@@ -15,7 +15,12 @@ fn defaults_are_valid_and_medium() {
     s.validate().expect("defaults valid");
     assert_eq!(s.quality(), sao::Quality::Medium);
     assert_eq!(s.turns(), 3, "table entry for s = 11");
-    for q in [sao::Quality::Low, sao::Quality::High, sao::Quality::Ultra] {
+    for q in [
+        sao::Quality::Low,
+        sao::Quality::High,
+        sao::Quality::Ultra,
+        sao::Quality::Authors,
+    ] {
         let p = SaoSettings {
             radius: 2.5,
             ..SaoSettings::preset(q)
@@ -30,6 +35,25 @@ fn defaults_are_valid_and_medium() {
         }
         .quality(),
         sao::Quality::Custom
+    );
+}
+
+#[test]
+fn the_authors_preset_keeps_their_constants() {
+    let a = SaoSettings::preset(sao::Quality::Authors);
+    assert_eq!((a.intensity, a.contrast, a.thickness), (1.0, 1.0, None));
+    assert_eq!(a.estimator, sao::Estimator::Reference);
+    assert_eq!((a.samples, a.blur_radius, a.blur_stride), (11, 2, 1));
+    let d = SaoSettings::default();
+    assert_eq!(
+        (d.intensity, d.contrast, d.thickness, d.estimator),
+        (
+            sao::CALIBRATED.intensity,
+            sao::CALIBRATED.contrast,
+            sao::CALIBRATED.thickness,
+            sao::CALIBRATED.estimator
+        ),
+        "the defaults carry the calibrated constants"
     );
 }
 
@@ -52,6 +76,27 @@ fn bad_settings_name_the_field() {
                 ..d
             },
             "radius",
+        ),
+        (
+            SaoSettings {
+                thickness: Some(0.0),
+                ..d
+            },
+            "thickness",
+        ),
+        (
+            SaoSettings {
+                thickness: Some(f32::NAN),
+                ..d
+            },
+            "thickness",
+        ),
+        (
+            SaoSettings {
+                thickness: Some(f32::INFINITY),
+                ..d
+            },
+            "thickness",
         ),
         (SaoSettings { samples: 0, ..d }, "samples"),
         (SaoSettings { samples: 100, ..d }, "samples"),

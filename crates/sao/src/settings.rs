@@ -100,7 +100,8 @@ pub struct SaoSettings {
     /// Spiral turns `τ`. `None` (default) takes the minimum-discrepancy table
     /// entry for `samples` ([`spiral_turns_for`]); `Some(t)`: 1..=1000.
     pub spiral_turns: Option<u32>,
-    /// Intensity `σ`. Default 1.0; finite, 0..=100.
+    /// Intensity `σ`. Default 0.25 (calibrated, [`CALIBRATED`]; the authors
+    /// used 1); finite, 0..=100.
     pub intensity: f32,
     /// Bias `β` against self-occlusion, dimensionless. Reference estimator: in
     /// units of `r` (subtracted from `v·n / r`); paper estimator: multiplies the
@@ -109,7 +110,8 @@ pub struct SaoSettings {
     /// pixel's depth (and the normal tilt it causes), so quantization steps are
     /// never taken for occluders.
     pub bias: f32,
-    /// Contrast exponent `k`. Default 1.0; finite, 0.1..=10.
+    /// Contrast exponent `k`. Default 1.25 (calibrated, [`CALIBRATED`]; the
+    /// authors used 1); finite, 0.1..=10.
     pub contrast: f32,
     /// `ε` in the estimator's denominator, as a fraction of `r²` (the
     /// radius-relative form, so no world unit is baked in). Default 0.01; finite, 1e-6..=1.
@@ -164,6 +166,8 @@ pub struct SaoSettings {
 /// [`Quality::Authors`] use.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Calibration {
+    /// Estimator.
+    pub estimator: Estimator,
     /// Intensity `σ`.
     pub intensity: f32,
     /// Contrast `k`.
@@ -172,16 +176,28 @@ pub struct Calibration {
     pub thickness: Option<f32>,
 }
 
-/// The calibrated constants (see [`Calibration`]).
+/// The calibrated constants (see [`Calibration`]): the reference estimator
+/// with `σ = 0.25`, `k = 1.25`, infinitely thick surfaces. Fitted by
+/// `cargo bench --bench sweep -- --calibrate --out docs/calibration` (2026-12-15,
+/// llvmpipe; docs/calibration/calibration.md): over a grid of 20 intensities
+/// (0.05..=1), 6 contrasts (0.5..=1.5), 5 thicknesses (0.1 r to infinite) and
+/// both the reference and the horizon estimator, the lowest mean RMSE against
+/// the ray-traced truth on the training scenes (courtyard, box_on_plane,
+/// sphere_on_plane, crease, fence, dragon_res3) at 640x360, s = 11: 0.0311,
+/// against 0.0824 for the authors' constants; held out (inside_corner,
+/// thin_wall, the medical body, the Japanese garden, Sponza's curtains) 0.0908.
+/// No finite thickness and not the horizon estimator came closer.
 pub const CALIBRATED: Calibration = Calibration {
-    intensity: 1.0,
-    contrast: 1.0,
+    estimator: Estimator::Reference,
+    intensity: 0.25,
+    contrast: 1.25,
     thickness: None,
 };
 
 /// The original authors' constants (`σ = 1`, `k = 1`, infinitely thick):
 /// their look, about twice too dark in creases against the ray-traced truth.
 pub const AUTHORS: Calibration = Calibration {
+    estimator: Estimator::Reference,
     intensity: 1.0,
     contrast: 1.0,
     thickness: None,
@@ -229,7 +245,7 @@ impl SaoSettings {
             log2_q: 3,
             max_mip_level: 5,
             mip_pyramid: true,
-            estimator: Estimator::Reference,
+            estimator: constants.estimator,
             blur: true,
             blur_radius,
             blur_stride,

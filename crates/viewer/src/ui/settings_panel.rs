@@ -440,6 +440,10 @@ fn sao_settings(app: &mut ViewerApp, ui: &mut egui::Ui) {
             .on_hover_text("The authors' shader: (r² - v·v)³ falloff, bounded at r");
         ui.selectable_value(&mut s.estimator, Estimator::Paper, "paper")
             .on_hover_text("The paper's equation, no falloff");
+        ui.selectable_value(&mut s.estimator, Estimator::Horizon, "horizon")
+            .on_hover_text(
+                "Cosine-weighted visible arc per slice (GTAO-style), with the reference falloff",
+            );
     });
     ui.checkbox(&mut s.blur, "bilateral blur")
         .on_hover_text("Run the two reconstruction passes");
