@@ -61,6 +61,12 @@ struct Args {
     /// With --calibrate: the small test configuration.
     #[arg(long)]
     tiny: bool,
+    /// With --calibrate: only these estimators (paper, reference, horizon).
+    #[arg(long, value_delimiter = ',')]
+    estimators: Option<Vec<String>>,
+    /// With --calibrate: these intensities instead of the grid's.
+    #[arg(long, value_delimiter = ',')]
+    intensities: Option<Vec<f32>>,
     /// cargo bench passes --bench; ignored.
     #[arg(long, hide = true)]
     bench: bool,
@@ -82,6 +88,20 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         if let Some(v) = args.scenes {
             // Training scenes only; the held-out set stays the preset's.
             config.training = v;
+        }
+        if let Some(v) = args.estimators {
+            config.estimators = v
+                .iter()
+                .map(|e| match e.as_str() {
+                    "paper" => Ok(sao::Estimator::Paper),
+                    "reference" => Ok(sao::Estimator::Reference),
+                    "horizon" => Ok(sao::Estimator::Horizon),
+                    other => Err(format!("--estimators: unknown `{other}`")),
+                })
+                .collect::<Result<_, _>>()?;
+        }
+        if let Some(v) = args.intensities {
+            config.intensities = v;
         }
         config.images = Some(args.out.join("images"));
         let report = calibrate::run(&gpu, config, |line| eprintln!("{line}"));

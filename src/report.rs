@@ -328,10 +328,13 @@ fn checks(md: &mut String, report: &Report) {
         let authors = cases
             .iter()
             .find(|c| c.case.group == "authors" && group == "frontier");
+        // Dominated: another setting at least 10% faster and closer to the
+        // truth by more than the truth's own noise (256 against 1024 rays
+        // differ by 0.002 to 0.004 RMSE; 0.001 here).
         let dominated = cases
             .iter()
             .filter(|c| c.case.group == group)
-            .find(|c| time(c) < time(d) && rmse(c) < rmse(d));
+            .find(|c| time(c) < 0.9 * time(d) && rmse(c) < rmse(d) - 0.001);
         let _ = writeln!(
             md,
             "- defaults on {} at {}x{}: RMSE {:.4} against the truth, bias {:+.4} (target |bias| <= 0.02){}; {}",
@@ -347,9 +350,10 @@ fn checks(md: &mut String, report: &Report) {
                 rmse(d) / rmse(a)
             )),
             match dominated {
-                None => "on the truth frontier".to_string(),
+                None => "on the truth frontier (no setting is both 10% faster and 0.001 closer)"
+                    .to_string(),
                 Some(c) => format!(
-                    "NOT on the truth frontier ({} is faster and closer: {:.2} ms, {:.4})",
+                    "NOT on the truth frontier ({} is at least 10% faster and 0.001 closer: {:.2} ms, {:.4})",
                     label(c),
                     time(c),
                     rmse(c)

@@ -212,11 +212,13 @@ fn the_fallback_table_grows_with_the_budget_and_shrinks_with_the_size() {
 #[test]
 fn the_choice_follows_the_adapter_not_a_fixed_order() {
     // Same budget, two adapters: where the blur is cheap the most accurate
-    // rung that fits keeps it; where it costs as much as many taps (as on
-    // llvmpipe) the controller spends the time on taps instead. At 18.5 ms the
-    // fake's full s = 11 with blur (15.7 ms with a cheap blur) fits inside the
-    // 80% step-up margin of the first model, and s = 16 without blur (19.6 ms,
-    // the next more accurate rung) does not fit at all.
+    // rung that fits keeps it at full resolution; where it costs as much as
+    // many taps (as on llvmpipe) the controller spends the time elsewhere. At
+    // 18.5 ms the fake's full s = 11 with blur costs 15.7 ms with a cheap blur
+    // (the next more accurate rung, full s = 16 with blur, 20.2 ms, does not
+    // fit); with an 8 ms blur pass full s = 11 with blur costs 31.1 ms, and the
+    // most accurate rung that fits is half resolution s = 24 (15.6 ms), more
+    // accurate against the truth than full s = 11 without blur (15.1 ms).
     let settle = |blur: f64| {
         let mut gpu = FakeGpu {
             blur,
@@ -233,5 +235,9 @@ fn the_choice_follows_the_adapter_not_a_fixed_order() {
     println!("cheap blur: {cheap:?}; expensive blur: {dear:?}");
     assert_eq!(cheap.resolution, Resolution::Full);
     assert!(cheap.blur, "cheap blur: {cheap:?}");
-    assert!(!dear.blur, "expensive blur: {dear:?}");
+    assert_ne!(cheap, dear);
+    assert!(
+        !(dear.resolution == Resolution::Full && dear.blur),
+        "expensive blur: {dear:?}"
+    );
 }

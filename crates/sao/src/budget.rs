@@ -18,8 +18,8 @@ pub struct BudgetRung {
     pub samples: u32,
     /// Bilateral blur on (with the base settings' radius and stride).
     pub blur: bool,
-    /// Mean RMSE against the converged screen-space reference over the six
-    /// sweep scenes at 640x360 (what the ladder is ordered by).
+    /// Mean RMSE against the ray-traced truth over the six sweep scenes at
+    /// 640x360 (what the ladder is ordered by).
     pub rmse: f32,
 }
 
@@ -32,31 +32,35 @@ const fn rung(resolution: Resolution, samples: u32, blur: bool, rmse: f32) -> Bu
     }
 }
 
-/// The rungs, least accurate first: configurations from the sweep's frontier
-/// (`cargo bench --bench sweep`, docs/sweep: mean RMSE over courtyard,
-/// box_on_plane, the medical body, the Japanese garden, Sponza's curtains and
-/// dragon_res3 at 640x360, blur R = 2 x stride 1). Which of them is cheapest for
-/// its accuracy depends on the adapter (on llvmpipe one blur pass costs about
-/// 3.1 taps; from s = 16 on the rungs without blur are also the more accurate); the controller
-/// measures that and picks the most accurate rung predicted to fit.
+/// The rungs, least accurate first, by their mean RMSE against the
+/// ray-traced truth (reference falloff, geometry pixels) over the sweep's six
+/// scenes (courtyard, box_on_plane, the medical body, the Japanese garden,
+/// Sponza's curtains, dragon_res3) at 640x360 with the calibrated constants
+/// and blur R = 2 x stride 1: `cargo bench --bench sweep -- --out docs/sweep`
+/// (2026-12-15, docs/sweep/sweep.json; `tests/ladder.rs` recomputes them from
+/// that file). Settings whose mean differs from a listed one by less than the
+/// truth's own noise (about 1e-4 here) are left out. Which of them is cheapest
+/// for its accuracy depends on the adapter (on llvmpipe one blur pass costs
+/// about 3.1 taps); the controller measures that and picks the most accurate
+/// rung predicted to fit.
 pub const LADDER: [BudgetRung; 17] = [
-    rung(Resolution::Quarter, 5, true, 0.2288),
-    rung(Resolution::Quarter, 11, true, 0.2211),
-    rung(Resolution::Quarter, 24, true, 0.2156),
-    rung(Resolution::Half, 5, true, 0.1755),
-    rung(Resolution::Half, 11, true, 0.1662),
-    rung(Resolution::Half, 24, true, 0.1598),
-    rung(Resolution::Full, 5, true, 0.1305),
-    rung(Resolution::Full, 8, false, 0.1298),
-    rung(Resolution::Full, 8, true, 0.1139),
-    rung(Resolution::Full, 11, false, 0.1093),
-    rung(Resolution::Full, 11, true, 0.1060),
-    rung(Resolution::Full, 16, true, 0.1004),
-    rung(Resolution::Full, 16, false, 0.0913),
-    rung(Resolution::Full, 24, false, 0.0683),
-    rung(Resolution::Full, 32, false, 0.0573),
-    rung(Resolution::Full, 48, false, 0.0478),
-    rung(Resolution::Full, 64, false, 0.0434),
+    rung(Resolution::Quarter, 5, true, 0.1130),
+    rung(Resolution::Quarter, 11, true, 0.1069),
+    rung(Resolution::Quarter, 24, true, 0.1041),
+    rung(Resolution::Half, 5, true, 0.0980),
+    rung(Resolution::Full, 8, false, 0.0968),
+    rung(Resolution::Half, 8, true, 0.0948),
+    rung(Resolution::Half, 11, true, 0.0939),
+    rung(Resolution::Full, 11, false, 0.0932),
+    rung(Resolution::Half, 24, true, 0.0923),
+    rung(Resolution::Full, 16, false, 0.0906),
+    rung(Resolution::Full, 8, true, 0.0880),
+    rung(Resolution::Full, 11, true, 0.0876),
+    rung(Resolution::Full, 16, true, 0.0873),
+    rung(Resolution::Full, 32, false, 0.0868),
+    rung(Resolution::Full, 24, true, 0.0866),
+    rung(Resolution::Full, 48, false, 0.0861),
+    rung(Resolution::Full, 64, false, 0.0858),
 ];
 
 /// Per-pixel overhead of the sampling pass in units of one tap (load the
