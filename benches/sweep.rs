@@ -61,10 +61,10 @@ struct Args {
     /// With --calibrate: the small test configuration.
     #[arg(long)]
     tiny: bool,
-    /// With --calibrate: only these estimators (paper, reference, horizon).
+    /// With --calibrate: only the grids of these estimators (reference, horizon).
     #[arg(long, value_delimiter = ',')]
     estimators: Option<Vec<String>>,
-    /// With --calibrate: these intensities instead of the grid's.
+    /// With --calibrate: these intensities instead of each grid's.
     #[arg(long, value_delimiter = ',')]
     intensities: Option<Vec<f32>>,
     /// cargo bench passes --bench; ignored.
@@ -90,7 +90,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             config.training = v;
         }
         if let Some(v) = args.estimators {
-            config.estimators = v
+            let wanted = v
                 .iter()
                 .map(|e| match e.as_str() {
                     "paper" => Ok(sao::Estimator::Paper),
@@ -98,10 +98,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     "horizon" => Ok(sao::Estimator::Horizon),
                     other => Err(format!("--estimators: unknown `{other}`")),
                 })
-                .collect::<Result<_, _>>()?;
+                .collect::<Result<Vec<_>, _>>()?;
+            config.grids.retain(|g| wanted.contains(&g.estimator));
         }
         if let Some(v) = args.intensities {
-            config.intensities = v;
+            for g in &mut config.grids {
+                g.intensities = v.clone();
+            }
         }
         config.images = Some(args.out.join("images"));
         let report = calibrate::run(&gpu, config, |line| eprintln!("{line}"));

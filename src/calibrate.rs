@@ -16,6 +16,19 @@ use sao_truth::metrics::errors;
 use sao_truth::{Falloff, RayTracer};
 use serde::Serialize;
 
+/// One estimator's grid (every intensity with every contrast and every
+/// thickness of [`CalibrationConfig::thicknesses`]).
+#[derive(Clone, Debug, Serialize)]
+pub struct Grid {
+    /// Estimator.
+    #[serde(serialize_with = "crate::sweep::ser_debug")]
+    pub estimator: Estimator,
+    /// Intensities `σ` tried.
+    pub intensities: Vec<f32>,
+    /// Contrasts `k` tried.
+    pub contrasts: Vec<f32>,
+}
+
 /// What to fit on and how hard to measure.
 #[derive(Clone, Debug, Serialize)]
 pub struct CalibrationConfig {
@@ -29,15 +42,10 @@ pub struct CalibrationConfig {
     pub rays: u32,
     /// Scenes on which the truth is also traced with 4x the rays.
     pub ray_check: Vec<String>,
-    /// Intensities `σ` tried.
-    pub intensities: Vec<f32>,
-    /// Contrasts `k` tried.
-    pub contrasts: Vec<f32>,
+    /// Per estimator, the intensities and contrasts tried.
+    pub grids: Vec<Grid>,
     /// Thicknesses tried (units of r; `None`: infinite).
     pub thicknesses: Vec<Option<f32>>,
-    /// Estimators fitted, each with the whole grid.
-    #[serde(serialize_with = "crate::sweep::ser_debug_list")]
-    pub estimators: Vec<Estimator>,
     /// Where to write each scene's images (truth, fitted, signed and
     /// absolute error against the truth); none when `None`.
     pub images: Option<std::path::PathBuf>,
@@ -67,10 +75,21 @@ impl CalibrationConfig {
             size: (640, 360),
             rays: 256,
             ray_check: vec!["courtyard".into(), shared("classic/dragon_res3.glb")],
-            intensities: (1..=20).map(|i| 0.05 * i as f32).collect(),
-            contrasts: vec![0.5, 0.7, 0.85, 1.0, 1.25, 1.5],
+            grids: vec![
+                Grid {
+                    estimator: Estimator::Reference,
+                    intensities: (1..=20).map(|i| 0.05 * i as f32).collect(),
+                    contrasts: vec![0.5, 0.7, 0.85, 1.0, 1.25, 1.5],
+                },
+                // The horizon form is too light at σ = 1 (a first run on the
+                // reference's grid ended on its upper edge): its own range.
+                Grid {
+                    estimator: Estimator::Horizon,
+                    intensities: vec![1.0, 1.5, 2.0, 2.5, 3.0, 3.5, 4.0],
+                    contrasts: vec![1.0, 1.25, 1.5, 1.75, 2.0, 2.5],
+                },
+            ],
             thicknesses: vec![None, Some(0.5), Some(0.3), Some(0.2), Some(0.1)],
-            estimators: vec![Estimator::Reference, Estimator::Horizon],
             images: None,
         }
     }
@@ -83,10 +102,19 @@ impl CalibrationConfig {
             size: (64, 36),
             rays: 16,
             ray_check: vec!["box_on_plane".into()],
-            intensities: vec![0.5, 1.0],
-            contrasts: vec![1.0],
+            grids: vec![
+                Grid {
+                    estimator: Estimator::Reference,
+                    intensities: vec![0.5, 1.0],
+                    contrasts: vec![1.0],
+                },
+                Grid {
+                    estimator: Estimator::Horizon,
+                    intensities: vec![1.0],
+                    contrasts: vec![1.0],
+                },
+            ],
             thicknesses: vec![None, Some(0.25)],
-            estimators: vec![Estimator::Reference, Estimator::Horizon],
             images: None,
         }
     }
@@ -184,10 +212,11 @@ pub struct CalibrationReport {
 /// Every grid point, in a fixed order.
 fn grid(c: &CalibrationConfig) -> Vec<Constants> {
     let mut out = Vec::new();
-    for &estimator in &c.estimators {
+    for g in &c.grids {
+        let estimator = g.estimator;
         for &thickness in &c.thicknesses {
-            for &contrast in &c.contrasts {
-                for &intensity in &c.intensities {
+            for &contrast in &g.contrasts {
+                for &intensity in &g.intensities {
                     out.push(Constants {
                         estimator,
                         intensity,
@@ -322,9 +351,9 @@ pub fn run(gpu: &Gpu, c: CalibrationConfig, mut log: impl FnMut(&str)) -> Calibr
             .map(|(i, _)| i)
     };
     let best_per: Vec<usize> = c
-        .estimators
+        .grids
         .iter()
-        .filter_map(|&e| best_of(&|k: &Constants| k.estimator == e))
+        .filter_map(|g| best_of(&|k: &Constants| k.estimator == g.estimator))
         .collect();
     let best = best_of(&|_| true).unwrap_or(0);
     let fits: Vec<EstimatorFit> = best_per
@@ -458,19 +487,25 @@ pub fn markdown(r: &CalibrationReport) -> String {
     let _ = writeln!(md, "adapter: {}  ", r.adapter);
     let _ = writeln!(
         md,
-        "{}x{}, s = 11 with blur (R = 2, stride 1), full resolution; truth: {} cosine-weighted rays a pixel bounded at r, reference falloff (1 - t^2/r^2)^3; geometry pixels only. {} grid points (σ {:?}, k {:?}, t {:?}); {:.0} s.\n",
+        "{}x{}, s = 11 with blur (R = 2, stride 1), full resolution; truth: {} cosine-weighted rays a pixel bounded at r, reference falloff (1 - t^2/r^2)^3; geometry pixels only. {} grid points, thickness t in {:?}; {:.0} s.\n",
         c.size.0,
         c.size.1,
         c.rays,
-        c.intensities.len() * c.contrasts.len() * c.thicknesses.len(),
-        c.intensities,
-        c.contrasts,
+        grid(c).len(),
         c.thicknesses
             .iter()
             .map(|t| thickness(*t))
             .collect::<Vec<_>>(),
         r.seconds
     );
+    for g in &c.grids {
+        let _ = writeln!(
+            md,
+            "- {:?}: σ in {:?}, k in {:?}",
+            g.estimator, g.intensities, g.contrasts
+        );
+    }
+    let _ = writeln!(md);
     let f = r.fitted;
     let _ = writeln!(
         md,

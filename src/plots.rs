@@ -53,6 +53,7 @@ pub fn write_plots(report: &Report, dir: &Path) -> Vec<Plot> {
     let mut out = Vec::new();
     for scene in &report.config.scenes {
         let cases: Vec<&CaseResult> = ok(report, "frontier")
+            .chain(ok(report, "horizon"))
             .filter(|c| &c.case.scene == scene)
             .collect();
         if !cases.is_empty() {
@@ -158,17 +159,30 @@ fn frontier_plot(root: &Root, scene: &str, cases: &[&CaseResult], adapter: &str)
         .x_desc("whole node, ms (median)")
         .y_desc("RMSE vs ray-traced truth (reference falloff)")
         .draw()?;
+    use sao::Estimator as E;
     use sao::Resolution as R;
+    let orange = RGBColor(230, 130, 0);
     let series = [
-        ("full res, blur on", true, R::Full, BLUE),
-        ("full res, blur off", false, R::Full, RED),
-        ("half res", true, R::Half, GREEN),
-        ("quarter res", true, R::Quarter, MAGENTA),
+        ("full res, blur on", true, R::Full, E::Reference, BLUE),
+        ("full res, blur off", false, R::Full, E::Reference, RED),
+        ("half res", true, R::Half, E::Reference, GREEN),
+        ("quarter res", true, R::Quarter, E::Reference, MAGENTA),
+        (
+            "horizon estimator, blur on",
+            true,
+            R::Full,
+            E::Horizon,
+            orange,
+        ),
     ];
-    for (name, blur, resolution, color) in series {
+    for (name, blur, resolution, estimator, color) in series {
         let pts: Vec<(f64, f64, String)> = cases
             .iter()
-            .filter(|c| c.case.blur == blur && c.case.resolution == resolution)
+            .filter(|c| {
+                c.case.blur == blur
+                    && c.case.resolution == resolution
+                    && c.case.estimator == estimator
+            })
             .map(|c| (time(c), rmse(c), format!("s={}", c.case.samples)))
             .collect();
         chart

@@ -78,6 +78,7 @@ pub fn is_default(c: &CaseResult) -> bool {
         && k.pyramid
         && (k.blur_radius, k.blur_stride) == (d.blur_radius, d.blur_stride)
         && k.thickness == d.thickness
+        && k.estimator == d.estimator
         && !k.authors
         && !k.bent_normals
 }
@@ -103,9 +104,12 @@ pub fn label(c: &CaseResult) -> String {
     if k.bent_normals {
         s += " + bent normals";
     }
+    if k.estimator == sao::Estimator::Horizon {
+        s += " horizon";
+    }
     if k.authors {
         s += " authors' constants";
-    } else if k.thickness != defaults.thickness {
+    } else if k.estimator == defaults.estimator && k.thickness != defaults.thickness {
         match k.thickness {
             Some(t) => {
                 let _ = write!(s, " thickness {t}r");
@@ -333,7 +337,7 @@ fn checks(md: &mut String, report: &Report) {
         // differ by 0.002 to 0.004 RMSE; 0.001 here).
         let dominated = cases
             .iter()
-            .filter(|c| c.case.group == group)
+            .filter(|c| c.case.group == group || (group == "frontier" && c.case.group == "horizon"))
             .find(|c| time(c) < 0.9 * time(d) && rmse(c) < rmse(d) - 0.001);
         let _ = writeln!(
             md,
@@ -483,7 +487,7 @@ fn effects(md: &mut String, report: &Report) {
 pub fn settings_table(report: &Report) -> Vec<(String, Vec<(f64, f64)>)> {
     let scenes: Vec<&String> = report.config.scenes.iter().collect();
     let mut out: Vec<(String, Vec<(f64, f64)>)> = Vec::new();
-    for c in ok(report, "frontier") {
+    for c in ok(report, "frontier").chain(ok(report, "horizon")) {
         let Some(t) = &c.timing else { continue };
         if c.accuracy.is_none() || !scenes.contains(&&c.case.scene) {
             continue;
@@ -571,6 +575,7 @@ fn presets(md: &mut String, report: &Report) {
             .map(|s| ("frontier_large", s)),
     ) {
         let cases: Vec<&CaseResult> = ok(report, group)
+            .chain(ok(report, "horizon").filter(|_| group == "frontier"))
             .filter(|c| &c.case.scene == scene)
             .collect();
         let front = frontier(cases.iter().copied());

@@ -52,6 +52,9 @@ pub struct SweepConfig {
     pub reference_steps: (u32, u32),
     /// Rays per pixel of the ray-traced reference.
     pub rays: u32,
+    /// Sample counts of the horizon group (every scene, blur on; the
+    /// estimator reads 6 taps a slice).
+    pub horizon_samples: Vec<u32>,
     /// Thickness values (units of r, `None`: infinite) of the thickness group,
     /// run on every scene at the default taps.
     pub thicknesses: Vec<Option<f32>>,
@@ -96,6 +99,7 @@ impl SweepConfig {
             reference_steps: (32, 64),
             rays: 256,
             thicknesses: vec![None, Some(0.5), Some(0.25), Some(0.1)],
+            horizon_samples: vec![6, 12, 24, 48],
             ground_halves: vec![30.0, 7.0, 5.0, 3.5, 2.5, 1.5],
             vertex_ao: VertexAoConfig {
                 scenes: vec![
@@ -130,6 +134,7 @@ impl SweepConfig {
             reference_steps: (16, 32),
             rays: 32,
             thicknesses: vec![None, Some(0.25)],
+            horizon_samples: vec![6, 12],
             ground_halves: vec![30.0, 4.0, 2.0],
             vertex_ao: VertexAoConfig {
                 scenes: vec!["courtyard".into()],
@@ -157,6 +162,7 @@ impl SweepConfig {
             reference_steps: (8, 16),
             rays: 8,
             thicknesses: vec![None, Some(0.25)],
+            horizon_samples: vec![6],
             ground_halves: vec![30.0, 2.0],
             vertex_ao: VertexAoConfig {
                 scenes: vec!["box_on_plane".into()],
@@ -222,6 +228,10 @@ pub struct Case {
     /// The original authors' constants ([`sao::AUTHORS`]) instead of the
     /// calibrated ones.
     pub authors: bool,
+    /// The estimator; [`sao::Estimator::Horizon`] runs with its own
+    /// calibrated constants ([`sao::CALIBRATED_HORIZON`]).
+    #[serde(serialize_with = "ser_debug")]
+    pub estimator: sao::Estimator,
 }
 
 pub(crate) fn ser_debug_list<T: std::fmt::Debug, S: serde::Serializer>(
@@ -446,6 +456,7 @@ impl<'a> Sweep<'a> {
             bent_normals: false,
             thickness: SaoSettings::default().thickness,
             authors: false,
+            estimator: SaoSettings::default().estimator,
         };
         let mut out = Vec::new();
         for scene in &c.scenes {
@@ -475,6 +486,15 @@ impl<'a> Sweep<'a> {
                 out.push(Case {
                     thickness,
                     ..base("thickness", scene, c.accuracy_size)
+                });
+            }
+            // The horizon estimator on the same frontier, with its constants.
+            for &samples in &c.horizon_samples {
+                out.push(Case {
+                    samples,
+                    estimator: sao::Estimator::Horizon,
+                    thickness: sao::CALIBRATED_HORIZON.thickness,
+                    ..base("horizon", scene, c.accuracy_size)
                 });
             }
         }
@@ -692,12 +712,17 @@ impl<'a> Sweep<'a> {
             blur_stride: case.blur_stride,
             resolution: case.resolution,
             bent_normals: case.bent_normals,
-            thickness: case.thickness,
             ..if case.authors {
                 SaoSettings::preset(sao::Quality::Authors)
+            } else if case.estimator == sao::Estimator::Horizon {
+                sao::CALIBRATED_HORIZON.apply(SaoSettings::default())
             } else {
                 SaoSettings::default()
             }
+        };
+        let settings = SaoSettings {
+            thickness: case.thickness,
+            ..settings
         };
         settings.validate().map_err(|e| e.to_string())?;
         let reference = if case.accuracy {

@@ -57,6 +57,7 @@ fn a_tiny_sweep_is_complete_finite_and_keeps_going_past_bad_cases() {
         "authors",
         "thickness",
         "frontier_large",
+        "horizon",
         "coverage",
     ] {
         assert!(
@@ -159,10 +160,12 @@ fn a_tiny_sweep_is_complete_finite_and_keeps_going_past_bad_cases() {
         let mut all = Vec::new();
         numbers(c, &format!("cases[{i}]"), &mut all);
         for (path, v) in all {
-            // Optional settings (radius: None, radius_px: None) are null by design.
-            // So are `error` (none) and `accuracy` (checked above) when absent.
+            // Optional settings (radius: None, radius_px: None, thickness:
+            // None = infinite) are null by design. So are `error` (none) and
+            // `accuracy` (checked above) when absent.
             if path.ends_with(".case.radius")
                 || path.ends_with(".case.radius_px")
+                || path.ends_with(".case.thickness")
                 || path.ends_with(".rmse_vs_full")
                 || path.ends_with(".error")
                 || path.ends_with(".accuracy")

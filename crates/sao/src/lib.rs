@@ -61,7 +61,8 @@ pub use camera::{DepthConvention, Projection, SaoCamera};
 pub use error::SaoError;
 pub use node::SaoNode;
 pub use settings::{
-    AUTHORS, CALIBRATED, Calibration, Estimator, Quality, Resolution, SaoSettings, spiral_turns_for,
+    AUTHORS, CALIBRATED, CALIBRATED_HORIZON, Calibration, Estimator, Quality, Resolution,
+    SaoSettings, spiral_turns_for,
 };
 
 /// Options fixed when the node is built.

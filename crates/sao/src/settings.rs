@@ -194,6 +194,30 @@ pub const CALIBRATED: Calibration = Calibration {
     thickness: None,
 };
 
+/// The horizon estimator's own calibrated constants, fitted in the same run
+/// as [`CALIBRATED`] over its own grid (σ 1..=4, k 1..=2.5): apply them with
+/// [`Calibration::apply`] when selecting [`Estimator::Horizon`], which is
+/// too light with the reference estimator's constants.
+pub const CALIBRATED_HORIZON: Calibration = Calibration {
+    estimator: Estimator::Horizon,
+    intensity: 2.5,
+    contrast: 1.5,
+    thickness: None,
+};
+
+impl Calibration {
+    /// `settings` with this estimator and these constants (everything else kept).
+    pub fn apply(self, settings: SaoSettings) -> SaoSettings {
+        SaoSettings {
+            estimator: self.estimator,
+            intensity: self.intensity,
+            contrast: self.contrast,
+            thickness: self.thickness,
+            ..settings
+        }
+    }
+}
+
 /// The original authors' constants (`σ = 1`, `k = 1`, infinitely thick):
 /// their look, about twice too dark in creases against the ray-traced truth.
 pub const AUTHORS: Calibration = Calibration {
