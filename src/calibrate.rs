@@ -195,7 +195,8 @@ pub struct CalibrationReport {
     pub adapter: String,
     /// What was asked.
     pub config: CalibrationConfig,
-    /// The best fit over every estimator (lowest mean training RMSE).
+    /// The chosen fit: each estimator's constants minimise its mean training
+    /// RMSE; of those, the estimator with the lowest mean held-out RMSE.
     pub fitted: Constants,
     /// Its mean training RMSE.
     pub fitted_train_rmse: f64,
@@ -355,7 +356,22 @@ pub fn run(gpu: &Gpu, c: CalibrationConfig, mut log: impl FnMut(&str)) -> Calibr
         .iter()
         .filter_map(|g| best_of(&|k: &Constants| k.estimator == g.estimator))
         .collect();
-    let best = best_of(&|_| true).unwrap_or(0);
+    // Within an estimator the constants are fitted on the training scenes;
+    // between estimator forms (a choice of model, not of constants) the one
+    // with the lower held-out mean wins (training when nothing is held out).
+    let held_out_mean = |i: usize| {
+        let m = mean_over(false, &|s: &Scored| s.grid[i].rmse);
+        if c.held_out.is_empty() || !m.is_finite() {
+            mean_over(true, &|s: &Scored| s.grid[i].rmse)
+        } else {
+            m
+        }
+    };
+    let best = best_per
+        .iter()
+        .copied()
+        .min_by(|&a, &b| held_out_mean(a).total_cmp(&held_out_mean(b)))
+        .unwrap_or(0);
     let fits: Vec<EstimatorFit> = best_per
         .iter()
         .map(|&i| EstimatorFit {
@@ -509,7 +525,7 @@ pub fn markdown(r: &CalibrationReport) -> String {
     let f = r.fitted;
     let _ = writeln!(
         md,
-        "**Fitted** (lowest mean RMSE over the training scenes, every estimator): {:?} estimator, intensity σ = {}, contrast k = {}, thickness t = {} r. Mean training RMSE {:.4} (the authors' constants: {:.4}).\n",
+        "**Fitted**: each estimator's constants minimise its mean RMSE over the training scenes; between the estimators, the one with the lower mean RMSE on the held-out scenes is chosen: {:?} estimator, intensity σ = {}, contrast k = {}, thickness t = {} r. Mean training RMSE {:.4} (the authors' constants: {:.4}).\n",
         f.estimator,
         f.intensity,
         f.contrast,

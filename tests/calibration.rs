@@ -134,14 +134,22 @@ fn the_calibrated_defaults_beat_the_authors_constants() {
 }
 
 /// The calibration command runs end to end on its tiny configuration and
-/// picks, among its grid, a point no worse than the authors' on training.
+/// fits each estimator, the reference one no worse than the authors' on training.
 #[test]
 fn the_calibration_runs_and_improves_on_its_training_set() {
     let config = sao_suite::calibrate::CalibrationConfig::tiny();
     let report = sao_suite::calibrate::run(gpu(), config, |_| {});
     assert!(report.scenes.iter().all(|s| s.error.is_none()));
     assert!(report.fitted_train_rmse.is_finite());
-    assert!(report.fitted_train_rmse <= report.authors_train_rmse + 1e-12);
+    // The reference estimator's grid holds the authors' point, so its fit
+    // can only match or beat them on the training scenes.
+    let reference = report
+        .fits
+        .iter()
+        .find(|f| f.constants.estimator == sao::Estimator::Reference)
+        .expect("the reference estimator is fitted");
+    assert!(reference.train_rmse <= report.authors_train_rmse + 1e-12);
+    assert_eq!(report.fits.len(), 2, "one fit per estimator");
     let md = sao_suite::calibrate::markdown(&report);
     assert!(md.contains("held out") && md.contains("training"));
     assert!(report.scenes.iter().any(|s| s.ray_check_rmse.is_some()));

@@ -45,8 +45,38 @@ fn the_cornell_box_loads_and_renders() {
         f.ao.iter()
             .all(|a| a[0].is_finite() && (0.0..=1.0).contains(&a[0]))
     );
-    // Corners of a box room are occluded somewhere.
-    assert!(f.ao.iter().any(|a| a[1] < 1.0 && a[0] < 0.8));
+    // The framing view sees the box from outside (a convex shape: the
+    // ray-traced truth is 1 everywhere at its radius); the picture must be
+    // close to that truth. (An earlier version asserted a dark corner here,
+    // which was the authors' constants darkening edges the truth leaves open.)
+    let truth = sao_truth::RayTracer::new(&scene).visibility_image(
+        &view,
+        &common::camera(&view, DepthConvention::ReversedZ),
+        96,
+        96,
+        scene.ao_radius,
+        256,
+        sao_truth::Falloff::Reference,
+    );
+    let geometry: Vec<bool> = f.ao.iter().map(|a| a[1] < 1.0).collect();
+    let vis: Vec<f32> = f.ao.iter().map(|a| a[0]).collect();
+    let darkest = |img: &[f32]| {
+        img.iter()
+            .zip(&geometry)
+            .filter(|(_, g)| **g)
+            .map(|(v, _)| *v)
+            .fold(1.0, f32::min)
+    };
+    let e = sao_truth::metrics::errors(&vis, &truth, &geometry);
+    println!(
+        "darkest geometry pixel: {} (truth {}); RMSE vs truth {:.4}, bias {:+.4}",
+        darkest(&vis),
+        darkest(&truth),
+        e.rmse,
+        e.bias
+    );
+    assert!(e.rmse < 0.02, "RMSE vs truth {}", e.rmse);
+    assert!(e.bias.abs() < 0.01, "bias vs truth {}", e.bias);
 }
 
 #[test]

@@ -124,7 +124,9 @@ fn environment_lighting_is_darker_at_the_contact_than_in_the_open() {
         if world.y < 0.95 {
             continue;
         }
-        if ao[i] < 0.6 {
+        // With the calibrated constants the contact is lighter than with the
+        // authors' (closer to the ray-traced truth): 0.8 still means occluded.
+        if ao[i] < 0.8 {
             dark.push(i);
         } else if ao[i] > 0.98 {
             open.push(i);
@@ -139,7 +141,8 @@ fn environment_lighting_is_darker_at_the_contact_than_in_the_open() {
     let mean =
         |px: &[usize], img: &[f32]| px.iter().map(|&i| img[i]).sum::<f32>() / px.len() as f32;
     let (d, o) = (mean(&dark, &lit), mean(&open, &lit));
-    assert!(d < 0.8 * o, "contact {d} vs open {o} (of 255)");
+    // (0.89 with the calibrated constants, 0.8 was the authors' look.)
+    assert!(d < 0.95 * o, "contact {d} vs open {o} (of 255)");
     // Without AO the same ground pixels are lit alike, and brighter at the contact.
     let (d0, o0) = (mean(&dark, &lit_no_ao), mean(&open, &lit_no_ao));
     assert!(

@@ -178,7 +178,8 @@ impl Effects {
     pub fn for_procedural(name: &str, scene: &Scene) -> Self {
         let env = match name {
             "courtyard" => Environment::Sky,
-            "plane" | "box_on_plane" | "sphere_on_plane" | "inside_corner" => Environment::Studio,
+            "plane" | "box_on_plane" | "sphere_on_plane" | "inside_corner" | "crease"
+            | "thin_wall" | "fence" => Environment::Studio,
             _ => return Self::default_for(scene),
         };
         let mut e = Self::default_for(scene);

@@ -319,7 +319,9 @@ fn occlusion(t: vec2<i32>, z: f32) -> Occlusion {
     let fade = clamp(r_px - MIN_DISK_PX, 0.0, 1.0);
     var bent = n;
     if (BENT_NORMALS) {
-        bent = bend(n, fade * scale * toward);
+        // At unit intensity: sigma is calibrated for visibility against the
+        // truth; the bent normal's lean is not, and keeps the authors' scale.
+        bent = bend(n, fade * (scale / max(sigma, 1.0e-6)) * toward);
     }
     return Occlusion(mix(1.0, clamp(a, 0.0, 1.0), fade), bent);
 }

@@ -69,11 +69,12 @@ impl Resolution {
 pub enum Quality {
     /// 6 taps, blur radius 2: the cheapest picture that still reads as AO.
     Low,
-    /// 11 taps (the paper's count; the default), blur radius 2, stride 1.
-    /// The reference's blur (radius 4, stride 2) was measured against the
-    /// converged estimator and lost on every scene at 640x360 and 1920x1080
-    /// (courtyard at 1080p: RMSE 0.061 with it, 0.044 with radius 2 stride 1,
-    /// at less cost); see the README's accuracy section.
+    /// 11 taps (the paper's count; the default), blur radius 2, stride 1,
+    /// the calibrated constants ([`CALIBRATED`]). The reference's blur
+    /// (radius 4, stride 2) is farther from the ray-traced truth (courtyard at
+    /// 640x360: RMSE 0.072 with it, 0.064 with radius 2 stride 1, at less
+    /// cost); see the README's accuracy section. Every preset but
+    /// [`Quality::Authors`] uses the calibrated constants.
     Medium,
     /// 20 taps, blur radius 2, stride 1.
     High,
@@ -132,8 +133,8 @@ pub struct SaoSettings {
     /// Default true.
     pub blur: bool,
     /// Blur taps on each side of the centre, `R`. Default 2 (the reference
-    /// uses 4 with stride 2: measured against the converged estimator, that
-    /// 17-pixel footprint smears contact shadows; see [`Quality::Medium`]); 1..=15.
+    /// uses 4 with stride 2: against the ray-traced truth that 17-pixel
+    /// footprint smears contact shadows; see [`Quality::Medium`]); 1..=15.
     /// The blur passes are compiled for it: a new value recompiles their
     /// pipelines in the next `prepare` (a constant tap count runs faster).
     pub blur_radius: u32,
@@ -147,7 +148,9 @@ pub struct SaoSettings {
     pub resolution: Resolution,
     /// Also write the bent normal (the mean unoccluded direction) to
     /// [`crate::SaoNode::bent_normals`]. Default false: no bent-normal
-    /// texture is allocated and no pass writes one.
+    /// texture is allocated and no pass writes one. Its lean comes from the
+    /// sum estimators' taps at unit intensity (any `intensity` > 0 bends
+    /// alike: σ is calibrated for visibility, not for the lean).
     pub bent_normals: bool,
     /// How thick a depth-buffer surface is assumed to be, in units of the
     /// radius `r`. A tap lying `d` in front of the receiver along the view
@@ -180,13 +183,15 @@ pub struct Calibration {
 /// with `σ = 0.25`, `k = 1.25`, infinitely thick surfaces. Fitted by
 /// `cargo bench --bench sweep -- --calibrate --out docs/calibration` (2026-12-15,
 /// llvmpipe; docs/calibration/calibration.md): over a grid of 20 intensities
-/// (0.05..=1), 6 contrasts (0.5..=1.5), 5 thicknesses (0.1 r to infinite) and
-/// both the reference and the horizon estimator, the lowest mean RMSE against
+/// (0.05..=1), 6 contrasts (0.5..=1.5) and 5 thicknesses (0.1 r to
+/// infinite), the lowest mean RMSE against
 /// the ray-traced truth on the training scenes (courtyard, box_on_plane,
 /// sphere_on_plane, crease, fence, dragon_res3) at 640x360, s = 11: 0.0311,
 /// against 0.0824 for the authors' constants; held out (inside_corner,
 /// thin_wall, the medical body, the Japanese garden, Sponza's curtains) 0.0908.
-/// No finite thickness and not the horizon estimator came closer.
+/// No finite thickness came closer; the horizon estimator, fitted on the
+/// same training scenes ([`CALIBRATED_HORIZON`]), is closer there but
+/// farther held out, and the form is chosen on the held-out scenes.
 pub const CALIBRATED: Calibration = Calibration {
     estimator: Estimator::Reference,
     intensity: 0.25,
@@ -194,14 +199,17 @@ pub const CALIBRATED: Calibration = Calibration {
     thickness: None,
 };
 
-/// The horizon estimator's own calibrated constants, fitted in the same run
-/// as [`CALIBRATED`] over its own grid (σ 1..=4, k 1..=2.5): apply them with
+/// The horizon estimator's own calibrated constants (`σ = 2`, `k = 2`,
+/// infinitely thick), fitted in the same run as [`CALIBRATED`] over its own
+/// grid (σ 1..=4, k 1..=2.5): mean RMSE against the truth 0.0269 on the
+/// training scenes (the reference form: 0.0311), 0.0947 held out (0.0908),
+/// so the reference form is the default. Apply them with
 /// [`Calibration::apply`] when selecting [`Estimator::Horizon`], which is
 /// too light with the reference estimator's constants.
 pub const CALIBRATED_HORIZON: Calibration = Calibration {
     estimator: Estimator::Horizon,
-    intensity: 2.5,
-    contrast: 1.5,
+    intensity: 2.0,
+    contrast: 2.0,
     thickness: None,
 };
 
