@@ -246,6 +246,14 @@ fn markdown(report: &Report, plots: &[Result<std::path::PathBuf, String>]) -> St
     md
 }
 
+/// (group, scene) of every frontier: each scene at the accuracy size, and the
+/// large scenes at the large size.
+fn frontier_groups(report: &Report) -> impl Iterator<Item = (&'static str, &String)> {
+    let c = &report.config;
+    let small = c.scenes.iter().map(|s| ("frontier", s));
+    small.chain(c.large_scenes.iter().map(|s| ("frontier_large", s)))
+}
+
 /// The file name of a path-like scene name.
 pub fn short(name: &str) -> &str {
     name.rsplit('/').next().unwrap_or(name)
@@ -311,13 +319,7 @@ fn checks(md: &mut String, report: &Report) {
             c.rmse_vs_full.unwrap_or(f64::NAN)
         );
     }
-    for (group, scene) in report.config.scenes.iter().map(|s| ("frontier", s)).chain(
-        report
-            .config
-            .large_scenes
-            .iter()
-            .map(|s| ("frontier_large", s)),
-    ) {
+    for (group, scene) in frontier_groups(report) {
         let cases: Vec<&CaseResult> = report
             .cases
             .iter()
@@ -567,13 +569,7 @@ fn presets(md: &mut String, report: &Report) {
             }
         }
     }
-    for (group, scene) in report.config.scenes.iter().map(|s| ("frontier", s)).chain(
-        report
-            .config
-            .large_scenes
-            .iter()
-            .map(|s| ("frontier_large", s)),
-    ) {
+    for (group, scene) in frontier_groups(report) {
         let cases: Vec<&CaseResult> = ok(report, group)
             .chain(ok(report, "horizon").filter(|_| group == "frontier"))
             .filter(|c| &c.case.scene == scene)

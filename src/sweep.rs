@@ -458,24 +458,29 @@ impl<'a> Sweep<'a> {
             authors: false,
             estimator: SaoSettings::default().estimator,
         };
-        let mut out = Vec::new();
-        for scene in &c.scenes {
-            for &samples in &c.samples {
-                for blur in [true, false] {
-                    out.push(Case {
+        // Every sample count with blur, without, at half and at quarter resolution.
+        let frontier = |group, scene: &str, size| -> Vec<Case> {
+            c.samples
+                .iter()
+                .flat_map(|&samples| {
+                    [
+                        (true, Resolution::Full),
+                        (false, Resolution::Full),
+                        (true, Resolution::Half),
+                        (true, Resolution::Quarter),
+                    ]
+                    .map(|(blur, resolution)| Case {
                         samples,
                         blur,
-                        ..base("frontier", scene, c.accuracy_size)
-                    });
-                }
-                for resolution in [Resolution::Half, Resolution::Quarter] {
-                    out.push(Case {
-                        samples,
                         resolution,
-                        ..base("frontier", scene, c.accuracy_size)
-                    });
-                }
-            }
+                        ..base(group, scene, size)
+                    })
+                })
+                .collect()
+        };
+        let mut out = Vec::new();
+        for scene in &c.scenes {
+            out.extend(frontier("frontier", scene, c.accuracy_size));
             // The authors' constants at the default taps, for comparison.
             out.push(Case {
                 authors: true,
@@ -499,22 +504,7 @@ impl<'a> Sweep<'a> {
             }
         }
         for scene in &c.large_scenes {
-            for &samples in &c.samples {
-                for blur in [true, false] {
-                    out.push(Case {
-                        samples,
-                        blur,
-                        ..base("frontier_large", scene, c.large_size)
-                    });
-                }
-                for resolution in [Resolution::Half, Resolution::Quarter] {
-                    out.push(Case {
-                        samples,
-                        resolution,
-                        ..base("frontier_large", scene, c.large_size)
-                    });
-                }
-            }
+            out.extend(frontier("frontier_large", scene, c.large_size));
         }
         let Some(first) = c.scenes.first() else {
             return out;

@@ -413,7 +413,6 @@ impl PixelTaps {
         off: (f64, f64),
         h: f64,
     ) -> Option<[f64; 3]> {
-        let max_mip = (levels.len() - 1) as i64;
         // Rounded to the nearest pixel, so h >= 1 never lands on (x, y).
         let qx0 = x + (off.0 + 0.5).floor() as i64;
         let qy0 = y + (off.1 + 0.5).floor() as i64;
@@ -423,22 +422,7 @@ impl PixelTaps {
         if (qx, qy) != (qx0, qy0) {
             return None;
         }
-        let m = if h < 1.0 {
-            0
-        } else {
-            (h.floor().log2().floor() as i64 - i64::from(s.log2_q)).clamp(0, max_mip)
-        };
-        let lvl = &levels[m as usize];
-        let (tx, ty) = (
-            (qx >> m).min(i64::from(lvl.width) - 1),
-            (qy >> m).min(i64::from(lvl.height) - 1),
-        );
-        let zq = lvl.at(tx, ty);
-        if is_sky(zq) {
-            return None;
-        }
-        let (sx, sy) = source_pixel(levels, tx, ty, m as usize);
-        Some(frame.position(sx as f64 + 0.5, sy as f64 + 0.5, zq))
+        pyramid_point(frame, s, levels, (qx, qy), h)
     }
 
     /// [`Estimator::Horizon`]: 1 - the cosine-weighted visible fraction over
@@ -530,6 +514,36 @@ impl PixelTaps {
     }
 }
 
+/// The camera-space point a tap at pixel q (in the image), h px from its
+/// pixel's centre, reads: pyramid level `floor(log2 h) - log2 q` (0 below
+/// 1 px), placed at the mip-0 pixel that texel's depth came from (the pyramid
+/// is point-sampled). None on sky.
+fn pyramid_point(
+    frame: &Frame,
+    s: &SaoSettings,
+    levels: &[Image],
+    (qx, qy): (i64, i64),
+    h: f64,
+) -> Option<[f64; 3]> {
+    let max_mip = (levels.len() - 1) as i64;
+    let m = if h < 1.0 {
+        0
+    } else {
+        (h.floor().log2().floor() as i64 - i64::from(s.log2_q)).clamp(0, max_mip)
+    };
+    let lvl = &levels[m as usize];
+    let (tx, ty) = (
+        (qx >> m).min(i64::from(lvl.width) - 1),
+        (qy >> m).min(i64::from(lvl.height) - 1),
+    );
+    let zq = lvl.at(tx, ty);
+    if is_sky(zq) {
+        return None;
+    }
+    let (sx, sy) = source_pixel(levels, tx, ty, m as usize);
+    Some(frame.position(sx as f64 + 0.5, sy as f64 + 0.5, zq))
+}
+
 /// Steps per side of a slice of the horizon estimator.
 pub const HORIZON_STEPS: u32 = 3;
 
@@ -556,7 +570,6 @@ pub fn visibility(
     let phi = std::f64::consts::TAU * rotation_turns(x, y);
     let turns = f64::from(s.turns());
     let n_taps = f64::from(s.samples);
-    let max_mip = (levels.len() - 1) as i64;
     let mut sum = 0.0;
     for i in 0..s.samples {
         let alpha = (f64::from(i) + 0.5) / n_taps;
@@ -564,20 +577,9 @@ pub fn visibility(
         let h = alpha * r_px;
         let qx = (x + (theta.cos() * h).trunc() as i64).clamp(0, i64::from(frame.width) - 1);
         let qy = (y + (theta.sin() * h).trunc() as i64).clamp(0, i64::from(frame.height) - 1);
-        let m = (h.floor().max(1.0).log2().floor() as i64 - i64::from(s.log2_q)).clamp(0, max_mip);
-        let m = if h < 1.0 { 0 } else { m };
-        let lvl = &levels[m as usize];
-        let (tx, ty) = (
-            (qx >> m).min(i64::from(lvl.width) - 1),
-            (qy >> m).min(i64::from(lvl.height) - 1),
-        );
-        let zq = lvl.at(tx, ty);
-        if is_sky(zq) {
-            continue;
+        if let Some(q) = pyramid_point(frame, s, levels, (qx, qy), h) {
+            sum += taps.term(q);
         }
-        // The mip-0 pixel that texel's depth came from (point-sampled pyramid).
-        let (sx, sy) = source_pixel(levels, tx, ty, m as usize);
-        sum += taps.term(frame.position(sx as f64 + 0.5, sy as f64 + 0.5, zq));
     }
     taps.finish(sum / n_taps)
 }

@@ -222,6 +222,17 @@ fn horizon(t: vec2<i32>, c0: vec2<i32>, c: vec3<f32>, n: vec3<f32>, r_px: f32, b
     return Occlusion(o, safe_normalize(bent, n));
 }
 
+// Visibility from the clamped base `max(0, 1 - ...)`: the contrast k, then
+// the small-disk fade (0: A = 1).
+fn faded(base: f32, fade: f32) -> f32 {
+    var a = base;
+    // pow(0, k) would go through log2(0): keep it out of the builtin.
+    if (P.ao2.y != 1.0 && base > 0.0) {
+        a = pow(base, P.ao2.y);
+    }
+    return mix(1.0, clamp(a, 0.0, 1.0), fade);
+}
+
 // Occlusion at a non-sky working texel t (depth z).
 fn occlusion(t: vec2<i32>, z: f32) -> Occlusion {
     let c0 = source_pixel(t, level());
@@ -250,21 +261,16 @@ fn occlusion(t: vec2<i32>, z: f32) -> Occlusion {
     let ref_bias = precision_bias + P.ao.w;
     let eps = P.ao2.x;
     let sigma = P.ao.z;
-    var a: f32;
+    // Small-disk fade: r' <= 3 px gives 1, full strength one pixel later.
+    let fade = clamp(r_px - MIN_DISK_PX, 0.0, 1.0);
     // A = max(0, 1 - sigma (1 - V))^k, V the cosine-weighted visibility.
     if (HORIZON) {
         let hz = horizon(t, c0, c, n, r_px, ref_bias);
-        let base = max(0.0, 1.0 - sigma * hz.a);
-        a = base;
-        if (P.ao2.y != 1.0 && base > 0.0) {
-            a = pow(base, P.ao2.y);
-        }
-        let fade = clamp(r_px - MIN_DISK_PX, 0.0, 1.0);
         var bent = n;
         if (BENT_NORMALS) {
             bent = safe_normalize(mix(n, hz.bent, fade), n);
         }
-        return Occlusion(mix(1.0, clamp(a, 0.0, 1.0), fade), bent);
+        return Occlusion(faded(max(0.0, 1.0 - sigma * hz.a), fade), bent);
     }
     let s = P.counts.x;
     let log_q = P.counts.y;
@@ -310,20 +316,13 @@ fn occlusion(t: vec2<i32>, z: f32) -> Occlusion {
     // Paper: A = max(0, 1 - 2 sigma / s * sum)^k; reference: max(0, 1 - 5 sigma / s * sum)^k.
     let scale = select(5.0, 2.0, ESTIMATOR == PAPER) * sigma / f32(s);
     let base = max(0.0, 1.0 - scale * sum);
-    a = base;
-    // pow(0, k) would go through log2(0): keep it out of the builtin.
-    if (P.ao2.y != 1.0 && base > 0.0) {
-        a = pow(base, P.ao2.y);
-    }
-    // Small-disk fade: r' <= 3 px gives 1, full strength one pixel later.
-    let fade = clamp(r_px - MIN_DISK_PX, 0.0, 1.0);
     var bent = n;
     if (BENT_NORMALS) {
         // At unit intensity: sigma is calibrated for visibility against the
         // truth; the bent normal's lean is not, and keeps the authors' scale.
         bent = bend(n, fade * (scale / max(sigma, 1.0e-6)) * toward);
     }
-    return Occlusion(mix(1.0, clamp(a, 0.0, 1.0), fade), bent);
+    return Occlusion(faded(base, fade), bent);
 }
 
 // Averages with a quad neighbour where depth is continuous and both are geometry.
