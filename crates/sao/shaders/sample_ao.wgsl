@@ -119,21 +119,33 @@ fn bend(n: vec3<f32>, occluded: vec3<f32>) -> vec3<f32> {
     return normalize(across + max(along, BENT_MIN_COS) * n);
 }
 
-// The camera-space point a tap at pixel offset `off` from C0 reads (mip
-// chosen by the offset's length h, as for the spiral taps); w = 1 on sky.
-// The offset is rounded to the nearest pixel (not truncated like the
-// spiral's), so a step of h >= 1 px never lands on C0 itself. w = 1 when
-// the tap is sky or off the image (a clamped tap would not lie on the slice).
+// The camera-space point a tap at full-resolution pixel q (in the image),
+// h px from its centre, reads: mip m = clamp(floor(log2 h) - log2 q, L,
+// max_mip), placed at the full-resolution pixel that texel was point-sampled
+// from, so the tap's xy and z describe the same surface point. w = 1 on sky,
+// where C's depth z stands in so every value stays finite.
+// The caller passes the image size, log2 q, L and max_mip, read from the
+// uniform once outside its tap loop.
+fn pyramid_point(q: vec2<i32>, h: f32, z: f32, size: vec2<i32>, log_q: i32, lowest: i32, max_mip: i32) -> vec4<f32> {
+    let m = u32(clamp(firstLeadingBit(i32(h)) - log_q, lowest, max_mip));
+    // Level m is floor(size / 2^m) >= 1 texel on each side (host cap).
+    let texel = min(q >> vec2<u32>(m), max((size >> vec2<u32>(m)) - 1, vec2<i32>(0)));
+    let zq = textureLoad(z_pyramid, texel, i32(m)).x;
+    let sky = is_sky(zq);
+    let p = view_pos(vec2<f32>(source_pixel(texel, m)) + 0.5, select(zq, z, sky));
+    return vec4<f32>(p, select(0.0, 1.0, sky));
+}
+
+// The point a horizon step at pixel offset `off` from C0 reads. The offset
+// is rounded to the nearest pixel (not truncated like the spiral's), so a
+// step of h >= 1 px never lands on C0 itself. w = 1 when the tap is sky or
+// off the image (a clamped tap would not lie on the slice).
 fn tap_point(c0: vec2<i32>, off: vec2<f32>, h: f32, z: f32) -> vec4<f32> {
     let size = image_size();
     let q0 = c0 + vec2<i32>(floor(off + 0.5));
     let q = clamp(q0, vec2<i32>(0), size - 1);
-    let m = u32(clamp(firstLeadingBit(i32(h)) - P.counts.y, i32(level()), P.counts.z));
-    let texel = min(q >> vec2<u32>(m), max((size >> vec2<u32>(m)) - 1, vec2<i32>(0)));
-    let zq = textureLoad(z_pyramid, texel, i32(m)).x;
-    let skip = is_sky(zq) || any(q != q0);
-    let p = view_pos(vec2<f32>(source_pixel(texel, m)) + 0.5, select(zq, z, skip));
-    return vec4<f32>(p, select(0.0, 1.0, skip));
+    let p = pyramid_point(q, h, z, size, P.counts.y, i32(level()), P.counts.z);
+    return vec4<f32>(p.xyz, select(p.w, 1.0, any(q != q0)));
 }
 
 // Twice the cosine-weighted measure of one slice side, from the view vector
@@ -284,16 +296,11 @@ fn occlusion(t: vec2<i32>, z: f32) -> Occlusion {
         let dir = vec2<f32>(tap.x * rot.x - tap.y * rot.y, tap.x * rot.y + tap.y * rot.x);
         let h = tap.z * r_px;
         let q = clamp(c0 + vec2<i32>(dir * h), vec2<i32>(0), size - 1);
-        let m = u32(clamp(firstLeadingBit(i32(h)) - log_q, lowest, max_mip));
-        // Level m is floor(size / 2^m) >= 1 texel on each side (host cap).
-        let texel = min(q >> vec2<u32>(m), max((size >> vec2<u32>(m)) - 1, vec2<i32>(0)));
-        let zq = textureLoad(z_pyramid, texel, i32(m)).x;
-        // Sky taps add nothing; they are masked arithmetically (no branch in the
-        // loop), with C's depth standing in so every value stays finite.
-        let sky = is_sky(zq);
-        // Reconstruct at the full-resolution pixel this texel was point-sampled
-        // from, so the tap's xy and z describe the same surface point.
-        let v = (view_pos(vec2<f32>(source_pixel(texel, m)) + 0.5, select(zq, z, sky)) - c) * inv_r;
+        let tap_p = pyramid_point(q, h, z, size, log_q, lowest, max_mip);
+        // Sky taps add nothing; they are masked arithmetically (no branch in
+        // the loop).
+        let sky = tap_p.w > 0.5;
+        let v = (tap_p.xyz - c) * inv_r;
         let vv = dot(v, v);
         let vn = dot(v, n);
         var term: f32;
