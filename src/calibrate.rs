@@ -135,15 +135,30 @@ pub struct Constants {
 }
 
 impl Constants {
+    /// The same constants as the node's [`sao::Calibration`] (this type is
+    /// its serialisable mirror).
+    const fn of(c: sao::Calibration) -> Self {
+        Self {
+            estimator: c.estimator,
+            intensity: c.intensity,
+            contrast: c.contrast,
+            thickness: c.thickness,
+        }
+    }
+
+    /// The default taps and blur (the authors' preset, s = 11) with these
+    /// constants, at radius `radius`.
     fn settings(&self, radius: f32) -> SaoSettings {
-        SaoSettings {
-            radius,
+        let c = sao::Calibration {
             estimator: self.estimator,
             intensity: self.intensity,
             contrast: self.contrast,
             thickness: self.thickness,
+        };
+        c.apply(SaoSettings {
+            radius,
             ..SaoSettings::preset(Quality::Authors)
-        }
+        })
     }
 }
 
@@ -253,7 +268,7 @@ fn score_scene(
     let (w, h) = c.size;
     let mut run = SceneRun::of_scene(gpu, &scene, w, h, false, false).map_err(|e| e.to_string())?;
     let r = scene.ao_radius;
-    run.render(gpu, &Constants::settings(&AUTHORS_POINT, r), false)
+    run.render(gpu, &AUTHORS_POINT.settings(r), false)
         .map_err(|e| e.to_string())?;
     let z = gpu.read_f32(run.node.linear_depth(), 0, 1);
     let geometry: Vec<bool> = z.iter().map(|&v| !sao_cpu::is_sky(f64::from(v))).collect();
@@ -308,12 +323,7 @@ fn score_scene(
     })
 }
 
-const AUTHORS_POINT: Constants = Constants {
-    estimator: sao::AUTHORS.estimator,
-    intensity: sao::AUTHORS.intensity,
-    contrast: sao::AUTHORS.contrast,
-    thickness: sao::AUTHORS.thickness,
-};
+const AUTHORS_POINT: Constants = Constants::of(sao::AUTHORS);
 
 /// Runs the calibration; `log` gets a line per step.
 pub fn run(gpu: &Gpu, c: CalibrationConfig, mut log: impl FnMut(&str)) -> CalibrationReport {
@@ -342,7 +352,8 @@ pub fn run(gpu: &Gpu, c: CalibrationConfig, mut log: impl FnMut(&str)) -> Calibr
             .filter_map(|(_, _, s)| s.as_ref().ok())
             .map(f)
             .collect();
-        v.iter().sum::<f64>() / v.len().max(1) as f64
+        // NaN when no scene of the set was scored (not a fake 0).
+        v.iter().sum::<f64>() / v.len() as f64
     };
     let best_of = |pick: &dyn Fn(&Constants) -> bool| -> Option<usize> {
         (0..points.len())
@@ -361,7 +372,7 @@ pub fn run(gpu: &Gpu, c: CalibrationConfig, mut log: impl FnMut(&str)) -> Calibr
     // with the lower held-out mean wins (training when nothing is held out).
     let held_out_mean = |i: usize| {
         let m = mean_over(false, &|s: &Scored| s.grid[i].rmse);
-        if c.held_out.is_empty() || !m.is_finite() {
+        if !m.is_finite() {
             mean_over(true, &|s: &Scored| s.grid[i].rmse)
         } else {
             m
@@ -435,17 +446,6 @@ pub fn run(gpu: &Gpu, c: CalibrationConfig, mut log: impl FnMut(&str)) -> Calibr
     }
 }
 
-/// File-name stem of a scene name or path.
-pub fn stem(name: &str) -> String {
-    let short = crate::report::short(name);
-    short
-        .trim_end_matches(".glb")
-        .trim_end_matches(".gltf")
-        .chars()
-        .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' })
-        .collect()
-}
-
 /// Writes `<scene>_truth.png`, `<scene>_sao.png` (the fitted constants),
 /// `<scene>_error_signed.png` (red: SAO darker than the truth, blue:
 /// lighter; full colour at an error of 0.25) and `<scene>_error_abs.png`
@@ -465,7 +465,7 @@ fn write_images(
     run.render(gpu, &k.settings(scene.ao_radius), false)
         .map_err(|e| e.to_string())?;
     let vis = run.visibility(gpu);
-    let stem = stem(name);
+    let stem = crate::plots::stem(name);
     let err = |e: image::ImageError| e.to_string();
     crate::write_grey_png(&dir.join(format!("{stem}_truth.png")), w, h, &s.truth).map_err(err)?;
     crate::write_grey_png(&dir.join(format!("{stem}_sao.png")), w, h, &vis).map_err(err)?;

@@ -6,7 +6,7 @@
 //! Text needs a TrueType font: `SAO_PLOT_FONT`, or DejaVu Sans / Liberation
 //! Sans from the system (`apt-get install -y fonts-dejavu-core`).
 
-use crate::report::{frontier, label, rmse, short, time};
+use crate::report::{frontier, label, on_frontier, rmse, short, time};
 use crate::sweep::{CaseResult, Report, pass_order};
 use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
@@ -52,9 +52,15 @@ pub fn write_plots(report: &Report, dir: &Path) -> Vec<Plot> {
     }
     let mut out = Vec::new();
     for scene in &report.config.scenes {
-        let cases: Vec<&CaseResult> = ok(report, "frontier")
-            .chain(ok(report, "horizon"))
-            .filter(|c| &c.case.scene == scene)
+        let cases: Vec<&CaseResult> = report
+            .cases
+            .iter()
+            .filter(|c| {
+                c.error.is_none()
+                    && c.timing.is_some()
+                    && on_frontier("frontier", c)
+                    && &c.case.scene == scene
+            })
             .collect();
         if !cases.is_empty() {
             let name = format!("frontier_{}.png", stem(scene));
@@ -97,7 +103,9 @@ fn ok<'a>(report: &'a Report, group: &'a str) -> impl Iterator<Item = &'a CaseRe
         .filter(move |c| c.case.group == group && c.timing.is_some())
 }
 
-fn stem(name: &str) -> String {
+/// File-name stem of a scene name or path: its file name up to the first
+/// dot, every other non-alphanumeric character as `_`.
+pub fn stem(name: &str) -> String {
     short(name)
         .split('.')
         .next()

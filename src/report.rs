@@ -3,6 +3,7 @@
 //! issue asks for, a preset per time budget read off the frontier) and PNG
 //! plots (see [`crate::plots`]).
 
+use crate::bench::Stats;
 use crate::sweep::{CaseResult, Report};
 use std::fmt::Write as _;
 use std::path::Path;
@@ -246,6 +247,13 @@ fn markdown(report: &Report, plots: &[Result<std::path::PathBuf, String>]) -> St
     md
 }
 
+/// Whether `c` is a point of the frontier named `group`: its own cases, and
+/// for the accuracy-size frontier also the horizon estimator's (measured on
+/// the same scenes and size).
+pub fn on_frontier(group: &str, c: &CaseResult) -> bool {
+    c.case.group == group || (group == "frontier" && c.case.group == "horizon")
+}
+
 /// (group, scene) of every frontier: each scene at the accuracy size, and the
 /// large scenes at the large size.
 fn frontier_groups(report: &Report) -> impl Iterator<Item = (&'static str, &String)> {
@@ -339,7 +347,7 @@ fn checks(md: &mut String, report: &Report) {
         // differ by 0.002 to 0.004 RMSE; 0.001 here).
         let dominated = cases
             .iter()
-            .filter(|c| c.case.group == group || (group == "frontier" && c.case.group == "horizon"))
+            .filter(|c| on_frontier(group, c))
             .find(|c| time(c) < 0.9 * time(d) && rmse(c) < rmse(d) - 0.001);
         let _ = writeln!(
             md,
@@ -489,7 +497,11 @@ fn effects(md: &mut String, report: &Report) {
 pub fn settings_table(report: &Report) -> Vec<(String, Vec<(f64, f64)>)> {
     let scenes: Vec<&String> = report.config.scenes.iter().collect();
     let mut out: Vec<(String, Vec<(f64, f64)>)> = Vec::new();
-    for c in ok(report, "frontier").chain(ok(report, "horizon")) {
+    for c in report
+        .cases
+        .iter()
+        .filter(|c| c.error.is_none() && on_frontier("frontier", c))
+    {
         let Some(t) = &c.timing else { continue };
         if c.accuracy.is_none() || !scenes.contains(&&c.case.scene) {
             continue;
@@ -508,19 +520,6 @@ pub fn settings_table(report: &Report) -> Vec<(String, Vec<(f64, f64)>)> {
         .count();
     out.retain(|(_, v)| v.len() == n && n > 0);
     out
-}
-
-fn median(mut v: Vec<f64>) -> f64 {
-    if v.is_empty() {
-        return f64::NAN;
-    }
-    v.sort_by(f64::total_cmp);
-    let m = v.len() / 2;
-    if v.len() % 2 == 1 {
-        v[m]
-    } else {
-        0.5 * (v[m - 1] + v[m])
-    }
 }
 
 /// For budgets in multiples of the copy floor (portable across adapters):
@@ -549,10 +548,10 @@ fn presets(md: &mut String, report: &Report) {
     let summary: Vec<(&String, f64, f64, f64)> = table
         .iter()
         .map(|(l, v)| {
-            let x = v.iter().map(|p| p.0).fold(0.0, f64::max);
-            let e: Vec<f64> = v.iter().map(|p| p.1).collect();
-            let worst = e.iter().copied().fold(0.0, f64::max);
-            (l, x, median(e), worst)
+            // Not empty: the table keeps settings measured on every scene.
+            let x: Vec<f64> = v.iter().map(|p| p.0).collect();
+            let e = Stats::of(&v.iter().map(|p| p.1).collect::<Vec<_>>());
+            (l, Stats::of(&x).max, e.median, e.max)
         })
         .collect();
     for budget in [4.0, 8.0, 16.0, 32.0, 64.0] {
@@ -570,9 +569,10 @@ fn presets(md: &mut String, report: &Report) {
         }
     }
     for (group, scene) in frontier_groups(report) {
-        let cases: Vec<&CaseResult> = ok(report, group)
-            .chain(ok(report, "horizon").filter(|_| group == "frontier"))
-            .filter(|c| &c.case.scene == scene)
+        let cases: Vec<&CaseResult> = report
+            .cases
+            .iter()
+            .filter(|c| c.error.is_none() && on_frontier(group, c) && &c.case.scene == scene)
             .collect();
         let front = frontier(cases.iter().copied());
         let Some(first) = cases.first() else {

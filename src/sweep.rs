@@ -702,6 +702,7 @@ impl<'a> Sweep<'a> {
             blur_stride: case.blur_stride,
             resolution: case.resolution,
             bent_normals: case.bent_normals,
+            thickness: case.thickness,
             ..if case.authors {
                 SaoSettings::preset(sao::Quality::Authors)
             } else if case.estimator == sao::Estimator::Horizon {
@@ -709,10 +710,6 @@ impl<'a> Sweep<'a> {
             } else {
                 SaoSettings::default()
             }
-        };
-        let settings = SaoSettings {
-            thickness: case.thickness,
-            ..settings
         };
         settings.validate().map_err(|e| e.to_string())?;
         let reference = if case.accuracy {

@@ -132,8 +132,7 @@ impl RayTracer {
     }
 
     /// The primary ray through the centre of pixel (x, y) of a `width` x
-    /// `height` image (y down): origin (scene-local), unit direction, and the
-    /// unit view axis (camera -z) in scene-local coordinates.
+    /// `height` image (y down): origin and unit direction, scene-local.
     #[allow(clippy::too_many_arguments)]
     fn primary_ray(
         &self,
