@@ -21,6 +21,8 @@ WGPU_BACKEND=vulkan";
 
 /// A headless device.
 pub struct Gpu {
+    /// The instance (for `generate_report`: live resource counts).
+    pub instance: wgpu::Instance,
     /// The adapter.
     pub adapter: wgpu::Adapter,
     /// The device; every validation error panics (tests fail on them).
@@ -54,6 +56,7 @@ impl Gpu {
             panic!("wgpu validation error: {e}")
         }));
         Ok(Self {
+            instance,
             adapter,
             device,
             queue,
@@ -158,6 +161,17 @@ pub struct SceneRun {
     pub view: View,
 }
 
+/// Why a [`SceneRun`] could not be built.
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    /// The node refused the device or descriptor.
+    #[error(transparent)]
+    Sao(#[from] sao::SaoError),
+    /// The scene does not fit the device's buffers.
+    #[error(transparent)]
+    Scene(#[from] sao_scene::gpu::GpuSceneError),
+}
+
 impl SceneRun {
     /// Uploads `scene` and builds a prepass of `depth_format` at `width` x `height`.
     #[allow(clippy::too_many_arguments)]
@@ -171,7 +185,7 @@ impl SceneRun {
         width: u32,
         height: u32,
         timestamps: bool,
-    ) -> Result<Self, sao::SaoError> {
+    ) -> Result<Self, RunError> {
         let prepass = Prepass::new(
             &gpu.device,
             depth_format,
@@ -181,7 +195,7 @@ impl SceneRun {
         let targets = prepass.targets(&gpu.device, width, height);
         let node = SaoNode::new(&gpu.device, &SaoDescriptor { timestamps })?;
         Ok(Self {
-            gpu_scene: GpuScene::new(&gpu.device, scene),
+            gpu_scene: GpuScene::new(&gpu.device, scene)?,
             prepass,
             targets,
             node,
@@ -199,7 +213,7 @@ impl SceneRun {
         height: u32,
         with_normals: bool,
         timestamps: bool,
-    ) -> Result<Self, sao::SaoError> {
+    ) -> Result<Self, RunError> {
         let camera = Self::camera_for(&scene.view, DepthConvention::ReversedZ);
         let format = wgpu::TextureFormat::Depth32Float;
         Self::new(

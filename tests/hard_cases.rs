@@ -104,7 +104,7 @@ impl Runner {
                 )
             });
         let targets = prepass.targets(&g.device, w, h);
-        let gpu_scene = GpuScene::new(&g.device, scene);
+        let gpu_scene = GpuScene::new(&g.device, scene).expect("fits");
         let inputs = sao::SaoInputs {
             depth: &targets.depth,
             normals: targets.normals.as_ref().map(|texture| sao::NormalInput {

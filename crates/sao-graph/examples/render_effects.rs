@@ -71,7 +71,7 @@ fn run(args: &Args) -> Result<(), String> {
         ..EffectsConfig::new(effects).timestamps_if_supported(&gpu.device)
     };
     let mut graph = build(&gpu.device, &gpu.queue, &config).map_err(|e| e.to_string())?;
-    let gpu_scene = GpuScene::new(&gpu.device, &scene);
+    let gpu_scene = GpuScene::new(&gpu.device, &scene).map_err(|e| e.to_string())?;
     let frame = FrameInputs {
         scene: &gpu_scene,
         view: scene.view,

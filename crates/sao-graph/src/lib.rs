@@ -51,11 +51,11 @@
 //! Readers use `textureLoad` (the outputs are not filterable).
 //!
 //! ```no_run
-//! # fn demo(device: &wgpu::Device, queue: &wgpu::Queue, scene: &sao_scene::Scene) -> Result<(), sao_graph::GraphError> {
+//! # fn demo(device: &wgpu::Device, queue: &wgpu::Queue, scene: &sao_scene::Scene) -> Result<(), Box<dyn std::error::Error>> {
 //! use sao_graph::{EffectsConfig, FrameInputs, build, sao_settings};
 //! let effects = sao_scene::Effects::for_procedural("box_on_plane", scene);
 //! let mut graph = build(device, queue, &EffectsConfig::new(effects))?; // once
-//! let gpu_scene = sao_scene::gpu::GpuScene::new(device, scene);
+//! let gpu_scene = sao_scene::gpu::GpuScene::new(device, scene)?;
 //! let camera = sao::SaoCamera::perspective(scene.view.fov_y, scene.view.near,
 //!     f64::INFINITY, sao::DepthConvention::ReversedZ);
 //! let frame = FrameInputs { scene: &gpu_scene, view: scene.view, camera, width: 640,

@@ -33,7 +33,7 @@ fn render(scene_name: &str, effects: Effects, view: FinalView) -> Rendered {
         ..EffectsConfig::new(effects).timestamps_if_supported(&g.device)
     };
     let mut graph = build(&g.device, &g.queue, &config).unwrap();
-    let gpu_scene = GpuScene::new(&g.device, &scene);
+    let gpu_scene = GpuScene::new(&g.device, &scene).expect("fits");
     let frame = FrameInputs {
         scene: &gpu_scene,
         view: scene.view,
@@ -259,7 +259,7 @@ fn non_overlapping_transients_get_the_same_texture() {
     ];
     let mut graph = Graph::new(&g.device, &g.queue, nodes, "out", GraphOptions::default()).unwrap();
     let scene = sao_scene::procedural::by_name("plane").unwrap();
-    let gpu_scene = GpuScene::new(&g.device, &scene);
+    let gpu_scene = GpuScene::new(&g.device, &scene).expect("fits");
     let frame = FrameInputs {
         scene: &gpu_scene,
         view: scene.view,

@@ -27,6 +27,33 @@ struct Vertex {
     n: [f32; 3],
 }
 
+/// A scene too big for the device: [`GpuScene::new`] checks before allocating.
+#[derive(Debug, thiserror::Error, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum GpuSceneError {
+    /// A buffer the scene needs exceeds the device's `max_buffer_size`
+    /// (request a larger limit when creating the device, or load less).
+    #[error(
+        "the scene's {buffer} buffer needs {bytes} bytes, the device allows {limit} (max_buffer_size)"
+    )]
+    TooLarge {
+        /// "vertex" or "index".
+        buffer: &'static str,
+        /// Bytes it needs.
+        bytes: u64,
+        /// The device's `max_buffer_size`.
+        limit: u64,
+    },
+    /// More than 2^32 - 1 vertices or indices: not addressable by u32 indices.
+    #[error("the scene has {count} {what}; at most 4,294,967,295 are addressable")]
+    TooMany {
+        /// "vertices" or "indices".
+        what: &'static str,
+        /// How many.
+        count: u64,
+    },
+}
+
 /// What can go wrong attaching per-vertex AO to a [`GpuScene`] or drawing it.
 #[derive(Debug, thiserror::Error, PartialEq)]
 #[non_exhaustive]
@@ -86,9 +113,35 @@ pub struct GpuScene {
 }
 
 impl GpuScene {
-    /// Uploads every object of `scene` (no vertex AO).
-    pub fn new(device: &wgpu::Device, scene: &Scene) -> Self {
-        let mut vertices = Vec::new();
+    /// Uploads every object of `scene` (no vertex AO). A scene whose vertex
+    /// or index buffer would exceed the device's `max_buffer_size` is a
+    /// [`GpuSceneError`], found before anything is allocated.
+    pub fn new(device: &wgpu::Device, scene: &Scene) -> Result<Self, GpuSceneError> {
+        let vertex_total: u64 = scene.objects.iter().map(|o| o.positions.len() as u64).sum();
+        let index_total: u64 = scene.objects.iter().map(|o| o.indices.len() as u64).sum();
+        for (what, count) in [("vertices", vertex_total), ("indices", index_total)] {
+            if count > u64::from(u32::MAX) {
+                return Err(GpuSceneError::TooMany { what, count });
+            }
+        }
+        let limit = device.limits().max_buffer_size;
+        let needs = [
+            (
+                "vertex",
+                vertex_total.max(1) * std::mem::size_of::<Vertex>() as u64,
+            ),
+            ("index", index_total.max(3) * 4),
+        ];
+        for (buffer, bytes) in needs {
+            if bytes > limit {
+                return Err(GpuSceneError::TooLarge {
+                    buffer,
+                    bytes,
+                    limit,
+                });
+            }
+        }
+        let mut vertices = Vec::with_capacity(vertex_total as usize);
         let mut indices = Vec::new();
         let mut ranges = Vec::new();
         let mut vertex_counts = Vec::new();
@@ -120,7 +173,7 @@ impl GpuScene {
                 usage,
             })
         };
-        Self {
+        Ok(Self {
             origin: scene.origin,
             vertices: init(
                 "scene vertices",
@@ -136,7 +189,7 @@ impl GpuScene {
             vertex_counts,
             buffer_vertices: vertices.len(),
             vertex_ao: None,
-        }
+        })
     }
 
     /// Attaches per-vertex ambient occlusion: one array per scene object (in

@@ -10,7 +10,7 @@ pub mod gpu;
 pub mod procedural;
 
 pub use effects::{Effects, EffectsError};
-pub use gltf_load::{load_gltf, load_gltf_slice};
+pub use gltf_load::{LoadLimits, load_gltf, load_gltf_slice, load_gltf_slice_with, load_gltf_with};
 
 use glam::{DMat4, DVec3, Vec3};
 use std::path::PathBuf;
@@ -132,6 +132,31 @@ pub enum SceneError {
         path: PathBuf,
         /// What is wrong.
         reason: String,
+    },
+    /// An external buffer's URI may not be read: it leaves the scene's
+    /// folder, is absolute, names a device or special file, uses a scheme
+    /// other than `file:` / `data:`, or the file cannot be read.
+    #[error("{path}: buffer URI `{uri}` refused: {reason}")]
+    Uri {
+        /// The scene file.
+        path: PathBuf,
+        /// The URI as written in the file (first 200 characters).
+        uri: String,
+        /// Why it was refused.
+        reason: String,
+    },
+    /// The file declares more than a [`LoadLimits`] cap allows; nothing was
+    /// allocated for it.
+    #[error("{path}: {value} {what} exceed the limit of {limit} (raise LoadLimits to load it)")]
+    TooLarge {
+        /// The scene file.
+        path: PathBuf,
+        /// What was counted: "file bytes", "buffer bytes", "vertices" or "indices".
+        what: &'static str,
+        /// How many the file declares (so far, when counting over meshes).
+        value: u64,
+        /// The cap.
+        limit: u64,
     },
     /// No procedural scene has that name.
     #[error("unknown procedural scene `{0}` (known: {known})", known = procedural::NAMES.join(", "))]

@@ -130,7 +130,7 @@ fn the_vertex_ao_target_exists_only_when_asked_for() {
     let ao = with
         .vertex_ao_target(&device, SIZE, SIZE)
         .expect("asked for");
-    let gpu = GpuScene::new(&device, &procedural::box_on_plane());
+    let gpu = GpuScene::new(&device, &procedural::box_on_plane()).expect("fits");
     assert!(!gpu.has_vertex_ao());
     let targets = plain.targets(&device, SIZE, SIZE);
     let mut encoder = device.create_command_encoder(&Default::default());
@@ -165,7 +165,7 @@ fn the_vertex_ao_target_exists_only_when_asked_for() {
 fn the_prepass_writes_per_vertex_accessibility() {
     let (device, queue) = device();
     let scene = procedural::box_on_plane();
-    let mut gpu = GpuScene::new(&device, &scene);
+    let mut gpu = GpuScene::new(&device, &scene).expect("fits");
     // Without vertex AO attached: open (1) everywhere.
     let (open, coverage) = render(&device, &queue, &gpu);
     assert!(
@@ -208,7 +208,7 @@ fn the_prepass_writes_per_vertex_accessibility() {
 #[test]
 fn bad_vertex_ao_arrays_are_typed_errors() {
     let (device, _queue) = device();
-    let mut gpu = GpuScene::new(&device, &procedural::box_on_plane());
+    let mut gpu = GpuScene::new(&device, &procedural::box_on_plane()).expect("fits");
     let good = uniform_ao(&gpu, &[0.5, 0.5]);
     assert_eq!(
         gpu.set_vertex_ao(&device, &good[..1]),

@@ -39,22 +39,23 @@ impl Blur {
         Self { kernels, radius }
     }
 
-    /// Recompiles for another radius (a settings change, in `prepare`); the
-    /// bind-group layout stays, so existing bind groups remain valid.
-    pub fn set_radius(&mut self, device: &wgpu::Device, radius: u32) {
+    /// The kernels compiled for another radius (a settings change, in
+    /// `prepare`), or None when the radius is this one's; the bind-group
+    /// layout stays, so existing bind groups remain valid with them.
+    pub fn with_radius(&self, device: &wgpu::Device, radius: u32) -> Option<Self> {
         if radius == self.radius {
-            return;
+            return None;
         }
-        for (axis, kernel) in self.kernels.iter_mut().enumerate() {
-            *kernel = kernel.with_base(
+        let kernels = [0usize, 1].map(|axis| {
+            self.kernels[axis].with_base(
                 device,
                 LABELS[axis],
                 SOURCE,
                 &constants(axis as u32, radius),
                 &FLAGS,
-            );
-        }
-        self.radius = radius;
+            )
+        });
+        Some(Self { kernels, radius })
     }
 }
 

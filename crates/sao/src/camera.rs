@@ -38,16 +38,31 @@ pub enum DepthConvention {
 pub struct SaoCamera {
     /// Perspective or orthographic.
     pub projection: Projection,
-    /// Distance to the near plane, world units, finite and > 0.
+    /// Distance to the near plane, world units, in
+    /// [`SaoCamera::MIN_DISTANCE`, `SaoCamera::MAX_DISTANCE`] (1e-15 to 1e15).
     pub near: f64,
-    /// Distance to the far plane, world units, > near; `f64::INFINITY` for an
-    /// infinite far plane (perspective only).
+    /// Distance to the far plane, world units, > near and at most
+    /// [`SaoCamera::MAX_FAR`] (1e20); `f64::INFINITY` for an infinite far
+    /// plane (perspective only).
     pub far: f64,
     /// Standard or reversed-Z depth.
     pub depth: DepthConvention,
 }
 
 impl SaoCamera {
+    /// Smallest near plane distance and orthographic height, world units: the
+    /// constants the passes compute from them (squares, reciprocals) must stay
+    /// normal f32 numbers, so a value valid in f64 (1e-40) is refused here.
+    pub const MIN_DISTANCE: f64 = 1e-15;
+    /// Largest near plane distance and orthographic height, world units.
+    pub const MAX_DISTANCE: f64 = 1e15;
+    /// Largest finite far plane, world units (well below the sky marker
+    /// -1e30 the z pyramid stores).
+    pub const MAX_FAR: f64 = 1e20;
+    /// Narrowest and widest perspective field of view, radians: 1e-6 from 0
+    /// and from pi (1 / tan(fov / 2) must fit an f32).
+    pub const FOV_MARGIN: f64 = 1e-6;
+
     /// A perspective camera. See the field docs for valid ranges.
     pub fn perspective(fov_y: f64, near: f64, far: f64, depth: DepthConvention) -> Self {
         Self {
@@ -71,21 +86,35 @@ impl SaoCamera {
     /// Checks the camera's parameters.
     pub fn validate(&self) -> Result<(), SaoError> {
         let bad = |reason: &'static str| Err(SaoError::InvalidCamera { reason });
+        let distance = Self::MIN_DISTANCE..=Self::MAX_DISTANCE;
         if !(self.near.is_finite() && self.near > 0.0) {
             return bad("near must be finite and > 0");
         }
+        if !distance.contains(&self.near) {
+            return bad("near must be in 1e-15..=1e15 world units (f32 range of the constants)");
+        }
         if self.far.is_nan() || self.far <= self.near {
             return bad("far must be > near (or +infinity)");
+        }
+        if self.far.is_finite() && self.far > Self::MAX_FAR {
+            return bad("a finite far must be <= 1e20 world units (or +infinity)");
         }
         match self.projection {
             Projection::Perspective { fov_y } => {
                 if !(fov_y.is_finite() && fov_y > 0.0 && fov_y < std::f64::consts::PI) {
                     return bad("perspective fov_y must be in (0, pi) radians");
                 }
+                let m = Self::FOV_MARGIN;
+                if !(m..=std::f64::consts::PI - m).contains(&fov_y) {
+                    return bad("perspective fov_y must be in 1e-6..=pi - 1e-6 radians");
+                }
             }
             Projection::Orthographic { height } => {
                 if !(height.is_finite() && height > 0.0) {
                     return bad("orthographic height must be finite and > 0");
+                }
+                if !distance.contains(&height) {
+                    return bad("orthographic height must be in 1e-15..=1e15 world units");
                 }
                 if self.far.is_infinite() {
                     return bad("an orthographic camera needs a finite far plane");

@@ -42,6 +42,29 @@ pub enum SaoError {
         /// Its sample count.
         sample_count: u32,
     },
+    /// An input texture is not a plain 2D texture of one layer: a texture
+    /// array (a multiview target is one), a cube, a 1D or a 3D texture.
+    #[error("the {input} texture is {found}; only a 2D texture with one layer is supported")]
+    UnsupportedTexture {
+        /// "depth" or "normal".
+        input: &'static str,
+        /// What it is instead, e.g. "a texture array of 2 layers".
+        found: String,
+    },
+    /// wgpu reported a validation or internal error while `prepare` created
+    /// targets or bind groups (an input texture from another device, or one
+    /// already destroyed, for instance). Nothing was replaced: the node keeps
+    /// its last good frame and works again on the next valid `prepare`.
+    #[error("wgpu rejected the node's resources: {0}")]
+    Wgpu(String),
+    /// The device ran out of memory while `prepare` allocated targets. As
+    /// with [`SaoError::Wgpu`], nothing was replaced.
+    #[error("out of GPU memory while allocating the node's targets: {0}")]
+    OutOfMemory(String),
+    /// The device was lost (reported through [`crate::DeviceLossFlag`]):
+    /// every later `prepare` fails with this. Create a new device and node.
+    #[error("the device was lost: {0}")]
+    DeviceLost(String),
     /// The normal texture's size differs from the depth texture's.
     #[error("normal texture is {normal:?}, depth is {depth:?}: they must match")]
     SizeMismatch {

@@ -1,6 +1,10 @@
 //! The one piece of pass boilerplate every SAO pass shares: a compute pipeline
 //! with an explicit bind-group layout built from a list of slots, plus the
-//! shader source assembly (`common.wgsl` prepended to the pass's file).
+//! shader source assembly (`common.wgsl` prepended to the pass's file), and
+//! the error scopes `prepare` creates resources in.
+
+use crate::SaoError;
+use std::future::Future;
 
 /// What a binding slot holds. Binding indices follow the slice order.
 #[derive(Clone, Copy)]
@@ -282,4 +286,29 @@ pub(crate) fn level_view(texture: &wgpu::Texture, level: u32) -> wgpu::TextureVi
         mip_level_count: Some(1),
         ..Default::default()
     })
+}
+
+/// Runs `f` inside wgpu error scopes (validation, out of memory, internal)
+/// and returns its value, or the first error wgpu reported while it ran as a
+/// typed error. On native wgpu the scopes resolve at once; where a scope's
+/// result is not ready (not the case on any native backend) it counts as no
+/// error.
+pub(crate) fn captured<T>(device: &wgpu::Device, f: impl FnOnce() -> T) -> Result<T, SaoError> {
+    use wgpu::ErrorFilter as F;
+    let scopes = [F::Internal, F::OutOfMemory, F::Validation].map(|f| device.push_error_scope(f));
+    let value = f();
+    let mut first = None;
+    // Innermost first: scopes are a stack.
+    for scope in scopes.into_iter().rev() {
+        let mut pop = std::pin::pin!(scope.pop());
+        let mut cx = std::task::Context::from_waker(std::task::Waker::noop());
+        if let std::task::Poll::Ready(Some(e)) = pop.as_mut().poll(&mut cx) {
+            first.get_or_insert(e);
+        }
+    }
+    match first {
+        None => Ok(value),
+        Some(e @ wgpu::Error::OutOfMemory { .. }) => Err(SaoError::OutOfMemory(e.to_string())),
+        Some(e) => Err(SaoError::Wgpu(e.to_string())),
+    }
 }

@@ -59,7 +59,7 @@ mod upsample;
 pub use budget::{BudgetRung, LADDER, PRIOR_MS_PER_MEGAPIXEL, PriorCosts, SaoBudget};
 pub use camera::{DepthConvention, Projection, SaoCamera};
 pub use error::SaoError;
-pub use node::SaoNode;
+pub use node::{DeviceLossFlag, SaoNode};
 pub use settings::{
     AUTHORS, CALIBRATED, CALIBRATED_HORIZON, Calibration, Estimator, Quality, Resolution,
     SaoSettings, spiral_turns_for,

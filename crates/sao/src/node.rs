@@ -3,7 +3,7 @@
 //! (`encode`).
 
 use crate::camera::CameraConstants;
-use crate::gpu::{Kernel, Variants, target};
+use crate::gpu::{Kernel, Variants, captured, target};
 use crate::targets::{AO_FORMAT, BENT_FORMAT, Shape, Targets, Z_FORMAT};
 use crate::timing::Timestamps;
 use crate::uniforms::{GpuParams, derive};
@@ -29,6 +29,32 @@ pub struct SaoNode {
     timestamp_period: f32,
     targets: Targets,
     bound: Option<Bound>,
+    /// The last `prepare` failed: `encode` records nothing until one succeeds.
+    stale: bool,
+    lost: DeviceLossFlag,
+}
+
+/// Whether the node's device was lost, shared between the device-lost
+/// callback and the node. [`SaoNode::watch_device_loss`] installs a callback
+/// that sets it; an engine that installs its own callback (wgpu keeps one
+/// per device) calls [`DeviceLossFlag::report`] from it instead, on the flag
+/// from [`SaoNode::device_loss_flag`]. Once set, every `prepare` returns
+/// [`SaoError::DeviceLost`]. Cheap to clone; `Send + Sync`.
+#[derive(Clone, Debug, Default)]
+pub struct DeviceLossFlag(std::sync::Arc<std::sync::Mutex<Option<String>>>);
+
+impl DeviceLossFlag {
+    /// Records a loss (from a `set_device_lost_callback` callback's
+    /// arguments). The first report wins.
+    pub fn report(&self, reason: wgpu::DeviceLostReason, message: &str) {
+        let mut lost = self.0.lock().unwrap_or_else(|p| p.into_inner());
+        lost.get_or_insert_with(|| format!("{reason:?}: {message}"));
+    }
+
+    /// The recorded loss ("reason: message"), if any.
+    pub fn lost(&self) -> Option<String> {
+        self.0.lock().unwrap_or_else(|p| p.into_inner()).clone()
+    }
 }
 
 /// Bind groups for one (targets, inputs) pair and what this frame runs.
@@ -55,6 +81,18 @@ const DEPTH_FORMATS: [wgpu::TextureFormat; 5] = [
 ];
 
 fn check_input(input: &'static str, t: &wgpu::Texture) -> Result<(), SaoError> {
+    let layers = t.depth_or_array_layers();
+    let found = match t.dimension() {
+        wgpu::TextureDimension::D1 => Some("a 1D texture".to_string()),
+        wgpu::TextureDimension::D3 => Some(format!("a 3D texture of depth {layers}")),
+        wgpu::TextureDimension::D2 if layers != 1 => {
+            Some(format!("a texture array of {layers} layers"))
+        }
+        wgpu::TextureDimension::D2 => None,
+    };
+    if let Some(found) = found {
+        return Err(SaoError::UnsupportedTexture { input, found });
+    }
     if !t.usage().contains(wgpu::TextureUsages::TEXTURE_BINDING) {
         return Err(SaoError::MissingUsage {
             input,
@@ -161,13 +199,50 @@ impl SaoNode {
                 },
             ),
             bound: None,
+            stale: false,
+            lost: DeviceLossFlag::default(),
         })
+    }
+
+    /// Installs a device-lost callback on `device` (replacing any callback
+    /// already installed there: wgpu keeps one per device) that marks this
+    /// node's [`DeviceLossFlag`]; the next `prepare` then returns
+    /// [`SaoError::DeviceLost`] instead of calling into a dead device.
+    pub fn watch_device_loss(&self, device: &wgpu::Device) {
+        let flag = self.lost.clone();
+        device.set_device_lost_callback(move |reason, message| flag.report(reason, &message));
+    }
+
+    /// The flag `prepare` checks for a lost device, for an engine that
+    /// forwards its own device-lost callback ([`DeviceLossFlag::report`]).
+    pub fn device_loss_flag(&self) -> DeviceLossFlag {
+        self.lost.clone()
+    }
+
+    /// Bytes of GPU memory the node holds now: every texture (all mip
+    /// levels, at their formats' sizes) and buffer it allocated, including
+    /// its uniform, placeholders and timestamp buffers. Textures are counted
+    /// at their nominal size; drivers may pad them.
+    pub fn allocated_bytes(&self) -> u64 {
+        let placeholders = 2 * BENT_FORMAT.block_copy_size(None).unwrap_or(8) as u64;
+        self.targets.bytes()
+            + self.uniform.size()
+            + placeholders
+            + self.timestamps.as_ref().map_or(0, Timestamps::bytes)
     }
 
     /// Validates the inputs, camera and settings, uploads the uniform, and
     /// (re)allocates targets and bind groups when the size, the needed mip
-    /// count or the input textures changed. On error nothing is changed: the
-    /// previous frame's state stays usable.
+    /// count or the input textures changed. New targets and bind groups are
+    /// created inside wgpu error scopes and replace the old ones only when
+    /// wgpu accepted them ([`SaoError::Wgpu`], [`SaoError::OutOfMemory`]
+    /// otherwise).
+    ///
+    /// On any error nothing the node holds is replaced and the output keeps
+    /// the last good frame's values, but the node is *stale*: `encode`
+    /// records nothing and [`Self::passes`] is empty until a `prepare`
+    /// succeeds, so it never recomputes from the inputs of an earlier frame
+    /// (a depth texture the engine may have reused or abandoned).
     pub fn prepare(
         &mut self,
         device: &wgpu::Device,
@@ -176,6 +251,22 @@ impl SaoNode {
         camera: &SaoCamera,
         settings: &SaoSettings,
     ) -> Result<(), SaoError> {
+        let result = self.try_prepare(device, queue, inputs, camera, settings);
+        self.stale = result.is_err();
+        result
+    }
+
+    fn try_prepare(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        inputs: &SaoInputs<'_>,
+        camera: &SaoCamera,
+        settings: &SaoSettings,
+    ) -> Result<(), SaoError> {
+        if let Some(reason) = self.lost.lost() {
+            return Err(SaoError::DeviceLost(reason));
+        }
         let depth = inputs.depth;
         let (width, height) = (depth.width(), depth.height());
         let max = device.limits().max_texture_dimension_2d;
@@ -205,7 +296,6 @@ impl SaoNode {
         }
         camera.validate()?;
         settings.validate()?;
-        self.blur.set_radius(device, settings.blur_radius);
 
         let cam = CameraConstants::new(camera, width, height);
         let encoding = inputs
@@ -221,8 +311,11 @@ impl SaoNode {
             encoding,
             depth.format(),
         );
-        queue.write_buffer(&self.uniform, 0, bytemuck::bytes_of(&derived.params));
-        self.timestamp_period = queue.get_timestamp_period();
+        if !derived.params.is_finite() {
+            return Err(SaoError::InvalidCamera {
+                reason: "this camera, size and radius give constants outside f32's range",
+            });
+        }
 
         let shape = Shape {
             width,
@@ -233,18 +326,43 @@ impl SaoNode {
             bent: settings.bent_normals,
         };
         let resized = self.targets.shape != shape;
-        if resized {
-            self.targets = Targets::new(device, shape);
-        }
         let normals = inputs.normals.as_ref().map(|n| n.texture.clone());
         let same_inputs = self
             .bound
             .as_ref()
             .is_some_and(|b| b.depth == *depth && b.normals == normals);
-        if resized || !same_inputs {
-            self.bound = Some(self.bind(device, depth, normals));
+        // Everything wgpu could refuse happens in error scopes, into locals:
+        // the node's own state is replaced only once wgpu accepted it all.
+        let blur = captured(device, || {
+            self.blur.with_radius(device, settings.blur_radius)
+        })?;
+        let (targets, bound) = captured(device, || {
+            let targets = resized.then(|| Targets::new(device, shape));
+            let bound = (resized || !same_inputs).then(|| {
+                self.bind(
+                    device,
+                    targets.as_ref().unwrap_or(&self.targets),
+                    depth,
+                    normals,
+                )
+            });
+            (targets, bound)
+        })?;
+        if let Some(blur) = blur {
+            self.blur = blur;
         }
-        let bound = self.bound.as_mut().expect("bound above");
+        if let Some(targets) = targets {
+            self.targets = targets;
+        }
+        if let Some(bound) = bound {
+            self.bound = Some(bound);
+        }
+        queue.write_buffer(&self.uniform, 0, bytemuck::bytes_of(&derived.params));
+        self.timestamp_period = queue.get_timestamp_period();
+        let bound = self
+            .bound
+            .as_mut()
+            .ok_or_else(|| SaoError::Wgpu("no bind groups after prepare".into()))?;
         bound.run_mips = derived.max_mip > 0;
         bound.estimator = settings.estimator;
         bound.run_blur = settings.blur;
@@ -254,11 +372,11 @@ impl SaoNode {
     fn bind(
         &self,
         device: &wgpu::Device,
+        t: &Targets,
         depth: &wgpu::Texture,
         normals: Option<wgpu::Texture>,
     ) -> Bound {
         use wgpu::BindingResource as R;
-        let t = &self.targets;
         let u = self.uniform.as_entire_binding();
         let depth_view = depth.create_view(&wgpu::TextureViewDescriptor {
             aspect: wgpu::TextureAspect::DepthOnly,
@@ -347,9 +465,12 @@ impl SaoNode {
         SaoPass::ALL.into_iter().filter(|&p| self.runs(p)).collect()
     }
 
-    /// Whether the next `encode` records `pass` (false before the first `prepare`).
+    /// Whether the next `encode` records `pass` (false before the first
+    /// successful `prepare` and after a failed one).
     pub fn runs(&self, pass: SaoPass) -> bool {
-        let Some(b) = &self.bound else { return false };
+        let Some(b) = self.bound.as_ref().filter(|_| !self.stale) else {
+            return false;
+        };
         match pass {
             SaoPass::MipPyramid => b.run_mips,
             SaoPass::BlurHorizontal | SaoPass::BlurVertical => b.run_blur,
@@ -359,7 +480,8 @@ impl SaoNode {
     }
 
     /// Records the passes into `encoder`. Never allocates, never submits;
-    /// records nothing before the first successful `prepare`.
+    /// records nothing before the first successful `prepare` or after a
+    /// failed one (the output keeps the last good frame).
     pub fn encode(&self, encoder: &mut wgpu::CommandEncoder) {
         for pass in SaoPass::ALL {
             self.encode_pass(encoder, pass);
@@ -372,10 +494,10 @@ impl SaoNode {
     /// [`Self::passes`] records nothing. Call [`Self::resolve_timestamps`]
     /// after the last pass of a frame when timestamps are on.
     pub fn encode_pass(&self, encoder: &mut wgpu::CommandEncoder, pass: SaoPass) {
-        let Some(b) = &self.bound else { return };
         if !self.runs(pass) {
             return;
         }
+        let Some(b) = &self.bound else { return };
         let shape = &self.targets.shape;
         let (w, h) = (shape.width, shape.height);
         let (ww, wh) = shape.work;

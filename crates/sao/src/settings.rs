@@ -94,7 +94,7 @@ pub enum Quality {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SaoSettings {
     /// World-space sampling radius `r`, in the same units as the camera's near
-    /// and far planes. Default 1.0; finite and > 0.
+    /// and far planes. Default 1.0; 1e-15..=1e15 (its square and reciprocal stay normal f32).
     pub radius: f32,
     /// Taps per pixel `s`. Default 11; 1..=99.
     pub samples: u32,
@@ -352,7 +352,7 @@ impl SaoSettings {
                 })
             }
         }
-        float("radius", self.radius, 0.0, f32::MAX, true, "finite and > 0")?;
+        float("radius", self.radius, 1e-15, 1e15, false, "1e-15..=1e15")?;
         int("samples", self.samples, 1, 99, "1..=99")?;
         if let Some(t) = self.spiral_turns {
             int("spiral_turns", t, 1, 1000, "1..=1000")?;

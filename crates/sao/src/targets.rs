@@ -79,7 +79,34 @@ pub(crate) struct Targets {
     pub bent: Option<Chain>,
 }
 
+/// Bytes of `texture` at its format's texel size, all mip levels.
+fn texture_bytes(texture: &wgpu::Texture) -> u64 {
+    let texel = u64::from(texture.format().block_copy_size(None).unwrap_or(0));
+    (0..texture.mip_level_count())
+        .map(|m| {
+            let w = u64::from((texture.width() >> m).max(1));
+            let h = u64::from((texture.height() >> m).max(1));
+            w * h * texel
+        })
+        .sum()
+}
+
+impl Chain {
+    fn bytes(&self) -> u64 {
+        self.work
+            .iter()
+            .chain(&self.full)
+            .map(|t| texture_bytes(&t.texture))
+            .sum()
+    }
+}
+
 impl Targets {
+    /// Bytes of every texture here (see [`crate::SaoNode::allocated_bytes`]).
+    pub fn bytes(&self) -> u64 {
+        texture_bytes(&self.pyramid) + self.ao.bytes() + self.bent.as_ref().map_or(0, Chain::bytes)
+    }
+
     pub fn new(device: &wgpu::Device, shape: Shape) -> Self {
         let pyramid = target(
             device,

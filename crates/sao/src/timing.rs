@@ -13,6 +13,11 @@ pub(crate) struct Timestamps {
 }
 
 impl Timestamps {
+    /// Bytes of its two buffers (the query set's storage is the driver's).
+    pub fn bytes(&self) -> u64 {
+        self.resolve.size() + self.readback.size()
+    }
+
     pub fn new(device: &wgpu::Device) -> Self {
         let size = u64::from(2 * PASSES) * 8;
         let buffer = |label, usage| {

@@ -26,6 +26,25 @@ pub(crate) struct GpuParams {
     taps: [[f32; 4]; 99],
 }
 
+impl GpuParams {
+    /// Whether every float field is finite (the camera's and settings' f64
+    /// values can overflow f32 even when each is valid on its own).
+    pub fn is_finite(&self) -> bool {
+        let floats = [
+            self.depth_coef,
+            self.proj_info,
+            self.camera,
+            self.ao,
+            self.ao2,
+            self.blur,
+            self.ao3,
+        ];
+        floats.iter().flatten().all(|v| v.is_finite())
+            && self.blur_weights.iter().all(|v| v.is_finite())
+            && self.taps.iter().flatten().all(|v| v.is_finite())
+    }
+}
+
 /// Everything the passes need to know, derived once per `prepare`.
 pub(crate) struct Derived {
     pub params: GpuParams,
@@ -197,5 +216,124 @@ pub(crate) fn derive(
         max_mip,
         level,
         work,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{DepthConvention, Estimator, Resolution, SaoCamera};
+    use proptest::prelude::*;
+
+    /// Mostly log-uniform magnitudes from 1e-20 to 1e20 (the valid range
+    /// of distances and radii and two decades either side, boundaries hit
+    /// often), sometimes an arbitrary bit pattern.
+    fn magnitude_f32() -> impl Strategy<Value = f32> {
+        prop_oneof![
+            4 => (-20.0f32..20.0).prop_map(|e| 10f32.powf(e)),
+            1 => prop_oneof![Just(1e-15f32), Just(1e15f32), Just(f32::MAX), Just(f32::MIN_POSITIVE)],
+            1 => any::<f32>(),
+        ]
+    }
+
+    fn magnitude_f64() -> impl Strategy<Value = f64> {
+        prop_oneof![
+            4 => (-20.0f64..21.0).prop_map(|e| 10f64.powf(e)),
+            1 => prop_oneof![Just(1e-15), Just(1e15), Just(1e20), Just(1e-40), Just(1e300)],
+            1 => any::<f64>(),
+        ]
+    }
+
+    fn fov() -> impl Strategy<Value = f64> {
+        prop_oneof![
+            3 => 1e-7f64..3.1415926,
+            1 => prop_oneof![Just(1e-6), Just(std::f64::consts::PI - 1e-6), Just(1e-300)],
+            1 => magnitude_f64(),
+        ]
+    }
+
+    /// Every field, each drawn over (and at the ends of) its valid range.
+    fn settings() -> impl Strategy<Value = SaoSettings> {
+        (
+            (
+                magnitude_f32(),
+                1u32..=99,
+                proptest::option::of(1u32..=1000),
+                0.0f32..=100.0,
+            ),
+            (
+                0.0f32..0.9999,
+                0.1f32..=10.0,
+                1e-6f32..=1.0,
+                3u32..=5,
+                0u32..=12,
+            ),
+            (any::<bool>(), 0usize..3, any::<bool>(), 1u32..=15, 1u32..=8),
+            (
+                0.0f32..=100.0,
+                0usize..3,
+                any::<bool>(),
+                proptest::option::of(0.01f32..=1000.0),
+            ),
+        )
+            .prop_map(|(a, b, c, d)| SaoSettings {
+                radius: a.0,
+                samples: a.1,
+                spiral_turns: a.2,
+                intensity: a.3,
+                bias: b.0,
+                contrast: b.1,
+                epsilon: b.2,
+                log2_q: b.3,
+                max_mip_level: b.4,
+                mip_pyramid: c.0,
+                estimator: [Estimator::Paper, Estimator::Reference, Estimator::Horizon][c.1],
+                blur: c.2,
+                blur_radius: c.3,
+                blur_stride: c.4,
+                edge_sharpness: d.0,
+                resolution: [Resolution::Full, Resolution::Half, Resolution::Quarter][d.1],
+                bent_normals: d.2,
+                thickness: d.3,
+            })
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 4000, ..ProptestConfig::default() })]
+
+        /// Whatever passes validation gives a uniform block of finite f32
+        /// values: what each pass divides by or multiplies with cannot be
+        /// inf or NaN (a near plane of 1e-40 is valid f64 but 0 in f32).
+        #[test]
+        fn valid_settings_and_cameras_give_finite_uniforms(
+            s in settings(), ortho in any::<bool>(), reversed in any::<bool>(),
+            fov in fov(), height in magnitude_f64(), near in magnitude_f64(),
+            far_ratio in prop_oneof![3 => (0.0f64..12.0).prop_map(|e| 10f64.powf(e)), 1 => Just(f64::INFINITY)],
+            w in 1u32..16385, h in 1u32..16385, format in 0usize..3,
+        ) {
+            let depth = if reversed { DepthConvention::ReversedZ } else { DepthConvention::Standard };
+            let far = near * far_ratio;
+            let cam = if ortho {
+                SaoCamera::orthographic(height, near, far, depth)
+            } else {
+                SaoCamera::perspective(fov, near, far, depth)
+            };
+            // Out-of-range draws must be refused; the rest must be safe.
+            if s.validate().is_err() || cam.validate().is_err() {
+                return Ok(());
+            }
+            let constants = CameraConstants::new(&cam, w, h);
+            let formats = [
+                wgpu::TextureFormat::Depth16Unorm,
+                wgpu::TextureFormat::Depth24Plus,
+                wgpu::TextureFormat::Depth32Float,
+            ];
+            let d = derive(&s, &constants, cam.near, w, h, NormalEncoding::Signed, formats[format]);
+            prop_assert!(d.params.is_finite(), "{s:?} {cam:?} {w}x{h}");
+            // Nothing the passes divide by may round to zero in f32.
+            let divisors = [d.params.depth_coef[0], d.params.camera[0], d.params.ao[0], d.params.ao[1]];
+            prop_assert!(divisors.iter().all(|v| v.abs() >= f32::MIN_POSITIVE), "{divisors:?}");
+            prop_assert!(d.params.proj_info.iter().all(|v| *v == 0.0 || v.abs() >= f32::MIN_POSITIVE));
+        }
     }
 }

@@ -7,7 +7,7 @@ use crate::browser::FileBrowser;
 use crate::camera::CameraController;
 use crate::effects::{GraphFrame, SceneEffects};
 use crate::nodes::{NodeMode, NodeTree};
-use crate::render::{FrameParams, Renderer, ViewMode};
+use crate::render::{FrameParams, RenderError, Renderer, ViewMode};
 use crate::timings::Timings;
 use crate::vertex_ao::{AoMethod, SceneKey, VertexAoJobs, VertexAoStatus};
 use crate::{egui, egui_wgpu, wgpu};
@@ -151,6 +151,7 @@ impl ViewerApp {
         };
         let mut error = None;
         let renderer = match sao::SaoNode::check_support(&render_state.adapter)
+            .map_err(RenderError::from)
             .and_then(|()| Renderer::new(&render_state.device, &courtyard))
         {
             Ok(r) => Some(r),
@@ -392,8 +393,12 @@ impl ViewerApp {
     }
 
     fn set_scene_with_effects(&mut self, scene: Scene, effects: SceneEffects) {
-        if let Some(r) = &mut self.renderer {
-            r.set_scene(&self.device, &scene);
+        if let Some(r) = &mut self.renderer
+            && let Err(e) = r.set_scene(&self.device, &scene)
+        {
+            // The current scene stays on screen; the new one is dropped.
+            self.error = Some(format!("cannot show {}: {e}", scene.name));
+            return;
         }
         self.nodes = NodeTree::new(&scene);
         self.camera = CameraController::new(&scene);

@@ -12,7 +12,9 @@ use sao::{DepthConvention, NormalEncoding, NormalInput, SaoCamera, SaoDescriptor
 use sao::{SaoInputs, SaoNode, SaoSettings, SaoTimings};
 use sao_graph::GraphError;
 use sao_scene::Effects;
-use sao_scene::gpu::{GpuScene, Prepass, PrepassTargets, VERTEX_AO_FORMAT, VertexAoError};
+use sao_scene::gpu::{
+    GpuScene, GpuSceneError, Prepass, PrepassTargets, VERTEX_AO_FORMAT, VertexAoError,
+};
 use sao_scene::{Scene, View};
 use std::time::Instant;
 
@@ -130,6 +132,8 @@ pub enum RenderError {
     Graph(GraphError),
     /// The vertex-AO prepass refused its target.
     VertexAo(VertexAoError),
+    /// The scene does not fit the device's buffers.
+    Scene(GpuSceneError),
 }
 
 impl std::fmt::Display for RenderError {
@@ -138,6 +142,7 @@ impl std::fmt::Display for RenderError {
             Self::Sao(e) => write!(f, "SAO: {e}"),
             Self::Graph(e) => write!(f, "effects graph: {e}"),
             Self::VertexAo(e) => write!(f, "vertex AO: {e}"),
+            Self::Scene(e) => write!(f, "scene: {e}"),
         }
     }
 }
@@ -184,7 +189,7 @@ pub struct Renderer {
 impl Renderer {
     /// Compiles the pipelines, builds the SAO node (with timestamps when the
     /// device has `TIMESTAMP_QUERY`) and uploads `scene`.
-    pub fn new(device: &wgpu::Device, scene: &Scene) -> Result<Self, SaoError> {
+    pub fn new(device: &wgpu::Device, scene: &Scene) -> Result<Self, RenderError> {
         let timestamps = device.features().contains(wgpu::Features::TIMESTAMP_QUERY);
         let node = SaoNode::new(device, &SaoDescriptor { timestamps })?;
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
@@ -218,7 +223,7 @@ impl Renderer {
             })
             .create_view(&Default::default());
         Ok(Self {
-            gpu_scene: GpuScene::new(device, scene),
+            gpu_scene: GpuScene::new(device, scene).map_err(RenderError::Scene)?,
             prepass: Prepass::new(device, DEPTH_FORMAT, true, true),
             vertex_ao_prepass: None,
             no_vertex_ao,
@@ -232,9 +237,12 @@ impl Renderer {
         })
     }
 
-    /// Replaces the geometry (without vertex AO); pipelines, node and targets stay.
-    pub fn set_scene(&mut self, device: &wgpu::Device, scene: &Scene) {
-        self.gpu_scene = GpuScene::new(device, scene);
+    /// Replaces the geometry (without vertex AO); pipelines, node and targets
+    /// stay. A scene too big for the device is an error and the current
+    /// geometry stays.
+    pub fn set_scene(&mut self, device: &wgpu::Device, scene: &Scene) -> Result<(), RenderError> {
+        self.gpu_scene = GpuScene::new(device, scene).map_err(RenderError::Scene)?;
+        Ok(())
     }
 
     /// Attaches the scene's per-vertex AO (per object, per vertex: bent
