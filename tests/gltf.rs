@@ -167,3 +167,198 @@ fn a_file_that_panics_the_gltf_parser_gives_an_error() {
         }
     }
 }
+
+/// The fuzz targets' helpers (triangle files, the folder with a secret
+/// outside it) reused for the named cases below.
+#[path = "../fuzz/src/lib.rs"]
+#[allow(dead_code)]
+mod fuzz_bodies;
+
+/// Writes `scene/scene.gltf` with a buffer URI under the fuzz root and loads it.
+fn load_with_uri(uri: &str) -> Result<sao_scene::Scene, SceneError> {
+    let root = fuzz_bodies::fuzz_root();
+    let path = root.join("scene").join(format!("named-{}.gltf", uri.len()));
+    std::fs::write(&path, fuzz_bodies::triangle_gltf(uri)).unwrap();
+    let r = load_gltf(&path);
+    std::fs::remove_file(&path).ok();
+    r
+}
+
+fn refused(uri: &str) -> String {
+    match load_with_uri(uri) {
+        Err(e @ SceneError::Uri { .. }) => e.to_string(),
+        other => panic!("URI `{uri}` must be refused, got {other:?}"),
+    }
+}
+
+#[test]
+fn buffer_uris_stay_inside_the_scene_folder() {
+    let root = fuzz_bodies::fuzz_root();
+    let secret = root.join("secret.bin");
+    let secret_s = secret.display().to_string();
+    // Escapes, absolute paths, file: outside, encodings, links, devices.
+    for uri in [
+        "../secret.bin".to_string(),
+        "sub/../../secret.bin".into(),
+        "%2e%2e/secret.bin".into(),
+        "..%2Fsecret.bin".into(),
+        "..\\secret.bin".into(),
+        secret_s.clone(),
+        format!("file://{secret_s}"),
+        "file:///dev/zero".into(),
+        "/dev/zero".into(),
+        "link.bin".into(),
+        "zero.bin".into(),
+        "sub".into(),
+        "http://example.com/scene.bin".into(),
+        "inner%00.bin".into(),
+    ] {
+        let e = refused(&uri);
+        assert!(e.contains("refused"), "{e}");
+    }
+    assert!(refused("../secret.bin").contains("leaves the scene's folder"));
+    assert!(refused("link.bin").contains("outside the scene's folder"));
+    // Inside the folder: relative (with a harmless `..`), percent-encoded,
+    // and a file: URI that names a file inside it.
+    let inner = root.join("scene/sub/inner.bin").canonicalize().unwrap();
+    for uri in [
+        "sub/inner.bin".to_string(),
+        "sub/./x/../inner.bin".into(),
+        "sub/%69nner.bin".into(),
+        format!("file://{}", inner.display()),
+    ] {
+        let scene = load_with_uri(&uri).unwrap_or_else(|e| panic!("`{uri}`: {e}"));
+        assert_eq!(scene.objects[0].positions[0].x, 0.5, "{uri}");
+    }
+}
+
+#[test]
+fn a_scene_in_memory_cannot_name_files() {
+    let json = fuzz_bodies::triangle_gltf("../secret.bin");
+    match sao_scene::load_gltf_slice(json.as_bytes(), "memory.gltf") {
+        Err(e @ SceneError::Uri { .. }) => assert!(e.to_string().contains("memory"), "{e}"),
+        other => panic!("expected a Uri error, got {other:?}"),
+    }
+    // A data: URI is decoded in memory.
+    let b64 = "AAAAAAAAAAAAAAAAAAAAAAAAgD8AAAAAAAAAAAAAAAAAAIA/";
+    let json = fuzz_bodies::triangle_gltf(&format!("data:application/octet-stream;base64,{b64}"));
+    let scene = sao_scene::load_gltf_slice(json.as_bytes(), "data.gltf").expect("data: URI");
+    assert_eq!(scene.triangle_count(), 1);
+}
+
+#[test]
+fn images_are_never_decoded_or_opened() {
+    // A scene whose textures are KTX2, WebP and a missing PNG: the loader
+    // reads geometry only, so it loads.
+    let json = fuzz_bodies::triangle_gltf("sub/inner.bin").replacen(
+        r#""asset":{"version":"2.0"},"#,
+        r#""asset":{"version":"2.0"},
+        "extensionsUsed":["KHR_texture_basisu","EXT_texture_webp"],
+        "images":[{"uri":"missing.png"},{"uri":"t.ktx2","mimeType":"image/ktx2"},{"uri":"t.webp","mimeType":"image/webp"},{"uri":"../secret.bin"}],
+        "textures":[{"source":0},{"source":1},{"source":2},{"source":3}],
+        "materials":[{"pbrMetallicRoughness":{"baseColorTexture":{"index":1}}}],"#,
+        1,
+    );
+    let path = fuzz_bodies::fuzz_root().join("scene/textured.gltf");
+    std::fs::write(&path, json).unwrap();
+    let scene = load_gltf(&path).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(scene.triangle_count(), 1);
+}
+
+#[test]
+fn caps_are_checked_before_allocating() {
+    use sao_scene::{LoadLimits, load_gltf_slice_with};
+    // A buffer declaring 1 TiB: refused from the declaration alone.
+    let json = fuzz_bodies::triangle_gltf("sub/inner.bin").replace(
+        r#""buffers":[{"byteLength":36"#,
+        r#""buffers":[{"byteLength":1099511627776"#,
+    );
+    let path = fuzz_bodies::fuzz_root().join("scene/huge.gltf");
+    std::fs::write(&path, &json).unwrap();
+    match load_gltf(&path) {
+        Err(SceneError::TooLarge {
+            what: "buffer bytes",
+            value,
+            ..
+        }) => {
+            assert!(value > 1 << 40)
+        }
+        other => panic!("expected TooLarge, got {other:?}"),
+    }
+    // One mesh used by 1000 nodes: the vertex cap counts every instance.
+    let nodes: Vec<String> = (0..1000).map(|_| r#"{"mesh":0}"#.to_string()).collect();
+    let roots: Vec<String> = (0..1000).map(|i| i.to_string()).collect();
+    let b64 = "AAAAAAAAAAAAAAAAAAAAAAAAgD8AAAAAAAAAAAAAAAAAAIA/";
+    let json = fuzz_bodies::triangle_gltf(&format!("data:;base64,{b64}"))
+        .replace(
+            r#""nodes":[0]"#,
+            &format!(r#""nodes":[{}]"#, roots.join(",")),
+        )
+        .replace(
+            r#""nodes":[{"mesh":0}]"#,
+            &format!(r#""nodes":[{}]"#, nodes.join(",")),
+        );
+    let limits = LoadLimits {
+        max_vertices: 2999,
+        ..Default::default()
+    };
+    match load_gltf_slice_with(json.as_bytes(), "instanced.gltf", &limits) {
+        Err(
+            e @ SceneError::TooLarge {
+                what: "vertices", ..
+            },
+        ) => {
+            assert!(e.to_string().contains("2999"), "{e}")
+        }
+        other => panic!("expected TooLarge vertices, got {other:?}"),
+    }
+    let scene = load_gltf_slice_with(
+        json.as_bytes(),
+        "instanced.gltf",
+        &LoadLimits {
+            max_vertices: 3000,
+            ..Default::default()
+        },
+    )
+    .expect("exactly at the cap");
+    assert_eq!(scene.triangle_count(), 1000);
+    // The file itself counts against the byte cap.
+    let small = LoadLimits {
+        max_bytes: 100,
+        ..Default::default()
+    };
+    assert!(matches!(
+        load_gltf_slice_with(json.as_bytes(), "instanced.gltf", &small),
+        Err(SceneError::TooLarge {
+            what: "file bytes",
+            ..
+        })
+    ));
+    // A device file as the scene itself.
+    match load_gltf("/dev/zero") {
+        Err(e @ SceneError::Gltf { .. }) => assert!(e.to_string().contains("regular file"), "{e}"),
+        other => panic!("expected an error, got {other:?}"),
+    }
+}
+
+#[test]
+fn every_shared_scene_loads_within_the_default_caps() {
+    let limits = sao_scene::LoadLimits::default();
+    for rel in [
+        "classic/cornell_box.glb",
+        "classic/dragon_res3.glb",
+        "medical/hra_vh_male_organs.glb",
+        "real/japanese-bridge-garden_plain.glb",
+        "real/sponza_curtains_notex.gltf",
+    ] {
+        let scene = load_gltf(scenes().join(rel)).unwrap_or_else(|e| panic!("{rel}: {e}"));
+        let vertices: u64 = scene.objects.iter().map(|o| o.positions.len() as u64).sum();
+        let indices: u64 = scene.objects.iter().map(|o| o.indices.len() as u64).sum();
+        eprintln!("{rel}: {vertices} vertices, {indices} indices");
+        // "With room to spare": at least 8x under each cap.
+        assert!(
+            vertices * 8 <= limits.max_vertices && indices * 8 <= limits.max_indices,
+            "{rel}"
+        );
+    }
+}

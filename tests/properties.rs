@@ -3,6 +3,11 @@
 
 mod common;
 
+/// The fuzz targets' bodies (`fuzz/src/lib.rs`), compiled and run here too.
+#[path = "../fuzz/src/lib.rs"]
+#[allow(dead_code)]
+mod fuzz_bodies;
+
 use proptest::prelude::*;
 use sao::{DepthConvention, Estimator, SaoCamera, SaoSettings};
 
@@ -83,16 +88,45 @@ proptest! {
             "vs CPU: max {max}, {over} of {} px over 2e-3", diffs.len());
     }
 
+    /// The `settings` fuzz target's body on random bytes: every field of
+    /// the settings and the camera comes from them.
     #[test]
-    fn validation_never_panics(
-        radius in any::<f32>(), samples in any::<u32>(), intensity in any::<f32>(), bias in any::<f32>(),
-        contrast in any::<f32>(), epsilon in any::<f32>(), blur_radius in any::<u32>(), blur_stride in any::<u32>(), thickness in any::<f32>(),
-        near in any::<f64>(), far in any::<f64>(), fov in any::<f64>(),
+    fn settings_fuzz_body_never_panics(bytes in proptest::collection::vec(any::<u8>(), 0..96)) {
+        fuzz_bodies::settings(&bytes);
+    }
+
+    /// The `gltf_scene` fuzz target's body.
+    #[test]
+    fn gltf_slice_fuzz_body_never_panics(bytes in proptest::collection::vec(any::<u8>(), 0..256)) {
+        fuzz_bodies::gltf_slice(&bytes);
+    }
+
+    /// The `gltf_dir` fuzz target's body on a valid .gltf whose buffer URI
+    /// is built from hostile pieces (escapes, absolute paths, schemes,
+    /// encodings, links, devices): it loads the triangle inside the folder
+    /// or fails, and never the one outside.
+    #[test]
+    fn gltf_dir_fuzz_body_never_leaves_the_folder(
+        pieces in proptest::collection::vec(prop_oneof![
+            Just(".."), Just("."), Just("/"), Just("\\"), Just("secret.bin"), Just("scene.bin"),
+            Just("sub"), Just("inner.bin"), Just("link.bin"), Just("zero.bin"), Just("%2e%2e"),
+            Just("%2F"), Just("%00"), Just("file:"), Just("file://"), Just("FILE:///"), Just("/dev/zero"),
+            Just("/proc/self/mem"), Just("data:"), Just(";base64,"), Just("AAAA"), Just("http://"),
+            Just("C:"), Just("?x"), Just("#y"), Just("scene"),
+        ], 1..7),
+        root_prefix in any::<bool>(),
     ) {
-        let s = SaoSettings { radius, samples, intensity, bias, contrast, epsilon, blur_radius, blur_stride, thickness: Some(thickness), ..Default::default() };
-        let _ = s.validate();
-        let _ = SaoCamera::perspective(fov, near, far, DepthConvention::Standard).validate();
-        let _ = SaoCamera::orthographic(fov, near, far, DepthConvention::ReversedZ).validate();
+        let root = fuzz_bodies::fuzz_root();
+        let mut uri: String = pieces.concat();
+        if root_prefix {
+            uri = format!("{}/{uri}", root.display());
+        }
+        let json = fuzz_bodies::triangle_gltf(&uri);
+        let own = fuzz_bodies::triangle_bin(0.25);
+        let mut data = (json.len() as u16).to_le_bytes().to_vec();
+        data.extend_from_slice(json.as_bytes());
+        data.extend_from_slice(&own);
+        fuzz_bodies::gltf_dir(&data);
     }
 
     #[test]

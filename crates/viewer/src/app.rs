@@ -595,6 +595,11 @@ impl ViewerApp {
                 }
                 self.render_size = size;
             }
+            Err(RenderError::Sao(e @ sao::SaoError::DeviceLost(_))) => {
+                self.render_error = Some(format!(
+                    "{e}. The last picture stays; restart the viewer to render again."
+                ))
+            }
             Err(e) => self.render_error = Some(e.to_string()),
         }
         self.last_key = Some(key);

@@ -192,6 +192,10 @@ impl Renderer {
     pub fn new(device: &wgpu::Device, scene: &Scene) -> Result<Self, RenderError> {
         let timestamps = device.features().contains(wgpu::Features::TIMESTAMP_QUERY);
         let node = SaoNode::new(device, &SaoDescriptor { timestamps })?;
+        // A lost device (driver reset, GPU removed) then surfaces as
+        // SaoError::DeviceLost from the next frame's prepare, shown in the
+        // window; wgpu ignores every other call on a lost device.
+        node.watch_device_loss(device);
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("viewer display"),
             source: wgpu::ShaderSource::Wgsl(include_str!("display.wgsl").into()),

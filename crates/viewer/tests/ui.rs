@@ -554,3 +554,27 @@ fn an_unknown_ao_method_is_a_typed_error() {
         .set_scene(sao_scene::procedural::box_on_plane());
     assert_eq!(h.state().ao_method(), AoMethod::Both);
 }
+
+#[test]
+fn a_lost_device_is_shown_not_a_crash() {
+    let rs = render_state();
+    let device = rs.device.clone();
+    let app = ViewerApp::new(&rs, None);
+    let mut h = Harness::builder()
+        .with_size(egui::vec2(900.0, 560.0))
+        .renderer(WgpuTestRenderer::from_render_state(rs))
+        .build_ui_state(|ui, app: &mut ViewerApp| app.ui(ui), app);
+    wait_loaded(&mut h);
+    assert!(h.state().frames_rendered() > 0);
+    device.destroy();
+    let _ = device.poll(wgpu::PollType::wait_indefinitely());
+    // A settings change asks for a new frame, which meets the lost device.
+    h.state_mut().settings_mut().radius *= 1.25;
+    for _ in 0..3 {
+        h.step();
+    }
+    assert!(
+        h.query_by_label_contains("device was lost").is_some(),
+        "the loss is not shown in the window"
+    );
+}
