@@ -35,6 +35,9 @@ struct Args {
     /// Time every rung of the budget ladder instead (whole node, wall clock).
     #[arg(long)]
     ladder: bool,
+    /// Also write the figures as JSON here (for scripts/gpu-bench.sh).
+    #[arg(long)]
+    json: Option<std::path::PathBuf>,
     /// cargo bench passes --bench; ignored.
     #[arg(long, hide = true)]
     bench: bool,
@@ -227,5 +230,42 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         wl / floor_wall.median,
         100.0 * t / wl
     );
+    let bytes = run.node.allocated_bytes();
+    let per_pixel = bytes as f64 / (f64::from(w) * f64::from(h));
+    println!(
+        "node GPU memory: {bytes} bytes = {per_pixel:.1} bytes per pixel (every target and buffer it allocated)"
+    );
+    if let Some(path) = &args.json {
+        let passes: Vec<serde_json::Value> = per_pass
+            .iter()
+            .map(|(pass, w, g)| {
+                serde_json::json!({
+                    "pass": pass.label(),
+                    "wall_ms": Stats::of(w).median,
+                    "timestamp_ms": Stats::of(g).median,
+                    "x_floor": Stats::of(w).median / floor_wall.median,
+                })
+            })
+            .collect();
+        let out = serde_json::json!({
+            "adapter": gpu.describe(),
+            "width": w,
+            "height": h,
+            "samples": args.samples,
+            "radius": args.radius,
+            "resolution": format!("{:?}", args.resolution),
+            "bent_normals": args.bent_normals,
+            "runs": args.runs,
+            "floor_wall_ms": floor_wall.median,
+            "floor_timestamp_ms": Stats::of(&floors).median,
+            "node_wall_ms": wl,
+            "node_timestamp_ms": t,
+            "node_x_floor": wl / floor_wall.median,
+            "node_bytes": bytes,
+            "bytes_per_pixel": per_pixel,
+            "passes": passes,
+        });
+        std::fs::write(path, serde_json::to_string_pretty(&out)?)?;
+    }
     Ok(())
 }

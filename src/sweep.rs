@@ -275,6 +275,11 @@ pub struct Timing {
     /// Median of the node's own timestamps summed over its passes (0 without
     /// `TIMESTAMP_QUERY`).
     pub timestamp_total_ms: f64,
+    /// GPU memory the node holds for this case ([`sao::SaoNode::allocated_bytes`]:
+    /// every target and buffer it allocated).
+    pub node_bytes: u64,
+    /// `node_bytes` per input pixel.
+    pub bytes_per_pixel: f64,
 }
 
 /// Errors of one case, geometry pixels only (sky is masked out of every
@@ -976,6 +981,10 @@ impl<'a> Sweep<'a> {
                 })
                 .collect(),
             timestamp_total_ms: stamp,
+            node_bytes: node.allocated_bytes(),
+            bytes_per_pixel: node.allocated_bytes() as f64
+                / (f64::from(node.output_texture().width())
+                    * f64::from(node.output_texture().height())),
         })
     }
 }

@@ -384,11 +384,14 @@ fn bad_input_gives_typed_errors_and_keeps_the_last_frame() {
             ..
         }
     ));
-    // After all of that the node still encodes the last good frame.
-    assert_eq!(node.passes().len(), 5);
-    let mut encoder = g.device.create_command_encoder(&Default::default());
-    node.encode(&mut encoder);
-    g.queue.submit([encoder.finish()]);
+    // After all of that the node is stale: it records nothing (so it cannot
+    // recompute from an input the engine moved on from) and its output still
+    // has the good frame's size; tests/robustness.rs checks the values.
+    assert!(node.passes().is_empty());
     let out = g.read_f32(node.output_texture(), 0, 2);
     assert_eq!(out.len(), 16 * 16 * 2);
+    // A valid prepare brings the passes back.
+    node.prepare(&g.device, &g.queue, &ok, &cam, &s)
+        .expect("valid input");
+    assert_eq!(node.passes().len(), 5);
 }

@@ -457,3 +457,39 @@ fn a_thousand_prepares_with_changing_sizes_keep_memory_flat() {
         "{per_pixel} bytes per pixel"
     );
 }
+
+#[test]
+fn a_scene_too_big_for_the_device_is_a_typed_error() {
+    use sao_scene::gpu::{GpuScene, GpuSceneError};
+    // A device whose buffers may hold 4 KiB: the courtyard's 24-byte
+    // vertices do not fit, and GpuScene::new says so before allocating.
+    let g = gpu();
+    let (small, _queue) = pollster::block_on(g.adapter.request_device(&wgpu::DeviceDescriptor {
+        required_limits: wgpu::Limits {
+            max_buffer_size: 4096,
+            ..wgpu::Limits::downlevel_defaults()
+        },
+        ..Default::default()
+    }))
+    .expect("a device with small buffers");
+    assert_eq!(small.limits().max_buffer_size, 4096);
+    let scene = sao_scene::procedural::courtyard();
+    match GpuScene::new(&small, &scene) {
+        Err(e @ GpuSceneError::TooLarge { limit: 4096, .. }) => {
+            assert!(e.to_string().contains("max_buffer_size"), "{e}")
+        }
+        Err(e) => panic!("expected TooLarge, got {e}"),
+        Ok(_) => panic!("the courtyard cannot fit 4 KiB buffers"),
+    }
+    // One triangle (72 bytes of vertices) fits.
+    let tiny = sao_scene::Scene {
+        objects: vec![sao_scene::Object {
+            positions: vec![glam::Vec3::ZERO, glam::Vec3::X, glam::Vec3::Y],
+            normals: vec![glam::Vec3::Z; 3],
+            indices: vec![0, 1, 2],
+            ..Default::default()
+        }],
+        ..Default::default()
+    };
+    GpuScene::new(&small, &tiny).expect("a triangle fits");
+}

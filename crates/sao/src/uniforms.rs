@@ -246,7 +246,7 @@ mod tests {
 
     fn fov() -> impl Strategy<Value = f64> {
         prop_oneof![
-            3 => 1e-7f64..3.1415926,
+            3 => 1e-7f64..std::f64::consts::PI,
             1 => prop_oneof![Just(1e-6), Just(std::f64::consts::PI - 1e-6), Just(1e-300)],
             1 => magnitude_f64(),
         ]
