@@ -260,6 +260,8 @@ impl SceneRun {
                 encoding: sao::NormalEncoding::Signed,
             }),
         };
+        // The camera's transform, for temporal accumulation's reprojection.
+        self.node.set_world_to_view(self.view.view_matrix());
         self.node
             .prepare(&gpu.device, &gpu.queue, &inputs, &self.camera, settings)?;
         let mut encoder = gpu.device.create_command_encoder(&Default::default());

@@ -42,6 +42,7 @@ pub fn settings(data: &[u8]) {
             [(u(9) >> 4) as usize % 3],
         bent_normals: u(9) & 64 == 64,
         thickness: (u(19) & 1 == 1).then_some(f32_at(data, 20)),
+        temporal: (u(21) & 1 == 1).then_some(u(21) >> 1),
     };
     let _ = s.validate();
     let _ = s.quality();

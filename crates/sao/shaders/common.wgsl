@@ -34,6 +34,15 @@ struct Params {
     blur: vec4<f32>,
     // x: 1 / thickness (in units of r; 0: infinitely thick surfaces), y, z, w: unused.
     ao3: vec4<f32>,
+    // Temporal accumulation (all 0 when off). x: this frame's spiral rotation
+    // (turns), y: its radius shift (in alpha, within +-0.5 / s), z: 1 to
+    // ignore the history this frame (reset), w: the cap N on accumulated frames.
+    temporal: vec4<f32>,
+    // x: relative and y: absolute (world units) depth tolerance of the
+    // disocclusion test, z, w: unused.
+    temporal2: vec4<f32>,
+    // Current camera space to the previous frame's camera space.
+    reprojection: mat4x4<f32>,
     // Normalised Gaussian weights g[0..16), four per vec4.
     blur_weights: array<vec4<f32>, 4>,
     // Spiral taps at phi = 0: xy = unit direction, z = alpha = (i + 0.5) / s.
@@ -75,4 +84,42 @@ fn source_pixel(texel: vec2<i32>, m: u32) -> vec2<i32> {
 fn view_pos(pc: vec2<f32>, z: f32) -> vec3<f32> {
     let s = mix(1.0, -z, P.camera.y);
     return vec3<f32>((pc * P.proj_info.xy + P.proj_info.zw) * s, z);
+}
+
+// Disks smaller than this many pixels give A = 1; A fades in over the next pixel.
+const MIN_DISK_PX: f32 = 3.0;
+
+// The disk's radius in pixels at camera-space depth z, capped at the largest
+// disk the host allows.
+fn disk_radius_px(z: f32) -> f32 {
+    let r_px = P.camera.x * P.ao.x / mix(1.0, -z, P.camera.y);
+    return min(r_px, P.blur.z);
+}
+
+// The small-disk fade at depth z: 0 up to MIN_DISK_PX, 1 one pixel later.
+fn disk_fade(z: f32) -> f32 {
+    return clamp(disk_radius_px(z) - MIN_DISK_PX, 0.0, 1.0);
+}
+
+// Visibility from the clamped base `max(0, 1 - ...)`: the contrast k, then
+// the small-disk fade (0: A = 1).
+fn faded(base: f32, fade: f32) -> f32 {
+    var a = base;
+    // pow(0, k) would go through log2(0): keep it out of the builtin.
+    if (P.ao2.y != 1.0 && base > 0.0) {
+        a = pow(base, P.ao2.y);
+    }
+    return mix(1.0, clamp(a, 0.0, 1.0), fade);
+}
+
+// The sampling pass's output for obscurance o (the estimator's sum, scaled:
+// A = max(0, 1 - o)^k before the small-disk fade): visibility A, or o itself
+// when temporal accumulation is on (temporal.w > 0), which averages o over
+// frames and applies the same mapping after, so the average is of the
+// linear quantity (averaging A would be biased where max(0, .) clips).
+fn finish(o: f32, fade: f32) -> f32 {
+    if (P.temporal.w > 0.0) {
+        return o;
+    }
+    return faded(max(0.0, 1.0 - o), fade);
 }

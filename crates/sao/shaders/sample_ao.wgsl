@@ -11,8 +11,6 @@ override USE_NORMAL_BUFFER: bool = false;
 // Also accumulate and write the bent normal.
 override BENT_NORMALS: bool = false;
 
-// Disks smaller than this many pixels give A = 1; A fades in over the next pixel.
-const MIN_DISK_PX: f32 = 3.0;
 // Tau is the number of spiral turns; the rotation phi is the reference's pixel
 // hash, taken mod 2^16 so the angle is exact in f32. 10 / (2 pi):
 const PHI_TURNS_PER_HASH: f32 = 1.5915494;
@@ -95,10 +93,6 @@ fn surface_normal(t: vec2<i32>, c0: vec2<i32>, c: vec3<f32>) -> vec3<f32> {
     return safe_normalize(cross(dy, dx), toward_eye);
 }
 
-fn disk_radius_px(z: f32) -> f32 {
-    let r_px = P.camera.x * P.ao.x / mix(1.0, -z, P.camera.y);
-    return min(r_px, P.blur.z);
-}
 
 // What one texel's taps found: visibility before smoothing and the bent normal.
 struct Occlusion {
@@ -168,7 +162,7 @@ fn horizon(t: vec2<i32>, c0: vec2<i32>, c: vec3<f32>, n: vec3<f32>, r_px: f32, b
     let s = P.counts.x;
     let slices = (s + 2 * HORIZON_STEPS - 1) / (2 * HORIZON_STEPS);
     let hash = u32((3 * t.x) ^ (t.y + t.x * t.y)) & 0xffffu;
-    let rot = fract(f32(hash) * PHI_TURNS_PER_HASH);
+    let rot = fract(f32(hash) * PHI_TURNS_PER_HASH + P.temporal.x);
     let jitter = fract(rot * 7.0 + 0.5);
     var occluded = 0.0;
     var bent = vec3<f32>(0.0);
@@ -234,17 +228,6 @@ fn horizon(t: vec2<i32>, c0: vec2<i32>, c: vec3<f32>, n: vec3<f32>, r_px: f32, b
     return Occlusion(o, safe_normalize(bent, n));
 }
 
-// Visibility from the clamped base `max(0, 1 - ...)`: the contrast k, then
-// the small-disk fade (0: A = 1).
-fn faded(base: f32, fade: f32) -> f32 {
-    var a = base;
-    // pow(0, k) would go through log2(0): keep it out of the builtin.
-    if (P.ao2.y != 1.0 && base > 0.0) {
-        a = pow(base, P.ao2.y);
-    }
-    return mix(1.0, clamp(a, 0.0, 1.0), fade);
-}
-
 // Occlusion at a non-sky working texel t (depth z).
 fn occlusion(t: vec2<i32>, z: f32) -> Occlusion {
     let c0 = source_pixel(t, level());
@@ -252,10 +235,12 @@ fn occlusion(t: vec2<i32>, z: f32) -> Occlusion {
     let n = surface_normal(t, c0, c);
     let r_px = disk_radius_px(z);
     if (r_px <= MIN_DISK_PX) {
-        return Occlusion(1.0, n);
+        return Occlusion(finish(0.0, 0.0), n);
     }
     let hash = u32((3 * t.x) ^ (t.y + t.x * t.y)) & 0xffffu;
-    let phi = TWO_PI * fract(f32(hash) * PHI_TURNS_PER_HASH);
+    // Temporal accumulation turns the spiral and shifts its radii every
+    // frame (both 0 without it).
+    let phi = TWO_PI * fract(f32(hash) * PHI_TURNS_PER_HASH + P.temporal.x);
     let rot = vec2<f32>(cos(phi), sin(phi));
     let size = image_size();
     let inv_r = P.ao.y;
@@ -282,7 +267,7 @@ fn occlusion(t: vec2<i32>, z: f32) -> Occlusion {
         if (BENT_NORMALS) {
             bent = safe_normalize(mix(n, hz.bent, fade), n);
         }
-        return Occlusion(faded(max(0.0, 1.0 - sigma * hz.a), fade), bent);
+        return Occlusion(finish(sigma * hz.a, fade), bent);
     }
     let s = P.counts.x;
     let log_q = P.counts.y;
@@ -294,7 +279,7 @@ fn occlusion(t: vec2<i32>, z: f32) -> Occlusion {
     for (var i = 0; i < s; i += 1) {
         let tap = P.taps[i];
         let dir = vec2<f32>(tap.x * rot.x - tap.y * rot.y, tap.x * rot.y + tap.y * rot.x);
-        let h = tap.z * r_px;
+        let h = (tap.z + P.temporal.y) * r_px;
         let q = clamp(c0 + vec2<i32>(dir * h), vec2<i32>(0), size - 1);
         let tap_p = pyramid_point(q, h, z, size, log_q, lowest, max_mip);
         // Sky taps add nothing; they are masked arithmetically (no branch in
@@ -322,14 +307,13 @@ fn occlusion(t: vec2<i32>, z: f32) -> Occlusion {
     }
     // Paper: A = max(0, 1 - 2 sigma / s * sum)^k; reference: max(0, 1 - 5 sigma / s * sum)^k.
     let scale = select(5.0, 2.0, ESTIMATOR == PAPER) * sigma / f32(s);
-    let base = max(0.0, 1.0 - scale * sum);
     var bent = n;
     if (BENT_NORMALS) {
         // At unit intensity: sigma is calibrated for visibility against the
         // truth; the bent normal's lean is not, and keeps the authors' scale.
         bent = bend(n, fade * (scale / max(sigma, 1.0e-6)) * toward);
     }
-    return Occlusion(faded(base, fade), bent);
+    return Occlusion(finish(scale * sum, fade), bent);
 }
 
 // Averages with a quad neighbour where depth is continuous and both are geometry.
@@ -359,7 +343,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
         for (var k = 0; k < 4; k += 1) {
             let t = q0 + vec2<i32>(k & 1, k >> 1u);
             if (all(t < size)) {
-                textureStore(ao_out, t, vec4<f32>(1.0, 1.0, 0.0, 0.0));
+                textureStore(ao_out, t, vec4<f32>(finish(0.0, 0.0), 1.0, 0.0, 0.0));
                 if (BENT_NORMALS) {
                     textureStore(bent_out, t, vec4<f32>(0.0, 0.0, 1.0, 0.0));
                 }
@@ -371,7 +355,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     var bent: array<vec3<f32>, 4>;
     for (var k = 0; k < 4; k += 1) {
         let t = q0 + vec2<i32>(k & 1, k >> 1u);
-        var occ = Occlusion(1.0, vec3<f32>(0.0, 0.0, 1.0));
+        var occ = Occlusion(finish(0.0, 0.0), vec3<f32>(0.0, 0.0, 1.0));
         if (!is_sky(z[k])) {
             occ = occlusion(t, z[k]);
         }

@@ -52,6 +52,7 @@ mod node;
 mod sample_ao;
 mod settings;
 mod targets;
+mod temporal;
 mod timing;
 mod uniforms;
 mod upsample;
@@ -115,6 +116,8 @@ pub enum SaoPass {
     MipPyramid = 1,
     /// Spiral sampling and the estimator.
     Sampling = 2,
+    /// Temporal accumulation (only with [`SaoSettings::temporal`]).
+    Temporal = 6,
     /// Horizontal bilateral blur (skipped when blur is off).
     BlurHorizontal = 3,
     /// Vertical bilateral blur (skipped when blur is off).
@@ -126,10 +129,11 @@ pub enum SaoPass {
 
 impl SaoPass {
     /// Every pass, in recording order.
-    pub const ALL: [SaoPass; 6] = [
+    pub const ALL: [SaoPass; 7] = [
         Self::LinearDepth,
         Self::MipPyramid,
         Self::Sampling,
+        Self::Temporal,
         Self::BlurHorizontal,
         Self::BlurVertical,
         Self::Upsample,
@@ -141,6 +145,7 @@ impl SaoPass {
             Self::LinearDepth => "sao linear depth",
             Self::MipPyramid => "sao mip pyramid",
             Self::Sampling => "sao sampling",
+            Self::Temporal => "sao temporal",
             Self::BlurHorizontal => "sao blur horizontal",
             Self::BlurVertical => "sao blur vertical",
             Self::Upsample => "sao upsample",

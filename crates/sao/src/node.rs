@@ -9,8 +9,33 @@ use crate::timing::Timestamps;
 use crate::uniforms::{GpuParams, derive};
 use crate::{
     NormalEncoding, SaoCamera, SaoDescriptor, SaoError, SaoInputs, SaoPass, SaoSettings,
-    SaoTimings, bilateral_blur, linear_depth, mip_downsample, sample_ao, upsample,
+    SaoTimings, bilateral_blur, linear_depth, mip_downsample, sample_ao, temporal, upsample,
 };
+use glam::DMat4;
+
+/// A camera that moves more than this many radii between two frames, or
+/// turns by more than [`JUMP_ANGLE`], is a cut: temporal history is reset.
+const JUMP_RADII: f64 = 10.0;
+/// Radians; see [`JUMP_RADII`].
+const JUMP_ANGLE: f64 = 0.35;
+
+/// Temporal accumulation's state between frames.
+#[derive(Default)]
+struct TemporalState {
+    /// The world-to-view matrix given for the coming `prepare`.
+    pending_view: Option<DMat4>,
+    /// That of the last successful `prepare` with temporal on.
+    last_view: Option<DMat4>,
+    /// Settings and camera of that `prepare` (a change resets).
+    last: Option<(SaoSettings, SaoCamera)>,
+    /// [`SaoNode::reset_history`] was called.
+    reset: bool,
+    /// Frames accumulated since the last reset (the frame index of the
+    /// spiral's low-discrepancy offsets).
+    frames: u64,
+    /// Which history target the next frame reads.
+    parity: usize,
+}
 
 /// Screen-space ambient obscurance for one view. See the crate docs for the
 /// frame protocol (`prepare`, then `encode`, then read `output`).
@@ -32,6 +57,8 @@ pub struct SaoNode {
     /// The last `prepare` failed: `encode` records nothing until one succeeds.
     stale: bool,
     lost: DeviceLossFlag,
+    temporal: Kernel,
+    history: TemporalState,
 }
 
 /// Whether the node's device was lost, shared between the device-lost
@@ -66,6 +93,9 @@ struct Bound {
     sample: wgpu::BindGroup,
     blur: [wgpu::BindGroup; 2],
     upsample: Option<wgpu::BindGroup>,
+    /// Temporal accumulation, one bind group per history parity.
+    temporal: Option<[wgpu::BindGroup; 2]>,
+    parity: usize,
     use_normals: bool,
     estimator: crate::Estimator,
     run_mips: bool,
@@ -196,12 +226,45 @@ impl SaoNode {
                     level: 0,
                     work: (1, 1),
                     bent: false,
+                    temporal: false,
                 },
             ),
             bound: None,
             stale: false,
             lost: DeviceLossFlag::default(),
+            temporal: temporal::kernel(device),
+            history: TemporalState::default(),
         })
+    }
+
+    /// The camera's world-to-view transform for the frame the next `prepare`
+    /// describes (right-handed view space, looking down -z, as
+    /// [`SaoCamera`]). Needed before every `prepare` when
+    /// [`SaoSettings::temporal`] is on (without it `prepare` fails with
+    /// [`SaoError::InvalidSetting`] naming `temporal`); ignored otherwise.
+    /// The history is reprojected with the motion between two frames'
+    /// transforms (in f64, so a camera far from the world origin reprojects
+    /// exactly); a move of more than 10 radii or a turn of more than 0.35
+    /// rad between frames counts as a cut and resets it.
+    pub fn set_world_to_view(&mut self, world_to_view: DMat4) {
+        self.history.pending_view = Some(world_to_view);
+    }
+
+    /// Drops the temporal history: the next frame starts from its own taps
+    /// alone (call it on a camera cut the node cannot see, or when the scene
+    /// changed under a still camera).
+    pub fn reset_history(&mut self) {
+        self.history.reset = true;
+    }
+
+    /// Frames accumulated since the last reset, this one included (0 when
+    /// temporal accumulation is off); the cap does not bound it.
+    pub fn frames_accumulated(&self) -> u64 {
+        if self.targets.shape.temporal {
+            self.history.frames
+        } else {
+            0
+        }
     }
 
     /// Installs a device-lost callback on `device` (replacing any callback
@@ -297,12 +360,28 @@ impl SaoNode {
         camera.validate()?;
         settings.validate()?;
 
+        let view = match (settings.temporal, self.history.pending_view) {
+            (Some(_), None) => {
+                return Err(SaoError::InvalidSetting {
+                    name: "temporal",
+                    value: f64::from(settings.temporal.unwrap_or(0)),
+                    valid: "needs SaoNode::set_world_to_view before each prepare",
+                });
+            }
+            (_, v) => v,
+        };
+        if view.is_some_and(|v| !v.is_finite()) {
+            return Err(SaoError::InvalidCamera {
+                reason: "the world-to-view transform is not finite",
+            });
+        }
+
         let cam = CameraConstants::new(camera, width, height);
         let encoding = inputs
             .normals
             .as_ref()
             .map_or(NormalEncoding::Signed, |n| n.encoding);
-        let derived = derive(
+        let mut derived = derive(
             settings,
             &cam,
             camera.near,
@@ -311,11 +390,6 @@ impl SaoNode {
             encoding,
             depth.format(),
         );
-        if !derived.params.is_finite() {
-            return Err(SaoError::InvalidCamera {
-                reason: "this camera, size and radius give constants outside f32's range",
-            });
-        }
 
         let shape = Shape {
             width,
@@ -324,7 +398,40 @@ impl SaoNode {
             level: derived.level,
             work: derived.work,
             bent: settings.bent_normals,
+            temporal: settings.temporal.is_some(),
         };
+        // Temporal: this frame's spiral offsets, the reprojection, and whether
+        // the history may be used (committed to self.history only on success).
+        let shape_changed = self.targets.shape != shape;
+        let mut next_frames = 0;
+        if let (Some(cap), Some(view)) = (settings.temporal, view) {
+            let t = &self.history;
+            let motion = t.last_view.map(|last| last * view.inverse());
+            let jump = motion.is_none_or(|m| {
+                let moved = m.w_axis.truncate().length();
+                let cos = ((m.x_axis.x + m.y_axis.y + m.z_axis.z - 1.0) * 0.5).clamp(-1.0, 1.0);
+                !(moved <= JUMP_RADII * f64::from(settings.radius) && cos.acos() <= JUMP_ANGLE)
+            });
+            let changed = t.last.is_none_or(|(s, c)| s != *settings || c != *camera);
+            let reset = t.reset || jump || changed || shape_changed;
+            next_frames = if reset { 1 } else { t.frames + 1 };
+            let (rotation, shift) = temporal::frame_offsets(next_frames - 1, settings.samples);
+            derived.params.temporal = [
+                rotation as f32,
+                shift as f32,
+                if reset { 1.0 } else { 0.0 },
+                cap as f32,
+            ];
+            derived.params.reprojection = motion
+                .unwrap_or(DMat4::IDENTITY)
+                .to_cols_array()
+                .map(|v| v as f32);
+        }
+        if !derived.params.is_finite() {
+            return Err(SaoError::InvalidCamera {
+                reason: "this camera, size and radius give constants outside f32's range",
+            });
+        }
         let resized = self.targets.shape != shape;
         let normals = inputs.normals.as_ref().map(|n| n.texture.clone());
         let same_inputs = self
@@ -357,6 +464,18 @@ impl SaoNode {
         if let Some(bound) = bound {
             self.bound = Some(bound);
         }
+        if settings.temporal.is_some() {
+            let t = &mut self.history;
+            t.parity = if next_frames == 1 { 0 } else { 1 - t.parity };
+            t.frames = next_frames;
+            t.last_view = view;
+            t.last = Some((*settings, *camera));
+            t.reset = false;
+        } else {
+            self.history = TemporalState::default();
+        }
+        self.history.pending_view = None;
+        let parity = self.history.parity;
         queue.write_buffer(&self.uniform, 0, bytemuck::bytes_of(&derived.params));
         self.timestamp_period = queue.get_timestamp_period();
         let bound = self
@@ -364,6 +483,7 @@ impl SaoNode {
             .as_mut()
             .ok_or_else(|| SaoError::Wgpu("no bind groups after prepare".into()))?;
         bound.run_mips = derived.max_mip > 0;
+        bound.parity = parity;
         bound.estimator = settings.estimator;
         bound.run_blur = settings.blur;
         Ok(())
@@ -409,13 +529,16 @@ impl SaoNode {
         let bent = |i: usize| t.bent.as_ref().map(|c| &c.work[i].view);
         let bent_read = |i| R::TextureView(bent(i).unwrap_or(&self.unused_texture));
         let bent_write = |i| R::TextureView(bent(i).unwrap_or(&self.unused_storage));
+        // With temporal accumulation sampling writes its raw result to the
+        // scratch target and the temporal pass the accumulated one to work[0].
+        let raw = usize::from(t.history.is_some());
         let sample = self.sample.0.bind(
             device,
             &[
                 u.clone(),
                 R::TextureView(&t.pyramid_view),
                 R::TextureView(normal_view.as_ref().unwrap_or(&self.unused_texture)),
-                R::TextureView(&t.ao.work[0].view),
+                R::TextureView(&t.ao.work[raw].view),
                 bent_write(0),
             ],
         );
@@ -445,7 +568,24 @@ impl SaoNode {
                 ],
             )
         });
+        let temporal = t.history.as_ref().map(|h| {
+            [0, 1].map(|p| {
+                self.temporal.bind(
+                    device,
+                    &[
+                        u.clone(),
+                        R::TextureView(&t.ao.work[1].view),
+                        R::TextureView(&t.pyramid_view),
+                        R::TextureView(&h[p].view),
+                        R::TextureView(&t.ao.work[0].view),
+                        R::TextureView(&h[1 - p].view),
+                    ],
+                )
+            })
+        });
         Bound {
+            temporal,
+            parity: 0,
             depth: depth.clone(),
             normals,
             linear,
@@ -476,6 +616,7 @@ impl SaoNode {
             SaoPass::BlurHorizontal | SaoPass::BlurVertical => b.run_blur,
             SaoPass::LinearDepth | SaoPass::Sampling => true,
             SaoPass::Upsample => b.upsample.is_some(),
+            SaoPass::Temporal => b.temporal.is_some(),
         }
     }
 
@@ -524,6 +665,12 @@ impl SaoNode {
                 self.blur.kernels[i]
                     .get(&[bent])
                     .dispatch(&mut cpass, &b.blur[i], ww, wh);
+            }
+            SaoPass::Temporal => {
+                if let Some(groups) = &b.temporal {
+                    self.temporal
+                        .dispatch(&mut cpass, &groups[b.parity], ww, wh);
+                }
             }
             SaoPass::Upsample => {
                 if let Some(bg) = &b.upsample {

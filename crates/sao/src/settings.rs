@@ -161,6 +161,21 @@ pub struct SaoSettings {
     /// more change nothing. Default: the calibrated value ([`CALIBRATED`]);
     /// `Some(t)`: finite, 0.01..=1000.
     pub thickness: Option<f32>,
+    /// Temporal accumulation: `Some(n)` blends each frame's visibility into a
+    /// per-pixel running mean of up to `n` frames (then an exponential
+    /// average with weight 1 / n), reprojected with the camera's motion
+    /// ([`crate::SaoNode::set_world_to_view`] before every `prepare`), with
+    /// the spiral turned and its radii shifted every frame so a still view
+    /// converges toward `n x samples` taps. Where the reprojected depth
+    /// disagrees (a surface uncovered this frame) or the pixel comes from
+    /// off-screen, the history is dropped for that pixel. It is reset on a
+    /// resize, a settings or projection change, a camera jump (see
+    /// [`crate::SaoNode::set_world_to_view`]) and [`crate::SaoNode::reset_history`].
+    /// Only the camera's motion is known: objects that move on their own
+    /// leave trails until rejected or reset. Bent normals are per frame (not
+    /// accumulated). Default `None`: off, no history is allocated and no
+    /// pass recorded, results identical to a node without it. `Some(n)`: 2..=256.
+    pub temporal: Option<u32>,
 }
 
 /// The estimator's free constants fitted to the ray-traced truth (reference
@@ -285,6 +300,7 @@ impl SaoSettings {
             resolution: Resolution::Full,
             bent_normals: false,
             thickness: constants.thickness,
+            temporal: None,
         }
     }
 
@@ -382,6 +398,9 @@ impl SaoSettings {
         )?;
         if let Some(t) = self.thickness {
             float("thickness", t, 0.01, 1000.0, false, "0.01..=1000")?;
+        }
+        if let Some(n) = self.temporal {
+            int("temporal", n, 2, 256, "2..=256")?;
         }
         Ok(())
     }

@@ -18,6 +18,8 @@ pub(crate) struct Shape {
     pub level: u32,
     pub work: (u32, u32),
     pub bent: bool,
+    /// Two history targets for temporal accumulation.
+    pub temporal: bool,
 }
 
 /// A texture and its full view.
@@ -77,6 +79,8 @@ pub(crate) struct Targets {
     pub levels: Vec<wgpu::TextureView>,
     pub ao: Chain,
     pub bent: Option<Chain>,
+    /// Temporal accumulation's ping-pong history, at the working size.
+    pub history: Option<[Target; 2]>,
 }
 
 /// Bytes of `texture` at its format's texel size, all mip levels.
@@ -104,7 +108,15 @@ impl Chain {
 impl Targets {
     /// Bytes of every texture here (see [`crate::SaoNode::allocated_bytes`]).
     pub fn bytes(&self) -> u64 {
-        texture_bytes(&self.pyramid) + self.ao.bytes() + self.bent.as_ref().map_or(0, Chain::bytes)
+        texture_bytes(&self.pyramid)
+            + self.ao.bytes()
+            + self.bent.as_ref().map_or(0, Chain::bytes)
+            + self
+                .history
+                .iter()
+                .flatten()
+                .map(|t| texture_bytes(&t.texture))
+                .sum::<u64>()
     }
 
     pub fn new(device: &wgpu::Device, shape: Shape) -> Self {
@@ -126,6 +138,16 @@ impl Targets {
             bent: shape
                 .bent
                 .then(|| Chain::new(device, "bent normals", BENT_FORMAT, &shape)),
+            history: shape.temporal.then(|| {
+                [0, 1].map(|i| {
+                    Target::new(
+                        device,
+                        &format!("sao temporal history {i}"),
+                        crate::temporal::HISTORY_FORMAT,
+                        shape.work,
+                    )
+                })
+            }),
             shape,
         }
     }

@@ -22,6 +22,9 @@ pub(crate) struct GpuParams {
     res: [i32; 4],
     blur: [f32; 4],
     ao3: [f32; 4],
+    pub temporal: [f32; 4],
+    pub temporal2: [f32; 4],
+    pub reprojection: [f32; 16],
     blur_weights: [f32; 16],
     taps: [[f32; 4]; 99],
 }
@@ -38,9 +41,12 @@ impl GpuParams {
             self.ao2,
             self.blur,
             self.ao3,
+            self.temporal,
+            self.temporal2,
         ];
         floats.iter().flatten().all(|v| v.is_finite())
             && self.blur_weights.iter().all(|v| v.is_finite())
+            && self.reprojection.iter().all(|v| v.is_finite())
             && self.taps.iter().flatten().all(|v| v.is_finite())
     }
 }
@@ -208,6 +214,9 @@ pub(crate) fn derive(
             f(err[2]),
         ],
         ao3: [s.thickness.map_or(0.0, |t| 1.0 / t), 0.0, 0.0, 0.0],
+        temporal: [0.0; 4],
+        temporal2: [0.01, f(0.1 * r), 0.0, 0.0],
+        reprojection: glam::Mat4::IDENTITY.to_cols_array(),
         blur_weights,
         taps,
     };
@@ -274,6 +283,7 @@ mod tests {
                 0usize..3,
                 any::<bool>(),
                 proptest::option::of(0.01f32..=1000.0),
+                proptest::option::of(2u32..=256),
             ),
         )
             .prop_map(|(a, b, c, d)| SaoSettings {
@@ -295,6 +305,7 @@ mod tests {
                 resolution: [Resolution::Full, Resolution::Half, Resolution::Quarter][d.1],
                 bent_normals: d.2,
                 thickness: d.3,
+                temporal: d.4,
             })
     }
 

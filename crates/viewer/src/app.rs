@@ -280,6 +280,11 @@ impl ViewerApp {
         self.loading.is_some()
     }
 
+    /// Frames of temporal accumulation behind the current picture (0 when off).
+    pub fn temporal_frames(&self) -> u64 {
+        self.renderer.as_ref().map_or(0, Renderer::temporal_frames)
+    }
+
     /// The load error shown in the window, if any.
     pub fn error(&self) -> Option<&str> {
         self.error.as_deref()
@@ -531,6 +536,14 @@ impl ViewerApp {
         if self.loading.is_some() {
             ctx.request_repaint_after(std::time::Duration::from_millis(30));
         }
+        // Temporal accumulation converges over the next frames of a still view.
+        if self
+            .settings
+            .temporal
+            .is_some_and(|cap| self.temporal_frames() < u64::from(cap))
+        {
+            ctx.request_repaint();
+        }
         self.drive_auto_run(&ctx);
     }
 
@@ -554,7 +567,12 @@ impl ViewerApp {
             effects: self.effects.current,
             ao_method,
         };
-        let continuous = self.options.continuous || self.auto.is_some() || self.budget.is_some();
+        // A still view keeps rendering while temporal accumulation converges.
+        let converging = settings
+            .temporal
+            .is_some_and(|cap| renderer.temporal_frames() < u64::from(cap));
+        let continuous =
+            self.options.continuous || self.auto.is_some() || self.budget.is_some() || converging;
         if !continuous && self.last_key.as_ref() == Some(&key) && self.shown {
             self.last_frame_start = None;
             return true;

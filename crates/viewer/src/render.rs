@@ -241,6 +241,12 @@ impl Renderer {
         })
     }
 
+    /// Frames the SAO node has accumulated since its last reset (0 without
+    /// temporal accumulation).
+    pub fn temporal_frames(&self) -> u64 {
+        self.node.frames_accumulated()
+    }
+
     /// Replaces the geometry (without vertex AO); pipelines, node and targets
     /// stay. A scene too big for the device is an error and the current
     /// geometry stays.
@@ -353,6 +359,8 @@ impl Renderer {
                     encoding: NormalEncoding::Signed,
                 }),
         };
+        // The camera's transform, for temporal accumulation's reprojection.
+        self.node.set_world_to_view(params.view.view_matrix());
         self.node
             .prepare(device, queue, &inputs, &camera, params.settings)?;
 

@@ -578,3 +578,33 @@ fn a_lost_device_is_shown_not_a_crash() {
         "the loss is not shown in the window"
     );
 }
+
+#[test]
+fn temporal_accumulation_converges_on_a_still_camera() {
+    let mut h = harness(None);
+    h.state_mut().settings_mut().samples = 3;
+    let (one, rect) = view_picture(&mut h);
+    h.state_mut().settings_mut().temporal = Some(32);
+    h.step();
+    let first = h.state().temporal_frames();
+    // The viewer keeps rendering the still view until the cap is reached.
+    for _ in 0..60 {
+        h.step();
+        if h.state().temporal_frames() >= 32 {
+            break;
+        }
+    }
+    let later = h.state().temporal_frames();
+    assert!(
+        first >= 1 && later >= 32,
+        "frames {first} -> {later}: not accumulating"
+    );
+    assert!(
+        h.query_by_label_contains("temporal:").is_some(),
+        "the frame count is not in the status line"
+    );
+    // The converged picture differs from one frame of 3 taps (less noise).
+    let (converged, _) = view_picture(&mut h);
+    let d = mean_abs_diff(&one, &converged, rect).unwrap();
+    assert!(d > 0.05, "accumulating changed the picture by only {d:.3}");
+}

@@ -128,6 +128,10 @@ fn status(app: &ViewerApp, ui: &mut egui::Ui) {
         } else {
             format!("view {}×{} px", app.render_size[0], app.render_size[1])
         });
+        if app.settings.temporal.is_some() {
+            ui.separator();
+            ui.label(format!("temporal: {} frames", app.temporal_frames()));
+        }
         ui.separator();
         ui.label(format!("adapter: {}", app.adapter));
         if let Some(n) = &app.notice {

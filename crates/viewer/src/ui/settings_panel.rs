@@ -445,6 +445,17 @@ fn sao_settings(app: &mut ViewerApp, ui: &mut egui::Ui) {
                 "Cosine-weighted visible arc per slice (GTAO-style), with the reference falloff",
             );
     });
+    let mut temporal = s.temporal.is_some();
+    if ui
+        .checkbox(&mut temporal, "temporal")
+        .on_hover_text(
+            "Accumulate frames: a still view converges (up to 32 frames, then an exponential \
+             average); camera moves reproject the history, uncovered surfaces start afresh",
+        )
+        .changed()
+    {
+        s.temporal = temporal.then_some(32);
+    }
     ui.checkbox(&mut s.blur, "bilateral blur")
         .on_hover_text("Run the two reconstruction passes");
     ui.add_enabled_ui(s.blur, |ui| {

@@ -1,0 +1,71 @@
+// Pass 3b, temporal accumulation (only when SaoSettings::temporal is set):
+// blends this frame's raw visibility into a per-texel running mean of the
+// previous frames, reprojected with the camera's motion. At the working
+// level, between sampling and the blur.
+//
+// Each texel's camera-space point is moved into the previous frame's camera
+// space (the host's current-to-previous matrix) and projected to the pixel
+// it was seen at; the history texel there is used only when it stored a
+// point at the same depth (within temporal2.x |z| + temporal2.y): a surface
+// uncovered this frame (disocclusion), a texel that left the screen or sky
+// starts again from this frame alone. The sample count n grows by one per
+// frame up to the cap N (temporal.w): a running mean up to N frames, then an
+// exponential average with weight 1 / N.
+//
+// The sampling pass hands over the linear obscurance o (see `finish` in
+// common.wgsl); the mean of o is accumulated and mapped to visibility here.
+// History (Rgba32Float): x = mean obscurance, y = blur key, z = frame count
+// n, w = camera-space z of the point it describes.
+
+@group(0) @binding(1) var raw: texture_2d<f32>;
+@group(0) @binding(2) var z_pyramid: texture_2d<f32>;
+@group(0) @binding(3) var history: texture_2d<f32>;
+@group(0) @binding(4) var ao_out: texture_storage_2d<rg32float, write>;
+@group(0) @binding(5) var history_out: texture_storage_2d<rgba32float, write>;
+
+fn level() -> u32 {
+    return u32(P.res.x);
+}
+
+// The full-resolution pixel (fractional) where camera-space point p projects.
+fn project(p: vec3<f32>) -> vec2<f32> {
+    let s = mix(1.0, -p.z, P.camera.y);
+    return (p.xy / max(s, 1.0e-30) - P.proj_info.zw) / P.proj_info.xy;
+}
+
+@compute @workgroup_size(8, 8)
+fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let size = work_size();
+    let t = vec2<i32>(gid.xy);
+    if (any(t >= size)) {
+        return;
+    }
+    let current = textureLoad(raw, t, 0).xy;
+    let z = textureLoad(z_pyramid, t, i32(level())).x;
+    if (is_sky(z)) {
+        textureStore(ao_out, t, vec4<f32>(1.0, current.y, 0.0, 0.0));
+        textureStore(history_out, t, vec4<f32>(0.0, current.y, 0.0, z));
+        return;
+    }
+    let c = view_pos(vec2<f32>(source_pixel(t, level())) + 0.5, z);
+    let prev = (P.reprojection * vec4<f32>(c, 1.0)).xyz;
+    let px = project(prev);
+    // The previous frame's texel at the working level (pixel >> level).
+    let scale = f32(1u << level());
+    let h_texel = vec2<i32>(floor(px / scale));
+    var n = 1.0;
+    var a = current.x;
+    let inside = all(h_texel >= vec2<i32>(0)) && all(h_texel < size) && prev.z < 0.0;
+    if (inside && P.temporal.z < 0.5) {
+        let h = textureLoad(history, clamp(h_texel, vec2<i32>(0), size - 1), 0);
+        let tolerance = P.temporal2.x * abs(prev.z) + P.temporal2.y;
+        let same_surface = !is_sky(h.w) && abs(h.w - prev.z) <= tolerance && h.z >= 1.0;
+        if (same_surface) {
+            n = min(h.z + 1.0, P.temporal.w);
+            a = h.x + (current.x - h.x) / n;
+        }
+    }
+    let visibility = faded(max(0.0, 1.0 - a), disk_fade(z));
+    textureStore(ao_out, t, vec4<f32>(visibility, current.y, 0.0, 0.0));
+    textureStore(history_out, t, vec4<f32>(a, current.y, n, z));
+}

@@ -1,0 +1,44 @@
+//! Pass 3b (`temporal.wgsl`), only with [`crate::SaoSettings::temporal`].
+//! Reads this frame's raw (visibility, key) Rg32Float, the z pyramid's
+//! working level and the previous frame's history (Rgba32Float: visibility,
+//! key, frame count, camera-space z); writes the accumulated (visibility,
+//! key) Rg32Float the blur reads, and the next history.
+
+use crate::gpu::{Kernel, Slot};
+
+/// The history's format: (visibility, key, frame count, camera-space z).
+pub(crate) const HISTORY_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Float;
+
+pub(crate) fn kernel(device: &wgpu::Device) -> Kernel {
+    Kernel::new(
+        device,
+        "sao temporal",
+        include_str!("../shaders/temporal.wgsl"),
+        &[
+            Slot::Uniform,
+            Slot::Texture,
+            Slot::Texture,
+            Slot::Texture,
+            Slot::Storage(wgpu::TextureFormat::Rg32Float),
+            Slot::Storage(HISTORY_FORMAT),
+        ],
+        &[],
+    )
+}
+
+/// The spiral's rotation (turns) and radius shift (in alpha units) for the
+/// `frame`-th accumulated frame: the R2 low-discrepancy sequence (Roberts
+/// 2018), so any run of consecutive frames covers rotations and radii evenly;
+/// frame 0 is the unrotated spiral.
+pub(crate) fn frame_offsets(frame: u64, samples: u32) -> (f64, f64) {
+    const A1: f64 = 0.754_877_666_246_692_8; // 1 / g, g the plastic number
+    const A2: f64 = 0.569_840_290_998_053_3; // 1 / g^2
+    let k = (frame % (1 << 24)) as f64;
+    let rotation = (k * A1).fract();
+    let shift = ((k * A2).fract() - 0.5) / f64::from(samples.max(1));
+    if frame == 0 {
+        (0.0, 0.0)
+    } else {
+        (rotation, shift)
+    }
+}

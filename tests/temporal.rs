@@ -1,0 +1,255 @@
+//! Temporal accumulation: off costs nothing; a still view converges toward
+//! the same estimator with frames x taps; a camera cut, a resize and a
+//! settings change reset the history; a surface uncovered by a camera move
+//! is not given the occluder's history; outputs stay finite.
+
+mod common;
+
+use common::gpu;
+use glam::DVec3;
+use sao::{SaoPass, SaoSettings};
+use sao_scene::View;
+use sao_suite::SceneRun;
+
+const W: u32 = 160;
+const H: u32 = 90;
+
+fn run(view: Option<View>) -> SceneRun {
+    let scene = sao_scene::procedural::box_on_plane();
+    let mut r = SceneRun::of_scene(gpu(), &scene, W, H, false, false).expect("scene run");
+    if let Some(v) = view {
+        r.view = v;
+    }
+    r
+}
+
+fn frame(r: &mut SceneRun, s: &SaoSettings) -> Vec<f32> {
+    r.render(gpu(), s, false).expect("render");
+    r.visibility(gpu())
+}
+
+/// The authors' constants (strong darkening, so history mistakes show), the
+/// raw estimator (the blur would hide what accumulation does).
+fn settings(samples: u32, temporal: Option<u32>) -> SaoSettings {
+    SaoSettings {
+        radius: 1.0,
+        samples,
+        temporal,
+        blur: false,
+        ..SaoSettings::preset(sao::Quality::Authors)
+    }
+}
+
+/// Mean |a - b| over pixels where `keep`.
+fn mean_diff(a: &[f32], b: &[f32], keep: &[bool]) -> f64 {
+    let (mut sum, mut n) = (0.0, 0usize);
+    for i in 0..a.len() {
+        if keep[i] {
+            sum += f64::from((a[i] - b[i]).abs());
+            n += 1;
+        }
+    }
+    sum / n.max(1) as f64
+}
+
+fn geometry(r: &SceneRun) -> Vec<bool> {
+    gpu()
+        .read_f32(r.node.linear_depth(), 0, 1)
+        .iter()
+        .map(|&z| !sao_cpu::is_sky(f64::from(z)))
+        .collect()
+}
+
+#[test]
+fn off_allocates_nothing_and_records_no_pass() {
+    let mut off = run(None);
+    let a = frame(&mut off, &settings(5, None));
+    assert!(!off.node.passes().contains(&SaoPass::Temporal));
+    assert_eq!(off.node.frames_accumulated(), 0);
+    let mut on = run(None);
+    let b = frame(&mut on, &settings(5, Some(8)));
+    assert!(on.node.passes().contains(&SaoPass::Temporal));
+    // Two Rgba32Float histories at the working size.
+    assert_eq!(
+        on.node.allocated_bytes() - off.node.allocated_bytes(),
+        2 * 16 * u64::from(W * H)
+    );
+    // The first accumulated frame is the plain estimator (the same taps; the
+    // 2x2 smoothing then acts on obscurance rather than visibility, which
+    // differs only where max(0, 1 - o) clips).
+    let far = a
+        .iter()
+        .zip(&b)
+        .filter(|(x, y)| (*x - *y).abs() > 0.01)
+        .count();
+    let mean = mean_diff(&a, &b, &vec![true; a.len()]);
+    assert!(
+        far * 100 <= a.len() && mean < 1e-3,
+        "first frame differs: {far} px over 0.01, mean {mean}"
+    );
+}
+
+#[test]
+fn a_still_view_converges_toward_frames_times_taps() {
+    // Against a dense single frame (99 taps): 8 frames of 3 taps must be as
+    // close as one frame of 24, and much closer than one frame of 3.
+    let mut dense = run(None);
+    let reference = frame(&mut dense, &settings(99, None));
+    let keep = geometry(&dense);
+    let mut r24 = run(None);
+    let s24 = frame(&mut r24, &settings(24, None));
+    let mut r3 = run(None);
+    let s3 = frame(&mut r3, &settings(3, None));
+    let mut acc = run(None);
+    let mut out = Vec::new();
+    for _ in 0..8 {
+        out = frame(&mut acc, &settings(3, Some(64)));
+    }
+    assert_eq!(acc.node.frames_accumulated(), 8);
+    let (e1, e8, e24) = (
+        mean_diff(&s3, &reference, &keep),
+        mean_diff(&out, &reference, &keep),
+        mean_diff(&s24, &reference, &keep),
+    );
+    let to_24 = mean_diff(&out, &s24, &keep);
+    eprintln!(
+        "mean |A - A(s = 99)|: s = 3 {e1:.4}, 8 frames of s = 3 {e8:.4}, s = 24 {e24:.4}; 8 x 3 vs 24: {to_24:.4}"
+    );
+    assert!(to_24 <= 0.01, "8 frames of 3 taps are {to_24} from 24 taps");
+    assert!(
+        e8 < 0.5 * e1,
+        "accumulation must reduce the error ({e1} -> {e8})"
+    );
+    // And it keeps converging: 24 more frames bring it closer still.
+    for _ in 0..24 {
+        out = frame(&mut acc, &settings(3, Some(64)));
+    }
+    let e32 = mean_diff(&out, &reference, &keep);
+    eprintln!("32 frames of s = 3: {e32:.4} (one frame of s = 24: {e24:.4})");
+    assert!(e32 < 0.6 * e8, "32 frames ({e32}) must beat 8 ({e8})");
+}
+
+#[test]
+fn cuts_resizes_and_settings_changes_reset_the_history() {
+    let s = settings(3, Some(32));
+    let mut acc = run(None);
+    for _ in 0..6 {
+        frame(&mut acc, &s);
+    }
+    // A cut: the camera jumps to the other side. The first frame after it
+    // must equal a fresh node's first frame there, bit for bit.
+    let mut other = acc.view;
+    other.eye = DVec3::new(-other.eye.x, other.eye.y, -other.eye.z);
+    acc.view = other;
+    let after_cut = frame(&mut acc, &s);
+    assert_eq!(acc.node.frames_accumulated(), 1, "the cut resets");
+    let mut fresh = run(Some(other));
+    let first = frame(&mut fresh, &s);
+    assert_eq!(after_cut, first, "history from before the cut is visible");
+    // A settings change and an explicit reset start again too.
+    frame(&mut acc, &s);
+    assert_eq!(acc.node.frames_accumulated(), 2);
+    frame(
+        &mut acc,
+        &SaoSettings {
+            intensity: 0.5,
+            ..s
+        },
+    );
+    assert_eq!(acc.node.frames_accumulated(), 1);
+    acc.node.reset_history();
+    frame(
+        &mut acc,
+        &SaoSettings {
+            intensity: 0.5,
+            ..s
+        },
+    );
+    assert_eq!(acc.node.frames_accumulated(), 1);
+    // Forgetting the camera transform is a typed error, not a silent reset.
+    let depth = &acc.targets.depth;
+    let r = acc.node.prepare(
+        &gpu().device,
+        &gpu().queue,
+        &sao::SaoInputs {
+            depth,
+            normals: None,
+        },
+        &acc.camera,
+        &s,
+    );
+    assert!(
+        matches!(
+            r,
+            Err(sao::SaoError::InvalidSetting {
+                name: "temporal",
+                ..
+            })
+        ),
+        "{r:?}"
+    );
+}
+
+#[test]
+fn an_uncovered_surface_does_not_inherit_the_occluders_history() {
+    // Accumulate on a still view, then slide the camera sideways (a small
+    // move, not a cut): the floor uncovered beside the box had the box in its
+    // history. It must read like a fresh frame there, not like the box.
+    let s = settings(24, Some(64));
+    let mut acc = run(None);
+    for _ in 0..8 {
+        frame(&mut acc, &s);
+    }
+    let before = gpu().read_f32(acc.node.linear_depth(), 0, 1);
+    let mut moved = acc.view;
+    let side = (moved.target - moved.eye).cross(DVec3::Y).normalize() * 0.6;
+    moved.eye += side;
+    moved.target += side;
+    acc.view = moved;
+    let out = frame(&mut acc, &s);
+    assert!(
+        acc.node.frames_accumulated() > 1,
+        "a small move is not a cut"
+    );
+    let after = gpu().read_f32(acc.node.linear_depth(), 0, 1);
+    let mut fresh = run(Some(moved));
+    let fresh_out = frame(&mut fresh, &s);
+    // Pixels whose point, moved into the previous camera, lies more than
+    // 0.2 m behind what that camera saw there: hidden before (disoccluded).
+    let (old_view, new_view) = (run(None).view.view_matrix(), moved.view_matrix());
+    let cam = sao_cpu::Frame::new(&acc.camera, W, H);
+    let proj = acc.camera.projection_matrix(W, H);
+    let mut uncovered = vec![false; after.len()];
+    for y in 0..H {
+        for x in 0..W {
+            let i = (y * W + x) as usize;
+            let z = f64::from(after[i]);
+            if sao_cpu::is_sky(z) {
+                continue;
+            }
+            let p = cam.position(f64::from(x) + 0.5, f64::from(y) + 0.5, z);
+            let world = new_view.inverse() * glam::DVec4::new(p[0], p[1], p[2], 1.0);
+            let prev = old_view * world;
+            let clip = proj * prev;
+            let (u, v) = (clip.x / clip.w, clip.y / clip.w);
+            let (px, py) = (
+                (u + 1.0) * 0.5 * f64::from(W),
+                (1.0 - v) * 0.5 * f64::from(H),
+            );
+            if px < 0.0 || py < 0.0 || px >= f64::from(W) || py >= f64::from(H) {
+                continue;
+            }
+            let seen = f64::from(before[(py as u32 * W + px as u32) as usize]);
+            uncovered[i] = !sao_cpu::is_sky(seen) && seen - prev.z > 0.2;
+        }
+    }
+    let n = uncovered.iter().filter(|&&u| u).count();
+    assert!(n > 20, "the move must uncover some floor ({n} px)");
+    let d = mean_diff(&out, &fresh_out, &uncovered);
+    eprintln!("{n} uncovered px: mean |temporal - fresh| {d:.4}");
+    assert!(
+        d < 0.03,
+        "uncovered pixels differ from a fresh frame by {d}"
+    );
+    assert!(out.iter().all(|v| v.is_finite() && (0.0..=1.0).contains(v)));
+}
