@@ -35,6 +35,9 @@ struct Args {
     /// Time every rung of the budget ladder instead (whole node, wall clock).
     #[arg(long)]
     ladder: bool,
+    /// Temporal accumulation with this cap on frames (off when absent).
+    #[arg(long)]
+    temporal: Option<u32>,
     /// Also write the figures as JSON here (for scripts/gpu-bench.sh).
     #[arg(long)]
     json: Option<std::path::PathBuf>,
@@ -121,6 +124,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         samples: args.samples,
         resolution: args.resolution,
         bent_normals: args.bent_normals,
+        temporal: args.temporal,
         ..Default::default()
     };
     run.render(&gpu, &settings, false)?; // prepass once; the node re-runs on the same depth

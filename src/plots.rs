@@ -22,8 +22,9 @@ const FONTS: [&str; 3] = [
 
 type Plot = Result<PathBuf, String>;
 
-/// Registers a font once; the error says how to get one.
-fn font() -> Result<(), String> {
+/// Registers the plot font (as "sans-serif") once; the error says how to
+/// get one. Every plot of the harness calls it before drawing text.
+pub fn font() -> Result<(), String> {
     static FONT: OnceLock<Result<(), String>> = OnceLock::new();
     FONT.get_or_init(|| {
         let candidates: Vec<String> = std::env::var("SAO_PLOT_FONT")

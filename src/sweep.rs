@@ -1038,7 +1038,7 @@ pub const FILL_FRACTION: f64 = 0.5;
 /// A procedural scene by name, a coverage scene ([`COVERAGE_SCENE`]), or a
 /// glTF file by path (`.glb` / `.gltf`), seen through its filling view
 /// ([`FILL_FRACTION`]).
-pub(crate) fn load(name: &str) -> Result<Scene, String> {
+pub fn load(name: &str) -> Result<Scene, String> {
     if let Some(half) = name.strip_prefix(COVERAGE_SCENE) {
         let half: f32 = half.parse().map_err(|_| format!("{name}: bad half side"))?;
         return Ok(coverage_scene(half));

@@ -30,8 +30,8 @@ fn every_sao_shader_validates() {
         passes += 1;
     }
     assert_eq!(
-        passes, 5,
-        "one WGSL file per pass: linear depth, mip downsample, sampling, blur, upsample"
+        passes, 6,
+        "one WGSL file per pass: linear depth, mip downsample, sampling, temporal, blur, upsample"
     );
 }
 

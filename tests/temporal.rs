@@ -253,3 +253,77 @@ fn an_uncovered_surface_does_not_inherit_the_occluders_history() {
     );
     assert!(out.iter().all(|v| v.is_finite() && (0.0..=1.0).contains(v)));
 }
+
+#[test]
+fn history_stays_finite_through_resizes_jumps_and_far_origins() {
+    let s = settings(5, Some(16));
+    let finite = |v: &[f32]| v.iter().all(|a| a.is_finite() && (0.0..=1.0).contains(a));
+    // Resizes between frames: each new size is a new history, reset.
+    let scene = sao_scene::procedural::box_on_plane();
+    for (w, h) in [(64, 36), (1, 1), (3, 5), (64, 36), (200, 2)] {
+        let mut r = SceneRun::of_scene(gpu(), &scene, w, h, false, false).unwrap();
+        for _ in 0..3 {
+            r.render(gpu(), &s, false).unwrap();
+            assert!(finite(&r.visibility(gpu())), "{w}x{h}");
+        }
+    }
+    // Extreme camera jumps and a camera far from the origin moving slowly.
+    let mut acc = run(None);
+    let base = acc.view;
+    for eye in [
+        DVec3::new(0.0, 1e6, 5.0),
+        DVec3::new(1e-9, 1.0, 1e-9),
+        base.eye,
+        base.eye + DVec3::X * 1e-7,
+    ] {
+        acc.view = View { eye, ..base };
+        let out = frame(&mut acc, &s);
+        assert!(finite(&out), "eye {eye}");
+    }
+    let far = scene.translated(DVec3::new(1e5, 0.0, -1e5));
+    let mut r = SceneRun::of_scene(gpu(), &far, W, H, false, false).unwrap();
+    let start = r.view;
+    for i in 0..6 {
+        let step = DVec3::new(0.01 * f64::from(i), 0.0, 0.0);
+        r.view = View {
+            eye: start.eye + step,
+            target: start.target + step,
+            ..start
+        };
+        r.render(gpu(), &s, false).unwrap();
+        assert!(finite(&r.visibility(gpu())), "far origin, frame {i}");
+    }
+    assert!(
+        r.node.frames_accumulated() > 1,
+        "slow moves far from the origin keep the history"
+    );
+}
+
+#[test]
+fn composes_with_half_resolution_and_bent_normals() {
+    // Accumulation runs at the working resolution, before the blur and the
+    // upsample; bent normals are computed per frame beside it.
+    let half = |samples, temporal| SaoSettings {
+        resolution: sao::Resolution::Half,
+        bent_normals: true,
+        ..settings(samples, temporal)
+    };
+    let mut r24 = run(None);
+    let s24 = frame(&mut r24, &half(24, None));
+    let keep = geometry(&r24);
+    let mut r3 = run(None);
+    let s3 = frame(&mut r3, &half(3, None));
+    let mut acc = run(None);
+    let mut out = Vec::new();
+    for _ in 0..8 {
+        out = frame(&mut acc, &half(3, Some(64)));
+    }
+    let passes = acc.node.passes();
+    assert!(passes.contains(&SaoPass::Temporal) && passes.contains(&SaoPass::Upsample));
+    assert!(acc.node.bent_normals().is_some());
+    assert!(out.iter().all(|v| v.is_finite() && (0.0..=1.0).contains(v)));
+    let (e1, e8) = (mean_diff(&s3, &s24, &keep), mean_diff(&out, &s24, &keep));
+    eprintln!("half resolution, mean |A - A(s = 24)|: s = 3 {e1:.4}, 8 frames of s = 3 {e8:.4}");
+    assert!(e8 <= 0.01, "8 frames of 3 taps are {e8} from 24 taps");
+    assert!(e8 < 0.6 * e1, "accumulation must reduce the error ({e1} -> {e8})");
+}

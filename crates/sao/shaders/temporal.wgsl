@@ -53,18 +53,15 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     // The previous frame's texel at the working level (pixel >> level).
     let scale = f32(1u << level());
     let h_texel = vec2<i32>(floor(px / scale));
-    var n = 1.0;
-    var a = current.x;
+    // Branch-free: the history texel is always read (clamped) and dropped
+    // by select where it does not describe this point.
     let inside = all(h_texel >= vec2<i32>(0)) && all(h_texel < size) && prev.z < 0.0;
-    if (inside && P.temporal.z < 0.5) {
-        let h = textureLoad(history, clamp(h_texel, vec2<i32>(0), size - 1), 0);
-        let tolerance = P.temporal2.x * abs(prev.z) + P.temporal2.y;
-        let same_surface = !is_sky(h.w) && abs(h.w - prev.z) <= tolerance && h.z >= 1.0;
-        if (same_surface) {
-            n = min(h.z + 1.0, P.temporal.w);
-            a = h.x + (current.x - h.x) / n;
-        }
-    }
+    let h = textureLoad(history, clamp(h_texel, vec2<i32>(0), size - 1), 0);
+    let tolerance = P.temporal2.x * abs(prev.z) + P.temporal2.y;
+    let same_surface = inside && P.temporal.z < 0.5 && !is_sky(h.w)
+        && abs(h.w - prev.z) <= tolerance && h.z >= 1.0;
+    let n = select(1.0, min(h.z + 1.0, P.temporal.w), same_surface);
+    let a = select(current.x, h.x + (current.x - h.x) / n, same_surface);
     let visibility = faded(max(0.0, 1.0 - a), disk_fade(z));
     textureStore(ao_out, t, vec4<f32>(visibility, current.y, 0.0, 0.0));
     textureStore(history_out, t, vec4<f32>(a, current.y, n, z));
