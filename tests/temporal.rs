@@ -325,5 +325,8 @@ fn composes_with_half_resolution_and_bent_normals() {
     let (e1, e8) = (mean_diff(&s3, &s24, &keep), mean_diff(&out, &s24, &keep));
     eprintln!("half resolution, mean |A - A(s = 24)|: s = 3 {e1:.4}, 8 frames of s = 3 {e8:.4}");
     assert!(e8 <= 0.01, "8 frames of 3 taps are {e8} from 24 taps");
-    assert!(e8 < 0.6 * e1, "accumulation must reduce the error ({e1} -> {e8})");
+    assert!(
+        e8 < 0.6 * e1,
+        "accumulation must reduce the error ({e1} -> {e8})"
+    );
 }

@@ -8,6 +8,9 @@
 //! 1. [`SaoPass::LinearDepth`]: hardware depth to camera-space z (mip 0).
 //! 2. [`SaoPass::MipPyramid`]: rotated-grid point-sampled z mips.
 //! 3. [`SaoPass::Sampling`]: spiral taps, the estimator, 2x2 smoothing.
+//!    [`SaoPass::Temporal`], only with [`SaoSettings::temporal`]: reprojected
+//!    history averaged with this frame's taps (camera from
+//!    [`SaoNode::set_world_to_view`]).
 //! 4. [`SaoPass::BlurHorizontal`], [`SaoPass::BlurVertical`]: bilateral reconstruction.
 //! 5. [`SaoPass::Upsample`]: joint bilateral upsample, only when sampling ran
 //!    at half or quarter [`Resolution`].
