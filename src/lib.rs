@@ -258,6 +258,7 @@ impl SceneRun {
             normals: normals.map(|texture| sao::NormalInput {
                 texture,
                 encoding: sao::NormalEncoding::Signed,
+                space: sao::NormalSpace::View,
             }),
         };
         // The camera's transform, for temporal accumulation's reprojection.

@@ -110,6 +110,7 @@ impl Runner {
             normals: targets.normals.as_ref().map(|texture| sao::NormalInput {
                 texture,
                 encoding: sao::NormalEncoding::Signed,
+                space: sao::NormalSpace::View,
             }),
         };
         node.prepare(&g.device, &g.queue, &inputs, &camera, &settings)

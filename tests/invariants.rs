@@ -290,13 +290,13 @@ fn bad_input_gives_typed_errors_and_keeps_the_last_frame() {
         16,
         1,
     );
-    let msaa = tex(wgpu::TextureFormat::Depth32Float, tb, 16, 16, 4);
     let small_normals = tex(wgpu::TextureFormat::Rgba16Float, tb, 8, 8, 1);
     let int_normals = tex(wgpu::TextureFormat::Rgba8Uint, tb, 16, 16, 1);
     let n = |t| {
         Some(NormalInput {
             texture: t,
             encoding: NormalEncoding::Signed,
+            space: sao::NormalSpace::View,
         })
     };
     let bad = |r: Result<(), SaoError>| r.expect_err("must be rejected");
@@ -325,17 +325,7 @@ fn bad_input_gives_typed_errors_and_keeps_the_last_frame() {
         )),
         SaoError::MissingUsage { .. }
     ));
-    assert!(matches!(
-        bad(prep(
-            SaoInputs {
-                depth: &msaa,
-                normals: None
-            },
-            &cam,
-            &s
-        )),
-        SaoError::Multisampled { .. }
-    ));
+    // Multisampled depth and normals are accepted (read at sample 0): tests/inputs.rs.
     assert!(matches!(
         bad(prep(
             SaoInputs {

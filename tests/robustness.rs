@@ -148,6 +148,7 @@ fn arrays_3d_textures_and_multiview_targets_are_typed_errors() {
                 normals: Some(NormalInput {
                     texture: normals,
                     encoding: NormalEncoding::Signed,
+                    space: sao::NormalSpace::View,
                 }),
             },
             &camera(),

@@ -122,7 +122,7 @@ pub fn run_with(
 }
 
 /// An Rgba16Float texture's texels as f32.
-fn read_rgba16(gpu: &Gpu, t: &wgpu::Texture) -> Vec<[f32; 4]> {
+pub fn read_rgba16(gpu: &Gpu, t: &wgpu::Texture) -> Vec<[f32; 4]> {
     let half: Vec<half_f16::F16> = bytemuck_cast(&gpu.read_texture(t, 0, 8));
     half.chunks_exact(4)
         .map(|c| [c[0].to_f32(), c[1].to_f32(), c[2].to_f32(), c[3].to_f32()])

@@ -281,6 +281,8 @@ pub struct Prepass {
     pub depth_format: wgpu::TextureFormat,
     /// Whether it writes the normal target.
     pub with_normals: bool,
+    /// Samples per pixel of its targets (1, or 4 for MSAA).
+    pub samples: u32,
     reversed_z: bool,
 }
 
@@ -300,7 +302,26 @@ impl Prepass {
         with_normals: bool,
         reversed_z: bool,
     ) -> Self {
-        Self::build(device, depth_format, with_normals, reversed_z, false)
+        Self::build(device, depth_format, with_normals, reversed_z, false, 1)
+    }
+
+    /// Like [`Prepass::new`] with multisampled targets (`samples` per pixel:
+    /// 4 is the count every adapter supports), as an engine with MSAA has.
+    pub fn multisampled(
+        device: &wgpu::Device,
+        depth_format: wgpu::TextureFormat,
+        with_normals: bool,
+        reversed_z: bool,
+        samples: u32,
+    ) -> Self {
+        Self::build(
+            device,
+            depth_format,
+            with_normals,
+            reversed_z,
+            false,
+            samples,
+        )
     }
 
     /// Like [`Prepass::new`], and able to write the per-vertex accessibility
@@ -314,7 +335,7 @@ impl Prepass {
         with_normals: bool,
         reversed_z: bool,
     ) -> Self {
-        Self::build(device, depth_format, with_normals, reversed_z, true)
+        Self::build(device, depth_format, with_normals, reversed_z, true, 1)
     }
 
     fn build(
@@ -323,6 +344,7 @@ impl Prepass {
         with_normals: bool,
         reversed_z: bool,
         vertex_ao: bool,
+        samples: u32,
     ) -> Self {
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("prepass"),
@@ -415,7 +437,10 @@ impl Prepass {
                     stencil: Default::default(),
                     bias: Default::default(),
                 }),
-                multisample: Default::default(),
+                multisample: wgpu::MultisampleState {
+                    count: samples,
+                    ..Default::default()
+                },
                 multiview_mask: None,
                 cache: None,
             })
@@ -462,6 +487,7 @@ impl Prepass {
             bind_group,
             depth_format,
             with_normals,
+            samples,
             reversed_z,
         }
     }
@@ -474,10 +500,22 @@ impl Prepass {
     /// Targets of `width` x `height` for this prepass.
     pub fn targets(&self, device: &wgpu::Device, width: u32, height: u32) -> PrepassTargets {
         PrepassTargets {
-            depth: target_texture(device, "depth", self.depth_format, width, height),
-            normals: self
-                .with_normals
-                .then(|| target_texture(device, "normals", NORMAL_FORMAT, width, height)),
+            depth: target_texture(
+                device,
+                "depth",
+                self.depth_format,
+                (width, height),
+                self.samples,
+            ),
+            normals: self.with_normals.then(|| {
+                target_texture(
+                    device,
+                    "normals",
+                    NORMAL_FORMAT,
+                    (width, height),
+                    self.samples,
+                )
+            }),
         }
     }
 
@@ -490,9 +528,15 @@ impl Prepass {
         width: u32,
         height: u32,
     ) -> Option<wgpu::Texture> {
-        self.vertex_ao
-            .is_some()
-            .then(|| target_texture(device, "vertex AO", VERTEX_AO_FORMAT, width, height))
+        self.vertex_ao.is_some().then(|| {
+            target_texture(
+                device,
+                "vertex AO",
+                VERTEX_AO_FORMAT,
+                (width, height),
+                self.samples,
+            )
+        })
     }
 
     /// Uploads the matrices and records the prepass of the objects whose
@@ -671,8 +715,8 @@ fn target_texture(
     device: &wgpu::Device,
     label: &str,
     format: wgpu::TextureFormat,
-    width: u32,
-    height: u32,
+    (width, height): (u32, u32),
+    samples: u32,
 ) -> wgpu::Texture {
     device.create_texture(&wgpu::TextureDescriptor {
         label: Some(label),
@@ -682,7 +726,7 @@ fn target_texture(
             depth_or_array_layers: 1,
         },
         mip_level_count: 1,
-        sample_count: 1,
+        sample_count: samples,
         dimension: wgpu::TextureDimension::D2,
         format,
         usage: wgpu::TextureUsages::RENDER_ATTACHMENT

@@ -43,6 +43,10 @@ struct Params {
     temporal2: vec4<f32>,
     // Current camera space to the previous frame's camera space.
     reprojection: mat4x4<f32>,
+    // The normal buffer's space to camera space: the identity for view-space
+    // normals, the inverse transpose of the world-to-view rotation for
+    // world-space ones (w column and row unused).
+    normal_to_view: mat4x4<f32>,
     // Normalised Gaussian weights g[0..16), four per vec4.
     blur_weights: array<vec4<f32>, 4>,
     // Spiral taps at phi = 0: xy = unit direction, z = alpha = (i + 0.5) / s.

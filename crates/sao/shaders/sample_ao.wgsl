@@ -85,6 +85,8 @@ fn surface_normal(t: vec2<i32>, c0: vec2<i32>, c: vec3<f32>) -> vec3<f32> {
         let dims = vec2<i32>(textureDimensions(normals_in));
         var n = textureLoad(normals_in, clamp(c0, vec2<i32>(0), dims - 1), 0).xyz;
         n = select(n, n * 2.0 - 1.0, P.blur.y > 0.5);
+        // World-space buffers: rotated into view space (identity otherwise).
+        n = (P.normal_to_view * vec4<f32>(n, 0.0)).xyz;
         return safe_normalize(n, toward_eye);
     }
     // Texel y grows downwards, so dy points to -y: cross(dy, dx) faces the eye.

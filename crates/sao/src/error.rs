@@ -32,16 +32,6 @@ pub enum SaoError {
         /// The usages it must also have.
         missing: wgpu::TextureUsages,
     },
-    /// An input texture is multisampled; resolve it (or render a 1x depth prepass) first.
-    #[error(
-        "the {input} texture has {sample_count} samples; only single-sampled input is supported"
-    )]
-    Multisampled {
-        /// "depth" or "normal".
-        input: &'static str,
-        /// Its sample count.
-        sample_count: u32,
-    },
     /// An input texture is not a plain 2D texture of one layer: a texture
     /// array (a multiview target is one), a cube, a 1D or a 3D texture.
     #[error("the {input} texture is {found}; only a 2D texture with one layer is supported")]

@@ -13,8 +13,12 @@ pub(crate) enum Slot {
     Uniform,
     /// A depth texture read with `textureLoad` (`texture_depth_2d`).
     Depth,
+    /// A multisampled depth texture (`texture_depth_multisampled_2d`).
+    DepthMultisampled,
     /// A float texture read with `textureLoad` only (not filterable).
     Texture,
+    /// A multisampled float texture (`texture_multisampled_2d<f32>`).
+    TextureMultisampled,
     /// A write-only storage texture of this format.
     Storage(wgpu::TextureFormat),
 }
@@ -60,10 +64,20 @@ impl Kernel {
                         view_dimension: wgpu::TextureViewDimension::D2,
                         multisampled: false,
                     },
+                    Slot::DepthMultisampled => wgpu::BindingType::Texture {
+                        sample_type: wgpu::TextureSampleType::Depth,
+                        view_dimension: wgpu::TextureViewDimension::D2,
+                        multisampled: true,
+                    },
                     Slot::Texture => wgpu::BindingType::Texture {
                         sample_type: wgpu::TextureSampleType::Float { filterable: false },
                         view_dimension: wgpu::TextureViewDimension::D2,
                         multisampled: false,
+                    },
+                    Slot::TextureMultisampled => wgpu::BindingType::Texture {
+                        sample_type: wgpu::TextureSampleType::Float { filterable: false },
+                        view_dimension: wgpu::TextureViewDimension::D2,
+                        multisampled: true,
                     },
                     Slot::Storage(format) => wgpu::BindingType::StorageTexture {
                         access: wgpu::StorageTextureAccess::WriteOnly,

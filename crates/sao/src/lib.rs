@@ -82,11 +82,16 @@ pub struct SaoDescriptor {
 #[derive(Clone, Copy, Debug)]
 pub struct SaoInputs<'a> {
     /// The engine's depth buffer: Depth16Unorm, Depth24Plus,
-    /// Depth24PlusStencil8, Depth32Float or Depth32FloatStencil8;
-    /// single-sampled, with `TEXTURE_BINDING` usage. Its size is the output's.
+    /// Depth24PlusStencil8, Depth32Float or Depth32FloatStencil8, with
+    /// `TEXTURE_BINDING` usage. Its size is the output's. Multisampled depth
+    /// (any sample count) is read at sample 0, so an MSAA prepass needs no
+    /// resolve; the result matches a single-sampled prepass away from
+    /// silhouettes, where sample 0 may see the other side of the edge.
     pub depth: &'a wgpu::Texture,
-    /// Optional view-space normals (same size as `depth`, a float-sampleable
-    /// color format such as Rgba16Float or Rgba8Unorm, `TEXTURE_BINDING`).
+    /// Optional normals (same size as `depth`, a float-sampleable color
+    /// format such as Rgba16Float, Rgba8Unorm or Rgb10a2Unorm,
+    /// `TEXTURE_BINDING`; multisampled ones are read at sample 0), in view
+    /// or world space ([`NormalInput::space`]).
     /// `None`: normals are reconstructed from depth.
     pub normals: Option<NormalInput<'a>>,
 }
@@ -94,10 +99,28 @@ pub struct SaoInputs<'a> {
 /// A normal buffer and how its texels encode a unit vector.
 #[derive(Clone, Copy, Debug)]
 pub struct NormalInput<'a> {
-    /// The normal texture (xyz = view-space normal).
+    /// The normal texture (xyz = a normal in [`Self::space`], need not be
+    /// unit length).
     pub texture: &'a wgpu::Texture,
     /// How xyz maps to [-1, 1].
     pub encoding: NormalEncoding,
+    /// The space the normals are in.
+    pub space: NormalSpace,
+}
+
+/// The space a normal texture's vectors are in.
+///
+/// Bevy's normal prepass, for instance, is `World` with
+/// [`NormalEncoding::Unorm`] in Rgb10a2Unorm.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum NormalSpace {
+    /// Camera space (right-handed, looking down -z), as the node works in.
+    #[default]
+    View,
+    /// World space: rotated into view space with the transform given by
+    /// [`SaoNode::set_world_to_view`], which is then needed before every
+    /// `prepare` ([`SaoError::InvalidCamera`] without it).
+    World,
 }
 
 /// How a normal texture stores components in [-1, 1].

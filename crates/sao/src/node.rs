@@ -8,8 +8,9 @@ use crate::targets::{AO_FORMAT, BENT_FORMAT, Shape, Targets, Z_FORMAT};
 use crate::timing::Timestamps;
 use crate::uniforms::{GpuParams, derive};
 use crate::{
-    NormalEncoding, SaoCamera, SaoDescriptor, SaoError, SaoInputs, SaoPass, SaoSettings,
-    SaoTimings, bilateral_blur, linear_depth, mip_downsample, sample_ao, temporal, upsample,
+    NormalEncoding, NormalSpace, SaoCamera, SaoDescriptor, SaoError, SaoInputs, SaoPass,
+    SaoSettings, SaoTimings, bilateral_blur, linear_depth, mip_downsample, sample_ao, temporal,
+    upsample,
 };
 use glam::DMat4;
 
@@ -40,9 +41,13 @@ struct TemporalState {
 /// Screen-space ambient obscurance for one view. See the crate docs for the
 /// frame protocol (`prepare`, then `encode`, then read `output`).
 pub struct SaoNode {
-    linear: Kernel,
+    /// Linear depth for single-sampled and multisampled depth.
+    linear: [Kernel; 2],
     mip: Kernel,
     sample: sample_ao::Sampling,
+    /// The sampling pass for multisampled normal buffers, compiled on the
+    /// first `prepare` that is given one.
+    sample_ms: Option<sample_ao::Sampling>,
     blur: bilateral_blur::Blur,
     upsample: Variants,
     uniform: wgpu::Buffer,
@@ -97,6 +102,10 @@ struct Bound {
     temporal: Option<[wgpu::BindGroup; 2]>,
     parity: usize,
     use_normals: bool,
+    /// The depth input is multisampled (read with the multisampled kernel).
+    depth_ms: bool,
+    /// The normal input is multisampled (`sample_ms`).
+    normals_ms: bool,
     estimator: crate::Estimator,
     run_mips: bool,
     run_blur: bool,
@@ -129,12 +138,6 @@ fn check_input(input: &'static str, t: &wgpu::Texture) -> Result<(), SaoError> {
             missing: wgpu::TextureUsages::TEXTURE_BINDING,
         });
     }
-    if t.sample_count() != 1 {
-        return Err(SaoError::Multisampled {
-            input,
-            sample_count: t.sample_count(),
-        });
-    }
     Ok(())
 }
 
@@ -146,7 +149,7 @@ impl SaoNode {
     }
 
     /// Limits the node needs: wgpu's downlevel defaults (compute shaders,
-    /// one storage texture per stage, 64-invocation workgroups, a 1.8 KB
+    /// one storage texture per stage, 64-invocation workgroups, a 2 KB
     /// uniform block, no workgroup memory).
     pub fn required_limits() -> wgpu::Limits {
         wgpu::Limits::downlevel_defaults()
@@ -207,9 +210,10 @@ impl SaoNode {
         let unused =
             |label| target(device, label, BENT_FORMAT, 1, 1, 1).create_view(&Default::default());
         Ok(Self {
-            linear: linear_depth::kernel(device),
+            linear: [false, true].map(|ms| linear_depth::kernel(device, ms)),
             mip: mip_downsample::kernel(device),
-            sample: sample_ao::Sampling::new(device),
+            sample: sample_ao::Sampling::new(device, false),
+            sample_ms: None,
             blur: bilateral_blur::Blur::new(device, SaoSettings::default().blur_radius),
             upsample: upsample::kernels(device),
             uniform,
@@ -241,7 +245,10 @@ impl SaoNode {
     /// describes (right-handed view space, looking down -z, as
     /// [`SaoCamera`]). Needed before every `prepare` when
     /// [`SaoSettings::temporal`] is on (without it `prepare` fails with
-    /// [`SaoError::InvalidSetting`] naming `temporal`); ignored otherwise.
+    /// [`SaoError::InvalidSetting`] naming `temporal`) and when the normal
+    /// input is in [`crate::NormalSpace::World`] (its rotation part takes
+    /// them to view space; [`SaoError::InvalidCamera`] without it); ignored
+    /// otherwise.
     /// The history is reprojected with the motion between two frames'
     /// transforms (in f64, so a camera far from the world origin reprojects
     /// exactly); a move of more than 10 radii or a turn of more than 0.35
@@ -427,6 +434,22 @@ impl SaoNode {
                 .to_cols_array()
                 .map(|v| v as f32);
         }
+        if inputs
+            .normals
+            .as_ref()
+            .is_some_and(|n| n.space == NormalSpace::World)
+        {
+            let Some(v) = view else {
+                return Err(SaoError::InvalidCamera {
+                    reason: "world-space normals need SaoNode::set_world_to_view before each prepare",
+                });
+            };
+            // Normals transform with the inverse transpose (a view matrix
+            // with scale or shear would otherwise bend them); the shader
+            // renormalises.
+            let m = glam::DMat3::from_mat4(v).inverse().transpose();
+            derived.params.normal_to_view = DMat4::from_mat3(m).to_cols_array().map(|x| x as f32);
+        }
         if !derived.params.is_finite() {
             return Err(SaoError::InvalidCamera {
                 reason: "this camera, size and radius give constants outside f32's range",
@@ -443,6 +466,11 @@ impl SaoNode {
         let blur = captured(device, || {
             self.blur.with_radius(device, settings.blur_radius)
         })?;
+        let normals_ms = normals.as_ref().is_some_and(|n| n.sample_count() > 1);
+        if normals_ms && self.sample_ms.is_none() {
+            let kernels = captured(device, || sample_ao::Sampling::new(device, true))?;
+            self.sample_ms = Some(kernels);
+        }
         let (targets, bound) = captured(device, || {
             let targets = resized.then(|| Targets::new(device, shape));
             let bound = (resized || !same_inputs).then(|| {
@@ -503,7 +531,9 @@ impl SaoNode {
             ..Default::default()
         });
         let normal_view = normals.as_ref().map(|n| n.create_view(&Default::default()));
-        let linear = self.linear.bind(
+        let depth_ms = depth.sample_count() > 1;
+        let normals_ms = normals.as_ref().is_some_and(|n| n.sample_count() > 1);
+        let linear = self.linear[usize::from(depth_ms)].bind(
             device,
             &[
                 u.clone(),
@@ -532,7 +562,11 @@ impl SaoNode {
         // With temporal accumulation sampling writes its raw result to the
         // scratch target and the temporal pass the accumulated one to work[0].
         let raw = usize::from(t.history.is_some());
-        let sample = self.sample.0.bind(
+        let sampling = match (normals_ms, &self.sample_ms) {
+            (true, Some(ms)) => ms,
+            _ => &self.sample,
+        };
+        let sample = sampling.0.bind(
             device,
             &[
                 u.clone(),
@@ -594,6 +628,8 @@ impl SaoNode {
             blur,
             upsample,
             use_normals: normal_view.is_some(),
+            depth_ms,
+            normals_ms,
             estimator: crate::Estimator::Reference,
             run_mips: false,
             run_blur: false,
@@ -648,7 +684,9 @@ impl SaoNode {
             timestamp_writes: self.timestamps.as_ref().map(|ts| ts.writes(pass)),
         });
         match pass {
-            SaoPass::LinearDepth => self.linear.dispatch(&mut cpass, &b.linear, w, h),
+            SaoPass::LinearDepth => {
+                self.linear[usize::from(b.depth_ms)].dispatch(&mut cpass, &b.linear, w, h)
+            }
             SaoPass::MipPyramid => {
                 for (m, bg) in b.mips.iter().enumerate() {
                     let m = m as u32 + 1;
@@ -656,10 +694,18 @@ impl SaoNode {
                         .dispatch(&mut cpass, bg, (w >> m).max(1), (h >> m).max(1));
                 }
             }
-            SaoPass::Sampling => self
-                .sample
-                .kernel(b.use_normals, b.estimator, bent)
-                .dispatch(&mut cpass, &b.sample, ww.div_ceil(2), wh.div_ceil(2)),
+            SaoPass::Sampling => {
+                let sampling = match (b.normals_ms, &self.sample_ms) {
+                    (true, Some(ms)) => ms,
+                    _ => &self.sample,
+                };
+                sampling.kernel(b.use_normals, b.estimator, bent).dispatch(
+                    &mut cpass,
+                    &b.sample,
+                    ww.div_ceil(2),
+                    wh.div_ceil(2),
+                )
+            }
             SaoPass::BlurHorizontal | SaoPass::BlurVertical => {
                 let i = usize::from(pass == SaoPass::BlurVertical);
                 self.blur.kernels[i]

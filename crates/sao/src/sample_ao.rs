@@ -1,5 +1,6 @@
 //! Pass 3 (`sample_ao.wgsl`). Reads the z pyramid (all levels) and, in its
-//! normal-buffer variants, the engine's view-space normals; writes
+//! normal-buffer variants, the engine's normals (view or world space,
+//! single-sampled or multisampled and read at sample 0); writes
 //! (visibility, blur key) as Rg32Float at the working level and, in its
 //! bent-normal variants, the bent normals as Rgba16Float.
 
@@ -13,15 +14,30 @@ const SOURCE: &str = include_str!("../shaders/sample_ao.wgsl");
 pub(crate) struct Sampling(pub Variants);
 
 impl Sampling {
-    pub fn new(device: &wgpu::Device) -> Self {
+    /// With `multisampled_normals` the normal input is declared
+    /// `texture_multisampled_2d<f32>` (read at sample 0); the other variants
+    /// are the same.
+    pub fn new(device: &wgpu::Device, multisampled_normals: bool) -> Self {
+        let (label, normals, source) = if multisampled_normals {
+            (
+                "sao sampling (multisampled normals)",
+                Slot::TextureMultisampled,
+                SOURCE.replace(
+                    "var normals_in: texture_2d<f32>;",
+                    "var normals_in: texture_multisampled_2d<f32>;",
+                ),
+            )
+        } else {
+            ("sao sampling", Slot::Texture, SOURCE.to_string())
+        };
         Self(Variants::new(
             device,
-            "sao sampling",
-            SOURCE,
+            label,
+            &source,
             &[
                 Slot::Uniform,
                 Slot::Texture,
-                Slot::Texture,
+                normals,
                 Slot::Storage(wgpu::TextureFormat::Rg32Float),
                 Slot::Storage(wgpu::TextureFormat::Rgba16Float),
             ],

@@ -25,6 +25,7 @@ pub(crate) struct GpuParams {
     pub temporal: [f32; 4],
     pub temporal2: [f32; 4],
     pub reprojection: [f32; 16],
+    pub normal_to_view: [f32; 16],
     blur_weights: [f32; 16],
     taps: [[f32; 4]; 99],
 }
@@ -47,6 +48,7 @@ impl GpuParams {
         floats.iter().flatten().all(|v| v.is_finite())
             && self.blur_weights.iter().all(|v| v.is_finite())
             && self.reprojection.iter().all(|v| v.is_finite())
+            && self.normal_to_view.iter().all(|v| v.is_finite())
             && self.taps.iter().flatten().all(|v| v.is_finite())
     }
 }
@@ -217,6 +219,7 @@ pub(crate) fn derive(
         temporal: [0.0; 4],
         temporal2: [0.01, f(0.1 * r), 0.0, 0.0],
         reprojection: glam::Mat4::IDENTITY.to_cols_array(),
+        normal_to_view: glam::Mat4::IDENTITY.to_cols_array(),
         blur_weights,
         taps,
     };

@@ -357,6 +357,7 @@ impl Renderer {
                 .map(|texture| NormalInput {
                     texture,
                     encoding: NormalEncoding::Signed,
+                    space: sao::NormalSpace::View,
                 }),
         };
         // The camera's transform, for temporal accumulation's reprojection.

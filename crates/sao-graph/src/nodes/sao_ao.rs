@@ -75,6 +75,7 @@ impl Node for SaoEffect {
             Some(NormalInput {
                 texture: res.texture(NORMALS).ok_or(missing(NORMALS))?,
                 encoding: NormalEncoding::Signed,
+                space: sao::NormalSpace::View,
             })
         } else {
             None
