@@ -38,6 +38,9 @@ struct Args {
     /// Temporal accumulation with this cap on frames (off when absent).
     #[arg(long)]
     temporal: Option<u32>,
+    /// The node's output format: rg32float (default), r16float or r8unorm.
+    #[arg(long, default_value = "rg32float", value_parser = parse_output)]
+    output: sao::SaoOutput,
     /// Also write the figures as JSON here (for scripts/gpu-bench.sh).
     #[arg(long)]
     json: Option<std::path::PathBuf>,
@@ -52,6 +55,17 @@ fn parse_resolution(s: &str) -> Result<Resolution, String> {
         "half" => Ok(Resolution::Half),
         "quarter" => Ok(Resolution::Quarter),
         _ => Err(format!("unknown resolution {s:?} (full, half or quarter)")),
+    }
+}
+
+fn parse_output(s: &str) -> Result<sao::SaoOutput, String> {
+    match s {
+        "rg32float" => Ok(sao::SaoOutput::Rg32Float),
+        "r16float" => Ok(sao::SaoOutput::R16Float),
+        "r8unorm" => Ok(sao::SaoOutput::R8Unorm),
+        _ => Err(format!(
+            "unknown output {s:?} (rg32float, r16float or r8unorm)"
+        )),
     }
 }
 
@@ -116,6 +130,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let scene = sao_scene::procedural::courtyard();
     let (w, h) = (args.width, args.height);
     let mut run = SceneRun::of_scene(&gpu, &scene, w, h, false, true)?;
+    if args.output != sao::SaoOutput::Rg32Float {
+        run.node = sao::SaoNode::new(
+            &gpu.device,
+            &sao::SaoDescriptor {
+                timestamps: true,
+                output: args.output,
+            },
+        )?;
+    }
     if args.ladder {
         return ladder(&gpu, &mut run, &args);
     }

@@ -193,7 +193,13 @@ impl SceneRun {
             camera.depth == DepthConvention::ReversedZ,
         );
         let targets = prepass.targets(&gpu.device, width, height);
-        let node = SaoNode::new(&gpu.device, &SaoDescriptor { timestamps })?;
+        let node = SaoNode::new(
+            &gpu.device,
+            &SaoDescriptor {
+                timestamps,
+                ..Default::default()
+            },
+        )?;
         Ok(Self {
             gpu_scene: GpuScene::new(&gpu.device, scene)?,
             prepass,

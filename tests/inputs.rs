@@ -2,12 +2,17 @@
 //! and normals, read at sample 0, agree with a single-sampled prepass of
 //! the same scene; world-space normals (as Bevy's normal prepass writes
 //! them, Rgb10a2Unorm with n * 0.5 + 0.5) agree with the same normals in
-//! view space; world-space normals without the camera are a typed error.
+//! view space; world-space normals without the camera are a typed error;
+//! the compact outputs (R16Float, R8Unorm) hold the Rg32Float visibility
+//! to their formats' rounding.
 
 mod common;
 
 use common::gpu;
-use sao::{NormalEncoding, NormalInput, NormalSpace, SaoError, SaoInputs, SaoPass, SaoSettings};
+use sao::{
+    NormalEncoding, NormalInput, NormalSpace, Resolution, SaoDescriptor, SaoError, SaoInputs,
+    SaoOutput, SaoPass, SaoSettings,
+};
 use sao_scene::gpu::Prepass;
 use sao_suite::SceneRun;
 
@@ -272,5 +277,72 @@ fn world_space_normals_match_the_same_normals_in_view_space() {
             "{name}: {err}"
         );
         assert!(!node.passes().contains(&SaoPass::Sampling));
+    }
+}
+
+#[test]
+fn compact_outputs_hold_the_visibility_to_their_rounding() {
+    let g = gpu();
+    for resolution in [Resolution::Full, Resolution::Half] {
+        let s = SaoSettings {
+            resolution,
+            ..settings()
+        };
+        let mut plain = run(1, false);
+        plain.render(g, &s, false).expect("Rg32Float");
+        let reference = plain.visibility(g);
+        let keep = geometry(&plain);
+        for (output, bound, bytes) in [
+            (SaoOutput::R16Float, 4.9e-4f32, 2u64),
+            (SaoOutput::R8Unorm, 0.5 / 255.0 + 1e-6, 1),
+        ] {
+            let mut r = run(1, false);
+            r.node = sao::SaoNode::new(
+                &g.device,
+                &SaoDescriptor {
+                    output,
+                    ..Default::default()
+                },
+            )
+            .expect("node");
+            r.render(g, &s, false).expect("compact output");
+            let passes = r.node.passes();
+            assert_eq!(passes.last(), Some(&SaoPass::Output));
+            assert_eq!(&passes[..passes.len() - 1], &plain.node.passes()[..]);
+            let t = r.node.output_texture();
+            assert_eq!(t.format(), output.format());
+            assert_eq!((t.width(), t.height()), (W, H));
+            assert_eq!(
+                r.node.allocated_bytes() - plain.node.allocated_bytes(),
+                bytes * u64::from(W * H)
+            );
+            let out: Vec<f32> = match output {
+                SaoOutput::R16Float => g
+                    .read_texture(t, 0, 2)
+                    .chunks_exact(2)
+                    .map(|b| common::half_f16::F16(u16::from_le_bytes([b[0], b[1]])).to_f32())
+                    .collect(),
+                _ => g
+                    .read_texture(t, 0, 1)
+                    .iter()
+                    .map(|&b| f32::from(b) / 255.0)
+                    .collect(),
+            };
+            let worst = reference
+                .iter()
+                .zip(&out)
+                .map(|(a, b)| (a - b).abs())
+                .fold(0.0f32, f32::max);
+            eprintln!("{resolution:?} {output:?}: worst |compact - Rg32Float| {worst:.2e}");
+            assert!(worst <= bound, "{output:?}: {worst}");
+            // Sky and open ground stay exactly 1.
+            for (i, (&a, &b)) in reference.iter().zip(&out).enumerate() {
+                if a == 1.0 || !keep[i] {
+                    assert_eq!(b, 1.0, "{output:?} pixel {i}");
+                }
+            }
+            // Sky at 1 is not enough: the geometry must be there too.
+            assert!(out.iter().filter(|&&v| v < 0.8).count() > 100);
+        }
     }
 }

@@ -30,8 +30,8 @@ fn every_sao_shader_validates() {
         passes += 1;
     }
     assert_eq!(
-        passes, 6,
-        "one WGSL file per pass: linear depth, mip downsample, sampling, temporal, blur, upsample"
+        passes, 7,
+        "one WGSL file per pass: linear depth, mip downsample, sampling, temporal, blur, upsample, output"
     );
 }
 

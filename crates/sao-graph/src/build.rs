@@ -114,6 +114,7 @@ pub fn build(
         device,
         &SaoDescriptor {
             timestamps: config.timestamps,
+            ..Default::default()
         },
         config.sao_reads_normals,
         bent || config.view == FinalView::BentNormals,

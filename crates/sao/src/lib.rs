@@ -14,6 +14,8 @@
 //! 4. [`SaoPass::BlurHorizontal`], [`SaoPass::BlurVertical`]: bilateral reconstruction.
 //! 5. [`SaoPass::Upsample`]: joint bilateral upsample, only when sampling ran
 //!    at half or quarter [`Resolution`].
+//! 6. [`SaoPass::Output`]: visibility alone into an R16Float or R8Unorm
+//!    texture, only with a compact [`SaoDescriptor::output`].
 //!
 //! Optional: bent normals ([`SaoSettings::bent_normals`]), accumulated by the
 //! sampling pass, blurred with the same weights, read from
@@ -52,6 +54,7 @@ mod gpu;
 mod linear_depth;
 mod mip_downsample;
 mod node;
+mod output;
 mod sample_ao;
 mod settings;
 mod targets;
@@ -76,6 +79,36 @@ pub struct SaoDescriptor {
     /// [`SaoNode::read_timings`]). Needs `Features::TIMESTAMP_QUERY` on the
     /// device. Default false.
     pub timestamps: bool,
+    /// The format of [`SaoNode::output`]. Default [`SaoOutput::Rg32Float`].
+    pub output: SaoOutput,
+}
+
+/// The format of the node's output texture.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum SaoOutput {
+    /// Visibility in `.r`, the blur's depth key in `.g`; not filterable
+    /// (read with `textureLoad`). No extra pass, no extra memory.
+    #[default]
+    Rg32Float,
+    /// Visibility alone, filterable, 2 bytes a pixel: written by one more
+    /// pass ([`SaoPass::Output`]) from the Rg32Float result, which the node
+    /// still holds. Within 2.5e-4 of the Rg32Float value below 0.5 and
+    /// 4.9e-4 above (f16 rounding); sky and open ground exactly 1.
+    R16Float,
+    /// Visibility alone, filterable, 1 byte a pixel, quantised to 1/255
+    /// (within 0.002); like `R16Float` otherwise.
+    R8Unorm,
+}
+
+impl SaoOutput {
+    /// The texture format of [`SaoNode::output`].
+    pub fn format(self) -> wgpu::TextureFormat {
+        match self {
+            Self::Rg32Float => wgpu::TextureFormat::Rg32Float,
+            Self::R16Float => wgpu::TextureFormat::R16Float,
+            Self::R8Unorm => wgpu::TextureFormat::R8Unorm,
+        }
+    }
 }
 
 /// The textures one frame's AO is computed from.
@@ -151,11 +184,14 @@ pub enum SaoPass {
     /// Joint bilateral upsample to full resolution (only at half or quarter
     /// [`Resolution`]).
     Upsample = 5,
+    /// Visibility copied into the compact output (only with an
+    /// [`SaoDescriptor::output`] other than Rg32Float); a render pass.
+    Output = 7,
 }
 
 impl SaoPass {
     /// Every pass, in recording order.
-    pub const ALL: [SaoPass; 7] = [
+    pub const ALL: [SaoPass; 8] = [
         Self::LinearDepth,
         Self::MipPyramid,
         Self::Sampling,
@@ -163,6 +199,7 @@ impl SaoPass {
         Self::BlurHorizontal,
         Self::BlurVertical,
         Self::Upsample,
+        Self::Output,
     ];
 
     /// The debug label its compute pass carries.
@@ -175,6 +212,7 @@ impl SaoPass {
             Self::BlurHorizontal => "sao blur horizontal",
             Self::BlurVertical => "sao blur vertical",
             Self::Upsample => "sao upsample",
+            Self::Output => "sao output",
         }
     }
 }

@@ -8,9 +8,9 @@ use crate::targets::{AO_FORMAT, BENT_FORMAT, Shape, Targets, Z_FORMAT};
 use crate::timing::Timestamps;
 use crate::uniforms::{GpuParams, derive};
 use crate::{
-    NormalEncoding, NormalSpace, SaoCamera, SaoDescriptor, SaoError, SaoInputs, SaoPass,
-    SaoSettings, SaoTimings, bilateral_blur, linear_depth, mip_downsample, sample_ao, temporal,
-    upsample,
+    NormalEncoding, NormalSpace, SaoCamera, SaoDescriptor, SaoError, SaoInputs, SaoOutput, SaoPass,
+    SaoSettings, SaoTimings, bilateral_blur, linear_depth, mip_downsample, output, sample_ao,
+    temporal, upsample,
 };
 use glam::DMat4;
 
@@ -41,6 +41,8 @@ struct TemporalState {
 /// Screen-space ambient obscurance for one view. See the crate docs for the
 /// frame protocol (`prepare`, then `encode`, then read `output`).
 pub struct SaoNode {
+    /// The compact output's pass, when [`SaoDescriptor::output`] asks for one.
+    compact: Option<(wgpu::TextureFormat, output::Output)>,
     /// Linear depth for single-sampled and multisampled depth.
     linear: [Kernel; 2],
     mip: Kernel,
@@ -98,6 +100,8 @@ struct Bound {
     sample: wgpu::BindGroup,
     blur: [wgpu::BindGroup; 2],
     upsample: Option<wgpu::BindGroup>,
+    /// The compact output's pass, reading the chain's final target.
+    compact: Option<wgpu::BindGroup>,
     /// Temporal accumulation, one bind group per history parity.
     temporal: Option<[wgpu::BindGroup; 2]>,
     parity: usize,
@@ -209,7 +213,12 @@ impl SaoNode {
         });
         let unused =
             |label| target(device, label, BENT_FORMAT, 1, 1, 1).create_view(&Default::default());
+        let compact = (desc.output != SaoOutput::Rg32Float).then(|| {
+            let format = desc.output.format();
+            (format, output::Output::new(device, format))
+        });
         Ok(Self {
+            compact,
             linear: [false, true].map(|ms| linear_depth::kernel(device, ms)),
             mip: mip_downsample::kernel(device),
             sample: sample_ao::Sampling::new(device, false),
@@ -231,6 +240,7 @@ impl SaoNode {
                     work: (1, 1),
                     bent: false,
                     temporal: false,
+                    compact: None,
                 },
             ),
             bound: None,
@@ -406,6 +416,7 @@ impl SaoNode {
             work: derived.work,
             bent: settings.bent_normals,
             temporal: settings.temporal.is_some(),
+            compact: self.compact.as_ref().map(|c| c.0),
         };
         // Temporal: this frame's spiral offsets, the reprojection, and whether
         // the history may be used (committed to self.history only on success).
@@ -617,7 +628,12 @@ impl SaoNode {
                 )
             })
         });
+        let compact = self
+            .compact
+            .as_ref()
+            .map(|(_, pass)| pass.bind(device, &t.ao.output().view));
         Bound {
+            compact,
             temporal,
             parity: 0,
             depth: depth.clone(),
@@ -653,6 +669,7 @@ impl SaoNode {
             SaoPass::LinearDepth | SaoPass::Sampling => true,
             SaoPass::Upsample => b.upsample.is_some(),
             SaoPass::Temporal => b.temporal.is_some(),
+            SaoPass::Output => b.compact.is_some() && self.targets.compact.is_some(),
         }
     }
 
@@ -675,6 +692,15 @@ impl SaoNode {
             return;
         }
         let Some(b) = &self.bound else { return };
+        if pass == SaoPass::Output {
+            if let (Some((_, kernel)), Some(bg), Some(out)) =
+                (&self.compact, &b.compact, &self.targets.compact)
+            {
+                let ts = self.timestamps.as_ref().map(|ts| ts.render_writes(pass));
+                kernel.encode(encoder, bg, &out.view, ts);
+            }
+            return;
+        }
         let shape = &self.targets.shape;
         let (w, h) = (shape.width, shape.height);
         let (ww, wh) = shape.work;
@@ -723,6 +749,7 @@ impl SaoNode {
                     self.upsample.get(&[bent]).dispatch(&mut cpass, bg, w, h);
                 }
             }
+            SaoPass::Output => {}
         }
     }
 
@@ -738,8 +765,15 @@ impl SaoNode {
     /// A in [0, 1] (1 = unoccluded, sky exactly 1), `.g` = the blur's depth key
     /// in [0, 1] (1 = sky or beyond the effect's range). Not filterable: read it
     /// with `textureLoad`. Usages: `TEXTURE_BINDING | STORAGE_BINDING | COPY_SRC`.
+    ///
+    /// With a compact [`SaoDescriptor::output`] (R16Float, R8Unorm) it is
+    /// that texture instead: `.r` = visibility, filterable, usages
+    /// `TEXTURE_BINDING | RENDER_ATTACHMENT | COPY_SRC`.
     pub fn output(&self) -> &wgpu::TextureView {
-        &self.targets.ao.output().view
+        self.targets
+            .compact
+            .as_ref()
+            .map_or(&self.targets.ao.output().view, |c| &c.view)
     }
 
     /// The bent normals, when [`SaoSettings::bent_normals`] is on (`None`
@@ -759,7 +793,10 @@ impl SaoNode {
 
     /// The texture behind [`Self::output`], e.g. for `copy_texture_to_buffer`.
     pub fn output_texture(&self) -> &wgpu::Texture {
-        &self.targets.ao.output().texture
+        self.targets
+            .compact
+            .as_ref()
+            .map_or(&self.targets.ao.output().texture, |c| &c.texture)
     }
 
     /// The z pyramid: R32Float, the input's size, [`Self::mip_levels`] levels,

@@ -20,6 +20,8 @@ pub(crate) struct Shape {
     pub bent: bool,
     /// Two history targets for temporal accumulation.
     pub temporal: bool,
+    /// The compact output's format (R16Float or R8Unorm), if any.
+    pub compact: Option<wgpu::TextureFormat>,
 }
 
 /// A texture and its full view.
@@ -81,6 +83,9 @@ pub(crate) struct Targets {
     pub bent: Option<Chain>,
     /// Temporal accumulation's ping-pong history, at the working size.
     pub history: Option<[Target; 2]>,
+    /// The compact output, full size: `RENDER_ATTACHMENT | TEXTURE_BINDING |
+    /// COPY_SRC`.
+    pub compact: Option<Target>,
 }
 
 /// Bytes of `texture` at its format's texel size, all mip levels.
@@ -117,6 +122,10 @@ impl Targets {
                 .flatten()
                 .map(|t| texture_bytes(&t.texture))
                 .sum::<u64>()
+            + self
+                .compact
+                .as_ref()
+                .map_or(0, |t| texture_bytes(&t.texture))
     }
 
     pub fn new(device: &wgpu::Device, shape: Shape) -> Self {
@@ -147,6 +156,28 @@ impl Targets {
                         shape.work,
                     )
                 })
+            }),
+            compact: shape.compact.map(|format| {
+                let texture = device.create_texture(&wgpu::TextureDescriptor {
+                    label: Some("sao output"),
+                    size: wgpu::Extent3d {
+                        width: shape.width,
+                        height: shape.height,
+                        depth_or_array_layers: 1,
+                    },
+                    mip_level_count: 1,
+                    sample_count: 1,
+                    dimension: wgpu::TextureDimension::D2,
+                    format,
+                    usage: wgpu::TextureUsages::RENDER_ATTACHMENT
+                        | wgpu::TextureUsages::TEXTURE_BINDING
+                        | wgpu::TextureUsages::COPY_SRC,
+                    view_formats: &[],
+                });
+                Target {
+                    view: texture.create_view(&Default::default()),
+                    texture,
+                }
             }),
             shape,
         }

@@ -55,6 +55,16 @@ impl Timestamps {
         }
     }
 
+    /// Begin/end writes for a pass recorded as a render pass.
+    pub fn render_writes(&self, pass: SaoPass) -> wgpu::RenderPassTimestampWrites<'_> {
+        let i = pass as u32;
+        wgpu::RenderPassTimestampWrites {
+            query_set: &self.queries,
+            beginning_of_pass_write_index: Some(2 * i),
+            end_of_pass_write_index: Some(2 * i + 1),
+        }
+    }
+
     pub fn resolve(&self, encoder: &mut wgpu::CommandEncoder) {
         encoder.resolve_query_set(&self.queries, 0..2 * PASSES, &self.resolve, 0);
         encoder.copy_buffer_to_buffer(&self.resolve, 0, &self.readback, 0, None);

@@ -191,7 +191,13 @@ impl Renderer {
     /// device has `TIMESTAMP_QUERY`) and uploads `scene`.
     pub fn new(device: &wgpu::Device, scene: &Scene) -> Result<Self, RenderError> {
         let timestamps = device.features().contains(wgpu::Features::TIMESTAMP_QUERY);
-        let node = SaoNode::new(device, &SaoDescriptor { timestamps })?;
+        let node = SaoNode::new(
+            device,
+            &SaoDescriptor {
+                timestamps,
+                ..Default::default()
+            },
+        )?;
         // A lost device (driver reset, GPU removed) then surfaces as
         // SaoError::DeviceLost from the next frame's prepare, shown in the
         // window; wgpu ignores every other call on a lost device.
