@@ -8,7 +8,7 @@
 
 use clap::Parser;
 use sao::SaoSettings;
-use sao_scene::gpu::{ShadeMode, Shader};
+use sao_scene::shade::{ShadeMode, Shader};
 use sao_suite::{Gpu, SceneRun, write_grey_png};
 use std::path::{Path, PathBuf};
 

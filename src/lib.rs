@@ -11,7 +11,8 @@ pub mod vertex_ao;
 
 use glam::DMat4;
 use sao::{DepthConvention, SaoCamera, SaoDescriptor, SaoInputs, SaoNode, SaoSettings};
-use sao_scene::gpu::{GpuScene, Prepass, PrepassTargets};
+use sao_scene::gpu::GpuScene;
+use sao_scene::prepass::{Prepass, PrepassTargets};
 use sao_scene::{Scene, View};
 
 /// What to tell someone whose machine has no adapter.

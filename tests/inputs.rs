@@ -13,7 +13,7 @@ use sao::{
     NormalEncoding, NormalInput, NormalSpace, Resolution, SaoDescriptor, SaoError, SaoInputs,
     SaoOutput, SaoPass, SaoSettings,
 };
-use sao_scene::gpu::Prepass;
+use sao_scene::prepass::Prepass;
 use sao_suite::SceneRun;
 
 const W: u32 = 160;

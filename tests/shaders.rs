@@ -31,17 +31,35 @@ fn every_sao_shader_validates() {
     }
     assert_eq!(
         passes, 7,
-        "one WGSL file per pass: linear depth, mip downsample, sampling, temporal, blur, upsample, output"
+        "one WGSL file per pass: linear depth, mip pyramid, sampling, temporal, blur, upsample, output"
     );
 }
 
 #[test]
 fn scene_shaders_validate() {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("crates/sao-scene/src");
-    for name in ["prepass.wgsl", "shade.wgsl"] {
-        validate(
-            name,
-            &std::fs::read_to_string(dir.join(name)).expect("read"),
+    let read = |name: &str| std::fs::read_to_string(dir.join(name)).expect("read");
+    validate("prepass.wgsl", &read("prepass.wgsl"));
+    validate("shading.wgsl", &read("shading.wgsl"));
+    // The composites are compiled with the shading formula prepended.
+    validate(
+        "shade.wgsl",
+        &format!("{}\n{}", read("shading.wgsl"), read("shade.wgsl")),
+    );
+    let display = Path::new(env!("CARGO_MANIFEST_DIR")).join("crates/viewer/src/display.wgsl");
+    validate(
+        "display.wgsl",
+        &format!(
+            "{}\n{}",
+            read("shading.wgsl"),
+            std::fs::read_to_string(display).expect("read")
+        ),
+    );
+    // One copy of the formula: no composite carries its own.
+    for name in ["shade.wgsl", "../../viewer/src/display.wgsl"] {
+        assert!(
+            !read(name).contains("fn shade_lit") && !read(name).contains("0.75, 0.7, 0.6"),
+            "{name} copies the shading formula"
         );
     }
 }

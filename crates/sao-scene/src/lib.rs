@@ -7,7 +7,9 @@
 pub mod effects;
 mod gltf_load;
 pub mod gpu;
+pub mod prepass;
 pub mod procedural;
+pub mod shade;
 
 pub use effects::{Effects, EffectsError};
 pub use gltf_load::{LoadLimits, load_gltf, load_gltf_slice, load_gltf_slice_with, load_gltf_with};

@@ -5,7 +5,8 @@
 //! fail with the install hint.
 
 use glam::DMat4;
-use sao_scene::gpu::{GpuScene, NORMAL_FORMAT, Prepass, VERTEX_AO_FORMAT, VertexAoError};
+use sao_scene::gpu::{GpuScene, NORMAL_FORMAT, VERTEX_AO_FORMAT, VertexAoError};
+use sao_scene::prepass::Prepass;
 use sao_scene::procedural;
 
 const HELP: &str = "no wgpu adapter found. On a machine without a GPU install Mesa's lavapipe \

@@ -52,7 +52,7 @@ mod camera;
 mod error;
 mod gpu;
 mod linear_depth;
-mod mip_downsample;
+mod mip_pyramid;
 mod node;
 mod output;
 mod sample_ao;

@@ -9,7 +9,7 @@ use crate::timing::Timestamps;
 use crate::uniforms::{GpuParams, derive};
 use crate::{
     NormalEncoding, NormalSpace, SaoCamera, SaoDescriptor, SaoError, SaoInputs, SaoOutput, SaoPass,
-    SaoSettings, SaoTimings, bilateral_blur, linear_depth, mip_downsample, output, sample_ao,
+    SaoSettings, SaoTimings, bilateral_blur, linear_depth, mip_pyramid, output, sample_ao,
     temporal, upsample,
 };
 use glam::DMat4;
@@ -220,7 +220,7 @@ impl SaoNode {
         Ok(Self {
             compact,
             linear: [false, true].map(|ms| linear_depth::kernel(device, ms)),
-            mip: mip_downsample::kernel(device),
+            mip: mip_pyramid::kernel(device),
             sample: sample_ao::Sampling::new(device, false),
             sample_ms: None,
             blur: bilateral_blur::Blur::new(device, SaoSettings::default().blur_radius),

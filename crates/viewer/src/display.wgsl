@@ -1,8 +1,8 @@
 // The viewer's composite: one compute pass from the prepass targets, the
 // SAO node's output and (for the vertex-AO methods) the prepass's
 // interpolated per-vertex accessibility to the Rgba8Unorm image egui shows. The shading formula
-// is the scene crate's shade.wgsl (grey material, sun + sky ambient, ambient
-// times visibility); the debug views read the node's z pyramid.
+// is the scene crate's shading.wgsl, prepended (SKY_COLOR, shade_lit,
+// display_encode); the debug views read the node's z pyramid.
 struct Params {
     // xyz: direction to the sun in view space.
     sun: vec4<f32>,
@@ -37,13 +37,7 @@ const AO_SAO: u32 = 0u;
 const AO_VERTEX: u32 = 1u;
 const AO_BOTH: u32 = 2u;
 
-const SKY = vec3<f32>(0.62, 0.72, 0.86);
-
-fn shade(n: vec3<f32>, vis: f32) -> vec3<f32> {
-    let sky_light = mix(vec3<f32>(0.25, 0.22, 0.2), vec3<f32>(0.45, 0.5, 0.6), 0.5 + 0.5 * n.y);
-    let sun = max(dot(n, P.sun.xyz), 0.0) * vec3<f32>(0.75, 0.7, 0.6);
-    return vec3<f32>(0.8) * (sky_light * vis + sun);
-}
+const SKY = SKY_COLOR;
 
 // Display-referred grey for a camera-space z (negative; sky below -1e29).
 fn depth_grey(z: f32) -> vec3<f32> {
@@ -133,7 +127,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
             } else if (P.mode == 2u || ao_only_here) {
                 c = vec3<f32>(a);
             } else {
-                c = shade(nw.xyz, select(1.0, a, with_ao));
+                c = shade_lit(nw.xyz, P.sun.xyz, select(1.0, a, with_ao));
             }
             if (P.mode == 3u && (u32(p.x) == P.split_x || u32(p.x) + 1u == P.split_x)) {
                 c = vec3<f32>(1.0, 0.85, 0.2);
@@ -141,5 +135,5 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
         }
     }
     // Gamma-encoded like shade.wgsl; egui shows Rgba8Unorm values as gamma-space colours.
-    textureStore(out_color, p, vec4<f32>(pow(clamp(c, vec3<f32>(0.0), vec3<f32>(1.0)), vec3<f32>(1.0 / 2.2)), 1.0));
+    textureStore(out_color, p, display_encode(c));
 }

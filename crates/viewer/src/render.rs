@@ -12,9 +12,8 @@ use sao::{DepthConvention, NormalEncoding, NormalInput, SaoCamera, SaoDescriptor
 use sao::{SaoInputs, SaoNode, SaoSettings, SaoTimings};
 use sao_graph::GraphError;
 use sao_scene::Effects;
-use sao_scene::gpu::{
-    GpuScene, GpuSceneError, Prepass, PrepassTargets, VERTEX_AO_FORMAT, VertexAoError,
-};
+use sao_scene::gpu::{GpuScene, GpuSceneError, VERTEX_AO_FORMAT, VertexAoError};
+use sao_scene::prepass::{Prepass, PrepassTargets};
 use sao_scene::{Scene, View};
 use std::time::Instant;
 
@@ -204,7 +203,14 @@ impl Renderer {
         node.watch_device_loss(device);
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("viewer display"),
-            source: wgpu::ShaderSource::Wgsl(include_str!("display.wgsl").into()),
+            source: wgpu::ShaderSource::Wgsl(
+                format!(
+                    "{}\n{}",
+                    sao_scene::shade::SHADING_WGSL,
+                    include_str!("display.wgsl")
+                )
+                .into(),
+            ),
         });
         let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
             label: Some("viewer display"),

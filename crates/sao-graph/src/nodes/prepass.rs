@@ -6,7 +6,8 @@
 use crate::names::{DEPTH, NORMALS};
 use crate::{EncodeContext, Node, NodeIo, PrepareContext, TextureDesc};
 use sao::DepthConvention;
-use sao_scene::gpu::{NORMAL_FORMAT, Prepass, PrepassTargets};
+use sao_scene::gpu::NORMAL_FORMAT;
+use sao_scene::prepass::{Prepass, PrepassTargets};
 
 const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 const TARGET_USAGE: wgpu::TextureUsages = wgpu::TextureUsages::RENDER_ATTACHMENT

@@ -6,7 +6,7 @@ use super::{COLOR_FORMAT, COLOR_USAGE, SUN_WORLD};
 use crate::kernel::placeholder;
 use crate::names::{AO, NORMALS, SHADED};
 use crate::{EncodeContext, Node, NodeIo, TextureDesc};
-use sao_scene::gpu::{ShadeMode, Shader};
+use sao_scene::shade::{ShadeMode, Shader};
 
 /// The plain shading node.
 pub struct PlainShading {

@@ -1,4 +1,4 @@
-//! Pass 2 (`mip_downsample.wgsl`). Reads z pyramid level m and writes level
+//! Pass 2 (`mip_pyramid.wgsl`). Reads z pyramid level m and writes level
 //! m + 1 (R32Float, floor sizes) by the rotated-grid point sample, one
 //! dispatch per level, all in one compute pass.
 
@@ -7,8 +7,8 @@ use crate::gpu::{Kernel, Slot};
 pub(crate) fn kernel(device: &wgpu::Device) -> Kernel {
     Kernel::new(
         device,
-        "sao mip downsample",
-        include_str!("../shaders/mip_downsample.wgsl"),
+        "sao mip pyramid",
+        include_str!("../shaders/mip_pyramid.wgsl"),
         &[
             Slot::Uniform,
             Slot::Texture,
