@@ -48,7 +48,7 @@ fn load_ao(q: vec2<i32>, size: vec2<i32>) -> vec2<f32> {
 fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let size = work_size();
     let axis = select(vec2<i32>(1, 0), vec2<i32>(0, 1), AXIS == 1u);
-    let stride = P.counts2.y;
+    let stride = P.blur_stride;
     let p = vec2<i32>(gid.xy);
     if (any(p >= size)) {
         return;
@@ -69,7 +69,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     if (BENT_NORMALS) {
         bent = g0 * load_bent(p, size).xyz;
     }
-    let sharp = P.blur.x * KEY_SCALE;
+    let sharp = P.edge_sharpness * KEY_SCALE;
     for (var k = 1; k <= BLUR_RADIUS; k += 1) {
         let g = TAP_FLOOR + gauss(k);
         let off = axis * (k * stride);

@@ -7,40 +7,52 @@ const SKY_Z: f32 = -1.0e30;
 // Real geometry is clamped to |z| <= Z_MAX, so `is_sky` cannot misfire.
 const Z_MAX: f32 = 1.0e29;
 
+// The uniform block, field for field `GpuParams` in uniforms.rs (which
+// documents each field; a unit test checks names and offsets with naga).
+// Lengths are world units; flags are 0.0 or 1.0.
 struct Params {
-    // x: near n, y: n / f (0 for an infinite far plane), z: f - n, w: 1 if reversed-Z.
-    depth_coef: vec4<f32>,
+    near: f32,              // n
+    near_over_far: f32,     // n / f (0: infinite far plane)
+    far_minus_near: f32,    // f - n
+    reversed_z: f32,        // 1 if reversed-Z
     // Camera-space xy of a pixel centre p: (p * proj_info.xy + proj_info.zw) * s,
     // with s = -z for a perspective camera and s = 1 for an orthographic one.
     proj_info: vec4<f32>,
-    // x: projScale (pixels per world unit at unit depth; per world unit if ortho),
-    // y: 1 for perspective, 0 for orthographic,
-    // z, w: a, b of the stored-depth error model dz(z) = a z^2 + b |z| + c.
-    camera: vec4<f32>,
-    // x: radius r (world units), y: 1/r, z: intensity sigma, w: bias beta.
-    ao: vec4<f32>,
-    // x: epsilon (fraction of r^2), y: contrast k, z: quad-smoothing depth
-    // threshold (world units), w: z_key_far (negative).
-    ao2: vec4<f32>,
-    // x: sample count s, y: log2 q, z: highest mip level, w: unused.
-    counts: vec4<i32>,
-    // x: blur radius R (taps each side), y: blur stride, z: width, w: height.
-    counts2: vec4<i32>,
-    // x: pyramid level L that sampling and the blur run on (0 = full
-    // resolution), y, z: that level's size (the working size), w: unused.
-    res: vec4<i32>,
-    // x: edge sharpness; y: normal-buffer encoding (0 signed, 1 unorm); z: largest disk radius in px;
-    // w: c of the depth error model.
-    blur: vec4<f32>,
-    // x: 1 / thickness (in units of r; 0: infinitely thick surfaces), y, z, w: unused.
-    ao3: vec4<f32>,
-    // Temporal accumulation (all 0 when off). x: this frame's spiral rotation
-    // (turns), y: its radius shift (in alpha, within +-0.5 / s), z: 1 to
-    // ignore the history this frame (reset), w: the cap N on accumulated frames.
-    temporal: vec4<f32>,
-    // x: relative and y: absolute (world units) depth tolerance of the
-    // disocclusion test, z, w: unused.
-    temporal2: vec4<f32>,
+    proj_scale: f32,        // pixels per world unit at unit depth (per unit if ortho)
+    perspective: f32,       // 1 perspective, 0 orthographic
+    // Stored-depth error model dz(z) = a z^2 + b |z| + c.
+    depth_error_a: f32,
+    depth_error_b: f32,
+    depth_error_c: f32,
+    radius: f32,            // r
+    inv_radius: f32,        // 1 / r
+    intensity: f32,         // sigma
+    bias: f32,              // beta
+    epsilon: f32,           // epsilon, a fraction of r^2
+    contrast: f32,          // k
+    quad_dz: f32,           // 2x2 quad smoothing depth threshold
+    key_far: f32,           // camera-space z (negative) where the blur key reaches 1
+    edge_sharpness: f32,
+    normals_unorm: f32,     // 1: the normal buffer stores n * 0.5 + 0.5
+    max_disk_px: f32,       // largest disk radius, pixels
+    inv_thickness: f32,     // 1 / thickness in units of r (0: infinitely thick)
+    samples: i32,           // s
+    log2_q: i32,            // log2 q
+    max_mip: i32,           // highest pyramid level
+    blur_stride: i32,
+    level: i32,             // pyramid level L sampling and the blur run on
+    image_size: vec2<i32>,  // full resolution (the depth input's)
+    work_size: vec2<i32>,   // level L's size
+    // Temporal accumulation (all 0 when off): this frame's spiral rotation
+    // (turns), its radius shift (alpha, within +-0.5 / s), 1 to ignore the
+    // history this frame, the cap N on accumulated frames.
+    temporal_rotation: f32,
+    temporal_shift: f32,
+    temporal_reset: f32,
+    temporal_cap: f32,
+    // The disocclusion test's relative and absolute (world units) depth tolerance.
+    reject_rel: f32,
+    reject_abs: f32,
     // Current camera space to the previous frame's camera space.
     reprojection: mat4x4<f32>,
     // The normal buffer's space to camera space: the identity for view-space
@@ -61,12 +73,12 @@ fn is_sky(z: f32) -> bool {
 
 // Full-resolution size (the depth input's).
 fn image_size() -> vec2<i32> {
-    return P.counts2.zw;
+    return P.image_size;
 }
 
 // Size of the level sampling and the blur run on.
 fn work_size() -> vec2<i32> {
-    return P.res.yz;
+    return P.work_size;
 }
 
 // The mip-0 pixel whose depth the mip pass copied into `texel` of level m.
@@ -86,7 +98,7 @@ fn source_pixel(texel: vec2<i32>, m: u32) -> vec2<i32> {
 
 // Camera-space position of the point at pixel centre `pc` (pixels, y down) and depth z.
 fn view_pos(pc: vec2<f32>, z: f32) -> vec3<f32> {
-    let s = mix(1.0, -z, P.camera.y);
+    let s = mix(1.0, -z, P.perspective);
     return vec3<f32>((pc * P.proj_info.xy + P.proj_info.zw) * s, z);
 }
 
@@ -96,8 +108,8 @@ const MIN_DISK_PX: f32 = 3.0;
 // The disk's radius in pixels at camera-space depth z, capped at the largest
 // disk the host allows.
 fn disk_radius_px(z: f32) -> f32 {
-    let r_px = P.camera.x * P.ao.x / mix(1.0, -z, P.camera.y);
-    return min(r_px, P.blur.z);
+    let r_px = P.proj_scale * P.radius / mix(1.0, -z, P.perspective);
+    return min(r_px, P.max_disk_px);
 }
 
 // The small-disk fade at depth z: 0 up to MIN_DISK_PX, 1 one pixel later.
@@ -110,8 +122,8 @@ fn disk_fade(z: f32) -> f32 {
 fn faded(base: f32, fade: f32) -> f32 {
     var a = base;
     // pow(0, k) would go through log2(0): keep it out of the builtin.
-    if (P.ao2.y != 1.0 && base > 0.0) {
-        a = pow(base, P.ao2.y);
+    if (P.contrast != 1.0 && base > 0.0) {
+        a = pow(base, P.contrast);
     }
     return mix(1.0, clamp(a, 0.0, 1.0), fade);
 }
@@ -122,7 +134,7 @@ fn faded(base: f32, fade: f32) -> f32 {
 // frames and applies the same mapping after, so the average is of the
 // linear quantity (averaging A would be biased where max(0, .) clips).
 fn finish(o: f32, fade: f32) -> f32 {
-    if (P.temporal.w > 0.0) {
+    if (P.temporal_cap > 0.0) {
         return o;
     }
     return faded(max(0.0, 1.0 - o), fade);

@@ -6,7 +6,7 @@
 @group(0) @binding(2) var z_out: texture_storage_2d<r32float, write>;
 
 fn linearize(d: f32) -> f32 {
-    let reversed = P.depth_coef.w > 0.5;
+    let reversed = P.reversed_z > 0.5;
     // u: 1 at the near plane, 0 at the far plane / sky; w = 1 - u. Each is
     // computed from d directly, so neither loses precision near its zero.
     let u = select(1.0 - d, d, reversed);
@@ -14,14 +14,14 @@ fn linearize(d: f32) -> f32 {
     if (u <= 0.0) {
         return SKY_Z;
     }
-    let n = P.depth_coef.x;
-    if (P.camera.y < 0.5) {
+    let n = P.near;
+    if (P.perspective < 0.5) {
         // Orthographic: z = -(n + w (f - n)).
-        return max(-(n + w * P.depth_coef.z), -Z_MAX);
+        return max(-(n + w * P.far_minus_near), -Z_MAX);
     }
     // Perspective: z = -n / (u + w n / f). Both terms are >= 0: no cancellation,
     // and the denominator is kept >= n / Z_MAX so z stays finite.
-    let den = u + w * P.depth_coef.y;
+    let den = u + w * P.near_over_far;
     return -n / max(den, n / Z_MAX);
 }
 

@@ -34,7 +34,7 @@ const BENT_MIN_COS: f32 = 0.25;
 @group(0) @binding(4) var bent_out: texture_storage_2d<rgba16float, write>;
 
 fn level() -> u32 {
-    return u32(P.res.x);
+    return u32(P.level);
 }
 
 // Camera-space position of working texel t (its source pixel's centre) at depth z.
@@ -84,7 +84,7 @@ fn surface_normal(t: vec2<i32>, c0: vec2<i32>, c: vec3<f32>) -> vec3<f32> {
     if (USE_NORMAL_BUFFER) {
         let dims = vec2<i32>(textureDimensions(normals_in));
         var n = textureLoad(normals_in, clamp(c0, vec2<i32>(0), dims - 1), 0).xyz;
-        n = select(n, n * 2.0 - 1.0, P.blur.y > 0.5);
+        n = select(n, n * 2.0 - 1.0, P.normals_unorm > 0.5);
         // World-space buffers: rotated into view space (identity otherwise).
         n = (P.normal_to_view * vec4<f32>(n, 0.0)).xyz;
         return safe_normalize(n, toward_eye);
@@ -140,7 +140,7 @@ fn tap_point(c0: vec2<i32>, off: vec2<f32>, h: f32, z: f32) -> vec4<f32> {
     let size = image_size();
     let q0 = c0 + vec2<i32>(floor(off + 0.5));
     let q = clamp(q0, vec2<i32>(0), size - 1);
-    let p = pyramid_point(q, h, z, size, P.counts.y, i32(level()), P.counts.z);
+    let p = pyramid_point(q, h, z, size, P.log2_q, i32(level()), P.max_mip);
     return vec4<f32>(p.xyz, select(p.w, 1.0, any(q != q0)));
 }
 
@@ -158,13 +158,13 @@ fn arc(h: f32, gamma: f32) -> f32 {
 // measure is integrated in closed form. Returns (1 - visibility) and the
 // bent normal.
 fn horizon(t: vec2<i32>, c0: vec2<i32>, c: vec3<f32>, n: vec3<f32>, r_px: f32, bias: f32) -> Occlusion {
-    let view = select(vec3<f32>(0.0, 0.0, 1.0), safe_normalize(-c, vec3<f32>(0.0, 0.0, 1.0)), P.camera.y > 0.5);
-    let inv_r = P.ao.y;
-    let inv_t = P.ao3.x;
-    let s = P.counts.x;
+    let view = select(vec3<f32>(0.0, 0.0, 1.0), safe_normalize(-c, vec3<f32>(0.0, 0.0, 1.0)), P.perspective > 0.5);
+    let inv_r = P.inv_radius;
+    let inv_t = P.inv_thickness;
+    let s = P.samples;
     let slices = (s + 2 * HORIZON_STEPS - 1) / (2 * HORIZON_STEPS);
     let hash = u32((3 * t.x) ^ (t.y + t.x * t.y)) & 0xffffu;
-    let rot = fract(f32(hash) * PHI_TURNS_PER_HASH + P.temporal.x);
+    let rot = fract(f32(hash) * PHI_TURNS_PER_HASH + P.temporal_rotation);
     let jitter = fract(rot * 7.0 + 0.5);
     var occluded = 0.0;
     var bent = vec3<f32>(0.0);
@@ -242,24 +242,24 @@ fn occlusion(t: vec2<i32>, z: f32) -> Occlusion {
     let hash = u32((3 * t.x) ^ (t.y + t.x * t.y)) & 0xffffu;
     // Temporal accumulation turns the spiral and shifts its radii every
     // frame (both 0 without it).
-    let phi = TWO_PI * fract(f32(hash) * PHI_TURNS_PER_HASH + P.temporal.x);
+    let phi = TWO_PI * fract(f32(hash) * PHI_TURNS_PER_HASH + P.temporal_rotation);
     let rot = vec2<f32>(cos(phi), sin(phi));
     let size = image_size();
-    let inv_r = P.ao.y;
+    let inv_r = P.inv_radius;
     // A stored depth may be off by dz_err (half the format's step); C and each
     // tap carry such an error (2 dz_err along v.n), and a normal built from two
     // depths tilts by up to 2 dz_err / (one pixel's footprint). Widen the bias
     // by both, in units of r.
-    let dz_err = P.camera.z * z * z + P.camera.w * abs(z) + P.blur.w;
+    let dz_err = P.depth_error_a * z * z + P.depth_error_b * abs(z) + P.depth_error_c;
     var tilt = 0.0;
     if (!USE_NORMAL_BUFFER) {
-        tilt = 2.0 * dz_err * P.camera.x / mix(1.0, -z, P.camera.y);
+        tilt = 2.0 * dz_err * P.proj_scale / mix(1.0, -z, P.perspective);
     }
     let precision_bias = 2.0 * dz_err * inv_r + tilt;
-    let paper_bias = precision_bias - z * inv_r * P.ao.w;
-    let ref_bias = precision_bias + P.ao.w;
-    let eps = P.ao2.x;
-    let sigma = P.ao.z;
+    let paper_bias = precision_bias - z * inv_r * P.bias;
+    let ref_bias = precision_bias + P.bias;
+    let eps = P.epsilon;
+    let sigma = P.intensity;
     // Small-disk fade: r' <= 3 px gives 1, full strength one pixel later.
     let fade = clamp(r_px - MIN_DISK_PX, 0.0, 1.0);
     // A = max(0, 1 - sigma (1 - V))^k, V the cosine-weighted visibility.
@@ -271,17 +271,17 @@ fn occlusion(t: vec2<i32>, z: f32) -> Occlusion {
         }
         return Occlusion(finish(sigma * hz.a, fade), bent);
     }
-    let s = P.counts.x;
-    let log_q = P.counts.y;
-    let max_mip = P.counts.z;
+    let s = P.samples;
+    let log_q = P.log2_q;
+    let max_mip = P.max_mip;
     let lowest = i32(level());
-    let inv_t = P.ao3.x;
+    let inv_t = P.inv_thickness;
     var sum = 0.0;
     var toward = vec3<f32>(0.0);
     for (var i = 0; i < s; i += 1) {
         let tap = P.taps[i];
         let dir = vec2<f32>(tap.x * rot.x - tap.y * rot.y, tap.x * rot.y + tap.y * rot.x);
-        let h = (tap.z + P.temporal.y) * r_px;
+        let h = (tap.z + P.temporal_shift) * r_px;
         let q = clamp(c0 + vec2<i32>(dir * h), vec2<i32>(0), size - 1);
         let tap_p = pyramid_point(q, h, z, size, log_q, lowest, max_mip);
         // Sky taps add nothing; they are masked arithmetically (no branch in
@@ -368,7 +368,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     // A -= dA/dx * ((x & 1) - 0.5), then the same in y on the x-smoothed
     // values: texel k pairs with k ^ 1 in x; its y partner k ^ 2 was
     // x-smoothed with k ^ 3. Outside texels are sky, so they never pair.
-    let thr = P.ao2.z;
+    let thr = P.quad_dz;
     for (var k = 0; k < 4; k += 1) {
         let t = q0 + vec2<i32>(k & 1, k >> 1u);
         if (any(t >= size)) {
@@ -377,7 +377,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
         let a_self = pair(a[k], z[k], a[k ^ 1], z[k ^ 1], thr);
         let a_other = pair(a[k ^ 2], z[k ^ 2], a[k ^ 3], z[k ^ 3], thr);
         let smoothed = pair(a_self, z[k], a_other, z[k ^ 2], thr);
-        let key = clamp(z[k] / P.ao2.w, 0.0, 1.0);
+        let key = clamp(z[k] / P.key_far, 0.0, 1.0);
         textureStore(ao_out, t, vec4<f32>(smoothed, key, 0.0, 0.0));
         if (BENT_NORMALS) {
             textureStore(bent_out, t, vec4<f32>(bent[k], select(1.0, 0.0, is_sky(z[k]))));

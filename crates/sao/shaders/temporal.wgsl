@@ -24,12 +24,12 @@
 @group(0) @binding(5) var history_out: texture_storage_2d<rgba32float, write>;
 
 fn level() -> u32 {
-    return u32(P.res.x);
+    return u32(P.level);
 }
 
 // The full-resolution pixel (fractional) where camera-space point p projects.
 fn project(p: vec3<f32>) -> vec2<f32> {
-    let s = mix(1.0, -p.z, P.camera.y);
+    let s = mix(1.0, -p.z, P.perspective);
     return (p.xy / max(s, 1.0e-30) - P.proj_info.zw) / P.proj_info.xy;
 }
 
@@ -57,10 +57,10 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     // by select where it does not describe this point.
     let inside = all(h_texel >= vec2<i32>(0)) && all(h_texel < size) && prev.z < 0.0;
     let h = textureLoad(history, clamp(h_texel, vec2<i32>(0), size - 1), 0);
-    let tolerance = P.temporal2.x * abs(prev.z) + P.temporal2.y;
-    let same_surface = inside && P.temporal.z < 0.5 && !is_sky(h.w)
+    let tolerance = P.reject_rel * abs(prev.z) + P.reject_abs;
+    let same_surface = inside && P.temporal_reset < 0.5 && !is_sky(h.w)
         && abs(h.w - prev.z) <= tolerance && h.z >= 1.0;
-    let n = select(1.0, min(h.z + 1.0, P.temporal.w), same_surface);
+    let n = select(1.0, min(h.z + 1.0, P.temporal_cap), same_surface);
     let a = select(current.x, h.x + (current.x - h.x) / n, same_surface);
     let visibility = faded(max(0.0, 1.0 - a), disk_fade(z));
     textureStore(ao_out, t, vec4<f32>(visibility, current.y, 0.0, 0.0));

@@ -41,13 +41,13 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
         }
         return;
     }
-    let lvl = P.res.x;
+    let lvl = P.level;
     let last = max(work_size() - 1, vec2<i32>(0));
     let scale = f32(1 << u32(lvl));
     let u = clamp((vec2<f32>(p) + 0.5) / scale - 0.5, vec2<f32>(0.0), vec2<f32>(last));
     let t0 = vec2<i32>(floor(u));
     let f = u - vec2<f32>(t0);
-    let tol = DEPTH_TOLERANCE_PER_PX * scale * abs(z) + P.ao2.z;
+    let tol = DEPTH_TOLERANCE_PER_PX * scale * abs(z) + P.quad_dz;
     let t1 = min(t0 + 1, last);
     let taps = array<vec2<i32>, 4>(t0, vec2<i32>(t1.x, t0.y), vec2<i32>(t0.x, t1.y), t1);
     let bilinear = vec4<f32>((1.0 - f.x) * (1.0 - f.y), f.x * (1.0 - f.y), (1.0 - f.x) * f.y, f.x * f.y);
@@ -57,7 +57,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let l3 = textureLoad(ao_low, taps[3], 0).xy;
     let av = vec4<f32>(l0.x, l1.x, l2.x, l3.x);
     // A working texel's depth from its key.
-    let dz = abs(vec4<f32>(l0.y, l1.y, l2.y, l3.y) * P.ao2.w - z);
+    let dz = abs(vec4<f32>(l0.y, l1.y, l2.y, l3.y) * P.key_far - z);
     let w = bilinear * max(vec4<f32>(0.0), 1.0 - dz / tol);
     let sum_w = w.x + w.y + w.z + w.w;
     // The texel nearest in depth, for when all four are across an edge.
@@ -84,7 +84,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
         let len2 = dot(sum_bent, sum_bent);
         bent = select(best_bent, sum_bent * inverseSqrt(max(len2, 1.0e-30)), sum_w > MIN_WEIGHT && len2 > 1.0e-12);
     }
-    let key = clamp(z / P.ao2.w, 0.0, 1.0);
+    let key = clamp(z / P.key_far, 0.0, 1.0);
     textureStore(ao_out, p, vec4<f32>(clamp(a, 0.0, 1.0), key, 0.0, 0.0));
     if (BENT_NORMALS) {
         textureStore(bent_out, p, vec4<f32>(bent, 1.0));

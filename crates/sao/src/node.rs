@@ -434,12 +434,10 @@ impl SaoNode {
             let reset = t.reset || jump || changed || shape_changed;
             next_frames = if reset { 1 } else { t.frames + 1 };
             let (rotation, shift) = temporal::frame_offsets(next_frames - 1, settings.samples);
-            derived.params.temporal = [
-                rotation as f32,
-                shift as f32,
-                if reset { 1.0 } else { 0.0 },
-                cap as f32,
-            ];
+            derived.params.temporal_rotation = rotation as f32;
+            derived.params.temporal_shift = shift as f32;
+            derived.params.temporal_reset = if reset { 1.0 } else { 0.0 };
+            derived.params.temporal_cap = cap as f32;
             derived.params.reprojection = motion
                 .unwrap_or(DMat4::IDENTITY)
                 .to_cols_array()

@@ -9,47 +9,98 @@ pub(crate) const MAX_BLUR_RADIUS: u32 = 15;
 /// Quad-smoothing depth threshold per unit of radius: the paper's 0.02 m at r = 1.5 m.
 const QUAD_DZ_PER_RADIUS: f64 = 0.02 / 1.5;
 
+/// The uniform block, field for field the `Params` struct of `common.wgsl`
+/// (same names, same offsets: `wgsl_params_match_the_rust_layout` checks
+/// it with naga). Lengths are world units, angles radians; flags are 0.0 or
+/// 1.0. Symbols are the paper's where it has one.
 #[repr(C)]
 #[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
 pub(crate) struct GpuParams {
-    depth_coef: [f32; 4],
-    proj_info: [f32; 4],
-    camera: [f32; 4],
-    ao: [f32; 4],
-    ao2: [f32; 4],
-    counts: [i32; 4],
-    counts2: [i32; 4],
-    res: [i32; 4],
-    blur: [f32; 4],
-    ao3: [f32; 4],
-    pub temporal: [f32; 4],
-    pub temporal2: [f32; 4],
+    /// Near plane distance n.
+    pub near: f32,
+    /// n / f (0 for an infinite far plane).
+    pub near_over_far: f32,
+    /// f - n (orthographic depth).
+    pub far_minus_near: f32,
+    /// 1 for reversed-Z depth.
+    pub reversed_z: f32,
+    /// Camera-space xy of pixel centre p: (p * xy + zw) * s, with s = -z
+    /// for a perspective camera and 1 for an orthographic one.
+    pub proj_info: [f32; 4],
+    /// projScale: pixels per world unit at unit depth (per world unit if
+    /// orthographic).
+    pub proj_scale: f32,
+    /// 1 for a perspective camera, 0 for an orthographic one.
+    pub perspective: f32,
+    /// a, b, c of the stored-depth error model dz(z) = a z^2 + b |z| + c.
+    pub depth_error_a: f32,
+    pub depth_error_b: f32,
+    pub depth_error_c: f32,
+    /// r and 1 / r.
+    pub radius: f32,
+    pub inv_radius: f32,
+    /// sigma, the intensity.
+    pub intensity: f32,
+    /// beta, the bias.
+    pub bias: f32,
+    /// epsilon, as a fraction of r^2.
+    pub epsilon: f32,
+    /// k, the contrast.
+    pub contrast: f32,
+    /// The 2x2 quad smoothing's depth threshold.
+    pub quad_dz: f32,
+    /// The camera-space z (negative) where the blur key reaches 1.
+    pub key_far: f32,
+    /// The blur's edge sharpness.
+    pub edge_sharpness: f32,
+    /// 1 when the normal buffer stores n * 0.5 + 0.5.
+    pub normals_unorm: f32,
+    /// Largest disk radius in pixels.
+    pub max_disk_px: f32,
+    /// 1 / thickness in units of r (0: infinitely thick surfaces).
+    pub inv_thickness: f32,
+    /// s, the tap count.
+    pub samples: i32,
+    /// log2 q, the mip switch.
+    pub log2_q: i32,
+    /// Highest pyramid level.
+    pub max_mip: i32,
+    /// The blur's tap stride (its radius R is compiled into the pass).
+    pub blur_stride: i32,
+    /// The pyramid level L sampling and the blur run on (0 = full size).
+    pub level: i32,
+    /// Full-resolution size (the depth input's).
+    pub image_size: [i32; 2],
+    /// The working level's size.
+    pub work_size: [i32; 2],
+    /// Temporal accumulation (all 0 when off): this frame's spiral rotation
+    /// (turns) and radius shift (in alpha, within +-0.5 / s), 1 to ignore
+    /// the history this frame, and the cap N on accumulated frames.
+    pub temporal_rotation: f32,
+    pub temporal_shift: f32,
+    pub temporal_reset: f32,
+    pub temporal_cap: f32,
+    /// The disocclusion test's relative and absolute depth tolerance.
+    pub reject_rel: f32,
+    pub reject_abs: f32,
+    /// Current camera space to the previous frame's (column-major).
     pub reprojection: [f32; 16],
+    /// The normal buffer's space to camera space (column-major).
     pub normal_to_view: [f32; 16],
-    blur_weights: [f32; 16],
-    taps: [[f32; 4]; 99],
+    /// Normalised Gaussian weights g[0..16).
+    pub blur_weights: [f32; 16],
+    /// Spiral taps at phi = 0: unit direction xy, alpha = (i + 0.5) / s.
+    pub taps: [[f32; 4]; 99],
 }
 
 impl GpuParams {
     /// Whether every float field is finite (the camera's and settings' f64
     /// values can overflow f32 even when each is valid on its own).
     pub fn is_finite(&self) -> bool {
-        let floats = [
-            self.depth_coef,
-            self.proj_info,
-            self.camera,
-            self.ao,
-            self.ao2,
-            self.blur,
-            self.ao3,
-            self.temporal,
-            self.temporal2,
-        ];
-        floats.iter().flatten().all(|v| v.is_finite())
-            && self.blur_weights.iter().all(|v| v.is_finite())
-            && self.reprojection.iter().all(|v| v.is_finite())
-            && self.normal_to_view.iter().all(|v| v.is_finite())
-            && self.taps.iter().flatten().all(|v| v.is_finite())
+        let floats: &[f32] = bytemuck::cast_slice(bytemuck::bytes_of(self));
+        // The i32 fields' bit patterns are small non-negative integers,
+        // which read as f32 are finite denormals or zero.
+        floats.iter().all(|v| v.is_finite())
     }
 }
 
@@ -183,41 +234,44 @@ pub(crate) fn derive(
         *tap = [f(theta.cos()), f(theta.sin()), f(alpha), 0.0];
     }
     let params = GpuParams {
-        depth_coef: cam.depth_coef.map(f),
+        near: f(cam.depth_coef[0]),
+        near_over_far: f(cam.depth_coef[1]),
+        far_minus_near: f(cam.depth_coef[2]),
+        reversed_z: f(cam.depth_coef[3]),
         proj_info: cam.proj_info.map(f),
-        camera: [
-            f(cam.proj_scale),
-            if cam.perspective { 1.0 } else { 0.0 },
-            f(err[0]),
-            f(err[1]),
-        ],
-        ao: [s.radius, f(1.0 / r), s.intensity, s.bias],
-        ao2: [
-            s.epsilon,
-            s.contrast,
-            f(QUAD_DZ_PER_RADIUS * r),
-            f(key_far(cam, r)),
-        ],
-        counts: [s.samples as i32, s.log2_q as i32, max_mip as i32, 0],
-        counts2: [
-            s.blur_radius as i32,
-            s.blur_stride as i32,
-            width as i32,
-            height as i32,
-        ],
-        res: [level as i32, work.0 as i32, work.1 as i32, 0],
-        blur: [
-            s.edge_sharpness,
-            match normals {
-                NormalEncoding::Signed => 0.0,
-                NormalEncoding::Unorm => 1.0,
-            },
-            f(max_disk),
-            f(err[2]),
-        ],
-        ao3: [s.thickness.map_or(0.0, |t| 1.0 / t), 0.0, 0.0, 0.0],
-        temporal: [0.0; 4],
-        temporal2: [0.01, f(0.1 * r), 0.0, 0.0],
+        proj_scale: f(cam.proj_scale),
+        perspective: if cam.perspective { 1.0 } else { 0.0 },
+        depth_error_a: f(err[0]),
+        depth_error_b: f(err[1]),
+        depth_error_c: f(err[2]),
+        radius: s.radius,
+        inv_radius: f(1.0 / r),
+        intensity: s.intensity,
+        bias: s.bias,
+        epsilon: s.epsilon,
+        contrast: s.contrast,
+        quad_dz: f(QUAD_DZ_PER_RADIUS * r),
+        key_far: f(key_far(cam, r)),
+        edge_sharpness: s.edge_sharpness,
+        normals_unorm: match normals {
+            NormalEncoding::Signed => 0.0,
+            NormalEncoding::Unorm => 1.0,
+        },
+        max_disk_px: f(max_disk),
+        inv_thickness: s.thickness.map_or(0.0, |t| 1.0 / t),
+        samples: s.samples as i32,
+        log2_q: s.log2_q as i32,
+        max_mip: max_mip as i32,
+        blur_stride: s.blur_stride as i32,
+        level: level as i32,
+        image_size: [width as i32, height as i32],
+        work_size: [work.0 as i32, work.1 as i32],
+        temporal_rotation: 0.0,
+        temporal_shift: 0.0,
+        temporal_reset: 0.0,
+        temporal_cap: 0.0,
+        reject_rel: 0.01,
+        reject_abs: f(0.1 * r),
         reprojection: glam::Mat4::IDENTITY.to_cols_array(),
         normal_to_view: glam::Mat4::IDENTITY.to_cols_array(),
         blur_weights,
@@ -234,6 +288,91 @@ pub(crate) fn derive(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// (name, offset, size) of each field, in declaration order.
+    macro_rules! rust_layout {
+        ($($field:ident),* $(,)?) => {{
+            let z: GpuParams = bytemuck::Zeroable::zeroed();
+            vec![$((
+                stringify!($field),
+                std::mem::offset_of!(GpuParams, $field),
+                std::mem::size_of_val(&z.$field),
+            )),*]
+        }};
+    }
+
+    #[test]
+    fn wgsl_params_match_the_rust_layout() {
+        let module = naga::front::wgsl::parse_str(include_str!("../shaders/common.wgsl"))
+            .expect("common.wgsl parses");
+        let mut layouter = naga::proc::Layouter::default();
+        layouter.update(module.to_ctx()).expect("layout");
+        let ty = module
+            .types
+            .iter()
+            .find(|(_, t)| t.name.as_deref() == Some("Params"))
+            .expect("struct Params")
+            .1;
+        let naga::TypeInner::Struct { members, span } = &ty.inner else {
+            panic!("Params is not a struct");
+        };
+        let rust = rust_layout!(
+            near,
+            near_over_far,
+            far_minus_near,
+            reversed_z,
+            proj_info,
+            proj_scale,
+            perspective,
+            depth_error_a,
+            depth_error_b,
+            depth_error_c,
+            radius,
+            inv_radius,
+            intensity,
+            bias,
+            epsilon,
+            contrast,
+            quad_dz,
+            key_far,
+            edge_sharpness,
+            normals_unorm,
+            max_disk_px,
+            inv_thickness,
+            samples,
+            log2_q,
+            max_mip,
+            blur_stride,
+            level,
+            image_size,
+            work_size,
+            temporal_rotation,
+            temporal_shift,
+            temporal_reset,
+            temporal_cap,
+            reject_rel,
+            reject_abs,
+            reprojection,
+            normal_to_view,
+            blur_weights,
+            taps,
+        );
+        let wgsl: Vec<(&str, usize, usize)> = members
+            .iter()
+            .map(|m| {
+                (
+                    m.name.as_deref().unwrap_or("?"),
+                    m.offset as usize,
+                    layouter[m.ty].size as usize,
+                )
+            })
+            .collect();
+        assert_eq!(wgsl, rust);
+        assert_eq!(*span as usize, std::mem::size_of::<GpuParams>());
+        // Every Rust field is in the list above (no field the WGSL lacks).
+        let listed: usize = rust.iter().map(|f| f.2).sum();
+        assert_eq!(listed, std::mem::size_of::<GpuParams>());
+    }
     use crate::{DepthConvention, Estimator, Resolution, SaoCamera};
     use proptest::prelude::*;
 
@@ -345,7 +484,7 @@ mod tests {
             let d = derive(&s, &constants, cam.near, w, h, NormalEncoding::Signed, formats[format]);
             prop_assert!(d.params.is_finite(), "{s:?} {cam:?} {w}x{h}");
             // Nothing the passes divide by may round to zero in f32.
-            let divisors = [d.params.depth_coef[0], d.params.camera[0], d.params.ao[0], d.params.ao[1]];
+            let divisors = [d.params.near, d.params.proj_scale, d.params.radius, d.params.inv_radius];
             prop_assert!(divisors.iter().all(|v| v.abs() >= f32::MIN_POSITIVE), "{divisors:?}");
             prop_assert!(d.params.proj_info.iter().all(|v| *v == 0.0 || v.abs() >= f32::MIN_POSITIVE));
         }
