@@ -1,6 +1,8 @@
-//! Support code shared by the workspace's examples, tests and benches: a
-//! headless device, texture readback, and one call that renders a scene's
-//! depth prepass and runs the SAO node over it.
+//! Support code shared by the workspace's examples, tests and benches: the
+//! benchmark harness (sweep, report, plots, calibration, vertex AO timing)
+//! and one call that renders a scene's depth prepass and runs the SAO node
+//! over it. The headless device and readback are sao-testkit's
+//! (re-exported here as [`Gpu`]).
 
 pub mod bench;
 pub mod calibrate;
@@ -15,136 +17,7 @@ use sao_scene::gpu::GpuScene;
 use sao_scene::prepass::{Prepass, PrepassTargets};
 use sao_scene::{Scene, View};
 
-/// What to tell someone whose machine has no adapter.
-pub const NO_ADAPTER_HELP: &str = "no wgpu adapter found. On a machine without a GPU install Mesa's \
-lavapipe (Vulkan on the CPU): `apt-get install -y libvulkan1 mesa-vulkan-drivers`, then run with \
-WGPU_BACKEND=vulkan";
-
-/// A headless device.
-pub struct Gpu {
-    /// The instance (for `generate_report`: live resource counts).
-    pub instance: wgpu::Instance,
-    /// The adapter.
-    pub adapter: wgpu::Adapter,
-    /// The device; every validation error panics (tests fail on them).
-    pub device: wgpu::Device,
-    /// Its queue.
-    pub queue: wgpu::Queue,
-}
-
-impl Gpu {
-    /// The first adapter (backend from WGPU_BACKEND, else all compiled in),
-    /// with TIMESTAMP_QUERY when it has it. Errors say how to install lavapipe.
-    pub fn new() -> Result<Self, String> {
-        let instance =
-            wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
-        let adapter =
-            pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions::default()))
-                .map_err(|e| format!("{NO_ADAPTER_HELP} ({e})"))?;
-        SaoNode::check_support(&adapter).map_err(|e| e.to_string())?;
-        let optional = wgpu::Features::TIMESTAMP_QUERY | wgpu::Features::DEPTH32FLOAT_STENCIL8;
-        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
-            label: Some("sao headless"),
-            required_features: SaoNode::required_features() | (adapter.features() & optional),
-            required_limits: wgpu::Limits {
-                max_texture_dimension_2d: adapter.limits().max_texture_dimension_2d,
-                ..SaoNode::required_limits().using_resolution(wgpu::Limits::default())
-            },
-            ..Default::default()
-        }))
-        .map_err(|e| format!("request_device failed: {e}"))?;
-        device.on_uncaptured_error(std::sync::Arc::new(|e: wgpu::Error| {
-            panic!("wgpu validation error: {e}")
-        }));
-        Ok(Self {
-            instance,
-            adapter,
-            device,
-            queue,
-        })
-    }
-
-    /// Like [`Gpu::new`] but panics with the install hint (for tests).
-    pub fn expect() -> Self {
-        Self::new().unwrap_or_else(|e| panic!("{e}"))
-    }
-
-    /// "name (driver, backend)".
-    pub fn describe(&self) -> String {
-        let i = self.adapter.get_info();
-        format!(
-            "{} ({} {}, {:?})",
-            i.name, i.driver, i.driver_info, i.backend
-        )
-    }
-
-    /// Copies mip `level` of a texture with `bytes_per_texel` bytes per texel
-    /// (depth aspect for depth formats) and returns it tightly packed.
-    pub fn read_texture(
-        &self,
-        texture: &wgpu::Texture,
-        level: u32,
-        bytes_per_texel: u32,
-    ) -> Vec<u8> {
-        let (w, h) = (
-            (texture.width() >> level).max(1),
-            (texture.height() >> level).max(1),
-        );
-        let row = (w * bytes_per_texel).div_ceil(256) * 256;
-        let buffer = self.device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("readback"),
-            size: u64::from(row * h),
-            usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
-            mapped_at_creation: false,
-        });
-        let mut encoder = self.device.create_command_encoder(&Default::default());
-        let aspect = if texture.format().is_depth_stencil_format() {
-            wgpu::TextureAspect::DepthOnly
-        } else {
-            wgpu::TextureAspect::All
-        };
-        encoder.copy_texture_to_buffer(
-            wgpu::TexelCopyTextureInfo {
-                texture,
-                mip_level: level,
-                origin: wgpu::Origin3d::ZERO,
-                aspect,
-            },
-            wgpu::TexelCopyBufferInfo {
-                buffer: &buffer,
-                layout: wgpu::TexelCopyBufferLayout {
-                    offset: 0,
-                    bytes_per_row: Some(row),
-                    rows_per_image: None,
-                },
-            },
-            wgpu::Extent3d {
-                width: w,
-                height: h,
-                depth_or_array_layers: 1,
-            },
-        );
-        self.queue.submit([encoder.finish()]);
-        buffer
-            .slice(..)
-            .map_async(wgpu::MapMode::Read, |r| r.expect("map readback"));
-        self.device
-            .poll(wgpu::PollType::wait_indefinitely())
-            .expect("poll");
-        let mapped = buffer.slice(..).get_mapped_range().expect("mapped range");
-        let mut out = Vec::with_capacity((w * h * bytes_per_texel) as usize);
-        for y in 0..h {
-            let start = (y * row) as usize;
-            out.extend_from_slice(&mapped[start..start + (w * bytes_per_texel) as usize]);
-        }
-        out
-    }
-
-    /// Reads an f32-per-channel texture level as f32s.
-    pub fn read_f32(&self, texture: &wgpu::Texture, level: u32, channels: u32) -> Vec<f32> {
-        bytemuck::pod_collect_to_vec(&self.read_texture(texture, level, 4 * channels))
-    }
-}
+pub use sao_testkit::{Gpu, NO_ADAPTER_HELP};
 
 /// A scene ready to draw: its GPU buffers and the prepass.
 pub struct SceneRun {

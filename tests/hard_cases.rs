@@ -135,15 +135,9 @@ impl Runner {
             .collect();
         let z = g.read_f32(node.linear_depth(), 0, 1);
         let normals = targets.normals.as_ref().map(|t| {
-            let bytes = g.read_texture(t, 0, 8);
-            let half = |i: usize| {
-                f64::from(
-                    common::half_f16::F16(u16::from_le_bytes([bytes[2 * i], bytes[2 * i + 1]]))
-                        .to_f32(),
-                )
-            };
-            (0..(w * h) as usize)
-                .map(|p| [half(4 * p), half(4 * p + 1), half(4 * p + 2)])
+            g.read_f16(t, 0, 4)
+                .chunks_exact(4)
+                .map(|n| [n[0], n[1], n[2]].map(f64::from))
                 .collect()
         });
         let storage = match format {

@@ -317,11 +317,7 @@ fn compact_outputs_hold_the_visibility_to_their_rounding() {
                 bytes * u64::from(W * H)
             );
             let out: Vec<f32> = match output {
-                SaoOutput::R16Float => g
-                    .read_texture(t, 0, 2)
-                    .chunks_exact(2)
-                    .map(|b| common::half_f16::F16(u16::from_le_bytes([b[0], b[1]])).to_f32())
-                    .collect(),
+                SaoOutput::R16Float => g.read_f16(t, 0, 1),
                 _ => g
                     .read_texture(t, 0, 1)
                     .iter()

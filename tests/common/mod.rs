@@ -123,35 +123,10 @@ pub fn run_with(
 
 /// An Rgba16Float texture's texels as f32.
 pub fn read_rgba16(gpu: &Gpu, t: &wgpu::Texture) -> Vec<[f32; 4]> {
-    let half: Vec<half_f16::F16> = bytemuck_cast(&gpu.read_texture(t, 0, 8));
-    half.chunks_exact(4)
-        .map(|c| [c[0].to_f32(), c[1].to_f32(), c[2].to_f32(), c[3].to_f32()])
+    gpu.read_f16(t, 0, 4)
+        .chunks_exact(4)
+        .map(|c| [c[0], c[1], c[2], c[3]])
         .collect()
-}
-
-fn bytemuck_cast(bytes: &[u8]) -> Vec<half_f16::F16> {
-    bytes
-        .chunks_exact(2)
-        .map(|b| half_f16::F16(u16::from_le_bytes([b[0], b[1]])))
-        .collect()
-}
-
-/// Minimal IEEE half decoding (the prepass writes Rgba16Float normals).
-pub mod half_f16 {
-    #[derive(Clone, Copy)]
-    pub struct F16(pub u16);
-    impl F16 {
-        pub fn to_f32(self) -> f32 {
-            let h = u32::from(self.0);
-            let sign = if h >> 15 == 1 { -1.0 } else { 1.0 };
-            let (exp, mant) = ((h >> 10) & 0x1f, h & 0x3ff);
-            match exp {
-                0 => sign * mant as f32 * 2f32.powi(-24),
-                31 => f32::NAN,
-                _ => sign * (1.0 + mant as f32 / 1024.0) * 2f32.powi(exp as i32 - 15),
-            }
-        }
-    }
 }
 
 /// The camera of a scene view with a depth convention.

@@ -9,9 +9,6 @@ use sao_scene::gpu::{GpuScene, NORMAL_FORMAT, VERTEX_AO_FORMAT, VertexAoError};
 use sao_scene::prepass::Prepass;
 use sao_scene::procedural;
 
-const HELP: &str = "no wgpu adapter found. On a machine without a GPU install Mesa's lavapipe \
-(Vulkan on the CPU): `apt-get install -y libvulkan1 mesa-vulkan-drivers`, then run with \
-WGPU_BACKEND=vulkan";
 const DEPTH: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 const SIZE: u32 = 64;
 
@@ -19,7 +16,7 @@ fn device() -> (wgpu::Device, wgpu::Queue) {
     let instance =
         wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
     let adapter = pollster::block_on(instance.request_adapter(&Default::default()))
-        .unwrap_or_else(|e| panic!("{HELP} ({e})"));
+        .unwrap_or_else(|e| panic!("{} ({e})", sao_testkit::NO_ADAPTER_HELP));
     let (device, queue) = pollster::block_on(adapter.request_device(&Default::default()))
         .unwrap_or_else(|e| panic!("request_device failed: {e}"));
     device.on_uncaptured_error(std::sync::Arc::new(|e: wgpu::Error| {
@@ -41,55 +38,9 @@ fn uniform_ao(scene: &GpuScene, per_object: &[f32]) -> Vec<Vec<[f32; 4]>> {
 /// The texels of a 2-byte (R16Float) or 8-byte (Rgba16Float) target as f32s.
 fn read_f16(device: &wgpu::Device, queue: &wgpu::Queue, tex: &wgpu::Texture) -> Vec<f32> {
     let bytes_per_texel = tex.format().block_copy_size(None).expect("colour format");
-    let row = (SIZE * bytes_per_texel).next_multiple_of(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT);
-    let buffer = device.create_buffer(&wgpu::BufferDescriptor {
-        label: Some("readback"),
-        size: u64::from(row * SIZE),
-        usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
-        mapped_at_creation: false,
-    });
-    let mut encoder = device.create_command_encoder(&Default::default());
-    encoder.copy_texture_to_buffer(
-        tex.as_image_copy(),
-        wgpu::TexelCopyBufferInfo {
-            buffer: &buffer,
-            layout: wgpu::TexelCopyBufferLayout {
-                offset: 0,
-                bytes_per_row: Some(row),
-                rows_per_image: None,
-            },
-        },
-        tex.size(),
-    );
-    queue.submit([encoder.finish()]);
-    buffer
-        .slice(..)
-        .map_async(wgpu::MapMode::Read, |r| r.expect("map"));
-    device
-        .poll(wgpu::PollType::wait_indefinitely())
-        .expect("poll");
-    let data = buffer.slice(..).get_mapped_range().expect("mapped");
-    let mut out = Vec::new();
-    for y in 0..SIZE as usize {
-        let line = &data[y * row as usize..][..(SIZE * bytes_per_texel) as usize];
-        out.extend(
-            line.chunks_exact(2)
-                .map(|h| f16_to_f32(u16::from_le_bytes([h[0], h[1]]))),
-        );
-    }
-    out
-}
-
-/// IEEE half to single (normal, subnormal, zero; inf/NaN map to NaN for the asserts).
-fn f16_to_f32(h: u16) -> f32 {
-    let sign = if h & 0x8000 != 0 { -1.0 } else { 1.0 };
-    let exp = i32::from((h >> 10) & 0x1f);
-    let frac = f32::from(h & 0x3ff);
-    match exp {
-        0 => sign * frac * 2f32.powi(-24),
-        31 => f32::NAN,
-        e => sign * (1.0 + frac / 1024.0) * 2f32.powi(e - 15),
-    }
+    let bytes = sao_testkit::read_texture(device, queue, tex, 0, bytes_per_texel)
+        .unwrap_or_else(|e| panic!("readback: {e}"));
+    sao_testkit::f16_bytes_to_f32(&bytes)
 }
 
 /// Renders `scene`'s prepass with the vertex-AO target; returns (accessibility, normals' w).

@@ -38,10 +38,8 @@ pub use vertex_ao::{
 use eframe::{egui, egui_wgpu, wgpu};
 use std::sync::Arc;
 
-/// What to tell someone whose machine has no adapter.
-pub const NO_ADAPTER_HELP: &str = "no wgpu adapter found. On a machine without a GPU install \
-Mesa's lavapipe (Vulkan on the CPU): `apt-get install -y libvulkan1 mesa-vulkan-drivers`, then \
-run with WGPU_BACKEND=vulkan";
+/// What to tell someone whose machine has no adapter (sao-testkit's text).
+pub use sao_testkit::NO_ADAPTER_HELP;
 
 /// The device the viewer needs from `adapter`: the SAO node's features and
 /// limits, textures up to 8192 texels (egui's own need), and

@@ -4,55 +4,15 @@
 use crate::{egui, wgpu};
 use std::path::Path;
 
-/// Copies an Rgba8Unorm texture to the CPU, tightly packed.
+/// Copies an Rgba8Unorm texture to the CPU (sao-testkit's readback).
 pub fn read_rgba8(
     device: &wgpu::Device,
     queue: &wgpu::Queue,
     texture: &wgpu::Texture,
 ) -> Result<image::RgbaImage, String> {
-    let (w, h) = (texture.width(), texture.height());
-    let row =
-        (w * 4).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
-    let buffer = device.create_buffer(&wgpu::BufferDescriptor {
-        label: Some("viewer screenshot"),
-        size: u64::from(row * h),
-        usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
-        mapped_at_creation: false,
-    });
-    let mut encoder = device.create_command_encoder(&Default::default());
-    encoder.copy_texture_to_buffer(
-        texture.as_image_copy(),
-        wgpu::TexelCopyBufferInfo {
-            buffer: &buffer,
-            layout: wgpu::TexelCopyBufferLayout {
-                offset: 0,
-                bytes_per_row: Some(row),
-                rows_per_image: None,
-            },
-        },
-        texture.size(),
-    );
-    queue.submit([encoder.finish()]);
-    let (tx, rx) = std::sync::mpsc::channel();
-    buffer.slice(..).map_async(wgpu::MapMode::Read, move |r| {
-        let _ = tx.send(r);
-    });
-    device
-        .poll(wgpu::PollType::wait_indefinitely())
-        .map_err(|e| e.to_string())?;
-    rx.recv()
-        .map_err(|e| e.to_string())?
-        .map_err(|e| e.to_string())?;
-    let mapped = buffer
-        .slice(..)
-        .get_mapped_range()
-        .map_err(|e| e.to_string())?;
-    let mut bytes = Vec::with_capacity((w * h * 4) as usize);
-    for y in 0..h as usize {
-        let start = y * row as usize;
-        bytes.extend_from_slice(&mapped[start..start + (w * 4) as usize]);
-    }
-    image::RgbaImage::from_raw(w, h, bytes).ok_or_else(|| "readback size mismatch".into())
+    let bytes = sao_testkit::read_texture(device, queue, texture, 0, 4)?;
+    image::RgbaImage::from_raw(texture.width(), texture.height(), bytes)
+        .ok_or_else(|| "readback size mismatch".into())
 }
 
 /// An egui screenshot (premultiplied sRGB colour) as an RGBA image.

@@ -116,13 +116,9 @@ pub fn scenes_dir() -> PathBuf {
 pub fn device() -> (wgpu::Adapter, wgpu::Device, wgpu::Queue) {
     let instance =
         wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
-    let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions::default()))
-        .unwrap_or_else(|e| {
-            panic!(
-                "no wgpu adapter ({e}). Without a GPU install Mesa's lavapipe: \
-                 `apt-get install -y libvulkan1 mesa-vulkan-drivers`, and run with WGPU_BACKEND=vulkan"
-            )
-        });
+    let adapter =
+        pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions::default()))
+            .unwrap_or_else(|e| panic!("{} ({e})", sao_testkit::NO_ADAPTER_HELP));
     let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
         label: Some("vertex ao test"),
         ..Default::default()
