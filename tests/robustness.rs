@@ -100,6 +100,16 @@ fn frame(node: &mut SaoNode, depth: &wgpu::Texture) -> Vec<f32> {
 }
 
 fn prepare(node: &mut SaoNode, depth: &wgpu::Texture, s: &SaoSettings) -> Result<(), SaoError> {
+    prepare_with(node, depth, &camera(), s)
+}
+
+/// [`prepare`] with another camera.
+fn prepare_with(
+    node: &mut SaoNode,
+    depth: &wgpu::Texture,
+    cam: &SaoCamera,
+    s: &SaoSettings,
+) -> Result<(), SaoError> {
     let g = gpu();
     node.prepare(
         &g.device,
@@ -108,7 +118,7 @@ fn prepare(node: &mut SaoNode, depth: &wgpu::Texture, s: &SaoSettings) -> Result
             depth,
             normals: None,
         },
-        &camera(),
+        cam,
         s,
     )
 }
@@ -194,13 +204,9 @@ fn a_failed_prepare_keeps_the_last_good_frame_and_does_not_reread_old_inputs() {
             ..settings()
         },
     ));
-    failures.push(node.prepare(
-        &g.device,
-        &g.queue,
-        &SaoInputs {
-            depth: &depth,
-            normals: None,
-        },
+    failures.push(prepare_with(
+        &mut node,
+        &depth,
         &SaoCamera {
             near: 1e-40,
             ..camera()
@@ -279,16 +285,7 @@ fn values_valid_in_f64_but_not_in_f32_are_refused() {
         SaoCamera::orthographic(1e200, 0.1, 10.0, DepthConvention::Standard),
     ];
     for cam in cams {
-        let r = node.prepare(
-            &g.device,
-            &g.queue,
-            &SaoInputs {
-                depth: &depth,
-                normals: None,
-            },
-            &cam,
-            &settings(),
-        );
+        let r = prepare_with(&mut node, &depth, &cam, &settings());
         assert!(
             matches!(r, Err(SaoError::InvalidCamera { .. })),
             "{cam:?}: {r:?}"
@@ -320,13 +317,9 @@ fn values_valid_in_f64_but_not_in_f32_are_refused() {
         },
         SaoCamera::perspective(SaoCamera::FOV_MARGIN, 0.1, 10.0, DepthConvention::Standard),
     ] {
-        node.prepare(
-            &g.device,
-            &g.queue,
-            &SaoInputs {
-                depth: &depth,
-                normals: None,
-            },
+        prepare_with(
+            &mut node,
+            &depth,
             &cam,
             &SaoSettings {
                 radius: 1e-15,
@@ -375,7 +368,10 @@ fn rss() -> u64 {
 
 #[test]
 fn a_thousand_prepares_with_changing_sizes_keep_memory_flat() {
-    let g = gpu();
+    // Its own device: the live-texture count is per instance, and the other
+    // tests of this binary create textures on the shared one in parallel.
+    let own = sao_suite::Gpu::expect();
+    let g = &own;
     let mut node = SaoNode::new(&g.device, &Default::default()).unwrap();
     let live_textures = || {
         g.instance
@@ -415,7 +411,12 @@ fn a_thousand_prepares_with_changing_sizes_keep_memory_flat() {
             }),
             ..Default::default()
         });
-        prepare(&mut node, &depth, &s).expect("valid frame");
+        let inputs = SaoInputs {
+            depth: &depth,
+            normals: None,
+        };
+        node.prepare(&g.device, &g.queue, &inputs, &camera(), &s)
+            .expect("valid frame");
         node.encode(&mut encoder);
         g.queue.submit([encoder.finish()]);
         if i % 50 == 49 {
