@@ -16,7 +16,7 @@ use plotters::prelude::*;
 use sao::SaoSettings;
 use sao_suite::bench::{Stats, time_submission};
 use sao_suite::{Gpu, SceneRun};
-use sao_truth::metrics::errors;
+use sao_truth::metrics::{edge_mask, errors};
 use sao_truth::{Falloff, RayTracer};
 use std::fmt::Write as _;
 
@@ -54,32 +54,6 @@ fn settings(r: f32, samples: u32, temporal: bool) -> SaoSettings {
     }
 }
 
-/// Geometry pixels within 2 px of a depth edge (relative jump > 5%).
-fn edge_band(z: &[f32], w: u32, h: u32) -> Vec<bool> {
-    let at = |x: i64, y: i64| {
-        z[(y.clamp(0, h as i64 - 1) * w as i64 + x.clamp(0, w as i64 - 1)) as usize]
-    };
-    let mut band = vec![false; z.len()];
-    for y in 0..h as i64 {
-        for x in 0..w as i64 {
-            let c = at(x, y);
-            if sao_cpu::is_sky(f64::from(c)) {
-                continue;
-            }
-            'near: for dy in -2..=2 {
-                for dx in -2..=2 {
-                    let n = at(x + dx, y + dy);
-                    if sao_cpu::is_sky(f64::from(n)) || (n - c).abs() > 0.05 * c.abs() {
-                        band[(y * w as i64 + x) as usize] = true;
-                        break 'near;
-                    }
-                }
-            }
-        }
-    }
-    band
-}
-
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args = Args::parse();
     let gpu = Gpu::new()?;
@@ -102,8 +76,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let truth =
         tracer.visibility_image(&view0, &run.camera, w, h, r, args.rays, Falloff::Reference);
     run.render(&gpu, &settings(r, 3, false), false)?;
-    let z = gpu.read_f32(run.node.linear_depth(), 0, 1);
-    let geometry: Vec<bool> = z.iter().map(|&v| !sao_cpu::is_sky(f64::from(v))).collect();
+    let geometry = run.geometry(&gpu);
     let mut still = Vec::new();
     writeln!(md, "## Still camera: RMSE (bias) against the truth\n")?;
     writeln!(
@@ -174,8 +147,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             let truth =
                 tracer.visibility_image(&view, &acc.camera, w, h, r, args.rays, Falloff::Reference);
             let z = gpu.read_f32(acc.node.linear_depth(), 0, 1);
-            let geo: Vec<bool> = z.iter().map(|&v| !sao_cpu::is_sky(f64::from(v))).collect();
-            let band = edge_band(&z, w, h);
+            let geo = sao_cpu::geometry_mask(&z);
+            // Geometry pixels within 2 px of a depth edge (a jump of more
+            // than 5%), as examples/accuracy.rs measures it.
+            let band: Vec<bool> = edge_mask(&z, w, h, 0.05, 2, |v| sao_cpu::is_sky(f64::from(v)))
+                .into_iter()
+                .zip(&geo)
+                .map(|(e, &g)| e && g)
+                .collect();
             let (t, s) = (acc.visibility(&gpu), one.visibility(&gpu));
             let (a_t, a_s) = (errors(&t, &truth, &geo), errors(&s, &truth, &geo));
             et += a_t.rmse;

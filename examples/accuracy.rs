@@ -90,7 +90,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             args.rays,
             Falloff::of(settings.estimator),
         );
-        let geometry: Vec<bool> = z.iter().map(|&v| !sao_cpu::is_sky(f64::from(v))).collect();
+        let geometry = sao_cpu::geometry_mask(&z);
         let edges: Vec<bool> = edge_mask(&z, w, h, 0.05, 2, |v| sao_cpu::is_sky(f64::from(v)))
             .into_iter()
             .zip(&geometry)

@@ -271,7 +271,7 @@ fn score_scene(
     run.render(gpu, &AUTHORS_POINT.settings(r), false)
         .map_err(|e| e.to_string())?;
     let z = gpu.read_f32(run.node.linear_depth(), 0, 1);
-    let geometry: Vec<bool> = z.iter().map(|&v| !sao_cpu::is_sky(f64::from(v))).collect();
+    let geometry = sao_cpu::geometry_mask(&z);
     let coverage = geometry.iter().filter(|&&g| g).count() as f64 / geometry.len().max(1) as f64;
     if coverage == 0.0 {
         return Err(format!("{name}: no geometry in view"));

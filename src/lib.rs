@@ -160,6 +160,12 @@ impl SceneRun {
         Ok(())
     }
 
+    /// Which pixels of the last frame are geometry (not sky), from the
+    /// node's linear depth: the mask for every metric.
+    pub fn geometry(&self, gpu: &Gpu) -> Vec<bool> {
+        sao_cpu::geometry_mask(&gpu.read_f32(self.node.linear_depth(), 0, 1))
+    }
+
     /// The node's visibility channel, row-major.
     pub fn visibility(&self, gpu: &Gpu) -> Vec<f32> {
         gpu.read_f32(self.node.output_texture(), 0, 2)

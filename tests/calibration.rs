@@ -86,7 +86,7 @@ fn the_truth_is_converged_at_256_rays() {
         let r = scene.ao_radius;
         let trace =
             |rays| rt.visibility_image(&scene.view, &run.camera, w, h, r, rays, Falloff::Reference);
-        let geometry: Vec<bool> = z.iter().map(|&v| !sao_cpu::is_sky(f64::from(v))).collect();
+        let geometry = sao_cpu::geometry_mask(&z);
         let (coarse, fine) = (trace(256), trace(1024));
         let e = errors(&coarse, &fine, &geometry);
         eprintln!("{name}: 256 vs 1024 rays: RMSE {:.4}", e.rmse);
@@ -117,7 +117,7 @@ fn the_calibrated_defaults_beat_the_authors_constants() {
             256,
             Falloff::Reference,
         );
-        let geometry: Vec<bool> = z.iter().map(|&v| !sao_cpu::is_sky(f64::from(v))).collect();
+        let geometry = sao_cpu::geometry_mask(&z);
         let c = errors(&calibrated, &truth, &geometry);
         let a = errors(&authors, &truth, &geometry);
         eprintln!(

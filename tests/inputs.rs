@@ -44,14 +44,6 @@ fn run(samples: u32, normals: bool) -> SceneRun {
     r
 }
 
-fn geometry(r: &SceneRun) -> Vec<bool> {
-    gpu()
-        .read_f32(r.node.linear_depth(), 0, 1)
-        .iter()
-        .map(|&z| !sao_cpu::is_sky(f64::from(z)))
-        .collect()
-}
-
 /// (mean |a - b|, largest |a - b|, fraction over `far`) over `keep`.
 fn compare(a: &[f32], b: &[f32], keep: &[bool], far: f32) -> (f64, f32, f64) {
     let (mut sum, mut max, mut over, mut n) = (0.0, 0.0f32, 0usize, 0usize);
@@ -115,7 +107,7 @@ fn multisampled_depth_and_normals_are_read_at_sample_zero() {
         let mut single = run(1, use_normals);
         let a = render_with(&mut single, projection, use_normals);
         assert_eq!(msaa.node.passes(), single.node.passes());
-        let keep = geometry(&single);
+        let keep = single.geometry(gpu());
         // Clip-space shift: +0.125 px in x, +0.375 px down (NDC y is up).
         let shift = glam::DMat4::from_translation(glam::DVec3::new(
             2.0 * 0.125 / f64::from(W),
@@ -196,7 +188,7 @@ fn world_space_normals_match_the_same_normals_in_view_space() {
     let mut r = run(1, true);
     r.render(g, &settings(), true).expect("view-space normals");
     let reference = r.visibility(g);
-    let keep = geometry(&r);
+    let keep = r.geometry(gpu());
     // The prepass's view-space normals taken to world space on the CPU.
     let view = r.view.view_matrix();
     let to_world = glam::DMat3::from_mat4(view).inverse();
@@ -291,7 +283,7 @@ fn compact_outputs_hold_the_visibility_to_their_rounding() {
         let mut plain = run(1, false);
         plain.render(g, &s, false).expect("Rg32Float");
         let reference = plain.visibility(g);
-        let keep = geometry(&plain);
+        let keep = plain.geometry(gpu());
         for (output, bound, bytes) in [
             (SaoOutput::R16Float, 4.9e-4f32, 2u64),
             (SaoOutput::R8Unorm, 0.5 / 255.0 + 1e-6, 1),

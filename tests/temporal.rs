@@ -52,14 +52,6 @@ fn mean_diff(a: &[f32], b: &[f32], keep: &[bool]) -> f64 {
     sum / n.max(1) as f64
 }
 
-fn geometry(r: &SceneRun) -> Vec<bool> {
-    gpu()
-        .read_f32(r.node.linear_depth(), 0, 1)
-        .iter()
-        .map(|&z| !sao_cpu::is_sky(f64::from(z)))
-        .collect()
-}
-
 #[test]
 fn off_allocates_nothing_and_records_no_pass() {
     let mut off = run(None);
@@ -95,7 +87,7 @@ fn a_still_view_converges_toward_frames_times_taps() {
     // close as one frame of 24, and much closer than one frame of 3.
     let mut dense = run(None);
     let reference = frame(&mut dense, &settings(99, None));
-    let keep = geometry(&dense);
+    let keep = dense.geometry(gpu());
     let mut r24 = run(None);
     let s24 = frame(&mut r24, &settings(24, None));
     let mut r3 = run(None);
@@ -310,7 +302,7 @@ fn composes_with_half_resolution_and_bent_normals() {
     };
     let mut r24 = run(None);
     let s24 = frame(&mut r24, &half(24, None));
-    let keep = geometry(&r24);
+    let keep = r24.geometry(gpu());
     let mut r3 = run(None);
     let s3 = frame(&mut r3, &half(3, None));
     let mut acc = run(None);

@@ -12,6 +12,12 @@ pub fn is_sky(z: f64) -> bool {
     z <= 0.5 * SKY_Z
 }
 
+/// Which pixels of a camera-space z image (the node's linear depth, f32)
+/// are geometry: the mask every metric applies so sky never counts.
+pub fn geometry_mask(z: &[f32]) -> Vec<bool> {
+    z.iter().map(|&v| !is_sky(f64::from(v))).collect()
+}
+
 /// One image of f64 values, row-major, y down.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Image {

@@ -526,6 +526,15 @@ impl SaoNode {
         Ok(())
     }
 
+    /// The sampling pass for single-sampled or multisampled normals (the
+    /// latter built by `prepare` before any bind group needs it).
+    fn sampling(&self, multisampled_normals: bool) -> &sample_ao::Sampling {
+        match (multisampled_normals, &self.sample_ms) {
+            (true, Some(ms)) => ms,
+            _ => &self.sample,
+        }
+    }
+
     fn bind(
         &self,
         device: &wgpu::Device,
@@ -571,11 +580,7 @@ impl SaoNode {
         // With temporal accumulation sampling writes its raw result to the
         // scratch target and the temporal pass the accumulated one to work[0].
         let raw = usize::from(t.history.is_some());
-        let sampling = match (normals_ms, &self.sample_ms) {
-            (true, Some(ms)) => ms,
-            _ => &self.sample,
-        };
-        let sample = sampling.0.bind(
+        let sample = self.sampling(normals_ms).0.bind(
             device,
             &[
                 u.clone(),
@@ -667,7 +672,7 @@ impl SaoNode {
             SaoPass::LinearDepth | SaoPass::Sampling => true,
             SaoPass::Upsample => b.upsample.is_some(),
             SaoPass::Temporal => b.temporal.is_some(),
-            SaoPass::Output => b.compact.is_some() && self.targets.compact.is_some(),
+            SaoPass::Output => b.compact.is_some(),
         }
     }
 
@@ -718,18 +723,10 @@ impl SaoNode {
                         .dispatch(&mut cpass, bg, (w >> m).max(1), (h >> m).max(1));
                 }
             }
-            SaoPass::Sampling => {
-                let sampling = match (b.normals_ms, &self.sample_ms) {
-                    (true, Some(ms)) => ms,
-                    _ => &self.sample,
-                };
-                sampling.kernel(b.use_normals, b.estimator, bent).dispatch(
-                    &mut cpass,
-                    &b.sample,
-                    ww.div_ceil(2),
-                    wh.div_ceil(2),
-                )
-            }
+            SaoPass::Sampling => self
+                .sampling(b.normals_ms)
+                .kernel(b.use_normals, b.estimator, bent)
+                .dispatch(&mut cpass, &b.sample, ww.div_ceil(2), wh.div_ceil(2)),
             SaoPass::BlurHorizontal | SaoPass::BlurVertical => {
                 let i = usize::from(pass == SaoPass::BlurVertical);
                 self.blur.kernels[i]

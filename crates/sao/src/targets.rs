@@ -2,7 +2,7 @@
 //! (visibility, key) textures at the working level, the full-resolution output
 //! when the working level is reduced, and the bent normals only when asked for.
 
-use crate::gpu::{level_view, target};
+use crate::gpu::{level_view, target, texture};
 
 pub(crate) const AO_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rg32Float;
 pub(crate) const Z_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Float;
@@ -37,7 +37,10 @@ impl Target {
         format: wgpu::TextureFormat,
         size: (u32, u32),
     ) -> Self {
-        let texture = target(device, label, format, size.0, size.1, 1);
+        Self::of(target(device, label, format, size.0, size.1, 1))
+    }
+
+    fn of(texture: wgpu::Texture) -> Self {
         Self {
             view: texture.create_view(&Default::default()),
             texture,
@@ -158,26 +161,16 @@ impl Targets {
                 })
             }),
             compact: shape.compact.map(|format| {
-                let texture = device.create_texture(&wgpu::TextureDescriptor {
-                    label: Some("sao output"),
-                    size: wgpu::Extent3d {
-                        width: shape.width,
-                        height: shape.height,
-                        depth_or_array_layers: 1,
-                    },
-                    mip_level_count: 1,
-                    sample_count: 1,
-                    dimension: wgpu::TextureDimension::D2,
+                Target::of(texture(
+                    device,
+                    "sao output",
                     format,
-                    usage: wgpu::TextureUsages::RENDER_ATTACHMENT
+                    (shape.width, shape.height),
+                    1,
+                    wgpu::TextureUsages::RENDER_ATTACHMENT
                         | wgpu::TextureUsages::TEXTURE_BINDING
                         | wgpu::TextureUsages::COPY_SRC,
-                    view_formats: &[],
-                });
-                Target {
-                    view: texture.create_view(&Default::default()),
-                    texture,
-                }
+                ))
             }),
             shape,
         }
