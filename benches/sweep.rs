@@ -5,13 +5,14 @@
 //!
 //! `cargo bench --bench sweep -- --quick` (a few minutes on lavapipe), or the
 //! full sweep: `cargo bench --bench sweep` (the shared scenes, 1080p timings).
-//! After the SAO cases it times vertex AO ([`sao_suite::vertex_ao`]) unless
+//! After the SAO cases it times vertex AO ([`sao_bench::vertex_ao`]) unless
 //! `--groups` leaves `vertex_ao` out.
 
 use clap::Parser;
 use indicatif::{ProgressBar, ProgressStyle};
-use sao_suite::sweep::{Sweep, SweepConfig};
-use sao_suite::{Gpu, calibrate, report, vertex_ao};
+use sao_bench::config::SweepConfig;
+use sao_bench::sweep::Sweep;
+use sao_bench::{Gpu, calibrate, report, results, vertex_ao};
 use std::path::PathBuf;
 
 #[derive(Parser)]
@@ -54,7 +55,7 @@ struct Args {
     #[arg(long)]
     vertex_limit_s: Option<f64>,
     /// Fit the estimator's constants to the truth instead of sweeping
-    /// ([`sao_suite::calibrate`]): writes calibration.json and calibration.md
+    /// ([`sao_bench::calibrate`]): writes calibration.json and calibration.md
     /// into --out.
     #[arg(long)]
     calibrate: bool,
@@ -153,7 +154,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         "{elapsed_precise} [{bar:40}] {pos}/{len} {msg}",
     )?);
     let mut report = sweep.run(cases, |r| {
-        bar.set_message(format!("{} {}", r.case.group, report::short(&r.case.scene)));
+        bar.set_message(format!(
+            "{} {}",
+            r.case.group,
+            results::short(&r.case.scene)
+        ));
         if let Some(e) = &r.error {
             bar.println(format!(
                 "case failed ({} {}): {e}",

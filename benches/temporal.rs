@@ -14,8 +14,10 @@ use clap::Parser;
 use glam::DVec3;
 use plotters::prelude::*;
 use sao::SaoSettings;
-use sao_suite::bench::{Stats, time_submission};
-use sao_suite::{Gpu, SceneRun};
+use sao_bench::Gpu;
+use sao_bench::scenes::SceneRun;
+use sao_bench::stats::Stats;
+use sao_bench::timer::time_submission;
 use sao_truth::metrics::{edge_mask, errors};
 use sao_truth::{Falloff, RayTracer};
 use std::fmt::Write as _;
@@ -57,7 +59,7 @@ fn settings(r: f32, samples: u32, temporal: bool) -> SaoSettings {
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args = Args::parse();
     let gpu = Gpu::new()?;
-    let scene = sao_suite::sweep::load(&args.scene)?;
+    let scene = sao_bench::scenes::load(&args.scene)?;
     let (w, h) = (args.width, args.height);
     let r = scene.ao_radius;
     let tracer = RayTracer::new(&scene);
@@ -236,7 +238,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     )?;
 
     // Plot: RMSE against accumulated frames, and against total time.
-    sao_suite::plots::font()?;
+    sao_bench::plots::font()?;
     let path = args.out.join("temporal.png");
     let mut buf = vec![0u8; 1200 * 450 * 3];
     {

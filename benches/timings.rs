@@ -8,8 +8,10 @@
 
 use clap::Parser;
 use sao::{Resolution, SaoPass, SaoSettings};
-use sao_suite::bench::{CopyFloor, Stats, time_submission};
-use sao_suite::{Gpu, SceneRun};
+use sao_bench::Gpu;
+use sao_bench::scenes::SceneRun;
+use sao_bench::stats::Stats;
+use sao_bench::timer::{CopyFloor, time_submission};
 
 #[derive(Parser)]
 struct Args {

@@ -10,7 +10,8 @@
 
 use clap::Parser;
 use sao::SaoSettings;
-use sao_suite::{Gpu, SceneRun};
+use sao_bench::Gpu;
+use sao_bench::scenes::SceneRun;
 use sao_truth::metrics::{edge_mask, errors};
 use sao_truth::{Falloff, RayTracer};
 
@@ -80,7 +81,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         run.render(&gpu, &settings, false)?;
         let sao_img = run.visibility(&gpu);
         let z = gpu.read_f32(run.node.linear_depth(), 0, 1);
-        let screen = sao_suite::sweep::converged_parallel(&camera, &settings, &z, w, h, (32, 64));
+        let screen = sao_bench::sweep::converged_parallel(&camera, &settings, &z, w, h, (32, 64));
         let traced = RayTracer::new(&scene).visibility_image(
             &scene.view,
             &camera,
@@ -110,7 +111,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 ("traced", &traced),
                 ("error_x4", &diff),
             ] {
-                sao_suite::write_grey_png(&dir.join(format!("{name}_{kind}.png")), w, h, img)?;
+                sao_bench::images::write_grey_png(
+                    &dir.join(format!("{name}_{kind}.png")),
+                    w,
+                    h,
+                    img,
+                )?;
             }
         }
         let e_screen = errors(&sao_img, &screen, &geometry);

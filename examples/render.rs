@@ -8,8 +8,10 @@
 
 use clap::Parser;
 use sao::SaoSettings;
+use sao_bench::Gpu;
+use sao_bench::images::write_grey_png;
+use sao_bench::scenes::SceneRun;
 use sao_scene::shade::{ShadeMode, Shader};
-use sao_suite::{Gpu, SceneRun, write_grey_png};
 use std::path::{Path, PathBuf};
 
 #[derive(Parser)]

@@ -139,7 +139,7 @@ fn bent_normals_are_allocated_only_when_asked_for() {
     let view = scene.view;
     let cam = camera(&view, DepthConvention::ReversedZ);
     let g = gpu();
-    let mut r = sao_suite::SceneRun::new(
+    let mut r = sao_bench::scenes::SceneRun::new(
         g,
         &scene,
         view,

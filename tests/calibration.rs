@@ -9,7 +9,7 @@ mod common;
 
 use common::gpu;
 use sao::{Quality, SaoSettings};
-use sao_suite::SceneRun;
+use sao_bench::scenes::SceneRun;
 use sao_truth::metrics::errors;
 use sao_truth::{Falloff, RayTracer};
 
@@ -137,8 +137,8 @@ fn the_calibrated_defaults_beat_the_authors_constants() {
 /// fits each estimator, the reference one no worse than the authors' on training.
 #[test]
 fn the_calibration_runs_and_improves_on_its_training_set() {
-    let config = sao_suite::calibrate::CalibrationConfig::tiny();
-    let report = sao_suite::calibrate::run(gpu(), config, |_| {});
+    let config = sao_bench::calibrate::CalibrationConfig::tiny();
+    let report = sao_bench::calibrate::run(gpu(), config, |_| {});
     assert!(report.scenes.iter().all(|s| s.error.is_none()));
     assert!(report.fitted_train_rmse.is_finite());
     // The reference estimator's grid holds the authors' point, so its fit
@@ -150,7 +150,7 @@ fn the_calibration_runs_and_improves_on_its_training_set() {
         .expect("the reference estimator is fitted");
     assert!(reference.train_rmse <= report.authors_train_rmse + 1e-12);
     assert_eq!(report.fits.len(), 2, "one fit per estimator");
-    let md = sao_suite::calibrate::markdown(&report);
+    let md = sao_bench::calibrate::markdown(&report);
     assert!(md.contains("held out") && md.contains("training"));
     assert!(report.scenes.iter().any(|s| s.ray_check_rmse.is_some()));
 }

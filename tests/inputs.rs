@@ -13,8 +13,8 @@ use sao::{
     NormalEncoding, NormalInput, NormalSpace, Resolution, SaoDescriptor, SaoError, SaoInputs,
     SaoOutput, SaoPass, SaoSettings,
 };
+use sao_bench::scenes::SceneRun;
 use sao_scene::prepass::Prepass;
-use sao_suite::SceneRun;
 
 const W: u32 = 160;
 const H: u32 = 90;

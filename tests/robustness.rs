@@ -333,7 +333,7 @@ fn values_valid_in_f64_but_not_in_f32_are_refused() {
 #[test]
 fn a_lost_device_is_a_typed_error_from_the_next_prepare() {
     // Its own device: destroying the shared one would break the other tests.
-    let g = sao_suite::Gpu::expect();
+    let g = sao_bench::Gpu::expect();
     let mut node = SaoNode::new(&g.device, &Default::default()).unwrap();
     node.watch_device_loss(&g.device);
     let depth = depth16(&g.device);
@@ -370,7 +370,7 @@ fn rss() -> u64 {
 fn a_thousand_prepares_with_changing_sizes_keep_memory_flat() {
     // Its own device: the live-texture count is per instance, and the other
     // tests of this binary create textures on the shared one in parallel.
-    let own = sao_suite::Gpu::expect();
+    let own = sao_bench::Gpu::expect();
     let g = &own;
     let mut node = SaoNode::new(&g.device, &Default::default()).unwrap();
     let live_textures = || {

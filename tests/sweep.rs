@@ -7,9 +7,13 @@
 
 mod common;
 
-use sao_suite::report;
-use sao_suite::sweep::{Report, Sweep, SweepConfig};
-use sao_suite::vertex_ao::{self, Device, Sum, VertexAoConfig, VertexAoResult};
+use sao_bench::config::SweepConfig;
+use sao_bench::config::{Device, Sum, VertexAoConfig};
+use sao_bench::report;
+use sao_bench::results::Report;
+use sao_bench::results::VertexAoResult;
+use sao_bench::sweep::Sweep;
+use sao_bench::vertex_ao;
 use serde_json::Value;
 
 /// Every number under `v`, with its path; NaN and inf become JSON null, so a
@@ -131,7 +135,7 @@ fn a_tiny_sweep_is_complete_finite_and_keeps_going_past_bad_cases() {
     }
     // A smaller ground leaves more sky.
     let mut coverage: Vec<_> = good.iter().filter(|c| c.case.group == "coverage").collect();
-    let half = |c: &&&sao_suite::sweep::CaseResult| -> f32 {
+    let half = |c: &&&sao_bench::results::CaseResult| -> f32 {
         c.case.scene.rsplit(' ').next().unwrap().parse().unwrap()
     };
     coverage.sort_by(|a, b| half(b).total_cmp(&half(a)));

@@ -8,8 +8,8 @@ mod common;
 use common::gpu;
 use glam::DVec3;
 use sao::{SaoPass, SaoSettings};
+use sao_bench::scenes::SceneRun;
 use sao_scene::View;
-use sao_suite::SceneRun;
 
 const W: u32 = 160;
 const H: u32 = 90;

@@ -4,8 +4,9 @@
 
 use glam::{DMat4, DVec3, DVec4};
 use sao::{DepthConvention, SaoCamera, SaoSettings};
+use sao_bench::Gpu;
+use sao_bench::scenes::SceneRun;
 use sao_scene::{Scene, View};
-use sao_suite::{Gpu, SceneRun};
 use std::sync::OnceLock;
 
 /// The device every test in a binary shares. Panics (fails the test) with the

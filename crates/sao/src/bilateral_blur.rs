@@ -1,9 +1,11 @@
 //! Pass 4 (`bilateral_blur.wgsl`). Reads (visibility, key) Rg32Float at the
 //! working level and writes the same format blurred along one axis, key
-//! passed through; horizontal then vertical. Its bent-normal variants also
-//! read and write Rgba16Float bent normals with the same weights.
+//! passed through; horizontal (`work[0]` to `work[1]`) then vertical (back
+//! to `work[0]`). Its bent-normal variants also read and write Rgba16Float
+//! bent normals with the same weights.
 
 use crate::gpu::{Slot, Variants};
+use crate::targets::Resources;
 
 const SOURCE: &str = include_str!("../shaders/bilateral_blur.wgsl");
 const LABELS: [&str; 2] = ["sao blur horizontal", "sao blur vertical"];
@@ -14,8 +16,15 @@ const FLAGS: [&str; 1] = ["BENT_NORMALS"];
 /// constant trip count, which llvmpipe runs about 30% faster than a loop
 /// bounded by a uniform (53.9 -> 38.5 ms a pass at 1080p, R = 2).
 pub(crate) struct Blur {
-    pub kernels: [Variants; 2],
+    kernels: [Variants; 2],
     radius: u32,
+}
+
+/// Both axes bound to the working pair.
+pub(crate) struct Bound {
+    groups: [wgpu::BindGroup; 2],
+    bent: bool,
+    size: (u32, u32),
 }
 
 impl Blur {
@@ -56,6 +65,36 @@ impl Blur {
             )
         });
         Some(Self { kernels, radius })
+    }
+
+    /// Binds axis 0 from `work[0]` to `work[1]` and axis 1 back.
+    pub fn bind(&self, r: &Resources<'_>) -> Bound {
+        use wgpu::BindingResource as R;
+        let t = r.targets;
+        let groups = [(0, 1), (1, 0)].map(|(src, dst)| {
+            self.kernels[src].bind(
+                r.device,
+                &[
+                    r.uniform(),
+                    R::TextureView(&t.ao.work[src].view),
+                    R::TextureView(&t.ao.work[dst].view),
+                    r.bent_read(src),
+                    r.bent_write(dst),
+                ],
+            )
+        });
+        Bound {
+            groups,
+            bent: t.shape.bent,
+            size: t.shape.work,
+        }
+    }
+
+    /// One axis (0 horizontal, 1 vertical), one invocation per working pixel.
+    pub fn dispatch(&self, pass: &mut wgpu::ComputePass<'_>, b: &Bound, axis: usize) {
+        self.kernels[axis]
+            .get(&[b.bent])
+            .dispatch(pass, &b.groups[axis], b.size.0, b.size.1);
     }
 }
 

@@ -71,6 +71,7 @@ pub use settings::{
     AUTHORS, CALIBRATED, CALIBRATED_HORIZON, Calibration, Estimator, Quality, Resolution,
     SaoSettings, spiral_turns_for,
 };
+pub use timing::GpuTimer;
 
 /// Options fixed when the node is built.
 #[derive(Clone, Copy, Debug, Default)]

@@ -4,32 +4,75 @@
 //! z pyramid; sky pixels get a finite sentinel.
 
 use crate::gpu::{Kernel, Slot};
+use crate::targets::Resources;
 
 const SOURCE: &str = include_str!("../shaders/linear_depth.wgsl");
 
-/// The pass for single-sampled depth, or with `multisampled` for a
-/// multisampled depth buffer: the same source with the input declared
-/// `texture_depth_multisampled_2d`, where `textureLoad`'s last argument is
-/// the sample index (0) instead of the mip level (0).
-pub(crate) fn kernel(device: &wgpu::Device, multisampled: bool) -> Kernel {
-    let (label, depth, source) = if multisampled {
-        (
-            "sao linear depth (multisampled)",
-            Slot::DepthMultisampled,
-            SOURCE.replace("texture_depth_2d", "texture_depth_multisampled_2d"),
-        )
-    } else {
-        ("sao linear depth", Slot::Depth, SOURCE.to_string())
-    };
-    Kernel::new(
-        device,
-        label,
-        &source,
-        &[
-            Slot::Uniform,
-            depth,
-            Slot::Storage(wgpu::TextureFormat::R32Float),
-        ],
-        &[],
-    )
+/// The pass for single-sampled (`[0]`) and multisampled (`[1]`) depth: the
+/// same source with the input declared `texture_depth_multisampled_2d`,
+/// where `textureLoad`'s last argument is the sample index (0) instead of
+/// the mip level (0).
+pub(crate) struct LinearDepth([Kernel; 2]);
+
+/// The pass bound to one depth texture and pyramid.
+pub(crate) struct Bound {
+    group: wgpu::BindGroup,
+    multisampled: bool,
+    size: (u32, u32),
+}
+
+impl LinearDepth {
+    pub fn new(device: &wgpu::Device) -> Self {
+        Self([false, true].map(|multisampled| {
+            let (label, depth, source) = if multisampled {
+                (
+                    "sao linear depth (multisampled)",
+                    Slot::DepthMultisampled,
+                    SOURCE.replace("texture_depth_2d", "texture_depth_multisampled_2d"),
+                )
+            } else {
+                ("sao linear depth", Slot::Depth, SOURCE.to_string())
+            };
+            Kernel::new(
+                device,
+                label,
+                &source,
+                &[
+                    Slot::Uniform,
+                    depth,
+                    Slot::Storage(wgpu::TextureFormat::R32Float),
+                ],
+                &[],
+            )
+        }))
+    }
+
+    /// Binds `depth` (its depth aspect) and pyramid level 0.
+    pub fn bind(&self, r: &Resources<'_>, depth: &wgpu::Texture) -> Bound {
+        use wgpu::BindingResource as R;
+        let view = depth.create_view(&wgpu::TextureViewDescriptor {
+            aspect: wgpu::TextureAspect::DepthOnly,
+            ..Default::default()
+        });
+        let multisampled = depth.sample_count() > 1;
+        let group = self.0[usize::from(multisampled)].bind(
+            r.device,
+            &[
+                r.uniform(),
+                R::TextureView(&view),
+                R::TextureView(&r.targets.levels[0]),
+            ],
+        );
+        let shape = &r.targets.shape;
+        Bound {
+            group,
+            multisampled,
+            size: (shape.width, shape.height),
+        }
+    }
+
+    /// One invocation per input pixel.
+    pub fn dispatch(&self, pass: &mut wgpu::ComputePass<'_>, b: &Bound) {
+        self.0[usize::from(b.multisampled)].dispatch(pass, &b.group, b.size.0, b.size.1);
+    }
 }

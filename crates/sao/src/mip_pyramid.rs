@@ -3,17 +3,58 @@
 //! dispatch per level, all in one compute pass.
 
 use crate::gpu::{Kernel, Slot};
+use crate::targets::Resources;
 
-pub(crate) fn kernel(device: &wgpu::Device) -> Kernel {
-    Kernel::new(
-        device,
-        "sao mip pyramid",
-        include_str!("../shaders/mip_pyramid.wgsl"),
-        &[
-            Slot::Uniform,
-            Slot::Texture,
-            Slot::Storage(wgpu::TextureFormat::R32Float),
-        ],
-        &[],
-    )
+pub(crate) struct MipPyramid(Kernel);
+
+/// One bind group and size per level written (1..=max_mip).
+pub(crate) struct Bound(Vec<(wgpu::BindGroup, (u32, u32))>);
+
+impl MipPyramid {
+    pub fn new(device: &wgpu::Device) -> Self {
+        Self(Kernel::new(
+            device,
+            "sao mip pyramid",
+            include_str!("../shaders/mip_pyramid.wgsl"),
+            &[
+                Slot::Uniform,
+                Slot::Texture,
+                Slot::Storage(wgpu::TextureFormat::R32Float),
+            ],
+            &[],
+        ))
+    }
+
+    /// Binds each pair of consecutive pyramid levels.
+    pub fn bind(&self, r: &Resources<'_>) -> Bound {
+        use wgpu::BindingResource as R;
+        let shape = &r.targets.shape;
+        Bound(
+            r.targets
+                .levels
+                .windows(2)
+                .enumerate()
+                .map(|(m, pair)| {
+                    let group = self.0.bind(
+                        r.device,
+                        &[
+                            r.uniform(),
+                            R::TextureView(&pair[0]),
+                            R::TextureView(&pair[1]),
+                        ],
+                    );
+                    let m = m as u32 + 1;
+                    let size = ((shape.width >> m).max(1), (shape.height >> m).max(1));
+                    (group, size)
+                })
+                .collect(),
+        )
+    }
+
+    /// One dispatch per level, finest first.
+    pub fn dispatch(&self, pass: &mut wgpu::ComputePass<'_>, b: &Bound) {
+        for (group, (w, h)) in &b.0 {
+            self.0.dispatch(pass, group, *w, *h);
+        }
+    }
 }

@@ -2,11 +2,17 @@
 //! targets and bind groups (built in `prepare`), and records the passes
 //! (`encode`).
 
+use crate::bilateral_blur::Blur;
 use crate::camera::CameraConstants;
-use crate::gpu::{Kernel, Variants, captured, target};
-use crate::targets::{AO_FORMAT, BENT_FORMAT, Shape, Targets, Z_FORMAT};
+use crate::gpu::{captured, target};
+use crate::linear_depth::LinearDepth;
+use crate::mip_pyramid::MipPyramid;
+use crate::sample_ao::SampleAo;
+use crate::targets::{AO_FORMAT, BENT_FORMAT, Resources, Shape, Targets, Z_FORMAT};
+use crate::temporal::Temporal;
 use crate::timing::Timestamps;
 use crate::uniforms::{GpuParams, derive};
+use crate::upsample::Upsample;
 use crate::{
     NormalEncoding, NormalSpace, SaoCamera, SaoDescriptor, SaoError, SaoInputs, SaoOutput, SaoPass,
     SaoSettings, SaoTimings, bilateral_blur, linear_depth, mip_pyramid, output, sample_ao,
@@ -43,15 +49,11 @@ struct TemporalState {
 pub struct SaoNode {
     /// The compact output's pass, when [`SaoDescriptor::output`] asks for one.
     compact: Option<(wgpu::TextureFormat, output::Output)>,
-    /// Linear depth for single-sampled and multisampled depth.
-    linear: [Kernel; 2],
-    mip: Kernel,
-    sample: sample_ao::Sampling,
-    /// The sampling pass for multisampled normal buffers, compiled on the
-    /// first `prepare` that is given one.
-    sample_ms: Option<sample_ao::Sampling>,
-    blur: bilateral_blur::Blur,
-    upsample: Variants,
+    linear: LinearDepth,
+    mip: MipPyramid,
+    sample: SampleAo,
+    blur: Blur,
+    upsample: Upsample,
     uniform: wgpu::Buffer,
     /// 1x1 stand-ins bound where a variant does not use a slot: a sampled
     /// float texture and an Rgba16Float storage texture.
@@ -64,7 +66,7 @@ pub struct SaoNode {
     /// The last `prepare` failed: `encode` records nothing until one succeeds.
     stale: bool,
     lost: DeviceLossFlag,
-    temporal: Kernel,
+    temporal: Temporal,
     history: TemporalState,
 }
 
@@ -91,25 +93,19 @@ impl DeviceLossFlag {
     }
 }
 
-/// Bind groups for one (targets, inputs) pair and what this frame runs.
+/// Each pass bound to one (targets, inputs) pair, and what this frame runs.
 struct Bound {
     depth: wgpu::Texture,
     normals: Option<wgpu::Texture>,
-    linear: wgpu::BindGroup,
-    mips: Vec<wgpu::BindGroup>,
-    sample: wgpu::BindGroup,
-    blur: [wgpu::BindGroup; 2],
-    upsample: Option<wgpu::BindGroup>,
-    /// The compact output's pass, reading the chain's final target.
-    compact: Option<wgpu::BindGroup>,
-    /// Temporal accumulation, one bind group per history parity.
-    temporal: Option<[wgpu::BindGroup; 2]>,
+    linear: linear_depth::Bound,
+    mips: mip_pyramid::Bound,
+    sample: sample_ao::Bound,
+    blur: bilateral_blur::Bound,
+    upsample: Option<upsample::Bound>,
+    compact: Option<output::Bound>,
+    temporal: Option<temporal::Bound>,
+    /// Which history the temporal pass reads this frame.
     parity: usize,
-    use_normals: bool,
-    /// The depth input is multisampled (read with the multisampled kernel).
-    depth_ms: bool,
-    /// The normal input is multisampled (`sample_ms`).
-    normals_ms: bool,
     estimator: crate::Estimator,
     run_mips: bool,
     run_blur: bool,
@@ -219,12 +215,11 @@ impl SaoNode {
         });
         Ok(Self {
             compact,
-            linear: [false, true].map(|ms| linear_depth::kernel(device, ms)),
-            mip: mip_pyramid::kernel(device),
-            sample: sample_ao::Sampling::new(device, false),
-            sample_ms: None,
-            blur: bilateral_blur::Blur::new(device, SaoSettings::default().blur_radius),
-            upsample: upsample::kernels(device),
+            linear: LinearDepth::new(device),
+            mip: MipPyramid::new(device),
+            sample: SampleAo::new(device),
+            blur: Blur::new(device, SaoSettings::default().blur_radius),
+            upsample: Upsample::new(device),
             uniform,
             unused_texture: unused("sao unused texture"),
             unused_storage: unused("sao unused storage"),
@@ -246,7 +241,7 @@ impl SaoNode {
             bound: None,
             stale: false,
             lost: DeviceLossFlag::default(),
-            temporal: temporal::kernel(device),
+            temporal: Temporal::new(device),
             history: TemporalState::default(),
         })
     }
@@ -475,11 +470,7 @@ impl SaoNode {
         let blur = captured(device, || {
             self.blur.with_radius(device, settings.blur_radius)
         })?;
-        let normals_ms = normals.as_ref().is_some_and(|n| n.sample_count() > 1);
-        if normals_ms && self.sample_ms.is_none() {
-            let kernels = captured(device, || sample_ao::Sampling::new(device, true))?;
-            self.sample_ms = Some(kernels);
-        }
+        self.sample.support(device, normals.as_ref())?;
         let (targets, bound) = captured(device, || {
             let targets = resized.then(|| Targets::new(device, shape));
             let bound = (resized || !same_inputs).then(|| {
@@ -526,15 +517,8 @@ impl SaoNode {
         Ok(())
     }
 
-    /// The sampling pass for single-sampled or multisampled normals (the
-    /// latter built by `prepare` before any bind group needs it).
-    fn sampling(&self, multisampled_normals: bool) -> &sample_ao::Sampling {
-        match (multisampled_normals, &self.sample_ms) {
-            (true, Some(ms)) => ms,
-            _ => &self.sample,
-        }
-    }
-
+    /// Binds every pass to `t` and the inputs (each pass module chooses
+    /// what it reads and writes).
     fn bind(
         &self,
         device: &wgpu::Device,
@@ -542,113 +526,24 @@ impl SaoNode {
         depth: &wgpu::Texture,
         normals: Option<wgpu::Texture>,
     ) -> Bound {
-        use wgpu::BindingResource as R;
-        let u = self.uniform.as_entire_binding();
-        let depth_view = depth.create_view(&wgpu::TextureViewDescriptor {
-            aspect: wgpu::TextureAspect::DepthOnly,
-            ..Default::default()
-        });
-        let normal_view = normals.as_ref().map(|n| n.create_view(&Default::default()));
-        let depth_ms = depth.sample_count() > 1;
-        let normals_ms = normals.as_ref().is_some_and(|n| n.sample_count() > 1);
-        let linear = self.linear[usize::from(depth_ms)].bind(
+        let r = Resources {
             device,
-            &[
-                u.clone(),
-                R::TextureView(&depth_view),
-                R::TextureView(&t.levels[0]),
-            ],
-        );
-        let mips = t
-            .levels
-            .windows(2)
-            .map(|pair| {
-                self.mip.bind(
-                    device,
-                    &[
-                        u.clone(),
-                        R::TextureView(&pair[0]),
-                        R::TextureView(&pair[1]),
-                    ],
-                )
-            })
-            .collect();
-        // Bent-normal views of the chain, or the stand-ins.
-        let bent = |i: usize| t.bent.as_ref().map(|c| &c.work[i].view);
-        let bent_read = |i| R::TextureView(bent(i).unwrap_or(&self.unused_texture));
-        let bent_write = |i| R::TextureView(bent(i).unwrap_or(&self.unused_storage));
-        // With temporal accumulation sampling writes its raw result to the
-        // scratch target and the temporal pass the accumulated one to work[0].
-        let raw = usize::from(t.history.is_some());
-        let sample = self.sampling(normals_ms).0.bind(
-            device,
-            &[
-                u.clone(),
-                R::TextureView(&t.pyramid_view),
-                R::TextureView(normal_view.as_ref().unwrap_or(&self.unused_texture)),
-                R::TextureView(&t.ao.work[raw].view),
-                bent_write(0),
-            ],
-        );
-        let blur = [(0, 1), (1, 0)].map(|(src, dst)| {
-            self.blur.kernels[src].bind(
-                device,
-                &[
-                    u.clone(),
-                    R::TextureView(&t.ao.work[src].view),
-                    R::TextureView(&t.ao.work[dst].view),
-                    bent_read(src),
-                    bent_write(dst),
-                ],
-            )
-        });
-        let upsample = t.ao.full.as_ref().map(|full| {
-            let bent_full = t.bent.as_ref().and_then(|c| c.full.as_ref());
-            self.upsample.bind(
-                device,
-                &[
-                    u.clone(),
-                    R::TextureView(&t.pyramid_view),
-                    R::TextureView(&t.ao.work[0].view),
-                    bent_read(0),
-                    R::TextureView(&full.view),
-                    R::TextureView(bent_full.map_or(&self.unused_storage, |b| &b.view)),
-                ],
-            )
-        });
-        let temporal = t.history.as_ref().map(|h| {
-            [0, 1].map(|p| {
-                self.temporal.bind(
-                    device,
-                    &[
-                        u.clone(),
-                        R::TextureView(&t.ao.work[1].view),
-                        R::TextureView(&t.pyramid_view),
-                        R::TextureView(&h[p].view),
-                        R::TextureView(&t.ao.work[0].view),
-                        R::TextureView(&h[1 - p].view),
-                    ],
-                )
-            })
-        });
-        let compact = self
-            .compact
-            .as_ref()
-            .map(|(_, pass)| pass.bind(device, &t.ao.output().view));
+            uniform: &self.uniform,
+            targets: t,
+            unused_texture: &self.unused_texture,
+            unused_storage: &self.unused_storage,
+        };
         Bound {
-            compact,
-            temporal,
+            linear: self.linear.bind(&r, depth),
+            mips: self.mip.bind(&r),
+            sample: self.sample.bind(&r, normals.as_ref()),
+            blur: self.blur.bind(&r),
+            upsample: self.upsample.bind(&r),
+            temporal: self.temporal.bind(&r),
+            compact: self.compact.as_ref().and_then(|(_, pass)| pass.bind(&r)),
             parity: 0,
             depth: depth.clone(),
             normals,
-            linear,
-            mips,
-            sample,
-            blur,
-            upsample,
-            use_normals: normal_view.is_some(),
-            depth_ms,
-            normals_ms,
             estimator: crate::Estimator::Reference,
             run_mips: false,
             run_blur: false,
@@ -696,52 +591,30 @@ impl SaoNode {
         }
         let Some(b) = &self.bound else { return };
         if pass == SaoPass::Output {
-            if let (Some((_, kernel)), Some(bg), Some(out)) =
-                (&self.compact, &b.compact, &self.targets.compact)
-            {
+            if let (Some((_, kernel)), Some(bound)) = (&self.compact, &b.compact) {
                 let ts = self.timestamps.as_ref().map(|ts| ts.render_writes(pass));
-                kernel.encode(encoder, bg, &out.view, ts);
+                kernel.encode(encoder, bound, ts);
             }
             return;
         }
-        let shape = &self.targets.shape;
-        let (w, h) = (shape.width, shape.height);
-        let (ww, wh) = shape.work;
-        let bent = shape.bent;
         let mut cpass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
             label: Some(pass.label()),
             timestamp_writes: self.timestamps.as_ref().map(|ts| ts.writes(pass)),
         });
         match pass {
-            SaoPass::LinearDepth => {
-                self.linear[usize::from(b.depth_ms)].dispatch(&mut cpass, &b.linear, w, h)
-            }
-            SaoPass::MipPyramid => {
-                for (m, bg) in b.mips.iter().enumerate() {
-                    let m = m as u32 + 1;
-                    self.mip
-                        .dispatch(&mut cpass, bg, (w >> m).max(1), (h >> m).max(1));
-                }
-            }
-            SaoPass::Sampling => self
-                .sampling(b.normals_ms)
-                .kernel(b.use_normals, b.estimator, bent)
-                .dispatch(&mut cpass, &b.sample, ww.div_ceil(2), wh.div_ceil(2)),
-            SaoPass::BlurHorizontal | SaoPass::BlurVertical => {
-                let i = usize::from(pass == SaoPass::BlurVertical);
-                self.blur.kernels[i]
-                    .get(&[bent])
-                    .dispatch(&mut cpass, &b.blur[i], ww, wh);
-            }
+            SaoPass::LinearDepth => self.linear.dispatch(&mut cpass, &b.linear),
+            SaoPass::MipPyramid => self.mip.dispatch(&mut cpass, &b.mips),
+            SaoPass::Sampling => self.sample.dispatch(&mut cpass, &b.sample, b.estimator),
+            SaoPass::BlurHorizontal => self.blur.dispatch(&mut cpass, &b.blur, 0),
+            SaoPass::BlurVertical => self.blur.dispatch(&mut cpass, &b.blur, 1),
             SaoPass::Temporal => {
-                if let Some(groups) = &b.temporal {
-                    self.temporal
-                        .dispatch(&mut cpass, &groups[b.parity], ww, wh);
+                if let Some(t) = &b.temporal {
+                    self.temporal.dispatch(&mut cpass, t, b.parity);
                 }
             }
             SaoPass::Upsample => {
-                if let Some(bg) = &b.upsample {
-                    self.upsample.get(&[bent]).dispatch(&mut cpass, bg, w, h);
+                if let Some(u) = &b.upsample {
+                    self.upsample.dispatch(&mut cpass, u);
                 }
             }
             SaoPass::Output => {}

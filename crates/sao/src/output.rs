@@ -4,10 +4,18 @@
 //! full-screen triangle (a render pass: neither format is a guaranteed
 //! storage format, both are guaranteed render targets and filterable).
 
+use crate::targets::Resources;
+
 /// The pipeline and its bind-group layout for one output format.
 pub(crate) struct Output {
     pipeline: wgpu::RenderPipeline,
     layout: wgpu::BindGroupLayout,
+}
+
+/// The pass bound to the final target and the compact output.
+pub(crate) struct Bound {
+    group: wgpu::BindGroup,
+    target: wgpu::TextureView,
 }
 
 impl Output {
@@ -58,30 +66,32 @@ impl Output {
         Self { pipeline, layout }
     }
 
-    /// The bind group reading `visibility` (the chain's final target).
-    pub fn bind(&self, device: &wgpu::Device, visibility: &wgpu::TextureView) -> wgpu::BindGroup {
-        device.create_bind_group(&wgpu::BindGroupDescriptor {
+    /// Binds the chain's final target; None without a compact output
+    /// target.
+    pub fn bind(&self, r: &Resources<'_>) -> Option<Bound> {
+        let target = r.targets.compact.as_ref()?.view.clone();
+        let group = r.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("sao output"),
             layout: &self.layout,
             entries: &[wgpu::BindGroupEntry {
                 binding: 0,
-                resource: wgpu::BindingResource::TextureView(visibility),
+                resource: wgpu::BindingResource::TextureView(&r.targets.ao.output().view),
             }],
-        })
+        });
+        Some(Bound { group, target })
     }
 
-    /// Records the pass into `target` (the node's compact output).
+    /// Records the pass into the node's compact output.
     pub fn encode(
         &self,
         encoder: &mut wgpu::CommandEncoder,
-        bind_group: &wgpu::BindGroup,
-        target: &wgpu::TextureView,
+        b: &Bound,
         timestamps: Option<wgpu::RenderPassTimestampWrites<'_>>,
     ) {
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some(crate::SaoPass::Output.label()),
             color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                view: target,
+                view: &b.target,
                 depth_slice: None,
                 resolve_target: None,
                 ops: wgpu::Operations {
@@ -95,7 +105,7 @@ impl Output {
             multiview_mask: None,
         });
         pass.set_pipeline(&self.pipeline);
-        pass.set_bind_group(0, bind_group, &[]);
+        pass.set_bind_group(0, &b.group, &[]);
         pass.draw(0..3, 0..1);
     }
 }

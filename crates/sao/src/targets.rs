@@ -176,3 +176,34 @@ impl Targets {
         }
     }
 }
+
+/// What a pass's `bind` reads: the device, the shared uniform, the node's
+/// targets and the 1x1 stand-ins bound where a variant does not use a slot.
+pub(crate) struct Resources<'a> {
+    pub device: &'a wgpu::Device,
+    pub uniform: &'a wgpu::Buffer,
+    pub targets: &'a Targets,
+    /// A sampled float texture.
+    pub unused_texture: &'a wgpu::TextureView,
+    /// An Rgba16Float storage texture.
+    pub unused_storage: &'a wgpu::TextureView,
+}
+
+impl Resources<'_> {
+    /// The uniform's binding.
+    pub fn uniform(&self) -> wgpu::BindingResource<'_> {
+        self.uniform.as_entire_binding()
+    }
+
+    /// Bent normals `work[i]` to read, or the stand-in without bent normals.
+    pub fn bent_read(&self, i: usize) -> wgpu::BindingResource<'_> {
+        let bent = self.targets.bent.as_ref().map(|c| &c.work[i].view);
+        wgpu::BindingResource::TextureView(bent.unwrap_or(self.unused_texture))
+    }
+
+    /// Bent normals `work[i]` to write, or the stand-in.
+    pub fn bent_write(&self, i: usize) -> wgpu::BindingResource<'_> {
+        let bent = self.targets.bent.as_ref().map(|c| &c.work[i].view);
+        wgpu::BindingResource::TextureView(bent.unwrap_or(self.unused_storage))
+    }
+}

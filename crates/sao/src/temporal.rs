@@ -5,25 +5,68 @@
 //! key) Rg32Float the blur reads, and the next history.
 
 use crate::gpu::{Kernel, Slot};
+use crate::targets::Resources;
 
 /// The history's format: (visibility, key, frame count, camera-space z).
 pub(crate) const HISTORY_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Float;
 
-pub(crate) fn kernel(device: &wgpu::Device) -> Kernel {
-    Kernel::new(
-        device,
-        "sao temporal",
-        include_str!("../shaders/temporal.wgsl"),
-        &[
-            Slot::Uniform,
-            Slot::Texture,
-            Slot::Texture,
-            Slot::Texture,
-            Slot::Storage(wgpu::TextureFormat::Rg32Float),
-            Slot::Storage(HISTORY_FORMAT),
-        ],
-        &[],
-    )
+pub(crate) struct Temporal(Kernel);
+
+/// One bind group per history parity: parity p reads `history[p]` and
+/// writes `history[1 - p]`.
+pub(crate) struct Bound {
+    groups: [wgpu::BindGroup; 2],
+    size: (u32, u32),
+}
+
+impl Temporal {
+    pub fn new(device: &wgpu::Device) -> Self {
+        Self(Kernel::new(
+            device,
+            "sao temporal",
+            include_str!("../shaders/temporal.wgsl"),
+            &[
+                Slot::Uniform,
+                Slot::Texture,
+                Slot::Texture,
+                Slot::Texture,
+                Slot::Storage(wgpu::TextureFormat::Rg32Float),
+                Slot::Storage(HISTORY_FORMAT),
+            ],
+            &[],
+        ))
+    }
+
+    /// Binds the raw result (`ao.work[1]`), the pyramid, both histories and
+    /// the accumulated result (`ao.work[0]`); None without history targets.
+    pub fn bind(&self, r: &Resources<'_>) -> Option<Bound> {
+        use wgpu::BindingResource as R;
+        let t = r.targets;
+        let history = t.history.as_ref()?;
+        let groups = [0, 1].map(|p| {
+            self.0.bind(
+                r.device,
+                &[
+                    r.uniform(),
+                    R::TextureView(&t.ao.work[1].view),
+                    R::TextureView(&t.pyramid_view),
+                    R::TextureView(&history[p].view),
+                    R::TextureView(&t.ao.work[0].view),
+                    R::TextureView(&history[1 - p].view),
+                ],
+            )
+        });
+        Some(Bound {
+            groups,
+            size: t.shape.work,
+        })
+    }
+
+    /// One invocation per working pixel, reading history `parity`.
+    pub fn dispatch(&self, pass: &mut wgpu::ComputePass<'_>, b: &Bound, parity: usize) {
+        self.0
+            .dispatch(pass, &b.groups[parity & 1], b.size.0, b.size.1);
+    }
 }
 
 /// The spiral's rotation (turns) and radius shift (in alpha units) for the

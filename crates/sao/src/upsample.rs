@@ -5,22 +5,65 @@
 //! bilateral (depth-aware) upsample.
 
 use crate::gpu::{Slot, Variants};
+use crate::targets::Resources;
 
 /// The pass with and without bent normals (`get(&[bent])`).
-pub(crate) fn kernels(device: &wgpu::Device) -> Variants {
-    Variants::new(
-        device,
-        "sao upsample",
-        include_str!("../shaders/upsample.wgsl"),
-        &[
-            Slot::Uniform,
-            Slot::Texture,
-            Slot::Texture,
-            Slot::Texture,
-            Slot::Storage(wgpu::TextureFormat::Rg32Float),
-            Slot::Storage(wgpu::TextureFormat::Rgba16Float),
-        ],
-        &[],
-        &["BENT_NORMALS"],
-    )
+pub(crate) struct Upsample(Variants);
+
+/// The pass bound to the working and full-resolution targets.
+pub(crate) struct Bound {
+    group: wgpu::BindGroup,
+    bent: bool,
+    size: (u32, u32),
+}
+
+impl Upsample {
+    pub fn new(device: &wgpu::Device) -> Self {
+        Self(Variants::new(
+            device,
+            "sao upsample",
+            include_str!("../shaders/upsample.wgsl"),
+            &[
+                Slot::Uniform,
+                Slot::Texture,
+                Slot::Texture,
+                Slot::Texture,
+                Slot::Storage(wgpu::TextureFormat::Rg32Float),
+                Slot::Storage(wgpu::TextureFormat::Rgba16Float),
+            ],
+            &[],
+            &["BENT_NORMALS"],
+        ))
+    }
+
+    /// None at full resolution (no full-resolution target to write).
+    pub fn bind(&self, r: &Resources<'_>) -> Option<Bound> {
+        use wgpu::BindingResource as R;
+        let t = r.targets;
+        let full = t.ao.full.as_ref()?;
+        let bent_full = t.bent.as_ref().and_then(|c| c.full.as_ref());
+        let group = self.0.bind(
+            r.device,
+            &[
+                r.uniform(),
+                R::TextureView(&t.pyramid_view),
+                R::TextureView(&t.ao.work[0].view),
+                r.bent_read(0),
+                R::TextureView(&full.view),
+                R::TextureView(bent_full.map_or(r.unused_storage, |b| &b.view)),
+            ],
+        );
+        Some(Bound {
+            group,
+            bent: t.shape.bent,
+            size: (t.shape.width, t.shape.height),
+        })
+    }
+
+    /// One invocation per full-resolution pixel.
+    pub fn dispatch(&self, pass: &mut wgpu::ComputePass<'_>, b: &Bound) {
+        self.0
+            .get(&[b.bent])
+            .dispatch(pass, &b.group, b.size.0, b.size.1);
+    }
 }

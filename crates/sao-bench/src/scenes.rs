@@ -1,23 +1,61 @@
-//! Support code shared by the workspace's examples, tests and benches: the
-//! benchmark harness (sweep, report, plots, calibration, vertex AO timing)
-//! and one call that renders a scene's depth prepass and runs the SAO node
-//! over it. The headless device and readback are sao-testkit's
-//! (re-exported here as [`Gpu`]).
+//! The scenes the harness runs on: procedural names, the coverage group's
+//! grounds and glTF paths ([`load`]), and [`SceneRun`], one scene's prepass
+//! and SAO node ready to render.
 
-pub mod bench;
-pub mod calibrate;
-pub mod plots;
-pub mod report;
-pub mod sweep;
-pub mod vertex_ao;
-
-use glam::DMat4;
+use glam::{DMat4, Vec3};
 use sao::{DepthConvention, SaoCamera, SaoDescriptor, SaoInputs, SaoNode, SaoSettings};
 use sao_scene::gpu::GpuScene;
 use sao_scene::prepass::{Prepass, PrepassTargets};
 use sao_scene::{Scene, View};
+use sao_testkit::Gpu;
 
-pub use sao_testkit::{Gpu, NO_ADAPTER_HELP};
+/// Scene names starting with this are a square ground of the given half
+/// side with three boxes, seen from 10 m straight above (the coverage group).
+pub const COVERAGE_SCENE: &str = "ground from above, half side ";
+
+fn coverage_scene(half: f32) -> Scene {
+    let b = |x: f32, z: f32, h: f32| {
+        (
+            Vec3::new(x - 0.4, 0.0, z - 0.4),
+            Vec3::new(x + 0.4, h, z + 0.4),
+        )
+    };
+    let view = View {
+        eye: glam::DVec3::new(0.0, 10.0, 0.0),
+        target: glam::DVec3::ZERO,
+        fov_y: 1.0,
+        near: 0.05,
+        far: 100.0,
+    };
+    let extent = 0.6 * half.min(5.0);
+    let boxes = [
+        b(-extent, 0.0, 1.0),
+        b(extent, extent, 0.6),
+        b(0.0, -extent, 1.5),
+    ];
+    sao_scene::procedural::boxes("ground from above", Some(half), &boxes, view)
+}
+
+/// Fraction of a glTF scene's vertices its harness view keeps in the frame
+/// ([`sao_scene::Scene::filling_view`]): the view fills with geometry.
+pub const FILL_FRACTION: f64 = 0.5;
+
+/// A procedural scene by name, a coverage scene ([`COVERAGE_SCENE`]), or a
+/// glTF file by path (`.glb` / `.gltf`), seen through its filling view
+/// ([`FILL_FRACTION`]).
+pub fn load(name: &str) -> Result<Scene, String> {
+    if let Some(half) = name.strip_prefix(COVERAGE_SCENE) {
+        let half: f32 = half.parse().map_err(|_| format!("{name}: bad half side"))?;
+        return Ok(coverage_scene(half));
+    }
+    if name.ends_with(".glb") || name.ends_with(".gltf") {
+        let mut scene = sao_scene::load_gltf(name).map_err(|e| format!("{name}: {e}"))?;
+        scene.view = scene.filling_view(FILL_FRACTION);
+        Ok(scene)
+    } else {
+        sao_scene::procedural::by_name(name).map_err(|e| e.to_string())
+    }
+}
 
 /// A scene ready to draw: its GPU buffers and the prepass.
 pub struct SceneRun {
@@ -173,20 +211,4 @@ impl SceneRun {
             .map(|c| c[0])
             .collect()
     }
-}
-
-/// Writes a grey PNG of values in [0, 1].
-pub fn write_grey_png(
-    path: &std::path::Path,
-    width: u32,
-    height: u32,
-    values: &[f32],
-) -> image::ImageResult<()> {
-    let bytes: Vec<u8> = values
-        .iter()
-        .map(|v| (v.clamp(0.0, 1.0) * 255.0).round() as u8)
-        .collect();
-    image::GrayImage::from_raw(width, height, bytes)
-        .expect("size matches")
-        .save(path)
 }

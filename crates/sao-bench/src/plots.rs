@@ -6,8 +6,9 @@
 //! Text needs a TrueType font: `SAO_PLOT_FONT`, or DejaVu Sans / Liberation
 //! Sans from the system (`apt-get install -y fonts-dejavu-core`).
 
-use crate::report::{frontier, label, on_frontier, rmse, short, time};
-use crate::sweep::{CaseResult, Report, pass_order};
+use crate::results::{
+    CaseResult, Report, frontier, label, on_frontier, pass_order, rmse, short, stem, time,
+};
 use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 use std::path::{Path, PathBuf};
@@ -102,18 +103,6 @@ fn ok<'a>(report: &'a Report, group: &'a str) -> impl Iterator<Item = &'a CaseRe
         .cases
         .iter()
         .filter(move |c| c.case.group == group && c.timing.is_some())
-}
-
-/// File-name stem of a scene name or path: its file name up to the first
-/// dot, every other non-alphanumeric character as `_`.
-pub fn stem(name: &str) -> String {
-    short(name)
-        .split('.')
-        .next()
-        .unwrap_or(name)
-        .chars()
-        .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' })
-        .collect()
 }
 
 type Root<'a> = DrawingArea<BitMapBackend<'a>, plotters::coord::Shift>;

@@ -1,47 +1,16 @@
 //! Timing helpers for the benchmark harness: the copy-pass floor every SAO
-//! pass is judged against, and robust statistics.
+//! pass is judged against (timed with `sao`'s [`sao::GpuTimer`], as the
+//! node times its passes), and wall-clock timing of a submission.
 
-use crate::Gpu;
+use sao_testkit::Gpu;
 use std::time::Instant;
-
-/// Median, minimum and maximum of a sample (NaN-free input).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Stats {
-    /// Median.
-    pub median: f64,
-    /// Smallest value.
-    pub min: f64,
-    /// Largest value.
-    pub max: f64,
-}
-
-impl Stats {
-    /// Statistics of `values` (must not be empty).
-    pub fn of(values: &[f64]) -> Self {
-        let mut v = values.to_vec();
-        v.sort_by(f64::total_cmp);
-        let n = v.len();
-        let median = if n % 2 == 1 {
-            v[n / 2]
-        } else {
-            0.5 * (v[n / 2 - 1] + v[n / 2])
-        };
-        Self {
-            median,
-            min: v[0],
-            max: v[n - 1],
-        }
-    }
-}
 
 /// A compute pass that copies an R32Float texture: the cheapest full-screen
 /// pass, timed with the same timestamp queries as the SAO passes.
 pub struct CopyFloor {
     pipeline: wgpu::ComputePipeline,
     bind_group: wgpu::BindGroup,
-    queries: wgpu::QuerySet,
-    resolve: wgpu::Buffer,
-    readback: wgpu::Buffer,
+    timer: sao::GpuTimer,
     size: (u32, u32),
 }
 
@@ -97,24 +66,10 @@ impl CopyFloor {
                 },
             ],
         });
-        let buffer = |usage| {
-            d.create_buffer(&wgpu::BufferDescriptor {
-                label: None,
-                size: 16,
-                usage,
-                mapped_at_creation: false,
-            })
-        };
         Self {
             pipeline,
             bind_group,
-            queries: d.create_query_set(&wgpu::QuerySetDescriptor {
-                label: None,
-                ty: wgpu::QueryType::Timestamp,
-                count: 2,
-            }),
-            resolve: buffer(wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC),
-            readback: buffer(wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST),
+            timer: sao::GpuTimer::new(d, 1),
             size: (width, height),
         }
     }
@@ -125,32 +80,19 @@ impl CopyFloor {
         {
             let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
                 label: Some("copy floor"),
-                timestamp_writes: Some(wgpu::ComputePassTimestampWrites {
-                    query_set: &self.queries,
-                    beginning_of_pass_write_index: Some(0),
-                    end_of_pass_write_index: Some(1),
-                }),
+                timestamp_writes: Some(self.timer.compute_writes(0)),
             });
             pass.set_pipeline(&self.pipeline);
             pass.set_bind_group(0, &self.bind_group, &[]);
             pass.dispatch_workgroups(self.size.0.div_ceil(8), self.size.1.div_ceil(8), 1);
         }
-        encoder.resolve_query_set(&self.queries, 0..2, &self.resolve, 0);
-        encoder.copy_buffer_to_buffer(&self.resolve, 0, &self.readback, 0, None);
+        self.timer.resolve(&mut encoder, 1);
         let wall = time_submission(gpu, encoder);
-        self.readback
-            .slice(..)
-            .map_async(wgpu::MapMode::Read, |r| r.expect("map"));
-        gpu.device
-            .poll(wgpu::PollType::wait_indefinitely())
-            .expect("poll");
-        let ticks: Vec<u64> = bytemuck::pod_collect_to_vec(
-            &self.readback.slice(..).get_mapped_range().expect("range"),
-        );
-        self.readback.unmap();
-        let gpu_ms = ticks[1].saturating_sub(ticks[0]) as f64
-            * f64::from(gpu.queue.get_timestamp_period())
-            * 1e-6;
+        let period = gpu.queue.get_timestamp_period();
+        let gpu_ms = self
+            .timer
+            .read(&gpu.device, period, 1)
+            .expect("timestamp readback")[0];
         (gpu_ms, wall)
     }
 }

@@ -10,8 +10,12 @@
 //! authors' constants and the fitted ones (RMSE and bias against the truth,
 //! geometry pixels only) and the ray-count check (N against 4N rays).
 
-use crate::{Gpu, SceneRun};
+use crate::config::ser_debug;
+use crate::images::write_grey_png;
+use crate::results::{short, stem};
+use crate::scenes::{SceneRun, load};
 use sao::{Estimator, Quality, SaoSettings};
+use sao_testkit::Gpu;
 use sao_truth::metrics::errors;
 use sao_truth::{Falloff, RayTracer};
 use serde::Serialize;
@@ -21,7 +25,7 @@ use serde::Serialize;
 #[derive(Clone, Debug, Serialize)]
 pub struct Grid {
     /// Estimator.
-    #[serde(serialize_with = "crate::sweep::ser_debug")]
+    #[serde(serialize_with = "ser_debug")]
     pub estimator: Estimator,
     /// Intensities `σ` tried.
     pub intensities: Vec<f32>,
@@ -124,7 +128,7 @@ impl CalibrationConfig {
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct Constants {
     /// Estimator.
-    #[serde(serialize_with = "crate::sweep::ser_debug")]
+    #[serde(serialize_with = "ser_debug")]
     pub estimator: Estimator,
     /// Intensity `σ`.
     pub intensity: f32,
@@ -264,7 +268,7 @@ fn score_scene(
     points: &[Constants],
     log: &mut impl FnMut(&str),
 ) -> Result<Scored, String> {
-    let scene = crate::sweep::load(name)?;
+    let scene = load(name)?;
     let (w, h) = c.size;
     let mut run = SceneRun::of_scene(gpu, &scene, w, h, false, false).map_err(|e| e.to_string())?;
     let r = scene.ao_radius;
@@ -459,16 +463,16 @@ fn write_images(
     k: &Constants,
 ) -> Result<(), String> {
     std::fs::create_dir_all(dir).map_err(|e| e.to_string())?;
-    let scene = crate::sweep::load(name)?;
+    let scene = load(name)?;
     let (w, h) = c.size;
     let mut run = SceneRun::of_scene(gpu, &scene, w, h, false, false).map_err(|e| e.to_string())?;
     run.render(gpu, &k.settings(scene.ao_radius), false)
         .map_err(|e| e.to_string())?;
     let vis = run.visibility(gpu);
-    let stem = crate::plots::stem(name);
+    let stem = stem(name);
     let err = |e: image::ImageError| e.to_string();
-    crate::write_grey_png(&dir.join(format!("{stem}_truth.png")), w, h, &s.truth).map_err(err)?;
-    crate::write_grey_png(&dir.join(format!("{stem}_sao.png")), w, h, &vis).map_err(err)?;
+    write_grey_png(&dir.join(format!("{stem}_truth.png")), w, h, &s.truth).map_err(err)?;
+    write_grey_png(&dir.join(format!("{stem}_sao.png")), w, h, &vis).map_err(err)?;
     let diff: Vec<f32> = vis
         .iter()
         .zip(&s.truth)
@@ -476,7 +480,7 @@ fn write_images(
         .map(|((a, t), &g)| if g { a - t } else { 0.0 })
         .collect();
     let abs: Vec<f32> = diff.iter().map(|d| 4.0 * d.abs()).collect();
-    crate::write_grey_png(&dir.join(format!("{stem}_error_abs.png")), w, h, &abs).map_err(err)?;
+    write_grey_png(&dir.join(format!("{stem}_error_abs.png")), w, h, &abs).map_err(err)?;
     let rgb: Vec<u8> = diff
         .iter()
         .flat_map(|&d| {
@@ -567,7 +571,7 @@ pub fn markdown(r: &CalibrationReport) -> String {
         "---|---|".repeat(r.fits.len())
     );
     for s in &r.scenes {
-        let name = crate::report::short(&s.name);
+        let name = short(&s.name);
         let set = if s.training { "training" } else { "held out" };
         if let Some(e) = &s.error {
             let _ = writeln!(md, "| {name} | {set} | failed: {e} |");

@@ -3,8 +3,11 @@
 //! issue asks for, a preset per time budget read off the frontier) and PNG
 //! plots (see [`crate::plots`]).
 
-use crate::bench::Stats;
-use crate::sweep::{CaseResult, Report};
+use crate::config::Sum;
+use crate::results::{
+    Build, CaseResult, Report, bias, frontier, is_default, label, on_frontier, rmse, short, time,
+};
+use crate::stats::Stats;
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -32,93 +35,6 @@ fn ok<'a>(report: &'a Report, group: &str) -> impl Iterator<Item = &'a CaseResul
         .cases
         .iter()
         .filter(move |c| c.case.group == group && c.error.is_none())
-}
-
-/// Pareto-optimal cases (no other case is both faster and more accurate),
-/// by increasing time, among `cases` that have timing and accuracy.
-pub fn frontier<'a>(cases: impl Iterator<Item = &'a CaseResult>) -> Vec<&'a CaseResult> {
-    let mut v: Vec<&CaseResult> = cases
-        .filter(|c| c.timing.is_some() && c.accuracy.is_some())
-        .collect();
-    v.sort_by(|a, b| time(a).total_cmp(&time(b)));
-    let mut best = f64::INFINITY;
-    v.into_iter()
-        .filter(|c| {
-            let e = rmse(c);
-            let keep = e < best;
-            best = best.min(e);
-            keep
-        })
-        .collect()
-}
-
-/// Median whole-node ms of a timed case.
-pub fn time(c: &CaseResult) -> f64 {
-    c.timing.as_ref().map_or(f64::NAN, |t| t.total_ms)
-}
-
-/// RMSE against the ray-traced truth (reference falloff, geometry pixels)
-/// of a scored case.
-pub fn rmse(c: &CaseResult) -> f64 {
-    c.accuracy.as_ref().map_or(f64::NAN, |a| a.rmse)
-}
-
-/// Signed mean error against the truth of a scored case.
-pub fn bias(c: &CaseResult) -> f64 {
-    c.accuracy.as_ref().map_or(f64::NAN, |a| a.bias)
-}
-
-/// Is `c` the default configuration (s = 11, blur, full resolution, the
-/// calibrated constants)?
-pub fn is_default(c: &CaseResult) -> bool {
-    let d = sao::SaoSettings::default();
-    let k = &c.case;
-    k.samples == d.samples
-        && k.blur == d.blur
-        && k.resolution == d.resolution
-        && k.pyramid
-        && (k.blur_radius, k.blur_stride) == (d.blur_radius, d.blur_stride)
-        && k.thickness == d.thickness
-        && k.estimator == d.estimator
-        && !k.authors
-        && !k.bent_normals
-}
-
-/// A short label of the settings that vary in the sweep.
-pub fn label(c: &CaseResult) -> String {
-    let k = &c.case;
-    let defaults = sao::SaoSettings::default();
-    let mut s = format!("s={}", k.samples);
-    if !k.blur {
-        s += " no blur";
-    } else if (k.blur_radius, k.blur_stride) != (defaults.blur_radius, defaults.blur_stride) {
-        let _ = write!(s, " blur R{}x{}", k.blur_radius, k.blur_stride);
-    }
-    if !k.pyramid {
-        s += " no pyramid";
-    }
-    match k.resolution {
-        sao::Resolution::Full => {}
-        sao::Resolution::Half => s += " half res",
-        sao::Resolution::Quarter => s += " quarter res",
-    }
-    if k.bent_normals {
-        s += " + bent normals";
-    }
-    if k.estimator == sao::Estimator::Horizon {
-        s += " horizon";
-    }
-    if k.authors {
-        s += " authors' constants";
-    } else if k.estimator == defaults.estimator && k.thickness != defaults.thickness {
-        match k.thickness {
-            Some(t) => {
-                let _ = write!(s, " thickness {t}r");
-            }
-            None => s += " thickness inf",
-        }
-    }
-    s
 }
 
 fn markdown(report: &Report, plots: &[Result<std::path::PathBuf, String>]) -> String {
@@ -247,24 +163,12 @@ fn markdown(report: &Report, plots: &[Result<std::path::PathBuf, String>]) -> St
     md
 }
 
-/// Whether `c` is a point of the frontier named `group`: its own cases, and
-/// for the accuracy-size frontier also the horizon estimator's (measured on
-/// the same scenes and size).
-pub fn on_frontier(group: &str, c: &CaseResult) -> bool {
-    c.case.group == group || (group == "frontier" && c.case.group == "horizon")
-}
-
 /// (group, scene) of every frontier: each scene at the accuracy size, and the
 /// large scenes at the large size.
 fn frontier_groups(report: &Report) -> impl Iterator<Item = (&'static str, &String)> {
     let c = &report.config;
     let small = c.scenes.iter().map(|s| ("frontier", s));
     small.chain(c.large_scenes.iter().map(|s| ("frontier_large", s)))
-}
-
-/// The file name of a path-like scene name.
-pub fn short(name: &str) -> &str {
-    name.rsplit('/').next().unwrap_or(name)
 }
 
 /// The figures the issue asks the sweep to show, each with its value.
@@ -613,7 +517,7 @@ fn vertex_ao(md: &mut String, report: &Report) {
     );
     let _ = writeln!(md, "|---|---|---|---|---|---|---|");
     for r in &report.vertex_ao {
-        let build = |b: &Option<crate::vertex_ao::Build>| {
+        let build = |b: &Option<Build>| {
             b.as_ref().map_or_else(String::new, |b| {
                 format!("{} ({:.1} ms, {:.2} MB)", b.count, b.ms, mb(b.bytes))
             })
@@ -665,7 +569,7 @@ fn vertex_ao(md: &mut String, report: &Report) {
                 _ => String::new(),
             };
             let rmse = match (m.sum, &r.check) {
-                (crate::vertex_ao::Sum::Hierarchical, Some(k)) => format!("{:.4}", k.rmse),
+                (Sum::Hierarchical, Some(k)) => format!("{:.4}", k.rmse),
                 _ => String::new(),
             };
             let _ = writeln!(

@@ -23,48 +23,17 @@
 //! measurement runs, the limit holds from its first run on: no further run
 //! starts that would take it past the limit.
 
-use crate::Gpu;
-use crate::bench::Stats;
+use crate::config::{Device, Sum, VertexAoConfig};
+use crate::results::{Build, HierarchyCheck, Measurement, VertexAoResult, WallTime, short};
+use crate::scenes::load;
+use crate::stats::Stats;
+use sao_testkit::Gpu;
 use sao_vertex_ao::gpu::GpuVertexAo;
 use sao_vertex_ao::{Elements, Method, Settings, Tree, cpu};
-use serde::Serialize;
 use std::time::Instant;
 
 /// Elements of the GPU/CPU ratio probe (an evenly spaced subset of a scene).
 pub const PROBE: usize = 1024;
-
-/// The group's settings (part of [`crate::sweep::SweepConfig`]).
-#[derive(Clone, Debug, Serialize)]
-pub struct VertexAoConfig {
-    /// Procedural scene names or glTF paths.
-    pub scenes: Vec<String>,
-    /// Passes per computation (1..=16).
-    pub passes: u32,
-    /// Timed runs per measurement at most (fewer where one more run like the
-    /// last would take the measurement past the limit; at least 1 when it is
-    /// run at all).
-    pub runs: usize,
-    /// Seconds: a measurement estimated to take longer is extrapolated, not run.
-    pub limit_s: f64,
-    /// Evenly spaced receivers of the error check and the CPU estimates.
-    pub check_receivers: usize,
-    /// Descent factor of the hierarchical sum.
-    pub descend: f32,
-}
-
-impl Default for VertexAoConfig {
-    /// No scenes; 2 passes, 3 runs, a 120 s limit, 200 receivers, descend 4.
-    fn default() -> Self {
-        Self {
-            scenes: Vec::new(),
-            passes: 2,
-            runs: 3,
-            limit_s: 120.0,
-            check_receivers: 200,
-            descend: 4.0,
-        }
-    }
-}
 
 impl VertexAoConfig {
     /// The settings of one computation with `method`.
@@ -97,135 +66,6 @@ impl VertexAoConfig {
             },
         }
     }
-}
-
-/// Which sum.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Sum {
-    /// Every emitter for every receiver (`Tree::flat`, `Method::Exact`).
-    Exact,
-    /// The tree (`Tree::build`, `Method::Hierarchical`).
-    Hierarchical,
-}
-
-/// Where it runs.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Device {
-    /// `cpu::compute_with`, rayon on all cores.
-    Cpu,
-    /// `GpuVertexAo::compute_with` on the sweep's device.
-    Gpu,
-}
-
-impl std::fmt::Display for Sum {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(match self {
-            Self::Exact => "exact",
-            Self::Hierarchical => "hierarchical",
-        })
-    }
-}
-
-impl std::fmt::Display for Device {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(match self {
-            Self::Cpu => "CPU",
-            Self::Gpu => "GPU",
-        })
-    }
-}
-
-/// One build step.
-#[derive(Clone, Debug, Serialize)]
-pub struct Build {
-    /// Wall milliseconds.
-    pub ms: f64,
-    /// Bytes held by the result.
-    pub bytes: usize,
-    /// Elements or nodes built.
-    pub count: usize,
-}
-
-/// The hierarchy against the exact sum on evenly spaced receivers, pass 1
-/// accessibility (`1 - shadow`, clamped to [0, 1]).
-#[derive(Clone, Debug, Serialize)]
-pub struct HierarchyCheck {
-    /// Receivers compared.
-    pub receivers: usize,
-    /// RMSE of hierarchical minus exact.
-    pub rmse: f64,
-    /// Largest absolute difference.
-    pub max: f64,
-    /// Mean of hierarchical minus exact.
-    pub bias: f64,
-    /// Mean tree nodes the hierarchical walk visits per receiver.
-    pub mean_visits: f64,
-    /// Wall ms of the exact `cpu::gather` on these receivers.
-    pub exact_ms: f64,
-    /// Wall ms of the hierarchical `cpu::gather` on them.
-    pub hierarchical_ms: f64,
-}
-
-/// Wall times of whole computations (no warm-up run).
-#[derive(Clone, Debug, Serialize)]
-pub struct WallTime {
-    /// Median ms.
-    pub median_ms: f64,
-    /// Fastest run, ms.
-    pub min_ms: f64,
-    /// Slowest run, ms.
-    pub max_ms: f64,
-    /// Runs timed.
-    pub runs: usize,
-}
-
-/// One sum on one device.
-#[derive(Clone, Debug, Serialize)]
-pub struct Measurement {
-    /// Which sum.
-    pub sum: Sum,
-    /// Where.
-    pub device: Device,
-    /// Estimated seconds of one computation, made before running it.
-    pub estimate_s: Option<f64>,
-    /// How the estimate was obtained.
-    pub estimate_how: Option<String>,
-    /// The estimate exceeded the limit: not run, `time` is absent.
-    pub extrapolated: bool,
-    /// Measured wall times (absent when extrapolated or failed).
-    pub time: Option<WallTime>,
-    /// Host bytes it holds: elements plus the tree it walks (the flat list
-    /// for the exact sum).
-    pub host_bytes: usize,
-    /// GPU buffer bytes it allocates (0 on the CPU); see [`gpu_buffer_bytes`].
-    pub device_bytes: usize,
-    /// Mean accessibility of the last run (a sanity figure).
-    pub mean_accessibility: Option<f64>,
-    /// Why it could not be estimated or run.
-    pub error: Option<String>,
-}
-
-/// One scene of the group.
-#[derive(Clone, Debug, Serialize)]
-pub struct VertexAoResult {
-    /// Name or path given.
-    pub scene: String,
-    /// Triangles (0 if it failed to load).
-    pub triangles: usize,
-    /// `Elements::from_scene`: time, `elements.bytes()`, elements.
-    pub elements: Option<Build>,
-    /// `Tree::build`: time, `tree.bytes()`, nodes.
-    pub tree: Option<Build>,
-    /// `Tree::flat` (the exact sum's list): time, bytes, nodes.
-    pub flat: Option<Build>,
-    /// The hierarchy's error against the exact sum.
-    pub check: Option<HierarchyCheck>,
-    /// Hierarchical and exact on the CPU, then on the GPU.
-    pub measurements: Vec<Measurement>,
-    /// Why the scene could not be used; the group goes on.
-    pub error: Option<String>,
 }
 
 /// Bytes of the buffers `GpuVertexAo::compute_with` creates, from the sizes
@@ -332,7 +172,7 @@ impl Group<'_> {
         log: &mut impl FnMut(String),
     ) -> Result<(), String> {
         self.config.validate()?;
-        let scene = crate::sweep::load(&out.scene)?;
+        let scene = load(&out.scene)?;
         out.triangles = scene.triangle_count();
         let (elements, ms) = timed(|| Elements::from_scene(&scene));
         let elements = elements.map_err(|e| format!("{}: {e}", out.scene))?;
@@ -358,7 +198,7 @@ impl Group<'_> {
             count: flat.nodes().len(),
         });
         let check = self.check(&elements, &tree, &flat);
-        let short = crate::report::short(&out.scene).to_string();
+        let short = short(&out.scene).to_string();
         for (device, sum) in [
             (Device::Cpu, Sum::Hierarchical),
             (Device::Cpu, Sum::Exact),
