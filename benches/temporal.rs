@@ -13,7 +13,7 @@
 use clap::Parser;
 use glam::DVec3;
 use plotters::prelude::*;
-use sao::SaoSettings;
+use sao::{SaoBudget, SaoSettings};
 use sao_bench::Gpu;
 use sao_bench::scenes::SceneRun;
 use sao_bench::stats::Stats;
@@ -107,6 +107,35 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         )?;
         still.push((s, row));
     }
+    // A still view under the budget controller: a 24-tap rung's taps spread
+    // over the history (SaoBudget::settings_with_history).
+    let spread_taps: Vec<u32> = (0..*FRAMES.last().unwrap())
+        .map(|still| SaoBudget::spread_samples(24, CAP, u64::from(still)))
+        .collect();
+    let mut spread = Vec::new();
+    run.node.reset_history();
+    for (i, &n) in spread_taps.iter().enumerate() {
+        run.render(&gpu, &settings(r, n, true), false)?;
+        let f = i as u32 + 1;
+        if FRAMES.contains(&f) {
+            let e = errors(&run.visibility(&gpu), &truth, &geometry);
+            spread.push((f, e.rmse, e.bias));
+        }
+    }
+    writeln!(
+        md,
+        "| 24 spread (budget: {}, ...) | {} |",
+        spread_taps[..8]
+            .iter()
+            .map(|n| n.to_string())
+            .collect::<Vec<_>>()
+            .join(", "),
+        spread
+            .iter()
+            .map(|(_, rmse, bias)| format!("{rmse:.4} ({bias:+.4})"))
+            .collect::<Vec<_>>()
+            .join(" | ")
+    )?;
     let mut single = Vec::new();
     writeln!(
         md,
@@ -185,7 +214,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     )?;
     let mut big = SceneRun::of_scene(&gpu, &scene, 1920, 1080, false, false)?;
     let mut cost = Vec::new();
-    for s in [3u32, 5, 11, 24] {
+    for s in [3u32, 4, 5, 6, 8, 11, 12, 24] {
         let mut time = |temporal: bool| -> Result<f64, Box<dyn std::error::Error>> {
             let mut v = Vec::new();
             for _ in 0..args.runs + 2 {
@@ -216,6 +245,17 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         e8 - e24,
         s3 / s24
     )?;
+    // The spread frames' cost: frame k runs spread_taps[k - 1] with temporal.
+    let with = |n: u32| cost.iter().find(|c| c.0 == n).map_or(f64::NAN, |c| c.2);
+    let spread8: f64 = spread_taps[..8].iter().map(|&n| with(n)).sum::<f64>() / 8.0;
+    let spread_e8 = spread.iter().find(|x| x.0 == 8).map_or(f64::NAN, |x| x.1);
+    writeln!(
+        md,
+        "Budget on a still view (a 24-tap rung spread over the history): after 8 frames RMSE {spread_e8:.4} ({:+.4} from one frame of s = 24); its first 8 frames cost {:.2}x one frame of s = 24 on average, and {:.2}x from the 8th frame on (3 taps with temporal).",
+        spread_e8 - e24,
+        spread8 / s24,
+        with(3) / s24
+    )?;
     let worst_moving = moving.iter().find(|m| m.0 == 1.4).map_or(f64::NAN, |m| m.3);
     writeln!(
         md,
@@ -228,6 +268,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         "adapter": gpu.describe(), "scene": args.scene, "size": [w, h], "rays": args.rays, "cap": CAP,
         "still": still.iter().map(|(s, row)| serde_json::json!({"samples": s,
             "frames": row.iter().map(|(f, rmse, bias)| serde_json::json!({"frames": f, "rmse": rmse, "bias": bias})).collect::<Vec<_>>()})).collect::<Vec<_>>(),
+        "spread_24": spread.iter().map(|(f, rmse, bias)| serde_json::json!({"frames": f, "rmse": rmse, "bias": bias})).collect::<Vec<_>>(),
         "single": single.iter().map(|(s, rmse, bias)| serde_json::json!({"samples": s, "rmse": rmse, "bias": bias})).collect::<Vec<_>>(),
         "moving": moving.iter().map(|(d, t, s, worst)| serde_json::json!({"degrees_per_frame": d, "rmse_temporal": t, "rmse_single": s, "worst_excess": worst})).collect::<Vec<_>>(),
         "cost_1080p_ms": cost.iter().map(|(s, off, on)| serde_json::json!({"samples": s, "without": off, "with": on})).collect::<Vec<_>>(),
@@ -249,11 +290,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             .iter()
             .flat_map(|(_, row)| row.iter().map(|x| x.1))
             .chain(single.iter().map(|x| x.1))
+            .chain(spread.iter().map(|x| x.1))
             .fold(0.0, f64::max);
         let min_e = still
             .iter()
             .flat_map(|(_, row)| row.iter().map(|x| x.1))
             .chain(single.iter().map(|x| x.1))
+            .chain(spread.iter().map(|x| x.1))
             .fold(f64::INFINITY, f64::min);
         // The curves differ by a few thousandths: zoom on them, not on zero.
         let pad = ((max_e - min_e) * 0.15).max(1e-4);
@@ -280,6 +323,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     .label(format!("s = {s}"))
                     .legend(move |(x, y)| PathElement::new([(x, y), (x + 15, y)], c));
             }
+            chart
+                .draw_series(LineSeries::new(
+                    spread.iter().map(|x| (f64::from(x.0), x.1)),
+                    MAGENTA.stroke_width(2),
+                ))?
+                .label("24 spread by the budget")
+                .legend(|(x, y)| PathElement::new([(x, y), (x + 15, y)], MAGENTA));
             chart.configure_series_labels().border_style(BLACK).draw()?;
         }
         {
@@ -309,6 +359,17 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     c.stroke_width(2),
                 ))?;
             }
+            // The spread frames' time summed over the frames so far.
+            let spread_time = |f: u32| -> f64 {
+                spread_taps[..f as usize]
+                    .iter()
+                    .map(|&n| s_cost(n, true))
+                    .sum()
+            };
+            chart.draw_series(LineSeries::new(
+                spread.iter().map(|x| (spread_time(x.0), x.1)),
+                MAGENTA.stroke_width(2),
+            ))?;
             chart
                 .draw_series(
                     single

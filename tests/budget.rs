@@ -241,3 +241,144 @@ fn the_choice_follows_the_adapter_not_a_fixed_order() {
         "expensive blur: {dear:?}"
     );
 }
+
+/// Like [`drive`], with the taps spread over a still view's history: the
+/// camera is still for frames `still.0..still.1` (counted as the node
+/// counts them) and moving otherwise. Returns (rung index, taps) per frame.
+fn drive_with_history(
+    budget: &mut SaoBudget,
+    gpu: &mut FakeGpu,
+    frames: usize,
+    still: std::ops::Range<usize>,
+    wall_clock: bool,
+) -> Vec<(usize, u32)> {
+    let base = SaoSettings {
+        temporal: Some(32),
+        ..Default::default()
+    };
+    let mut still_frames = 0u64;
+    (0..frames)
+        .map(|f| {
+            let settings = budget.settings_with_history(&base, still_frames);
+            let t = gpu.run(&settings);
+            if wall_clock {
+                budget.observe_total_ms(t.total_ms());
+            } else {
+                budget.observe(&t);
+            }
+            // What the node reports after this frame's prepare.
+            still_frames = if still.contains(&f) && still.contains(&f.saturating_sub(1)) {
+                still_frames + 1
+            } else {
+                1
+            };
+            (index_of(budget), settings.samples)
+        })
+        .collect()
+}
+
+#[test]
+fn a_still_view_spreads_the_rungs_taps_over_its_history() {
+    let base = SaoSettings {
+        temporal: Some(32),
+        ..Default::default()
+    };
+    // A budget whose rung has 24 taps.
+    let mut budget = SaoBudget::new(1e6, 64, 36).unwrap();
+    let s = budget.rung().samples;
+    assert!(s >= 24, "{:?}", budget.rung());
+    let taps: Vec<u32> = (0..12)
+        .map(|still| budget.settings_with_history(&base, still).samples)
+        .collect();
+    // ceil(s / k), never below 3, never above s.
+    for (k, &n) in taps.iter().enumerate() {
+        let expected = s.div_ceil(k as u32 + 1).max(sao::MIN_STILL_SAMPLES);
+        assert_eq!(n, expected, "still frame {k}: {taps:?}");
+    }
+    assert_eq!(taps[0], s);
+    assert!(taps.windows(2).all(|w| w[1] <= w[0]), "{taps:?}");
+    // The accumulated taps never fall below one frame of the rung's.
+    let mut acc = 0.0;
+    for (k, &n) in taps.iter().enumerate() {
+        acc += f64::from(n);
+        let mean_taps = acc / (k as f64 + 1.0);
+        // Noise variance of the running mean, in units of one frame of s taps.
+        let var: f64 = taps[..=k]
+            .iter()
+            .map(|&m| f64::from(s) / f64::from(m))
+            .sum::<f64>()
+            / ((k + 1) * (k + 1)) as f64;
+        assert!(
+            var <= 1.0 + 1e-9,
+            "frame {k}: variance {var} x one frame of {s} (mean taps {mean_taps})"
+        );
+    }
+    // The cap bounds the spreading: with a cap of 4 no frame gets fewer than s / 4.
+    let capped = SaoSettings {
+        temporal: Some(4),
+        ..base
+    };
+    assert_eq!(
+        budget.settings_with_history(&capped, 100).samples,
+        s.div_ceil(4)
+    );
+    // Without temporal accumulation it is the rung's settings.
+    let plain = SaoSettings::default();
+    assert_eq!(
+        budget.settings_with_history(&plain, 100),
+        budget.settings(&plain)
+    );
+}
+
+#[test]
+fn spread_frames_neither_fool_the_cost_model_nor_move_the_ladder() {
+    for wall_clock in [false, true] {
+        for budget_ms in [10.0, 20.0, 45.0] {
+            // The same adapter, once always moving, once still from frame 20 on.
+            let (mut g1, mut g2) = (FakeGpu::default(), FakeGpu::default());
+            let mut moving = SaoBudget::new(budget_ms, 1920, 1080).unwrap();
+            let mut still = SaoBudget::new(budget_ms, 1920, 1080).unwrap();
+            let a = drive_with_history(&mut moving, &mut g1, 200, 0..0, wall_clock);
+            let b = drive_with_history(&mut still, &mut g2, 200, 20..200, wall_clock);
+            let rungs = |v: &[(usize, u32)]| v.iter().map(|x| x.0).collect::<Vec<_>>();
+            // The same rung at the end, and no change once settled.
+            assert_eq!(
+                a[199].0,
+                b[199].0,
+                "{budget_ms} ms, wall {wall_clock}: {:?}",
+                rungs(&b)
+            );
+            assert_eq!(
+                b[40..].windows(2).filter(|w| w[0].0 != w[1].0).count(),
+                0,
+                "{budget_ms} ms, wall {wall_clock}: the still view moves the ladder: {:?}",
+                rungs(&b)
+            );
+            // The still frames ran fewer taps than the rung's.
+            let full = LADDER[b[199].0].samples;
+            assert!(
+                b[199].1 < full || full <= sao::MIN_STILL_SAMPLES,
+                "{:?}",
+                &b[190..]
+            );
+            // The model predicts every rung as it does without spreading (to
+            // the noise of the fake adapter's timings).
+            for i in 0..LADDER.len() {
+                let (p, q) = (moving.predicted_ms(i), still.predicted_ms(i));
+                assert!(
+                    (p - q).abs() <= 0.1 * p,
+                    "{budget_ms} ms, wall {wall_clock}: rung {i} predicted {p:.3} moving, {q:.3} still"
+                );
+            }
+            // Moving again: the rung's full taps on the first frame.
+            let again = still.settings_with_history(
+                &SaoSettings {
+                    temporal: Some(32),
+                    ..Default::default()
+                },
+                0,
+            );
+            assert_eq!(again.samples, full);
+        }
+    }
+}

@@ -322,3 +322,117 @@ fn composes_with_half_resolution_and_bent_normals() {
         "accumulation must reduce the error ({e1} -> {e8})"
     );
 }
+
+/// `view` turned about the vertical axis through its target by `degrees`.
+fn turned(view: View, degrees: f64) -> View {
+    let (sin, cos) = degrees.to_radians().sin_cos();
+    let d = view.eye - view.target;
+    View {
+        eye: view.target + DVec3::new(d.x * cos - d.z * sin, d.y, d.x * sin + d.z * cos),
+        ..view
+    }
+}
+
+#[test]
+fn tap_and_blur_changes_keep_the_history_and_still_frames_count_since_the_last_move() {
+    let s = settings(3, Some(32));
+    let mut acc = run(None);
+    for k in 1..=3 {
+        frame(&mut acc, &s);
+        assert_eq!(
+            (acc.node.frames_accumulated(), acc.node.still_frames()),
+            (k, k)
+        );
+    }
+    // Other taps, spiral turns and blur: the same integral, the history stays.
+    let other = SaoSettings {
+        samples: 7,
+        spiral_turns: Some(5),
+        blur: true,
+        blur_radius: 3,
+        ..s
+    };
+    frame(&mut acc, &other);
+    assert_eq!(
+        (acc.node.frames_accumulated(), acc.node.still_frames()),
+        (4, 4)
+    );
+    // A small turn (not a cut): accumulation goes on, stillness restarts.
+    acc.view = turned(acc.view, 0.5);
+    frame(&mut acc, &other);
+    assert_eq!(
+        (acc.node.frames_accumulated(), acc.node.still_frames()),
+        (5, 1)
+    );
+    frame(&mut acc, &other);
+    assert_eq!(
+        (acc.node.frames_accumulated(), acc.node.still_frames()),
+        (6, 2)
+    );
+    // What is estimated changes (the radius): both restart.
+    frame(
+        &mut acc,
+        &SaoSettings {
+            radius: 0.8,
+            ..other
+        },
+    );
+    assert_eq!(
+        (acc.node.frames_accumulated(), acc.node.still_frames()),
+        (1, 1)
+    );
+    // Off: both 0.
+    frame(
+        &mut acc,
+        &SaoSettings {
+            temporal: None,
+            ..s
+        },
+    );
+    assert_eq!(
+        (acc.node.frames_accumulated(), acc.node.still_frames()),
+        (0, 0)
+    );
+}
+
+#[test]
+fn taps_spread_over_a_still_views_frames_converge_like_the_full_count() {
+    // What `SaoBudget::settings_with_history` hands a 24-tap rung on a still
+    // view (tests/budget.rs checks the sequence): ceil(24 / k), at least 3.
+    let taps: Vec<u32> = (0..8)
+        .map(|still| sao::SaoBudget::spread_samples(24, 32, still))
+        .collect();
+    assert_eq!(taps, [24, 12, 8, 6, 5, 4, 4, 3]);
+    // Against a dense single frame (99 taps), as the convergence test above.
+    let mut dense = run(None);
+    let reference = frame(&mut dense, &settings(99, None));
+    let keep = dense.geometry(gpu());
+    let single = |samples| frame(&mut run(None), &settings(samples, None));
+    let (s24, s3) = (single(24), single(3));
+    let mut acc = run(None);
+    let mut out = Vec::new();
+    for &n in &taps {
+        out = frame(&mut acc, &settings(n, Some(32)));
+    }
+    assert_eq!(
+        acc.node.frames_accumulated(),
+        8,
+        "a tap change reset the history"
+    );
+    let (e_spread, e24, e3) = (
+        mean_diff(&out, &reference, &keep),
+        mean_diff(&s24, &reference, &keep),
+        mean_diff(&s3, &reference, &keep),
+    );
+    eprintln!(
+        "mean |A - A(s = 99)|: 8 still frames of {taps:?} taps {e_spread:.4}, one frame of 24 {e24:.4}, of 3 {e3:.4}"
+    );
+    assert!(
+        e_spread <= e24 + 0.002,
+        "spread frames ({e_spread}) must be as good as one frame of 24 taps ({e24})"
+    );
+    assert!(
+        e_spread < 0.5 * e3,
+        "the history must carry the earlier taps ({e_spread} vs one frame of 3: {e3})"
+    );
+}

@@ -113,6 +113,8 @@ const DOWN_FRACTION: f64 = 0.9;
 const RETRY_FRAMES: u32 = 600;
 /// Budgets below this many milliseconds are rejected as absurd.
 const MIN_BUDGET_MS: f64 = 0.01;
+/// The fewest taps a frame spread over a still view's history gets.
+pub const MIN_STILL_SAMPLES: u32 = 3;
 
 /// The learnt model, in ms at the current output size. Each term starts from
 /// the prior and is replaced by its first measurement, then smoothed.
@@ -224,6 +226,9 @@ pub struct SaoBudget {
     frames_here: u32,
     /// Frames until each rung may be chosen again after it was measured over budget.
     retry: [u32; LADDER.len()],
+    /// The taps [`Self::settings_with_history`] handed out for the frame the
+    /// next `observe` measures, when fewer than the rung's.
+    spread: Option<u32>,
 }
 
 impl SaoBudget {
@@ -242,6 +247,7 @@ impl SaoBudget {
             measured: None,
             frames_here: 0,
             retry: [0; LADDER.len()],
+            spread: None,
         };
         b.current = b.best_fitting(DOWN_FRACTION).unwrap_or(0);
         Ok(b)
@@ -312,6 +318,62 @@ impl SaoBudget {
         }
     }
 
+    /// [`Self::settings`] with the rung's taps spread over a still view's
+    /// temporal history: when `base.temporal` is `Some(cap)` and the camera
+    /// has been still for `still_frames` frames ([`crate::SaoNode::still_frames`]
+    /// after the previous frame's `prepare`; 0 on the first), this frame, the
+    /// k-th still one (k = `still_frames + 1`), gets
+    /// `ceil(s / min(k, cap))` taps (s the rung's, at least
+    /// [`MIN_STILL_SAMPLES`], at most s). Without temporal accumulation, or
+    /// on the first frame after a move, it is [`Self::settings`].
+    ///
+    /// The history keeps accumulating across these sample counts (the node
+    /// resets it only for settings that change what is estimated), so the
+    /// accumulated taps never fall below the rung's: after k still frames
+    /// the running mean holds about `s (1 + 1/2 + ... + 1/k)` taps, and its
+    /// noise variance, `(k + 1) / 2k` of one frame of s taps, stays below
+    /// it; past the cap the exponential average holds about `2 cap - 1`
+    /// frames. A still view costs less per frame while it converges.
+    ///
+    /// [`Self::observe`] accounts the thinner frame's sampling time by the
+    /// taps it ran and judges the rung by its predicted full cost (the cost
+    /// when the camera moves again), so a still view never moves the ladder.
+    pub fn settings_with_history(&mut self, base: &SaoSettings, still_frames: u64) -> SaoSettings {
+        let full = self.settings(base);
+        let s = full.samples;
+        let spread = base
+            .temporal
+            .map(|cap| Self::spread_samples(s, cap, still_frames));
+        self.spread = spread.filter(|&n| n < s);
+        SaoSettings {
+            samples: self.spread.unwrap_or(s),
+            ..full
+        }
+    }
+
+    /// The taps [`Self::settings_with_history`] gives the frame after
+    /// `still_frames` still ones, for `samples` taps a frame and a history
+    /// cap of `cap` frames: `ceil(samples / min(still_frames + 1, cap))`,
+    /// at least [`MIN_STILL_SAMPLES`] (or `samples` if fewer), at most
+    /// `samples`. For 24 taps and a cap of 32: 24, 12, 8, 6, 5, 4, 4, 3, 3, ...
+    pub fn spread_samples(samples: u32, cap: u32, still_frames: u64) -> u32 {
+        let k = still_frames.saturating_add(1).min(u64::from(cap.max(1)));
+        let per_frame = u64::from(samples).div_ceil(k);
+        per_frame.clamp(
+            u64::from(MIN_STILL_SAMPLES.min(samples)),
+            u64::from(samples),
+        ) as u32
+    }
+
+    /// The rung the frame being measured ran: the current one, with the taps
+    /// [`Self::settings_with_history`] handed out.
+    fn ran(&self) -> BudgetRung {
+        BudgetRung {
+            samples: self.spread.unwrap_or(self.rung().samples),
+            ..self.rung()
+        }
+    }
+
     /// The smoothed time of the current rung, ms (`None` before a measurement there).
     pub fn measured_ms(&self) -> Option<f64> {
         self.measured
@@ -323,7 +385,8 @@ impl SaoBudget {
     }
 
     /// Feeds the per-pass GPU times of a frame rendered with
-    /// [`Self::settings`] ([`crate::SaoNode::read_timings`]); returns true if
+    /// [`Self::settings`] or [`Self::settings_with_history`]
+    /// ([`crate::SaoNode::read_timings`]); returns true if
     /// the rung changed for the next frame. Non-finite or negative times are
     /// ignored.
     pub fn observe(&mut self, timings: &SaoTimings) -> bool {
@@ -334,7 +397,8 @@ impl SaoBudget {
                 .find(|(q, v)| *q == p && v.is_finite() && *v >= 0.0)
                 .map(|x| x.1)
         };
-        let r = self.rung();
+        let r = self.ran();
+        let spread = self.spread.take().is_some();
         let (Some(linear), Some(sampling)) = (ms(SaoPass::LinearDepth), ms(SaoPass::Sampling))
         else {
             return false;
@@ -343,8 +407,17 @@ impl SaoBudget {
         m.linear.observe(linear);
         m.pyramid.observe(ms(SaoPass::MipPyramid).unwrap_or(0.0));
         let units = area(r.resolution) * (SAMPLING_OVERHEAD_TAPS + f64::from(r.samples));
-        let tap = sampling / units;
-        m.tap.observe(tap);
+        // A frame with its taps spread over the history teaches the blur,
+        // upsample and fixed terms but not the tap term: the model's
+        // per-tap split is approximate (its overhead is fixed), and the
+        // rung it must predict is the full one.
+        let tap = if spread {
+            m.tap.value
+        } else {
+            let tap = sampling / units;
+            m.tap.observe(tap);
+            tap
+        };
         if let (true, Some(h), Some(v)) = (
             r.blur,
             ms(SaoPass::BlurHorizontal),
@@ -365,6 +438,13 @@ impl SaoBudget {
             .filter(|p| p.1.is_finite() && p.1 >= 0.0)
             .map(|p| p.1)
             .sum();
+        // A frame with its taps spread over the history is judged by what
+        // the rung costs in full, on the model it just refined.
+        let total = if spread {
+            total + self.model.predict(&self.rung()) - self.model.predict(&r)
+        } else {
+            total
+        };
         self.judge(total)
     }
 
@@ -375,7 +455,9 @@ impl SaoBudget {
         if !total_ms.is_finite() || total_ms < 0.0 {
             return false;
         }
-        let predicted = self.model.predict(&self.rung());
+        let ran = self.ran();
+        let spread = self.spread.take().is_some();
+        let predicted = self.model.predict(&ran);
         if predicted > 0.0 {
             // The first total replaces the prior's scale; later ones are smoothed.
             let k = total_ms / predicted;
@@ -387,6 +469,11 @@ impl SaoBudget {
             self.model.scale(1.0 + step * (k - 1.0));
             self.model.tap.measured = true;
         }
+        let total_ms = if spread {
+            total_ms + self.model.predict(&self.rung()) - self.model.predict(&ran)
+        } else {
+            total_ms
+        };
         self.judge(total_ms)
     }
 

@@ -63,7 +63,9 @@ mod timing;
 mod uniforms;
 mod upsample;
 
-pub use budget::{BudgetRung, LADDER, PRIOR_MS_PER_MEGAPIXEL, PriorCosts, SaoBudget};
+pub use budget::{
+    BudgetRung, LADDER, MIN_STILL_SAMPLES, PRIOR_MS_PER_MEGAPIXEL, PriorCosts, SaoBudget,
+};
 pub use camera::{DepthConvention, Projection, SaoCamera};
 pub use error::SaoError;
 pub use node::{DeviceLossFlag, SaoNode};

@@ -25,6 +25,30 @@ use glam::DMat4;
 const JUMP_RADII: f64 = 10.0;
 /// Radians; see [`JUMP_RADII`].
 const JUMP_ANGLE: f64 = 0.35;
+/// A camera that moves less than this many radii and turns less than
+/// [`STILL_ANGLE`] between two frames is still ([`SaoNode::still_frames`]).
+const STILL_RADII: f64 = 1e-4;
+/// Radians; see [`STILL_RADII`].
+const STILL_ANGLE: f64 = 1e-5;
+
+/// The settings the temporal history depends on: a change of any other
+/// field (taps per frame, spiral turns, the blur, which runs after
+/// accumulation) keeps the history, so a still view may spread its taps
+/// over frames ([`crate::SaoBudget::settings_with_history`]). Every
+/// `samples` and turn count estimates the same integral over the disk, the
+/// per-frame rotation and radius shift making the mean over frames unbiased.
+fn history_key(s: &SaoSettings) -> SaoSettings {
+    let d = SaoSettings::default();
+    SaoSettings {
+        samples: d.samples,
+        spiral_turns: None,
+        blur: d.blur,
+        blur_radius: d.blur_radius,
+        blur_stride: d.blur_stride,
+        edge_sharpness: d.edge_sharpness,
+        ..*s
+    }
+}
 
 /// Temporal accumulation's state between frames.
 #[derive(Default)]
@@ -40,6 +64,8 @@ struct TemporalState {
     /// Frames accumulated since the last reset (the frame index of the
     /// spiral's low-discrepancy offsets).
     frames: u64,
+    /// Of those, the frames since the camera last moved.
+    still: u64,
     /// Which history target the next frame reads.
     parity: usize,
 }
@@ -270,10 +296,25 @@ impl SaoNode {
     }
 
     /// Frames accumulated since the last reset, this one included (0 when
-    /// temporal accumulation is off); the cap does not bound it.
+    /// temporal accumulation is off); the cap does not bound it. A change
+    /// of `samples`, `spiral_turns` or the blur settings keeps the history;
+    /// any other settings change resets it.
     pub fn frames_accumulated(&self) -> u64 {
         if self.targets.shape.temporal {
             self.history.frames
+        } else {
+            0
+        }
+    }
+
+    /// Of [`Self::frames_accumulated`], the frames since the camera last
+    /// moved (more than 1e-4 radii or 1e-5 rad from one frame to the next),
+    /// this one included: 1 on the first frame after a move or a reset, 0
+    /// when temporal accumulation is off. What
+    /// [`crate::SaoBudget::settings_with_history`] spreads taps over.
+    pub fn still_frames(&self) -> u64 {
+        if self.targets.shape.temporal {
+            self.history.still
         } else {
             0
         }
@@ -416,18 +457,24 @@ impl SaoNode {
         // Temporal: this frame's spiral offsets, the reprojection, and whether
         // the history may be used (committed to self.history only on success).
         let shape_changed = self.targets.shape != shape;
-        let mut next_frames = 0;
+        let (mut next_frames, mut next_still) = (0, 0);
         if let (Some(cap), Some(view)) = (settings.temporal, view) {
             let t = &self.history;
             let motion = t.last_view.map(|last| last * view.inverse());
-            let jump = motion.is_none_or(|m| {
-                let moved = m.w_axis.truncate().length();
+            // (distance in radii, angle in radians) moved since the last frame.
+            let step = motion.map(|m| {
+                let moved = m.w_axis.truncate().length() / f64::from(settings.radius);
                 let cos = ((m.x_axis.x + m.y_axis.y + m.z_axis.z - 1.0) * 0.5).clamp(-1.0, 1.0);
-                !(moved <= JUMP_RADII * f64::from(settings.radius) && cos.acos() <= JUMP_ANGLE)
+                (moved, cos.acos())
             });
-            let changed = t.last.is_none_or(|(s, c)| s != *settings || c != *camera);
+            let jump = step.is_none_or(|(d, a)| !(d <= JUMP_RADII && a <= JUMP_ANGLE));
+            let still = step.is_some_and(|(d, a)| d <= STILL_RADII && a <= STILL_ANGLE);
+            let changed = t
+                .last
+                .is_none_or(|(s, c)| history_key(&s) != history_key(settings) || c != *camera);
             let reset = t.reset || jump || changed || shape_changed;
             next_frames = if reset { 1 } else { t.frames + 1 };
+            next_still = if reset || !still { 1 } else { t.still + 1 };
             let (rotation, shift) = temporal::frame_offsets(next_frames - 1, settings.samples);
             derived.params.temporal_rotation = rotation as f32;
             derived.params.temporal_shift = shift as f32;
@@ -496,6 +543,7 @@ impl SaoNode {
             let t = &mut self.history;
             t.parity = if next_frames == 1 { 0 } else { 1 - t.parity };
             t.frames = next_frames;
+            t.still = next_still;
             t.last_view = view;
             t.last = Some((*settings, *camera));
             t.reset = false;

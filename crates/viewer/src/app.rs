@@ -367,11 +367,15 @@ impl ViewerApp {
         self.budget.as_ref().map(sao::SaoBudget::rung)
     }
 
-    /// The settings the next frame uses: the user's, or budget mode's choice.
-    pub(crate) fn frame_settings(&self) -> SaoSettings {
-        self.budget
-            .as_ref()
-            .map_or(self.settings, |b| b.settings(&self.settings))
+    /// The settings the next frame uses: the user's, or budget mode's choice
+    /// (with temporal accumulation on, a still view's taps spread over the
+    /// history: `SaoBudget::settings_with_history`).
+    pub(crate) fn frame_settings(&mut self) -> SaoSettings {
+        let still = self.renderer.as_ref().map_or(0, |r| r.still_frames());
+        match &mut self.budget {
+            Some(b) => b.settings_with_history(&self.settings, still),
+            None => self.settings,
+        }
     }
 
     /// The scene's declared effects and what the effects view renders.

@@ -259,6 +259,11 @@ impl Renderer {
         self.node.frames_accumulated()
     }
 
+    /// Of those, the frames since the camera last moved.
+    pub fn still_frames(&self) -> u64 {
+        self.node.still_frames()
+    }
+
     /// Replaces the geometry (without vertex AO); pipelines, node and targets
     /// stay. A scene too big for the device is an error and the current
     /// geometry stays.
