@@ -436,3 +436,153 @@ fn taps_spread_over_a_still_views_frames_converge_like_the_full_count() {
         "the history must carry the earlier taps ({e_spread} vs one frame of 3: {e3})"
     );
 }
+
+/// Motion vectors (current uv - previous uv, Bevy's convention) of a camera
+/// that moved from `previous` to `current` (world-to-view transforms), from
+/// the linear depth `z` seen by `current` through `projection`: what an
+/// engine's motion prepass writes for a static scene.
+fn camera_motion(
+    z: &[f32],
+    projection: glam::DMat4,
+    current: glam::DMat4,
+    previous: glam::DMat4,
+) -> Vec<[f32; 2]> {
+    let to_previous = previous * current.inverse();
+    let (w, h) = (W as usize, H as usize);
+    (0..w * h)
+        .map(|i| {
+            let zv = f64::from(z[i]);
+            if sao_cpu::is_sky(zv) {
+                return [0.0, 0.0];
+            }
+            let (x, y) = ((i % w) as f64 + 0.5, (i / w) as f64 + 0.5);
+            let uv = glam::DVec2::new(x / w as f64, y / h as f64);
+            let ndc = glam::DVec2::new(uv.x * 2.0 - 1.0, 1.0 - uv.y * 2.0);
+            // Symmetric perspective: view x = ndc.x (-z) / P[0][0].
+            let p = glam::DVec3::new(
+                ndc.x * -zv / projection.x_axis.x,
+                ndc.y * -zv / projection.y_axis.y,
+                zv,
+            );
+            let clip = projection * (to_previous * p.extend(1.0));
+            let prev_ndc = clip.truncate().truncate() / clip.w;
+            let prev_uv = glam::DVec2::new((prev_ndc.x + 1.0) * 0.5, (1.0 - prev_ndc.y) * 0.5);
+            let m = uv - prev_uv;
+            [m.x as f32, m.y as f32]
+        })
+        .collect()
+}
+
+#[test]
+fn motion_vectors_reproject_what_the_camera_transform_does_not_say() {
+    // The camera slides sideways, but two of the nodes are told it stands
+    // still: one gets the motion vectors of the move, one gets nothing. The
+    // first must match the node told the truth; the second smears.
+    let s = settings(3, Some(32));
+    let (mut truthful, mut told, mut blind) = (run(None), run(None), run(None));
+    let view0 = truthful.view;
+    let still = view0.view_matrix();
+    let forward = (view0.target - view0.eye).normalize();
+    let right = forward.cross(DVec3::Y).normalize();
+    let motion = gpu()
+        .device
+        .create_texture(&motion_descriptor(wgpu::TextureFormat::Rg32Float));
+    let mut previous = still;
+    let (mut a, mut b, mut c) = (Vec::new(), Vec::new(), Vec::new());
+    for k in 0..8 {
+        let shift = right * (0.12 * f64::from(k));
+        let view = View {
+            eye: view0.eye + shift,
+            target: view0.target + shift,
+            ..view0
+        };
+        for r in [&mut truthful, &mut told, &mut blind] {
+            r.view = view;
+        }
+        a = frame(&mut truthful, &s);
+        let z = gpu().read_f32(truthful.node.linear_depth(), 0, 1);
+        let m = camera_motion(&z, truthful.projection(), view.view_matrix(), previous);
+        gpu().queue.write_texture(
+            motion.as_image_copy(),
+            bytemuck::cast_slice(&m),
+            wgpu::TexelCopyBufferLayout {
+                offset: 0,
+                bytes_per_row: Some(8 * W),
+                rows_per_image: None,
+            },
+            motion.size(),
+        );
+        let input = sao::MotionInput {
+            texture: &motion,
+            scale: [1.0, 1.0],
+        };
+        told.render_with(gpu(), &s, false, still, Some(input))
+            .expect("render");
+        b = told.visibility(gpu());
+        blind
+            .render_with(gpu(), &s, false, still, None)
+            .expect("render");
+        c = blind.visibility(gpu());
+        previous = view.view_matrix();
+    }
+    for r in [&truthful, &told, &blind] {
+        assert_eq!(r.node.frames_accumulated(), 8, "no reset on a slide");
+    }
+    let keep = truthful.geometry(gpu());
+    let (told_err, blind_err) = (mean_diff(&b, &a, &keep), mean_diff(&c, &a, &keep));
+    eprintln!("mean |A - A(camera told)|: motion vectors {told_err:.5}, neither {blind_err:.5}");
+    assert!(
+        told_err <= 0.002,
+        "motion vectors reproject differently: {told_err}"
+    );
+    assert!(
+        blind_err >= 3.0 * told_err.max(1e-4),
+        "the test cannot tell: without motion {blind_err}, with {told_err}"
+    );
+    // Bad motion inputs are typed errors.
+    let small = gpu().device.create_texture(&wgpu::TextureDescriptor {
+        size: wgpu::Extent3d {
+            width: W / 2,
+            height: H,
+            depth_or_array_layers: 1,
+        },
+        ..motion_descriptor(wgpu::TextureFormat::Rg32Float)
+    });
+    let one_channel = gpu()
+        .device
+        .create_texture(&motion_descriptor(wgpu::TextureFormat::R32Float));
+    for (texture, scale) in [
+        (&small, [1.0, 1.0]),
+        (&one_channel, [1.0, 1.0]),
+        (&motion, [f32::NAN, 1.0]),
+    ] {
+        let r = told.render_with(
+            gpu(),
+            &s,
+            false,
+            still,
+            Some(sao::MotionInput { texture, scale }),
+        );
+        assert!(
+            matches!(r, Err(sao::SaoError::UnsupportedMotion(_))),
+            "{r:?}"
+        );
+    }
+}
+
+fn motion_descriptor(format: wgpu::TextureFormat) -> wgpu::TextureDescriptor<'static> {
+    wgpu::TextureDescriptor {
+        label: Some("test motion"),
+        size: wgpu::Extent3d {
+            width: W,
+            height: H,
+            depth_or_array_layers: 1,
+        },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format,
+        usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+        view_formats: &[],
+    }
+}

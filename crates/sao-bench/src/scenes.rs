@@ -166,6 +166,21 @@ impl SceneRun {
         settings: &SaoSettings,
         use_normals: bool,
     ) -> Result<(), sao::SaoError> {
+        let world_to_view = self.view.view_matrix();
+        self.render_with(gpu, settings, use_normals, world_to_view, None)
+    }
+
+    /// [`Self::render`] telling the node `world_to_view` as the camera (for
+    /// temporal reprojection; the prepass still renders [`Self::view`]) and
+    /// `motion` as this frame's motion vectors.
+    pub fn render_with(
+        &mut self,
+        gpu: &Gpu,
+        settings: &SaoSettings,
+        use_normals: bool,
+        world_to_view: DMat4,
+        motion: Option<sao::MotionInput<'_>>,
+    ) -> Result<(), sao::SaoError> {
         let normals = if use_normals {
             self.targets.normals.as_ref()
         } else {
@@ -180,7 +195,8 @@ impl SceneRun {
             }),
         };
         // The camera's transform, for temporal accumulation's reprojection.
-        self.node.set_world_to_view(self.view.view_matrix());
+        self.node.set_world_to_view(world_to_view);
+        self.node.set_motion_vectors(motion);
         self.node
             .prepare(&gpu.device, &gpu.queue, &inputs, &self.camera, settings)?;
         let mut encoder = gpu.device.create_command_encoder(&Default::default());

@@ -53,6 +53,9 @@ struct Params {
     // The disocclusion test's relative and absolute (world units) depth tolerance.
     reject_rel: f32,
     reject_abs: f32,
+    // Motion vectors (when given): previous uv = uv - motion.xy * motion_scale.
+    motion_scale: vec2<f32>,
+    _pad_motion: vec2<f32>,
     // Current camera space to the previous frame's camera space.
     reprojection: mat4x4<f32>,
     // The normal buffer's space to camera space: the identity for view-space

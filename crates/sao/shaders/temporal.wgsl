@@ -16,12 +16,21 @@
 // common.wgsl); the mean of o is accumulated and mapped to visibility here.
 // History (Rgba32Float): x = mean obscurance, y = blur key, z = frame count
 // n, w = camera-space z of the point it describes.
+//
+// With MOTION_VECTORS the previous pixel comes from the engine's per-pixel
+// motion instead (previous uv = uv - motion.xy * motion_scale), so moving
+// objects find their own history; the depth test still compares against the
+// camera-reprojected z, which rejects (starts again) rather than ghosts
+// where an object moved along the view direction.
 
 @group(0) @binding(1) var raw: texture_2d<f32>;
 @group(0) @binding(2) var z_pyramid: texture_2d<f32>;
 @group(0) @binding(3) var history: texture_2d<f32>;
 @group(0) @binding(4) var ao_out: texture_storage_2d<rg32float, write>;
 @group(0) @binding(5) var history_out: texture_storage_2d<rgba32float, write>;
+@group(0) @binding(6) var motion: texture_2d<f32>;
+
+override MOTION_VECTORS: bool = false;
 
 fn level() -> u32 {
     return u32(P.level);
@@ -47,9 +56,17 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
         textureStore(history_out, t, vec4<f32>(0.0, current.y, 0.0, z));
         return;
     }
-    let c = view_pos(vec2<f32>(source_pixel(t, level())) + 0.5, z);
+    let source = source_pixel(t, level());
+    let c = view_pos(vec2<f32>(source) + 0.5, z);
     let prev = (P.reprojection * vec4<f32>(c, 1.0)).xyz;
-    let px = project(prev);
+    var px = project(prev);
+    if (MOTION_VECTORS) {
+        let full = vec2<f32>(image_size());
+        let m = textureLoad(motion, clamp(source, vec2<i32>(0), image_size() - 1), 0).xy;
+        // Bounded so that a wild texel stays a finite pixel (off screen).
+        let prev_uv = clamp((vec2<f32>(source) + 0.5) / full - m * P.motion_scale, vec2<f32>(-1.0), vec2<f32>(2.0));
+        px = prev_uv * full;
+    }
     // The previous frame's texel at the working level (pixel >> level).
     let scale = f32(1u << level());
     let h_texel = vec2<i32>(floor(px / scale));

@@ -24,10 +24,16 @@ pub enum SaoError {
     /// The normal texture's format cannot be read as float.
     #[error("normal format {0:?} is not supported (it must be a float-sampleable color format)")]
     UnsupportedNormalFormat(wgpu::TextureFormat),
+    /// The motion-vector texture cannot be used: its size differs from the
+    /// depth texture's, it is multisampled, its format is not a
+    /// float-sampleable color format of at least two channels, or its scale
+    /// is not finite.
+    #[error("motion vectors unusable: {0}")]
+    UnsupportedMotion(String),
     /// An input texture lacks a usage the node needs (always `TEXTURE_BINDING`).
     #[error("the {input} texture lacks usage {missing:?}")]
     MissingUsage {
-        /// "depth" or "normal".
+        /// "depth", "normal" or "motion".
         input: &'static str,
         /// The usages it must also have.
         missing: wgpu::TextureUsages,
@@ -36,7 +42,7 @@ pub enum SaoError {
     /// array (a multiview target is one), a cube, a 1D or a 3D texture.
     #[error("the {input} texture is {found}; only a 2D texture with one layer is supported")]
     UnsupportedTexture {
-        /// "depth" or "normal".
+        /// "depth", "normal" or "motion".
         input: &'static str,
         /// What it is instead, e.g. "a texture array of 2 layers".
         found: String,

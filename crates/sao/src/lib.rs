@@ -132,6 +132,23 @@ pub struct SaoInputs<'a> {
     pub normals: Option<NormalInput<'a>>,
 }
 
+/// Per-pixel motion for temporal accumulation (see
+/// [`SaoNode::set_motion_vectors`]), so moving objects reproject their own
+/// history instead of ghosting.
+#[derive(Clone, Copy, Debug)]
+pub struct MotionInput<'a> {
+    /// The motion texture: the depth input's size, single-sampled, a
+    /// float-sampleable color format with at least two channels (Bevy's
+    /// motion-vector prepass is Rg16Float), `TEXTURE_BINDING`.
+    pub texture: &'a wgpu::Texture,
+    /// How `.xy` maps to the previous frame: previous uv = uv - `.xy` x
+    /// `scale`, uv in [0, 1] with y down (wgpu's texture coordinates).
+    /// `[1.0, 1.0]` for motion stored as current uv - previous uv (Bevy's
+    /// convention); `[1 / width, 1 / height]` for motion in pixels; `[0.5,
+    /// -0.5]` for motion in NDC. Finite values.
+    pub scale: [f32; 2],
+}
+
 /// A normal buffer and how its texels encode a unit vector.
 #[derive(Clone, Copy, Debug)]
 pub struct NormalInput<'a> {

@@ -55,6 +55,8 @@ fn history_key(s: &SaoSettings) -> SaoSettings {
 struct TemporalState {
     /// The world-to-view matrix given for the coming `prepare`.
     pending_view: Option<DMat4>,
+    /// The motion vectors given for the coming `prepare` (texture, scale).
+    pending_motion: Option<(wgpu::Texture, [f32; 2])>,
     /// That of the last successful `prepare` with temporal on.
     last_view: Option<DMat4>,
     /// Settings and camera of that `prepare` (a change resets).
@@ -123,6 +125,7 @@ impl DeviceLossFlag {
 struct Bound {
     depth: wgpu::Texture,
     normals: Option<wgpu::Texture>,
+    motion: Option<wgpu::Texture>,
     linear: linear_depth::Bound,
     mips: mip_pyramid::Bound,
     sample: sample_ao::Bound,
@@ -288,6 +291,18 @@ impl SaoNode {
         self.history.pending_view = Some(world_to_view);
     }
 
+    /// Per-pixel motion for the frame the next `prepare` describes, used by
+    /// temporal accumulation to find each pixel's history (moving objects
+    /// then keep theirs instead of ghosting for about `cap` frames); `None`,
+    /// or not calling it, reprojects with the camera motion alone. Like
+    /// [`Self::set_world_to_view`], it applies to the next `prepare` only:
+    /// give it every frame. Ignored when [`SaoSettings::temporal`] is off.
+    /// `prepare` checks it ([`SaoError::UnsupportedMotion`],
+    /// [`SaoError::MissingUsage`], [`SaoError::UnsupportedTexture`]).
+    pub fn set_motion_vectors(&mut self, motion: Option<crate::MotionInput<'_>>) {
+        self.history.pending_motion = motion.map(|m| (m.texture.clone(), m.scale));
+    }
+
     /// Drops the temporal history: the next frame starts from its own taps
     /// alone (call it on a camera cut the node cannot see, or when the scene
     /// changed under a still camera).
@@ -412,6 +427,39 @@ impl SaoNode {
         }
         camera.validate()?;
         settings.validate()?;
+        // Motion vectors matter only to the temporal pass.
+        let motion_input = self
+            .history
+            .pending_motion
+            .clone()
+            .filter(|_| settings.temporal.is_some());
+        if let Some((m, scale)) = &motion_input {
+            check_input("motion", m)?;
+            let unusable = |why: String| Err(SaoError::UnsupportedMotion(why));
+            if (m.width(), m.height()) != (width, height) {
+                return unusable(format!(
+                    "{}x{}, depth is {width}x{height}: they must match",
+                    m.width(),
+                    m.height()
+                ));
+            }
+            if m.sample_count() > 1 {
+                return unusable(format!("multisampled ({} samples)", m.sample_count()));
+            }
+            let float = matches!(
+                m.format().sample_type(None, None),
+                Some(wgpu::TextureSampleType::Float { .. })
+            );
+            if !float || m.format().is_depth_stencil_format() || m.format().components() < 2 {
+                return unusable(format!(
+                    "format {:?} (needs a float-sampleable color format of two or more channels)",
+                    m.format()
+                ));
+            }
+            if !scale.iter().all(|v| v.is_finite()) {
+                return unusable(format!("scale {scale:?} is not finite"));
+            }
+        }
 
         let view = match (settings.temporal, self.history.pending_view) {
             (Some(_), None) => {
@@ -480,6 +528,7 @@ impl SaoNode {
             derived.params.temporal_shift = shift as f32;
             derived.params.temporal_reset = if reset { 1.0 } else { 0.0 };
             derived.params.temporal_cap = cap as f32;
+            derived.params.motion_scale = motion_input.as_ref().map_or([0.0; 2], |m| m.1);
             derived.params.reprojection = motion
                 .unwrap_or(DMat4::IDENTITY)
                 .to_cols_array()
@@ -508,10 +557,11 @@ impl SaoNode {
         }
         let resized = self.targets.shape != shape;
         let normals = inputs.normals.as_ref().map(|n| n.texture.clone());
-        let same_inputs = self
-            .bound
-            .as_ref()
-            .is_some_and(|b| b.depth == *depth && b.normals == normals);
+        let same_inputs = self.bound.as_ref().is_some_and(|b| {
+            b.depth == *depth
+                && b.normals == normals
+                && b.motion.as_ref() == motion_input.as_ref().map(|m| &m.0)
+        });
         // Everything wgpu could refuse happens in error scopes, into locals:
         // the node's own state is replaced only once wgpu accepted it all.
         let blur = captured(device, || {
@@ -526,6 +576,7 @@ impl SaoNode {
                     targets.as_ref().unwrap_or(&self.targets),
                     depth,
                     normals,
+                    motion_input.map(|m| m.0),
                 )
             });
             (targets, bound)
@@ -551,6 +602,7 @@ impl SaoNode {
             self.history = TemporalState::default();
         }
         self.history.pending_view = None;
+        self.history.pending_motion = None;
         let parity = self.history.parity;
         queue.write_buffer(&self.uniform, 0, bytemuck::bytes_of(&derived.params));
         self.timestamp_period = queue.get_timestamp_period();
@@ -573,6 +625,7 @@ impl SaoNode {
         t: &Targets,
         depth: &wgpu::Texture,
         normals: Option<wgpu::Texture>,
+        motion: Option<wgpu::Texture>,
     ) -> Bound {
         let r = Resources {
             device,
@@ -587,11 +640,12 @@ impl SaoNode {
             sample: self.sample.bind(&r, normals.as_ref()),
             blur: self.blur.bind(&r),
             upsample: self.upsample.bind(&r),
-            temporal: self.temporal.bind(&r),
+            temporal: self.temporal.bind(&r, motion.as_ref()),
             compact: self.compact.as_ref().and_then(|(_, pass)| pass.bind(&r)),
             parity: 0,
             depth: depth.clone(),
             normals,
+            motion,
             estimator: crate::Estimator::Reference,
             run_mips: false,
             run_blur: false,

@@ -83,6 +83,10 @@ pub(crate) struct GpuParams {
     /// The disocclusion test's relative and absolute depth tolerance.
     pub reject_rel: f32,
     pub reject_abs: f32,
+    /// Motion vectors (when given): previous uv = uv - motion.xy * this.
+    pub motion_scale: [f32; 2],
+    /// Unused: keeps the matrix below 16-byte aligned (named in WGSL too).
+    pub _pad_motion: [f32; 2],
     /// Current camera space to the previous frame's (column-major).
     pub reprojection: [f32; 16],
     /// The normal buffer's space to camera space (column-major).
@@ -272,6 +276,8 @@ pub(crate) fn derive(
         temporal_cap: 0.0,
         reject_rel: 0.01,
         reject_abs: f(0.1 * r),
+        motion_scale: [0.0; 2],
+        _pad_motion: [0.0; 2],
         reprojection: glam::Mat4::IDENTITY.to_cols_array(),
         normal_to_view: glam::Mat4::IDENTITY.to_cols_array(),
         blur_weights,
@@ -352,6 +358,8 @@ mod tests {
             temporal_cap,
             reject_rel,
             reject_abs,
+            motion_scale,
+            _pad_motion,
             reprojection,
             normal_to_view,
             blur_weights,
