@@ -244,7 +244,8 @@ fn the_choice_follows_the_adapter_not_a_fixed_order() {
 
 /// Like [`drive`], with the taps spread over a still view's history: the
 /// camera is still for frames `still.0..still.1` (counted as the node
-/// counts them) and moving otherwise. Returns (rung index, taps) per frame.
+/// counts them) and moving otherwise. Returns (rung index, taps) of each
+/// frame.
 fn drive_with_history(
     budget: &mut SaoBudget,
     gpu: &mut FakeGpu,
@@ -259,6 +260,7 @@ fn drive_with_history(
     let mut still_frames = 0u64;
     (0..frames)
         .map(|f| {
+            let rung = index_of(budget);
             let settings = budget.settings_with_history(&base, still_frames);
             let t = gpu.run(&settings);
             if wall_clock {
@@ -266,13 +268,14 @@ fn drive_with_history(
             } else {
                 budget.observe(&t);
             }
-            // What the node reports after this frame's prepare.
-            still_frames = if still.contains(&f) && still.contains(&f.saturating_sub(1)) {
+            // What the node's still_frames_if says before the next frame:
+            // one more when it is still too, 0 when it moves.
+            still_frames = if still.contains(&(f + 1)) && still.contains(&f) {
                 still_frames + 1
             } else {
-                1
+                0
             };
-            (index_of(budget), settings.samples)
+            (rung, settings.samples)
         })
         .collect()
 }
@@ -354,7 +357,13 @@ fn spread_frames_neither_fool_the_cost_model_nor_move_the_ladder() {
                 "{budget_ms} ms, wall {wall_clock}: the still view moves the ladder: {:?}",
                 rungs(&b)
             );
-            // The still frames ran fewer taps than the rung's.
+            // The moving camera always ran the rung's taps, the still one
+            // fewer at the end.
+            assert!(
+                a.iter().all(|&(i, n)| n == LADDER[i].samples),
+                "{budget_ms} ms, wall {wall_clock}: a moving camera got spread taps: {:?}",
+                &a[..20]
+            );
             let full = LADDER[b[199].0].samples;
             assert!(
                 b[199].1 < full || full <= sao::MIN_STILL_SAMPLES,

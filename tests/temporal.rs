@@ -341,7 +341,7 @@ fn tap_and_blur_changes_keep_the_history_and_still_frames_count_since_the_last_m
         frame(&mut acc, &s);
         assert_eq!(
             (acc.node.frames_accumulated(), acc.node.still_frames()),
-            (k, k)
+            (k, k - 1)
         );
     }
     // Other taps, spiral turns and blur: the same integral, the history stays.
@@ -355,19 +355,23 @@ fn tap_and_blur_changes_keep_the_history_and_still_frames_count_since_the_last_m
     frame(&mut acc, &other);
     assert_eq!(
         (acc.node.frames_accumulated(), acc.node.still_frames()),
-        (4, 4)
+        (4, 3)
     );
-    // A small turn (not a cut): accumulation goes on, stillness restarts.
+    // A small turn (not a cut): accumulation goes on, stillness restarts,
+    // and the node says so before the frame's prepare.
+    let still_view = acc.view.view_matrix();
+    assert_eq!(acc.node.still_frames_if(&still_view), 4);
     acc.view = turned(acc.view, 0.5);
+    assert_eq!(acc.node.still_frames_if(&acc.view.view_matrix()), 0);
     frame(&mut acc, &other);
     assert_eq!(
         (acc.node.frames_accumulated(), acc.node.still_frames()),
-        (5, 1)
+        (5, 0)
     );
     frame(&mut acc, &other);
     assert_eq!(
         (acc.node.frames_accumulated(), acc.node.still_frames()),
-        (6, 2)
+        (6, 1)
     );
     // What is estimated changes (the radius): both restart.
     frame(
@@ -379,7 +383,7 @@ fn tap_and_blur_changes_keep_the_history_and_still_frames_count_since_the_last_m
     );
     assert_eq!(
         (acc.node.frames_accumulated(), acc.node.still_frames()),
-        (1, 1)
+        (1, 0)
     );
     // Off: both 0.
     frame(
@@ -567,7 +571,18 @@ fn motion_vectors_reproject_what_the_camera_transform_does_not_say() {
             matches!(r, Err(sao::SaoError::UnsupportedMotion(_))),
             "{r:?}"
         );
+        // The refused frame changed nothing the node shows.
+        assert_eq!(
+            told.visibility(gpu()),
+            b,
+            "a refused prepare changed the output"
+        );
     }
+    // The refused input is not kept for later frames: a frame without
+    // motion vectors (a rebind to the stand-in) goes on accumulating.
+    told.render_with(gpu(), &s, false, still, None)
+        .expect("a frame after a refused motion input");
+    assert_eq!(told.node.frames_accumulated(), 9);
 }
 
 fn motion_descriptor(format: wgpu::TextureFormat) -> wgpu::TextureDescriptor<'static> {

@@ -6,7 +6,7 @@
 //! - [`config`], [`stats`], [`scenes`], [`timer`], [`images`]: depend on no
 //!   other module here;
 //! - [`results`]: what was measured, its labels and frontier (reads
-//!   [`config`], [`stats`]);
+//!   [`config`]);
 //! - [`sweep`], [`vertex_ao`], [`calibrate`]: run cases and return results;
 //! - [`plots`], then [`report`]: read results and write files.
 //!

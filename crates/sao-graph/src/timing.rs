@@ -67,6 +67,9 @@ impl GpuTimer {
     pub fn read(&self, device: &wgpu::Device) -> Result<Vec<f64>, GraphError> {
         self.timer
             .read(device, self.period_ns, self.used)
-            .map_err(|e| GraphError::Readback(e.to_string()))
+            .map_err(|e| match e {
+                sao::SaoError::Readback(why) => GraphError::Readback(why),
+                other => GraphError::Readback(other.to_string()),
+            })
     }
 }

@@ -62,9 +62,13 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     var px = project(prev);
     if (MOTION_VECTORS) {
         let full = vec2<f32>(image_size());
-        let m = textureLoad(motion, clamp(source, vec2<i32>(0), image_size() - 1), 0).xy;
-        // Bounded so that a wild texel stays a finite pixel (off screen).
-        let prev_uv = clamp((vec2<f32>(source) + 0.5) / full - m * P.motion_scale, vec2<f32>(-1.0), vec2<f32>(2.0));
+        let m = textureLoad(motion, clamp(source, vec2<i32>(0), image_size() - 1), 0).xy * P.motion_scale;
+        // A texel beyond +-2 uv sends the pixel off screen, where it is
+        // rejected. No output takes its value from px: even a non-finite
+        // texel only picks which (clamped) history texel is read and whether
+        // it is used.
+        let sane = all(abs(m) <= vec2<f32>(2.0));
+        let prev_uv = select(vec2<f32>(-4.0), (vec2<f32>(source) + 0.5) / full - m, sane);
         px = prev_uv * full;
     }
     // The previous frame's texel at the working level (pixel >> level).

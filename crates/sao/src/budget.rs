@@ -285,6 +285,7 @@ impl SaoBudget {
     /// Changes the output size: the model scales with the pixel count and
     /// the rung is chosen again from it.
     pub fn resize(&mut self, width: u32, height: u32) {
+        self.spread = None;
         let pixels = f64::from(width.max(1)) * f64::from(height.max(1));
         self.model.scale(pixels / self.pixels);
         self.pixels = pixels;
@@ -319,13 +320,20 @@ impl SaoBudget {
     }
 
     /// [`Self::settings`] with the rung's taps spread over a still view's
-    /// temporal history: when `base.temporal` is `Some(cap)` and the camera
-    /// has been still for `still_frames` frames ([`crate::SaoNode::still_frames`]
-    /// after the previous frame's `prepare`; 0 on the first), this frame, the
-    /// k-th still one (k = `still_frames + 1`), gets
-    /// `ceil(s / min(k, cap))` taps (s the rung's, at least
-    /// [`MIN_STILL_SAMPLES`], at most s). Without temporal accumulation, or
-    /// on the first frame after a move, it is [`Self::settings`].
+    /// temporal history. `still_frames` is this frame's count of still
+    /// frames, [`crate::SaoNode::still_frames_if`] with this frame's camera
+    /// before its `prepare` (0 when the camera moved, on the first frame and
+    /// after a reset). When `base.temporal` is `Some(cap)` the frame gets
+    /// [`Self::spread_samples`]`(s, cap, still_frames)` taps, s the rung's:
+    /// `ceil(s / min(still_frames + 1, cap))`, at least
+    /// [`MIN_STILL_SAMPLES`], at most s. Without temporal accumulation, and
+    /// on a frame whose camera moved, it is [`Self::settings`]. Stillness is
+    /// the camera's: objects that move under a still camera get the spread
+    /// taps where they uncover the background.
+    ///
+    /// Call [`Self::observe`] (or [`Self::observe_total_ms`]) for the frame
+    /// before asking for the next frame's settings: the spread is recorded
+    /// for that one measurement.
     ///
     /// The history keeps accumulating across these sample counts (the node
     /// resets it only for settings that change what is estimated), so the
@@ -374,7 +382,10 @@ impl SaoBudget {
         }
     }
 
-    /// The smoothed time of the current rung, ms (`None` before a measurement there).
+    /// The smoothed time of the current rung, ms (`None` before a measurement
+    /// there). Frames with their taps spread over a still view's history
+    /// count as their measured time plus the predicted cost of the taps
+    /// they left out (see [`Self::settings_with_history`]).
     pub fn measured_ms(&self) -> Option<f64> {
         self.measured
     }
@@ -458,7 +469,10 @@ impl SaoBudget {
         let ran = self.ran();
         let spread = self.spread.take().is_some();
         let predicted = self.model.predict(&ran);
-        if predicted > 0.0 {
+        // Spread frames do not rescale the model: its split between taps and
+        // fixed passes is approximate, and the rung it must predict is the
+        // full one (as `observe` keeps their taps out of the tap term).
+        if predicted > 0.0 && !spread {
             // The first total replaces the prior's scale; later ones are smoothed.
             let k = total_ms / predicted;
             let step = if self.model.tap.measured {

@@ -31,6 +31,19 @@ const STILL_RADII: f64 = 1e-4;
 /// Radians; see [`STILL_RADII`].
 const STILL_ANGLE: f64 = 1e-5;
 
+/// (distance in radii, angle in radians) of the camera motion `m` (current
+/// view space to the previous one's); NaN for a non-finite `m`.
+fn camera_step(m: DMat4, radius: f32) -> (f64, f64) {
+    let moved = m.w_axis.truncate().length() / f64::from(radius);
+    let cos = ((m.x_axis.x + m.y_axis.y + m.z_axis.z - 1.0) * 0.5).clamp(-1.0, 1.0);
+    (moved, cos.acos())
+}
+
+/// Whether a [`camera_step`] is small enough to count as standing still.
+fn is_still((distance, angle): (f64, f64)) -> bool {
+    distance <= STILL_RADII && angle <= STILL_ANGLE
+}
+
 /// The settings the temporal history depends on: a change of any other
 /// field (taps per frame, spiral turns, the blur, which runs after
 /// accumulation) keeps the history, so a still view may spread its taps
@@ -147,6 +160,14 @@ const DEPTH_FORMATS: [wgpu::TextureFormat; 5] = [
     wgpu::TextureFormat::Depth32Float,
     wgpu::TextureFormat::Depth32FloatStencil8,
 ];
+
+/// A color format the passes can read as float (`texture_2d<f32>`).
+fn float_color(format: wgpu::TextureFormat) -> bool {
+    matches!(
+        format.sample_type(None, None),
+        Some(wgpu::TextureSampleType::Float { .. })
+    ) && !format.is_depth_stencil_format()
+}
 
 fn check_input(input: &'static str, t: &wgpu::Texture) -> Result<(), SaoError> {
     let layers = t.depth_or_array_layers();
@@ -322,16 +343,35 @@ impl SaoNode {
         }
     }
 
-    /// Of [`Self::frames_accumulated`], the frames since the camera last
-    /// moved (more than 1e-4 radii or 1e-5 rad from one frame to the next),
-    /// this one included: 1 on the first frame after a move or a reset, 0
-    /// when temporal accumulation is off. What
-    /// [`crate::SaoBudget::settings_with_history`] spreads taps over.
+    /// The frames in a row, up to the last prepared one, whose camera had
+    /// not moved since the frame before (by more than 1e-4 radii or 1e-5
+    /// rad): 0 on a frame where the camera moved or the history reset, and
+    /// when temporal accumulation is off. See [`Self::still_frames_if`] for
+    /// the count the coming frame will have.
     pub fn still_frames(&self) -> u64 {
         if self.targets.shape.temporal {
             self.history.still
         } else {
             0
+        }
+    }
+
+    /// The [`Self::still_frames`] the next `prepare` will report if it is
+    /// given `world_to_view` (and the same settings, camera and size): the
+    /// last count plus one when the camera has not moved since the last
+    /// prepared frame, 0 when it moved, before the first frame and when
+    /// temporal accumulation is off. What
+    /// [`crate::SaoBudget::settings_with_history`] wants before this
+    /// frame's `prepare`, so the frame a move starts on gets its full taps.
+    pub fn still_frames_if(&self, world_to_view: &DMat4) -> u64 {
+        let t = &self.history;
+        match (self.targets.shape.temporal, t.last_view, t.last) {
+            (true, Some(last), Some((s, _)))
+                if is_still(camera_step(last * world_to_view.inverse(), s.radius)) =>
+            {
+                t.still + 1
+            }
+            _ => 0,
         }
     }
 
@@ -395,6 +435,10 @@ impl SaoNode {
         camera: &SaoCamera,
         settings: &SaoSettings,
     ) -> Result<(), SaoError> {
+        // What was given for this frame is used by this prepare only,
+        // whatever its outcome: a later frame never sees an earlier one's.
+        let pending_view = self.history.pending_view.take();
+        let pending_motion = self.history.pending_motion.take();
         if let Some(reason) = self.lost.lost() {
             return Err(SaoError::DeviceLost(reason));
         }
@@ -417,22 +461,14 @@ impl SaoNode {
                     normal: (t.width(), t.height()),
                 });
             }
-            let float = matches!(
-                t.format().sample_type(None, None),
-                Some(wgpu::TextureSampleType::Float { .. })
-            );
-            if !float || t.format().is_depth_stencil_format() {
+            if !float_color(t.format()) {
                 return Err(SaoError::UnsupportedNormalFormat(t.format()));
             }
         }
         camera.validate()?;
         settings.validate()?;
         // Motion vectors matter only to the temporal pass.
-        let motion_input = self
-            .history
-            .pending_motion
-            .clone()
-            .filter(|_| settings.temporal.is_some());
+        let motion_input = pending_motion.filter(|_| settings.temporal.is_some());
         if let Some((m, scale)) = &motion_input {
             check_input("motion", m)?;
             let unusable = |why: String| Err(SaoError::UnsupportedMotion(why));
@@ -446,11 +482,7 @@ impl SaoNode {
             if m.sample_count() > 1 {
                 return unusable(format!("multisampled ({} samples)", m.sample_count()));
             }
-            let float = matches!(
-                m.format().sample_type(None, None),
-                Some(wgpu::TextureSampleType::Float { .. })
-            );
-            if !float || m.format().is_depth_stencil_format() || m.format().components() < 2 {
+            if !float_color(m.format()) || m.format().components() < 2 {
                 return unusable(format!(
                     "format {:?} (needs a float-sampleable color format of two or more channels)",
                     m.format()
@@ -461,7 +493,7 @@ impl SaoNode {
             }
         }
 
-        let view = match (settings.temporal, self.history.pending_view) {
+        let view = match (settings.temporal, pending_view) {
             (Some(_), None) => {
                 return Err(SaoError::InvalidSetting {
                     name: "temporal",
@@ -509,20 +541,15 @@ impl SaoNode {
         if let (Some(cap), Some(view)) = (settings.temporal, view) {
             let t = &self.history;
             let motion = t.last_view.map(|last| last * view.inverse());
-            // (distance in radii, angle in radians) moved since the last frame.
-            let step = motion.map(|m| {
-                let moved = m.w_axis.truncate().length() / f64::from(settings.radius);
-                let cos = ((m.x_axis.x + m.y_axis.y + m.z_axis.z - 1.0) * 0.5).clamp(-1.0, 1.0);
-                (moved, cos.acos())
-            });
+            let step = motion.map(|m| camera_step(m, settings.radius));
             let jump = step.is_none_or(|(d, a)| !(d <= JUMP_RADII && a <= JUMP_ANGLE));
-            let still = step.is_some_and(|(d, a)| d <= STILL_RADII && a <= STILL_ANGLE);
+            let still = step.is_some_and(is_still);
             let changed = t
                 .last
                 .is_none_or(|(s, c)| history_key(&s) != history_key(settings) || c != *camera);
             let reset = t.reset || jump || changed || shape_changed;
             next_frames = if reset { 1 } else { t.frames + 1 };
-            next_still = if reset || !still { 1 } else { t.still + 1 };
+            next_still = if reset || !still { 0 } else { t.still + 1 };
             let (rotation, shift) = temporal::frame_offsets(next_frames - 1, settings.samples);
             derived.params.temporal_rotation = rotation as f32;
             derived.params.temporal_shift = shift as f32;
@@ -601,8 +628,6 @@ impl SaoNode {
         } else {
             self.history = TemporalState::default();
         }
-        self.history.pending_view = None;
-        self.history.pending_motion = None;
         let parity = self.history.parity;
         queue.write_buffer(&self.uniform, 0, bytemuck::bytes_of(&derived.params));
         self.timestamp_period = queue.get_timestamp_period();

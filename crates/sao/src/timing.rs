@@ -36,10 +36,11 @@ pub struct GpuTimer {
 }
 
 impl GpuTimer {
-    /// A timer of `pairs` query pairs (at least 1) and its two buffers of
+    /// A timer of `pairs` query pairs, clamped to 1..=2048
+    /// (`wgpu::QUERY_SET_MAX_QUERIES / 2`), and its two buffers of
     /// `16 pairs` bytes each.
     pub fn new(device: &wgpu::Device, pairs: u32) -> Self {
-        let pairs = pairs.max(1);
+        let pairs = pairs.clamp(1, wgpu::QUERY_SET_MAX_QUERIES / 2);
         let size = u64::from(2 * pairs) * 8;
         let buffer = |label, usage| {
             device.create_buffer(&wgpu::BufferDescriptor {
@@ -77,8 +78,10 @@ impl GpuTimer {
         self.resolve.size() + self.readback.size()
     }
 
-    /// Begin/end writes of `pair` (below [`Self::pairs`]) for a compute pass.
+    /// Begin/end writes of `pair` for a compute pass. `pair` should be below
+    /// [`Self::pairs`]; a larger one is clamped to the last pair.
     pub fn compute_writes(&self, pair: u32) -> wgpu::ComputePassTimestampWrites<'_> {
+        let pair = pair.min(self.pairs - 1);
         wgpu::ComputePassTimestampWrites {
             query_set: &self.queries,
             beginning_of_pass_write_index: Some(2 * pair),
@@ -86,8 +89,10 @@ impl GpuTimer {
         }
     }
 
-    /// Begin/end writes of `pair` for a render pass.
+    /// Begin/end writes of `pair` for a render pass (clamped like
+    /// [`Self::compute_writes`]).
     pub fn render_writes(&self, pair: u32) -> wgpu::RenderPassTimestampWrites<'_> {
+        let pair = pair.min(self.pairs - 1);
         wgpu::RenderPassTimestampWrites {
             query_set: &self.queries,
             beginning_of_pass_write_index: Some(2 * pair),
@@ -97,8 +102,9 @@ impl GpuTimer {
 
     /// Records an empty compute pass writing only the begin (`end` false) or
     /// the end timestamp of `pair`: brackets work recorded by code that takes
-    /// no timestamp writes.
+    /// no timestamp writes (`pair` clamped like [`Self::compute_writes`]).
     pub fn mark(&self, encoder: &mut wgpu::CommandEncoder, pair: u32, end: bool) {
+        let pair = pair.min(self.pairs - 1);
         let index = Some(2 * pair + u32::from(end));
         encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
             label: Some("timestamp"),

@@ -371,7 +371,8 @@ impl ViewerApp {
     /// (with temporal accumulation on, a still view's taps spread over the
     /// history: `SaoBudget::settings_with_history`).
     pub(crate) fn frame_settings(&mut self) -> SaoSettings {
-        let still = self.renderer.as_ref().map_or(0, |r| r.still_frames());
+        let view = self.camera.view().view_matrix();
+        let still = self.renderer.as_ref().map_or(0, |r| r.still_frames_if(&view));
         match &mut self.budget {
             Some(b) => b.settings_with_history(&self.settings, still),
             None => self.settings,

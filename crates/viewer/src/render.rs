@@ -259,9 +259,10 @@ impl Renderer {
         self.node.frames_accumulated()
     }
 
-    /// Of those, the frames since the camera last moved.
-    pub fn still_frames(&self) -> u64 {
-        self.node.still_frames()
+    /// The still frames the next frame will have if its camera is
+    /// `world_to_view` (`SaoNode::still_frames_if`).
+    pub fn still_frames_if(&self, world_to_view: &glam::DMat4) -> u64 {
+        self.node.still_frames_if(world_to_view)
     }
 
     /// Replaces the geometry (without vertex AO); pipelines, node and targets
