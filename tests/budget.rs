@@ -1,7 +1,7 @@
 //! The time-budget controller (issue 8) against a fake GPU whose pass costs
 //! follow a model other than the controller's own, with frame-to-frame noise.
 
-use sao::{LADDER, Resolution, SaoBudget, SaoError, SaoPass, SaoSettings, SaoTimings};
+use sao::{LADDER, Resolution, SaoBudget, SaoPass, SaoSettings, SaoTimings, SettingsError};
 
 /// Per-pass costs of a made-up adapter at 1080p: sampling pays 3 taps of
 /// overhead (the controller assumes 7.5), the upsample 1.5x the linear-depth pass
@@ -155,7 +155,7 @@ fn wall_clock_totals_work_without_timestamps() {
 fn bad_budgets_are_typed_errors_and_tiny_ones_give_the_cheapest_rung() {
     for bad in [0.0, -1.0, f64::NAN, f64::INFINITY, f64::NEG_INFINITY, 1e-9] {
         match SaoBudget::new(bad, 1920, 1080) {
-            Err(SaoError::InvalidSetting { name, .. }) => assert_eq!(name, "budget_ms"),
+            Err(SettingsError::InvalidSetting { name, .. }) => assert_eq!(name, "budget_ms"),
             other => panic!("{bad}: {other:?}"),
         }
         assert!(SaoBudget::fallback(bad, 1920, 1080).is_err());

@@ -1,10 +1,10 @@
 //! Bad settings and cameras give typed errors (no GPU needed).
 
-use sao::{DepthConvention, SaoCamera, SaoError, SaoSettings};
+use sao::{DepthConvention, SaoCamera, SaoSettings, SettingsError};
 
 fn setting_error(s: SaoSettings) -> &'static str {
     match s.validate() {
-        Err(SaoError::InvalidSetting { name, .. }) => name,
+        Err(SettingsError::InvalidSetting { name, .. }) => name,
         other => panic!("expected InvalidSetting, got {other:?}"),
     }
 }
@@ -198,7 +198,7 @@ fn bad_cameras_are_rejected() {
         SaoCamera::orthographic(10.0, 0.1, f64::INFINITY, DepthConvention::Standard),
     ] {
         assert!(
-            matches!(bad.validate(), Err(SaoError::InvalidCamera { .. })),
+            matches!(bad.validate(), Err(SettingsError::InvalidCamera { .. })),
             "{bad:?} accepted"
         );
     }

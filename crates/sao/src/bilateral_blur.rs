@@ -7,7 +7,7 @@
 use crate::gpu::{Slot, Variants};
 use crate::targets::Resources;
 
-const SOURCE: &str = include_str!("../shaders/bilateral_blur.wgsl");
+const SOURCE: &str = sao_core::shaders::BILATERAL_BLUR;
 const LABELS: [&str; 2] = ["sao blur horizontal", "sao blur vertical"];
 const FLAGS: [&str; 1] = ["BENT_NORMALS"];
 

@@ -92,3 +92,16 @@ pub enum SaoError {
     #[error("timestamp readback failed: {0}")]
     Readback(String),
 }
+
+impl From<sao_core::SettingsError> for SaoError {
+    fn from(e: sao_core::SettingsError) -> Self {
+        match e {
+            sao_core::SettingsError::InvalidSetting { name, value, valid } => {
+                Self::InvalidSetting { name, value, valid }
+            }
+            sao_core::SettingsError::InvalidCamera { reason } => Self::InvalidCamera { reason },
+            // SettingsError is non_exhaustive; any later variant keeps its text.
+            other => Self::Unsupported(other.to_string()),
+        }
+    }
+}

@@ -23,12 +23,9 @@ pub(crate) enum Slot {
     Storage(wgpu::TextureFormat),
 }
 
-/// The uniform block and helpers every pass shares.
-const COMMON: &str = include_str!("../shaders/common.wgsl");
-
-/// `common.wgsl` followed by a pass's own source.
+/// `common.wgsl` (sao-core's) followed by a pass's own source.
 pub(crate) fn shader_source(pass: &str) -> String {
-    format!("{}\n{}", COMMON, pass)
+    sao_core::shaders::with_common(pass)
 }
 
 pub(crate) struct Kernel {

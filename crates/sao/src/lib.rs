@@ -47,8 +47,6 @@
 //! before the pass that reads [`SaoNode::output`].
 
 mod bilateral_blur;
-mod budget;
-mod camera;
 mod error;
 mod gpu;
 mod linear_depth;
@@ -56,22 +54,21 @@ mod mip_pyramid;
 mod node;
 mod output;
 mod sample_ao;
-mod settings;
 mod targets;
 mod temporal;
 mod timing;
-mod uniforms;
 mod upsample;
 
-pub use budget::{
-    BudgetRung, LADDER, MIN_STILL_SAMPLES, PRIOR_MS_PER_MEGAPIXEL, PriorCosts, SaoBudget,
-};
-pub use camera::{DepthConvention, Projection, SaoCamera};
 pub use error::SaoError;
 pub use node::{DeviceLossFlag, SaoNode};
-pub use settings::{
-    AUTHORS, CALIBRATED, CALIBRATED_HORIZON, Calibration, Estimator, Quality, Resolution,
-    SaoSettings, spiral_turns_for,
+/// The engine-independent half (settings, camera, budget, uniform layout,
+/// WGSL sources), also usable without wgpu.
+pub use sao_core;
+pub use sao_core::{
+    AUTHORS, BudgetRung, CALIBRATED, CALIBRATED_HORIZON, Calibration, DepthConvention, Estimator,
+    LADDER, MIN_STILL_SAMPLES, NormalEncoding, PRIOR_MS_PER_MEGAPIXEL, PriorCosts, Projection,
+    Quality, Resolution, SaoBudget, SaoCamera, SaoPass, SaoSettings, SaoTimings, SettingsError,
+    spiral_turns_for,
 };
 pub use timing::GpuTimer;
 
@@ -174,79 +171,4 @@ pub enum NormalSpace {
     /// [`SaoNode::set_world_to_view`], which is then needed before every
     /// `prepare` ([`SaoError::InvalidCamera`] without it).
     World,
-}
-
-/// How a normal texture stores components in [-1, 1].
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
-pub enum NormalEncoding {
-    /// Stored as is (float or snorm formats).
-    #[default]
-    Signed,
-    /// Stored as `n * 0.5 + 0.5` (unorm formats).
-    Unorm,
-}
-
-/// One of the node's passes, in recording order.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum SaoPass {
-    /// Hardware depth to camera-space z.
-    LinearDepth = 0,
-    /// The z mip pyramid (skipped when no tap needs a mip above 0).
-    MipPyramid = 1,
-    /// Spiral sampling and the estimator.
-    Sampling = 2,
-    /// Temporal accumulation (only with [`SaoSettings::temporal`]).
-    Temporal = 6,
-    /// Horizontal bilateral blur (skipped when blur is off).
-    BlurHorizontal = 3,
-    /// Vertical bilateral blur (skipped when blur is off).
-    BlurVertical = 4,
-    /// Joint bilateral upsample to full resolution (only at half or quarter
-    /// [`Resolution`]).
-    Upsample = 5,
-    /// Visibility copied into the compact output (only with an
-    /// [`SaoDescriptor::output`] other than Rg32Float); a render pass.
-    Output = 7,
-}
-
-impl SaoPass {
-    /// Every pass, in recording order.
-    pub const ALL: [SaoPass; 8] = [
-        Self::LinearDepth,
-        Self::MipPyramid,
-        Self::Sampling,
-        Self::Temporal,
-        Self::BlurHorizontal,
-        Self::BlurVertical,
-        Self::Upsample,
-        Self::Output,
-    ];
-
-    /// The debug label its compute pass carries.
-    pub fn label(self) -> &'static str {
-        match self {
-            Self::LinearDepth => "sao linear depth",
-            Self::MipPyramid => "sao mip pyramid",
-            Self::Sampling => "sao sampling",
-            Self::Temporal => "sao temporal",
-            Self::BlurHorizontal => "sao blur horizontal",
-            Self::BlurVertical => "sao blur vertical",
-            Self::Upsample => "sao upsample",
-            Self::Output => "sao output",
-        }
-    }
-}
-
-/// GPU time of each pass recorded in the last frame.
-#[derive(Clone, Debug, PartialEq)]
-pub struct SaoTimings {
-    /// (pass, milliseconds), in recording order.
-    pub passes: Vec<(SaoPass, f64)>,
-}
-
-impl SaoTimings {
-    /// Sum of the passes, milliseconds.
-    pub fn total_ms(&self) -> f64 {
-        self.passes.iter().map(|p| p.1).sum()
-    }
 }

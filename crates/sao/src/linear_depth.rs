@@ -6,7 +6,7 @@
 use crate::gpu::{Kernel, Slot};
 use crate::targets::Resources;
 
-const SOURCE: &str = include_str!("../shaders/linear_depth.wgsl");
+const SOURCE: &str = sao_core::shaders::LINEAR_DEPTH;
 
 /// The pass for single-sampled (`[0]`) and multisampled (`[1]`) depth: the
 /// same source with the input declared `texture_depth_multisampled_2d`,

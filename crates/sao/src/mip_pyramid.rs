@@ -15,7 +15,7 @@ impl MipPyramid {
         Self(Kernel::new(
             device,
             "sao mip pyramid",
-            include_str!("../shaders/mip_pyramid.wgsl"),
+            sao_core::shaders::MIP_PYRAMID,
             &[
                 Slot::Uniform,
                 Slot::Texture,

@@ -3,7 +3,6 @@
 //! (`encode`).
 
 use crate::bilateral_blur::Blur;
-use crate::camera::CameraConstants;
 use crate::gpu::{captured, target};
 use crate::linear_depth::LinearDepth;
 use crate::mip_pyramid::MipPyramid;
@@ -11,7 +10,6 @@ use crate::sample_ao::SampleAo;
 use crate::targets::{AO_FORMAT, BENT_FORMAT, Resources, Shape, Targets, Z_FORMAT};
 use crate::temporal::Temporal;
 use crate::timing::Timestamps;
-use crate::uniforms::{GpuParams, derive};
 use crate::upsample::Upsample;
 use crate::{
     NormalEncoding, NormalSpace, SaoCamera, SaoDescriptor, SaoError, SaoInputs, SaoOutput, SaoPass,
@@ -19,6 +17,8 @@ use crate::{
     temporal, upsample,
 };
 use glam::DMat4;
+use sao_core::CameraConstants;
+use sao_core::uniforms::{GpuParams, derive};
 
 /// A camera that moves more than this many radii between two frames, or
 /// turns by more than [`JUMP_ANGLE`], is a cut: temporal history is reset.
@@ -160,6 +160,16 @@ const DEPTH_FORMATS: [wgpu::TextureFormat; 5] = [
     wgpu::TextureFormat::Depth32Float,
     wgpu::TextureFormat::Depth32FloatStencil8,
 ];
+
+/// How finely a (supported) depth format stores depth.
+fn depth_precision(format: wgpu::TextureFormat) -> sao_core::DepthPrecision {
+    use sao_core::DepthPrecision as P;
+    match format {
+        wgpu::TextureFormat::Depth16Unorm => P::Unorm16,
+        wgpu::TextureFormat::Depth24Plus | wgpu::TextureFormat::Depth24PlusStencil8 => P::Unorm24,
+        _ => P::Float32,
+    }
+}
 
 /// A color format the passes can read as float (`texture_2d<f32>`).
 fn float_color(format: wgpu::TextureFormat) -> bool {
@@ -521,7 +531,7 @@ impl SaoNode {
             width,
             height,
             encoding,
-            depth.format(),
+            depth_precision(depth.format()),
         );
 
         let shape = Shape {

@@ -35,7 +35,7 @@ impl Output {
         });
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("sao output"),
-            source: wgpu::ShaderSource::Wgsl(include_str!("../shaders/output.wgsl").into()),
+            source: wgpu::ShaderSource::Wgsl(sao_core::shaders::OUTPUT.into()),
         });
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("sao output"),

@@ -9,7 +9,7 @@ use crate::gpu::{Slot, Variants, captured};
 use crate::targets::Resources;
 use crate::{Estimator, SaoError};
 
-const SOURCE: &str = include_str!("../shaders/sample_ao.wgsl");
+const SOURCE: &str = sao_core::shaders::SAMPLE_AO;
 const FLAGS: [&str; 4] = ["USE_NORMAL_BUFFER", "ESTIMATOR", "BENT_NORMALS", "HORIZON"];
 
 /// The sampling pass compiled once per (normal source, sum estimator, bent

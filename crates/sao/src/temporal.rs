@@ -27,7 +27,7 @@ impl Temporal {
         Self(Variants::new(
             device,
             "sao temporal",
-            include_str!("../shaders/temporal.wgsl"),
+            sao_core::shaders::TEMPORAL,
             &[
                 Slot::Uniform,
                 Slot::Texture,

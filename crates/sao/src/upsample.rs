@@ -22,7 +22,7 @@ impl Upsample {
         Self(Variants::new(
             device,
             "sao upsample",
-            include_str!("../shaders/upsample.wgsl"),
+            sao_core::shaders::UPSAMPLE,
             &[
                 Slot::Uniform,
                 Slot::Texture,

@@ -372,7 +372,10 @@ impl ViewerApp {
     /// history: `SaoBudget::settings_with_history`).
     pub(crate) fn frame_settings(&mut self) -> SaoSettings {
         let view = self.camera.view().view_matrix();
-        let still = self.renderer.as_ref().map_or(0, |r| r.still_frames_if(&view));
+        let still = self
+            .renderer
+            .as_ref()
+            .map_or(0, |r| r.still_frames_if(&view));
         match &mut self.budget {
             Some(b) => b.settings_with_history(&self.settings, still),
             None => self.settings,

@@ -1,7 +1,7 @@
 //! The public settings ([`SaoSettings`]) and their validation. The GPU never
 //! sees this struct: `uniforms.rs` turns it into the private uniform block.
 
-use crate::SaoError;
+use crate::SettingsError;
 
 /// Which published obscurance estimator the sampling pass evaluates.
 ///
@@ -89,8 +89,8 @@ pub enum Quality {
 }
 
 /// Everything that tunes the effect. Every field is validated by
-/// [`crate::SaoNode::prepare`]; a value out of range gives
-/// [`SaoError::InvalidSetting`] naming the field.
+/// `sao::SaoNode::prepare`; a value out of range gives
+/// [`SettingsError::InvalidSetting`] naming the field.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SaoSettings {
     /// World-space sampling radius `r`, in the same units as the camera's near
@@ -147,7 +147,7 @@ pub struct SaoSettings {
     /// Where sampling and the blur run. Default [`Resolution::Full`].
     pub resolution: Resolution,
     /// Also write the bent normal (the mean unoccluded direction) to
-    /// [`crate::SaoNode::bent_normals`]. Default false: no bent-normal
+    /// `sao::SaoNode::bent_normals`. Default false: no bent-normal
     /// texture is allocated and no pass writes one. Its lean comes from the
     /// sum estimators' taps at unit intensity (any `intensity` > 0 bends
     /// alike: σ is calibrated for visibility, not for the lean).
@@ -164,13 +164,13 @@ pub struct SaoSettings {
     /// Temporal accumulation: `Some(n)` blends each frame's visibility into a
     /// per-pixel running mean of up to `n` frames (then an exponential
     /// average with weight 1 / n), reprojected with the camera's motion
-    /// ([`crate::SaoNode::set_world_to_view`] before every `prepare`), with
+    /// (`sao::SaoNode::set_world_to_view` before every `prepare`), with
     /// the spiral turned and its radii shifted every frame so a still view
     /// converges toward `n x samples` taps. Where the reprojected depth
     /// disagrees (a surface uncovered this frame) or the pixel comes from
     /// off-screen, the history is dropped for that pixel. It is reset on a
     /// resize, a settings or projection change, a camera jump (see
-    /// [`crate::SaoNode::set_world_to_view`]) and [`crate::SaoNode::reset_history`].
+    /// `sao::SaoNode::set_world_to_view`) and `sao::SaoNode::reset_history`.
     /// Only the camera's motion is known: objects that move on their own
     /// leave trails until rejected or reset. Bent normals are per frame (not
     /// accumulated). Default `None`: off, no history is allocated and no
@@ -331,7 +331,7 @@ impl SaoSettings {
     }
 
     /// Checks every field against its documented range.
-    pub fn validate(&self) -> Result<(), SaoError> {
+    pub fn validate(&self) -> Result<(), SettingsError> {
         fn float(
             name: &'static str,
             v: f32,
@@ -339,12 +339,12 @@ impl SaoSettings {
             hi: f32,
             lo_open: bool,
             valid: &'static str,
-        ) -> Result<(), SaoError> {
+        ) -> Result<(), SettingsError> {
             let ok = v.is_finite() && v <= hi && if lo_open { v > lo } else { v >= lo };
             if ok {
                 Ok(())
             } else {
-                Err(SaoError::InvalidSetting {
+                Err(SettingsError::InvalidSetting {
                     name,
                     value: f64::from(v),
                     valid,
@@ -357,11 +357,11 @@ impl SaoSettings {
             lo: u32,
             hi: u32,
             valid: &'static str,
-        ) -> Result<(), SaoError> {
+        ) -> Result<(), SettingsError> {
             if (lo..=hi).contains(&v) {
                 Ok(())
             } else {
-                Err(SaoError::InvalidSetting {
+                Err(SettingsError::InvalidSetting {
                     name,
                     value: f64::from(v),
                     valid,
@@ -376,7 +376,7 @@ impl SaoSettings {
         float("intensity", self.intensity, 0.0, 100.0, false, "0..=100")?;
         float("bias", self.bias, 0.0, 1.0, false, "0..1")?;
         if self.bias >= 1.0 {
-            return Err(SaoError::InvalidSetting {
+            return Err(SettingsError::InvalidSetting {
                 name: "bias",
                 value: f64::from(self.bias),
                 valid: "0..1",

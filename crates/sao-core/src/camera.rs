@@ -1,7 +1,7 @@
 //! The camera the depth buffer was rendered with, and the host-side constants
 //! derived from it in f64 (cast to f32 only when written to the uniform).
 
-use crate::SaoError;
+use crate::SettingsError;
 use glam::DMat4;
 use glam::dcamera::rh::proj::directx as proj;
 
@@ -84,8 +84,8 @@ impl SaoCamera {
     }
 
     /// Checks the camera's parameters.
-    pub fn validate(&self) -> Result<(), SaoError> {
-        let bad = |reason: &'static str| Err(SaoError::InvalidCamera { reason });
+    pub fn validate(&self) -> Result<(), SettingsError> {
+        let bad = |reason: &'static str| Err(SettingsError::InvalidCamera { reason });
         let distance = Self::MIN_DISTANCE..=Self::MAX_DISTANCE;
         if !(self.near.is_finite() && self.near > 0.0) {
             return bad("near must be finite and > 0");
@@ -150,18 +150,21 @@ impl SaoCamera {
 }
 
 /// Host constants, f64 until the uniform is written.
-pub(crate) struct CameraConstants {
+pub struct CameraConstants {
     /// (near, near / far, far - near, reversed ? 1 : 0): see `linear_depth.wgsl`.
     pub depth_coef: [f64; 4],
     /// Camera-space xy = (pixel centre * xy + zw) * (perspective ? -z : 1).
     pub proj_info: [f64; 4],
     /// Pixels per world unit at unit depth (perspective) or per world unit (ortho).
     pub proj_scale: f64,
+    /// A perspective (not orthographic) projection.
     pub perspective: bool,
+    /// The far plane's distance (may be infinite).
     pub far: f64,
 }
 
 impl CameraConstants {
+    /// The constants of `cam` for a `width` x `height` depth buffer.
     pub fn new(cam: &SaoCamera, width: u32, height: u32) -> Self {
         let (w, h) = (f64::from(width), f64::from(height));
         let (n, f) = (cam.near, cam.far);

@@ -7,7 +7,7 @@
 //! (measured once by the sweep); their cost is the adapter-dependent half
 //! (measured here, every frame).
 
-use crate::{Resolution, SaoError, SaoPass, SaoSettings, SaoTimings};
+use crate::{Resolution, SaoPass, SaoSettings, SaoTimings, SettingsError};
 
 /// One configuration the budget controller can pick.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -207,7 +207,7 @@ fn area(resolution: Resolution) -> f64 {
 /// rung predicted at <= 80%. Budgets must be finite and >= 0.01 ms.
 ///
 /// ```
-/// # use sao::{SaoBudget, SaoSettings};
+/// # use sao_core::{SaoBudget, SaoSettings};
 /// let mut budget = SaoBudget::new(4.0, 1920, 1080).unwrap(); // 4 ms
 /// let base = SaoSettings { radius: 1.5, ..Default::default() };
 /// let settings = budget.settings(&base); // this frame's settings
@@ -236,7 +236,7 @@ impl SaoBudget {
     /// `width` x `height` output; the first rung comes from the prior model.
     /// `budget_ms` must be finite and at least 0.01 ms; a budget
     /// smaller than the cheapest rung needs is valid and gives the cheapest.
-    pub fn new(budget_ms: f64, width: u32, height: u32) -> Result<Self, SaoError> {
+    pub fn new(budget_ms: f64, width: u32, height: u32) -> Result<Self, SettingsError> {
         Self::check(budget_ms)?;
         let pixels = f64::from(width.max(1)) * f64::from(height.max(1));
         let mut b = Self {
@@ -253,11 +253,11 @@ impl SaoBudget {
         Ok(b)
     }
 
-    fn check(budget_ms: f64) -> Result<(), SaoError> {
+    fn check(budget_ms: f64) -> Result<(), SettingsError> {
         if budget_ms.is_finite() && budget_ms >= MIN_BUDGET_MS {
             Ok(())
         } else {
-            Err(SaoError::InvalidSetting {
+            Err(SettingsError::InvalidSetting {
                 name: "budget_ms",
                 value: budget_ms,
                 valid: "finite and >= 0.01 ms",
@@ -267,12 +267,12 @@ impl SaoBudget {
 
     /// The rung the prior model gives for a budget at a size, without
     /// measuring (adapters without timestamps). Same validation as [`Self::new`].
-    pub fn fallback(budget_ms: f64, width: u32, height: u32) -> Result<BudgetRung, SaoError> {
+    pub fn fallback(budget_ms: f64, width: u32, height: u32) -> Result<BudgetRung, SettingsError> {
         Self::new(budget_ms, width, height).map(|b| b.rung())
     }
 
     /// Changes the budget (keeps the model, forgets which rungs were over).
-    pub fn set_budget(&mut self, budget_ms: f64) -> Result<(), SaoError> {
+    pub fn set_budget(&mut self, budget_ms: f64) -> Result<(), SettingsError> {
         Self::check(budget_ms)?;
         self.budget_ms = budget_ms;
         self.retry = [0; LADDER.len()];
@@ -321,7 +321,7 @@ impl SaoBudget {
 
     /// [`Self::settings`] with the rung's taps spread over a still view's
     /// temporal history. `still_frames` is this frame's count of still
-    /// frames, [`crate::SaoNode::still_frames_if`] with this frame's camera
+    /// frames, `sao::SaoNode::still_frames_if` with this frame's camera
     /// before its `prepare` (0 when the camera moved, on the first frame and
     /// after a reset). When `base.temporal` is `Some(cap)` the frame gets
     /// [`Self::spread_samples`]`(s, cap, still_frames)` taps, s the rung's:
@@ -397,7 +397,7 @@ impl SaoBudget {
 
     /// Feeds the per-pass GPU times of a frame rendered with
     /// [`Self::settings`] or [`Self::settings_with_history`]
-    /// ([`crate::SaoNode::read_timings`]); returns true if
+    /// (`sao::SaoNode::read_timings`); returns true if
     /// the rung changed for the next frame. Non-finite or negative times are
     /// ignored.
     pub fn observe(&mut self, timings: &SaoTimings) -> bool {

@@ -1,11 +1,15 @@
-//! The private uniform block every pass reads (`Params` in `common.wgsl`),
-//! built from the public settings and camera. Layout must match the WGSL.
+//! The uniform block every pass reads (`Params` in `common.wgsl`), built
+//! from the public settings and camera: what a host uploads at group 0,
+//! binding 0 (`bytemuck::bytes_of(&derive(..).params)`). Its layout matches
+//! the WGSL (checked by a test against naga's layout). Hosts fill the
+//! temporal, reprojection and normal-space fields themselves (the wgpu node
+//! does so in `prepare`).
 
 use crate::camera::CameraConstants;
-use crate::{NormalEncoding, SaoSettings};
+use crate::{DepthPrecision, NormalEncoding, SaoSettings};
 
 /// Largest blur radius the uniform has weights for (`blur_weights`: 16 floats).
-pub(crate) const MAX_BLUR_RADIUS: u32 = 15;
+pub const MAX_BLUR_RADIUS: u32 = 15;
 /// Quad-smoothing depth threshold per unit of radius: the paper's 0.02 m at r = 1.5 m.
 const QUAD_DZ_PER_RADIUS: f64 = 0.02 / 1.5;
 
@@ -15,7 +19,7 @@ const QUAD_DZ_PER_RADIUS: f64 = 0.02 / 1.5;
 /// 1.0. Symbols are the paper's where it has one.
 #[repr(C)]
 #[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
-pub(crate) struct GpuParams {
+pub struct GpuParams {
     /// Near plane distance n.
     pub near: f32,
     /// n / f (0 for an infinite far plane).
@@ -109,7 +113,8 @@ impl GpuParams {
 }
 
 /// Everything the passes need to know, derived once per `prepare`.
-pub(crate) struct Derived {
+pub struct Derived {
+    /// The uniform block, temporal fields zero, matrices identity.
     pub params: GpuParams,
     /// Highest mip level the pyramid needs (0: no pyramid pass).
     pub max_mip: u32,
@@ -127,7 +132,7 @@ fn size_cap(width: u32, height: u32) -> u32 {
 
 /// The level a resolution runs on for this input: the asked one, or lower if
 /// the input is too small for it to be at least 2 texels on each side.
-pub(crate) fn working_level(s: &SaoSettings, width: u32, height: u32) -> u32 {
+pub fn working_level(s: &SaoSettings, width: u32, height: u32) -> u32 {
     s.resolution
         .level()
         .min(size_cap(width, height).saturating_sub(1))
@@ -137,12 +142,7 @@ pub(crate) fn working_level(s: &SaoSettings, width: u32, height: u32) -> u32 {
 /// and h never exceeds the largest disk (capped at the larger image side).
 /// Also capped at log2 of the smaller side, so every level is at least 2
 /// texels wide (the sampling pass relies on it to locate a texel's source pixel).
-pub(crate) fn needed_max_mip(
-    s: &SaoSettings,
-    largest_disk_px: f64,
-    width: u32,
-    height: u32,
-) -> u32 {
+pub fn needed_max_mip(s: &SaoSettings, largest_disk_px: f64, width: u32, height: u32) -> u32 {
     if !s.mip_pyramid || largest_disk_px < 1.0 {
         return 0;
     }
@@ -156,15 +156,14 @@ pub(crate) fn needed_max_mip(
 /// times the projection's slope dz/dd, plus f32 rounding of z itself. The sampling
 /// pass widens its bias by this so quantization steps are not taken for
 /// occluders (16-bit depth with a small near plane is a staircase).
-pub(crate) fn depth_error_model(cam: &CameraConstants, format: wgpu::TextureFormat) -> [f64; 3] {
-    use wgpu::TextureFormat as F;
+pub fn depth_error_model(cam: &CameraConstants, precision: DepthPrecision) -> [f64; 3] {
     let [n, k, f_minus_n, reversed] = cam.depth_coef;
     // Half the spacing of stored d values: unorm steps, or half an f32 ulp
     // (2^-25 for d in [0.5, 1), d 2^-24 below).
-    let half_step = match format {
-        F::Depth16Unorm => Some(0.5 / 65535.0),
-        F::Depth24Plus | F::Depth24PlusStencil8 => Some(0.5 / 16_777_215.0),
-        _ => None,
+    let half_step = match precision {
+        DepthPrecision::Unorm16 => Some(0.5 / 65535.0),
+        DepthPrecision::Unorm24 => Some(0.5 / 16_777_215.0),
+        DepthPrecision::Float32 => None,
     };
     let half_ulp_top = 2f64.powi(-25);
     let rounding = 2f64.powi(-22); // z and positions carry a few f32 roundings
@@ -186,7 +185,7 @@ pub(crate) fn depth_error_model(cam: &CameraConstants, format: wgpu::TextureForm
 
 /// The normalised Gaussian weights g[0..=R], sigma = 0.75 R (R = 4 gives the
 /// reference's 0.153170, 0.144893, 0.122649, 0.092902, 0.062970).
-pub(crate) fn gaussian_weights(radius: u32) -> Vec<f64> {
+pub fn gaussian_weights(radius: u32) -> Vec<f64> {
     let sigma = 0.75 * f64::from(radius);
     let raw: Vec<f64> = (0..=radius)
         .map(|k| (-(f64::from(k).powi(2)) / (2.0 * sigma * sigma)).exp())
@@ -197,7 +196,7 @@ pub(crate) fn gaussian_weights(radius: u32) -> Vec<f64> {
 
 /// The depth at which the blur key reaches 1: the far plane, or for a
 /// perspective camera where the disk has shrunk to one pixel if that is nearer.
-pub(crate) fn key_far(cam: &CameraConstants, radius: f64) -> f64 {
+pub fn key_far(cam: &CameraConstants, radius: f64) -> f64 {
     if cam.perspective {
         -cam.far.min(cam.proj_scale * radius)
     } else {
@@ -205,17 +204,21 @@ pub(crate) fn key_far(cam: &CameraConstants, radius: f64) -> f64 {
     }
 }
 
-pub(crate) fn derive(
+/// The uniform block and the pass sizes for settings `s` (validated),
+/// camera constants `cam` (of the camera whose near plane is `near`), a
+/// `width` x `height` depth buffer of `depth` precision and a normal buffer
+/// encoded as `normals` (ignored without one).
+pub fn derive(
     s: &SaoSettings,
     cam: &CameraConstants,
     near: f64,
     width: u32,
     height: u32,
     normals: NormalEncoding,
-    depth_format: wgpu::TextureFormat,
+    depth: DepthPrecision,
 ) -> Derived {
     let r = f64::from(s.radius);
-    let err = depth_error_model(cam, depth_format);
+    let err = depth_error_model(cam, depth);
     let max_disk = f64::from(width.max(height));
     let largest_disk_px = cam.disk_radius_px(r, -near).min(max_disk);
     let level = working_level(s, width, height);
@@ -485,9 +488,9 @@ mod tests {
             }
             let constants = CameraConstants::new(&cam, w, h);
             let formats = [
-                wgpu::TextureFormat::Depth16Unorm,
-                wgpu::TextureFormat::Depth24Plus,
-                wgpu::TextureFormat::Depth32Float,
+                DepthPrecision::Unorm16,
+                DepthPrecision::Unorm24,
+                DepthPrecision::Float32,
             ];
             let d = derive(&s, &constants, cam.near, w, h, NormalEncoding::Signed, formats[format]);
             prop_assert!(d.params.is_finite(), "{s:?} {cam:?} {w}x{h}");

@@ -1,0 +1,140 @@
+//! The engine-independent half of [`sao`](https://docs.rs/sao): everything
+//! about Scalable Ambient Obscurance (McGuire, Mara, Luebke, HPG 2012) that
+//! does not touch a GPU API, so the wgpu node and other hosts (an engine on
+//! another wgpu version, such as Bevy) share one copy of every formula and
+//! shader:
+//! - [`SaoSettings`] and their validation, the presets and calibrated
+//!   constants;
+//! - [`SaoCamera`] and [`CameraConstants`], the projection constants in f64;
+//! - [`uniforms`]: the uniform block's layout ([`uniforms::GpuParams`],
+//!   checked against the WGSL by a test) and its packing
+//!   ([`uniforms::derive`]), the spiral tap table, the blur weights;
+//! - [`SaoBudget`], the time-budget controller and its cost model;
+//! - [`shaders`]: the WGSL sources of every pass.
+//!
+//! Users of the wgpu node name these through `sao`, which re-exports them.
+
+mod budget;
+mod camera;
+mod settings;
+pub mod shaders;
+pub mod uniforms;
+
+pub use budget::{
+    BudgetRung, LADDER, MIN_STILL_SAMPLES, PRIOR_MS_PER_MEGAPIXEL, PriorCosts, SaoBudget,
+};
+pub use camera::{CameraConstants, DepthConvention, Projection, SaoCamera};
+pub use settings::{
+    AUTHORS, CALIBRATED, CALIBRATED_HORIZON, Calibration, Estimator, Quality, Resolution,
+    SaoSettings, spiral_turns_for,
+};
+
+/// A settings field, budget or camera out of its documented range. `sao`
+/// turns it into the same-named variant of its `SaoError`.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum SettingsError {
+    /// A settings field is out of its documented range (or NaN / infinite).
+    #[error("setting `{name}` = {value} is out of range (valid: {valid})")]
+    InvalidSetting {
+        /// The field's name in [`SaoSettings`] (or `budget_ms`).
+        name: &'static str,
+        /// The rejected value.
+        value: f64,
+        /// The documented valid range.
+        valid: &'static str,
+    },
+    /// The camera is unusable (near <= 0, far <= near, non-finite values...).
+    #[error("invalid camera: {reason}")]
+    InvalidCamera {
+        /// What is wrong with it.
+        reason: &'static str,
+    },
+}
+
+/// How finely the depth buffer stores depth, for the sampling pass's
+/// quantisation-aware bias ([`uniforms::depth_error_model`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum DepthPrecision {
+    /// 16-bit unorm (Depth16Unorm).
+    Unorm16,
+    /// 24-bit unorm (Depth24Plus, Depth24PlusStencil8).
+    Unorm24,
+    /// 32-bit float (Depth32Float, Depth32FloatStencil8).
+    Float32,
+}
+
+/// How a normal texture stores components in [-1, 1].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum NormalEncoding {
+    /// Stored as is (float or snorm formats).
+    #[default]
+    Signed,
+    /// Stored as `n * 0.5 + 0.5` (unorm formats).
+    Unorm,
+}
+
+/// One of the node's passes, in recording order.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum SaoPass {
+    /// Hardware depth to camera-space z.
+    LinearDepth = 0,
+    /// The z mip pyramid (skipped when no tap needs a mip above 0).
+    MipPyramid = 1,
+    /// Spiral sampling and the estimator.
+    Sampling = 2,
+    /// Temporal accumulation (only with [`SaoSettings::temporal`]).
+    Temporal = 6,
+    /// Horizontal bilateral blur (skipped when blur is off).
+    BlurHorizontal = 3,
+    /// Vertical bilateral blur (skipped when blur is off).
+    BlurVertical = 4,
+    /// Joint bilateral upsample to full resolution (only at half or quarter
+    /// [`Resolution`]).
+    Upsample = 5,
+    /// Visibility copied into the compact output (only with an
+    /// `sao::SaoDescriptor::output` other than Rg32Float); a render pass.
+    Output = 7,
+}
+
+impl SaoPass {
+    /// Every pass, in recording order.
+    pub const ALL: [SaoPass; 8] = [
+        Self::LinearDepth,
+        Self::MipPyramid,
+        Self::Sampling,
+        Self::Temporal,
+        Self::BlurHorizontal,
+        Self::BlurVertical,
+        Self::Upsample,
+        Self::Output,
+    ];
+
+    /// The debug label its compute pass carries.
+    pub fn label(self) -> &'static str {
+        match self {
+            Self::LinearDepth => "sao linear depth",
+            Self::MipPyramid => "sao mip pyramid",
+            Self::Sampling => "sao sampling",
+            Self::Temporal => "sao temporal",
+            Self::BlurHorizontal => "sao blur horizontal",
+            Self::BlurVertical => "sao blur vertical",
+            Self::Upsample => "sao upsample",
+            Self::Output => "sao output",
+        }
+    }
+}
+
+/// GPU time of each pass recorded in the last frame.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SaoTimings {
+    /// (pass, milliseconds), in recording order.
+    pub passes: Vec<(SaoPass, f64)>,
+}
+
+impl SaoTimings {
+    /// Sum of the passes, milliseconds.
+    pub fn total_ms(&self) -> f64 {
+        self.passes.iter().map(|p| p.1).sum()
+    }
+}
