@@ -18,7 +18,7 @@ use sao_bench::Gpu;
 use sao_bench::scenes::SceneRun;
 use sao_bench::stats::Stats;
 use sao_bench::timer::time_submission;
-use sao_truth::metrics::{edge_mask, errors};
+use sao_truth::metrics::errors;
 use sao_truth::{Falloff, RayTracer};
 use std::fmt::Write as _;
 
@@ -87,54 +87,45 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         FRAMES.map(|f| format!("{f} frames")).join(" | ")
     )?;
     writeln!(md, "|---|{}", "---|".repeat(FRAMES.len()))?;
-    for s in [3u32, 5, 11] {
+    // Frames 1..=32 from a reset with `taps(k)` taps on frame k; (frame,
+    // RMSE, bias) at each of FRAMES, and that row's cells.
+    let mut accumulate = |taps: &dyn Fn(u32) -> u32| -> Result<_, Box<dyn std::error::Error>> {
         let mut row = Vec::new();
         run.node.reset_history();
         for f in 1..=*FRAMES.last().unwrap() {
-            run.render(&gpu, &settings(r, s, true), false)?;
+            run.render(&gpu, &settings(r, taps(f), true), false)?;
             if FRAMES.contains(&f) {
                 let e = errors(&run.visibility(&gpu), &truth, &geometry);
                 row.push((f, e.rmse, e.bias));
             }
         }
-        writeln!(
-            md,
-            "| {s} | {} |",
-            row.iter()
-                .map(|(_, rmse, bias)| format!("{rmse:.4} ({bias:+.4})"))
-                .collect::<Vec<_>>()
-                .join(" | ")
-        )?;
+        let cells = row
+            .iter()
+            .map(|(_, rmse, bias)| format!("{rmse:.4} ({bias:+.4})"))
+            .collect::<Vec<_>>()
+            .join(" | ");
+        Ok((row, cells))
+    };
+    for s in [3u32, 5, 11] {
+        let (row, cells) = accumulate(&|_| s)?;
+        writeln!(md, "| {s} | {cells} |")?;
         still.push((s, row));
     }
     // A still view under the budget controller: a 24-tap rung's taps spread
-    // over the history (SaoBudget::settings_with_history).
+    // over the history (SaoBudget::settings_with_history); frame k follows
+    // k - 1 still ones.
     let spread_taps: Vec<u32> = (0..*FRAMES.last().unwrap())
         .map(|still| SaoBudget::spread_samples(24, CAP, u64::from(still)))
         .collect();
-    let mut spread = Vec::new();
-    run.node.reset_history();
-    for (i, &n) in spread_taps.iter().enumerate() {
-        run.render(&gpu, &settings(r, n, true), false)?;
-        let f = i as u32 + 1;
-        if FRAMES.contains(&f) {
-            let e = errors(&run.visibility(&gpu), &truth, &geometry);
-            spread.push((f, e.rmse, e.bias));
-        }
-    }
+    let (spread, cells) = accumulate(&|f| spread_taps[f as usize - 1])?;
     writeln!(
         md,
-        "| 24 spread (budget: {}, ...) | {} |",
+        "| 24 spread (budget: {}, ...) | {cells} |",
         spread_taps[..8]
             .iter()
             .map(|n| n.to_string())
             .collect::<Vec<_>>()
-            .join(", "),
-        spread
-            .iter()
-            .map(|(_, rmse, bias)| format!("{rmse:.4} ({bias:+.4})"))
-            .collect::<Vec<_>>()
-            .join(" | ")
+            .join(", ")
     )?;
     let mut single = Vec::new();
     writeln!(
@@ -179,13 +170,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 tracer.visibility_image(&view, &acc.camera, w, h, r, args.rays, Falloff::Reference);
             let z = gpu.read_f32(acc.node.linear_depth(), 0, 1);
             let geo = sao_cpu::geometry_mask(&z);
-            // Geometry pixels within 2 px of a depth edge (a jump of more
-            // than 5%), as examples/accuracy.rs measures it.
-            let band: Vec<bool> = edge_mask(&z, w, h, 0.05, 2, |v| sao_cpu::is_sky(f64::from(v)))
-                .into_iter()
-                .zip(&geo)
-                .map(|(e, &g)| e && g)
-                .collect();
+            // The sweep's and examples/accuracy.rs's edge band.
+            let band = sao_bench::results::edge_band(&z, w, h);
             let (t, s) = (acc.visibility(&gpu), one.visibility(&gpu));
             let (a_t, a_s) = (errors(&t, &truth, &geo), errors(&s, &truth, &geo));
             et += a_t.rmse;

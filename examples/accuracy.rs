@@ -12,7 +12,7 @@ use clap::Parser;
 use sao::SaoSettings;
 use sao_bench::Gpu;
 use sao_bench::scenes::SceneRun;
-use sao_truth::metrics::{edge_mask, errors};
+use sao_truth::metrics::errors;
 use sao_truth::{Falloff, RayTracer};
 
 #[derive(Parser)]
@@ -92,11 +92,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             Falloff::of(settings.estimator),
         );
         let geometry = sao_cpu::geometry_mask(&z);
-        let edges: Vec<bool> = edge_mask(&z, w, h, 0.05, 2, |v| sao_cpu::is_sky(f64::from(v)))
-            .into_iter()
-            .zip(&geometry)
-            .map(|(e, &g)| e && g)
-            .collect();
+        let edges = sao_bench::results::edge_band(&z, w, h);
         if let Some(dir) = &args.dump {
             std::fs::create_dir_all(dir)?;
             let diff: Vec<f32> = sao_img

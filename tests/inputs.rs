@@ -154,31 +154,8 @@ fn rgb10a2(n: &[[f64; 3]]) -> Vec<u8> {
 }
 
 fn upload(format: wgpu::TextureFormat, bytes: &[u8], texel: u32) -> wgpu::Texture {
-    let g = gpu();
-    let t = g.device.create_texture(&wgpu::TextureDescriptor {
-        label: Some("world normals"),
-        size: wgpu::Extent3d {
-            width: W,
-            height: H,
-            depth_or_array_layers: 1,
-        },
-        mip_level_count: 1,
-        sample_count: 1,
-        dimension: wgpu::TextureDimension::D2,
-        format,
-        usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
-        view_formats: &[],
-    });
-    g.queue.write_texture(
-        t.as_image_copy(),
-        bytes,
-        wgpu::TexelCopyBufferLayout {
-            offset: 0,
-            bytes_per_row: Some(W * texel),
-            rows_per_image: None,
-        },
-        t.size(),
-    );
+    let t = common::input_texture(format, W, H);
+    common::write_texels(&t, bytes, texel);
     t
 }
 

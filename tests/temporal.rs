@@ -488,9 +488,7 @@ fn motion_vectors_reproject_what_the_camera_transform_does_not_say() {
     let still = view0.view_matrix();
     let forward = (view0.target - view0.eye).normalize();
     let right = forward.cross(DVec3::Y).normalize();
-    let motion = gpu()
-        .device
-        .create_texture(&motion_descriptor(wgpu::TextureFormat::Rg32Float));
+    let motion = common::input_texture(wgpu::TextureFormat::Rg32Float, W, H);
     let mut previous = still;
     let (mut a, mut b, mut c) = (Vec::new(), Vec::new(), Vec::new());
     for k in 0..8 {
@@ -506,16 +504,7 @@ fn motion_vectors_reproject_what_the_camera_transform_does_not_say() {
         a = frame(&mut truthful, &s);
         let z = gpu().read_f32(truthful.node.linear_depth(), 0, 1);
         let m = camera_motion(&z, truthful.projection(), view.view_matrix(), previous);
-        gpu().queue.write_texture(
-            motion.as_image_copy(),
-            bytemuck::cast_slice(&m),
-            wgpu::TexelCopyBufferLayout {
-                offset: 0,
-                bytes_per_row: Some(8 * W),
-                rows_per_image: None,
-            },
-            motion.size(),
-        );
+        common::write_texels(&motion, bytemuck::cast_slice(&m), 8);
         let input = sao::MotionInput {
             texture: &motion,
             scale: [1.0, 1.0],
@@ -544,17 +533,8 @@ fn motion_vectors_reproject_what_the_camera_transform_does_not_say() {
         "the test cannot tell: without motion {blind_err}, with {told_err}"
     );
     // Bad motion inputs are typed errors.
-    let small = gpu().device.create_texture(&wgpu::TextureDescriptor {
-        size: wgpu::Extent3d {
-            width: W / 2,
-            height: H,
-            depth_or_array_layers: 1,
-        },
-        ..motion_descriptor(wgpu::TextureFormat::Rg32Float)
-    });
-    let one_channel = gpu()
-        .device
-        .create_texture(&motion_descriptor(wgpu::TextureFormat::R32Float));
+    let small = common::input_texture(wgpu::TextureFormat::Rg32Float, W / 2, H);
+    let one_channel = common::input_texture(wgpu::TextureFormat::R32Float, W, H);
     for (texture, scale) in [
         (&small, [1.0, 1.0]),
         (&one_channel, [1.0, 1.0]),
@@ -583,21 +563,4 @@ fn motion_vectors_reproject_what_the_camera_transform_does_not_say() {
     told.render_with(gpu(), &s, false, still, None)
         .expect("a frame after a refused motion input");
     assert_eq!(told.node.frames_accumulated(), 9);
-}
-
-fn motion_descriptor(format: wgpu::TextureFormat) -> wgpu::TextureDescriptor<'static> {
-    wgpu::TextureDescriptor {
-        label: Some("test motion"),
-        size: wgpu::Extent3d {
-            width: W,
-            height: H,
-            depth_or_array_layers: 1,
-        },
-        mip_level_count: 1,
-        sample_count: 1,
-        dimension: wgpu::TextureDimension::D2,
-        format,
-        usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
-        view_formats: &[],
-    }
 }

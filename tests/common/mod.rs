@@ -156,3 +156,37 @@ pub fn compare(a: &[f64], b: &[f64], tol: f64) -> (f64, usize) {
         (m.max(d), n + usize::from(d > tol))
     })
 }
+
+/// An input texture the test fills itself: `width` x `height`, one level,
+/// single-sampled, `TEXTURE_BINDING | COPY_DST`.
+pub fn input_texture(format: wgpu::TextureFormat, width: u32, height: u32) -> wgpu::Texture {
+    gpu().device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("test input"),
+        size: wgpu::Extent3d {
+            width,
+            height,
+            depth_or_array_layers: 1,
+        },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format,
+        usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+        view_formats: &[],
+    })
+}
+
+/// Writes `bytes` (rows of `texel` bytes a texel, tightly packed) into all
+/// of `texture`.
+pub fn write_texels(texture: &wgpu::Texture, bytes: &[u8], texel: u32) {
+    gpu().queue.write_texture(
+        texture.as_image_copy(),
+        bytes,
+        wgpu::TexelCopyBufferLayout {
+            offset: 0,
+            bytes_per_row: Some(texture.width() * texel),
+            rows_per_image: None,
+        },
+        texture.size(),
+    );
+}

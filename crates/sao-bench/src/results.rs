@@ -41,6 +41,20 @@ pub struct Timing {
     pub bytes_per_pixel: f64,
 }
 
+/// The edge band of [`Accuracy::edge_rmse`]: geometry pixels within 2 px
+/// (Chebyshev) of a depth edge, a jump of more than 5% between neighbours
+/// or a geometry/sky boundary ([`sao_truth::metrics::edge_mask`]), from
+/// the node's linear depth `z` (row-major, `width` x `height`). Sky is never
+/// in it.
+pub fn edge_band(z: &[f32], width: u32, height: u32) -> Vec<bool> {
+    let sky = |v: f32| sao_cpu::is_sky(f64::from(v));
+    sao_truth::metrics::edge_mask(z, width, height, 0.05, 2, sky)
+        .into_iter()
+        .zip(z)
+        .map(|(edge, &v)| edge && !sky(v))
+        .collect()
+}
+
 /// Errors of one case, geometry pixels only (sky is masked out of every
 /// figure). The truth is the ray-traced obscurance of the real geometry with
 /// the reference falloff `(1 - t^2/r^2)^3` ([`sao_truth::Falloff::Reference`]).

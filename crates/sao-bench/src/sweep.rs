@@ -7,7 +7,9 @@
 //! types are [`crate::config`]'s and [`crate::results`]'.
 
 use crate::config::{Case, Normals, SweepConfig};
-use crate::results::{Accuracy, CaseResult, PassTime, Report, SceneInfo, TimestampCheck, Timing};
+use crate::results::{
+    Accuracy, CaseResult, PassTime, Report, SceneInfo, TimestampCheck, Timing, edge_band,
+};
 use crate::scenes::{COVERAGE_SCENE, SceneRun, load};
 use crate::stats::Stats;
 use crate::timer::{CopyFloor, time_submission};
@@ -502,12 +504,8 @@ impl<'a> Sweep<'a> {
                     .insert(name.into(), Stats::of(&depths).median);
             }
         }
-        let geometry: Vec<bool> = z.iter().map(|&v| !sky(v)).collect();
-        let edges = edge_mask(&z, w, h, 0.05, 2, sky)
-            .into_iter()
-            .zip(&geometry)
-            .map(|(e, &g)| e && g)
-            .collect();
+        let geometry = sao_cpu::geometry_mask(&z);
+        let edges = edge_band(&z, w, h);
         let reference = Reference {
             screen,
             traced,

@@ -373,13 +373,16 @@ impl SaoBudget {
         ) as u32
     }
 
-    /// The rung the frame being measured ran: the current one, with the taps
-    /// [`Self::settings_with_history`] handed out.
-    fn ran(&self) -> BudgetRung {
-        BudgetRung {
-            samples: self.spread.unwrap_or(self.rung().samples),
+    /// The rung the frame being measured ran (the current one, with the taps
+    /// [`Self::settings_with_history`] handed out) and whether its taps were
+    /// spread; the spread is used up.
+    fn take_ran(&mut self) -> (BudgetRung, bool) {
+        let spread = self.spread.take();
+        let ran = BudgetRung {
+            samples: spread.unwrap_or(self.rung().samples),
             ..self.rung()
-        }
+        };
+        (ran, spread.is_some())
     }
 
     /// The smoothed time of the current rung, ms (`None` before a measurement
@@ -408,8 +411,7 @@ impl SaoBudget {
                 .find(|(q, v)| *q == p && v.is_finite() && *v >= 0.0)
                 .map(|x| x.1)
         };
-        let r = self.ran();
-        let spread = self.spread.take().is_some();
+        let (r, spread) = self.take_ran();
         let (Some(linear), Some(sampling)) = (ms(SaoPass::LinearDepth), ms(SaoPass::Sampling))
         else {
             return false;
@@ -449,14 +451,7 @@ impl SaoBudget {
             .filter(|p| p.1.is_finite() && p.1 >= 0.0)
             .map(|p| p.1)
             .sum();
-        // A frame with its taps spread over the history is judged by what
-        // the rung costs in full, on the model it just refined.
-        let total = if spread {
-            total + self.model.predict(&self.rung()) - self.model.predict(&r)
-        } else {
-            total
-        };
-        self.judge(total)
+        self.judge(total, &r, spread)
     }
 
     /// Feeds a frame's total time from any other clock (e.g. the wall time
@@ -466,8 +461,7 @@ impl SaoBudget {
         if !total_ms.is_finite() || total_ms < 0.0 {
             return false;
         }
-        let ran = self.ran();
-        let spread = self.spread.take().is_some();
+        let (ran, spread) = self.take_ran();
         let predicted = self.model.predict(&ran);
         // Spread frames do not rescale the model: its split between taps and
         // fixed passes is approximate, and the rung it must predict is the
@@ -483,12 +477,7 @@ impl SaoBudget {
             self.model.scale(1.0 + step * (k - 1.0));
             self.model.tap.measured = true;
         }
-        let total_ms = if spread {
-            total_ms + self.model.predict(&self.rung()) - self.model.predict(&ran)
-        } else {
-            total_ms
-        };
-        self.judge(total_ms)
+        self.judge(total_ms, &ran, spread)
     }
 
     /// The most accurate allowed rung predicted within `fraction` of the budget.
@@ -498,7 +487,15 @@ impl SaoBudget {
             .find(|&i| self.retry[i] == 0 && self.predicted_ms(i) <= self.budget_ms * fraction)
     }
 
-    fn judge(&mut self, total: f64) -> bool {
+    /// Judges the current rung by a frame of `total` ms that ran `ran`: a
+    /// frame with its taps spread over the history by what the rung costs in
+    /// full, on the model it just refined.
+    fn judge(&mut self, total: f64, ran: &BudgetRung, spread: bool) -> bool {
+        let total = if spread {
+            total + self.model.predict(&self.rung()) - self.model.predict(ran)
+        } else {
+            total
+        };
         for r in &mut self.retry {
             *r = r.saturating_sub(1);
         }
