@@ -27,3 +27,72 @@ pub const OUTPUT: &str = include_str!("../shaders/output.wgsl");
 pub fn with_common(pass: &str) -> String {
     format!("{COMMON}\n{pass}")
 }
+
+/// [`LINEAR_DEPTH`] for a single-sampled depth input, or for a multisampled
+/// one (declared `texture_depth_multisampled_2d`, where `textureLoad`'s last
+/// argument is the sample index, 0, instead of the mip level, 0).
+pub fn linear_depth(multisampled: bool) -> String {
+    if multisampled {
+        LINEAR_DEPTH.replace("texture_depth_2d", "texture_depth_multisampled_2d")
+    } else {
+        LINEAR_DEPTH.to_string()
+    }
+}
+
+/// [`SAMPLE_AO`] for a single-sampled normal input, or for a multisampled
+/// one (declared `texture_multisampled_2d<f32>`, read at sample 0).
+pub fn sample_ao(multisampled_normals: bool) -> String {
+    if multisampled_normals {
+        SAMPLE_AO.replace(
+            "var normals_in: texture_2d<f32>;",
+            "var normals_in: texture_multisampled_2d<f32>;",
+        )
+    } else {
+        SAMPLE_AO.to_string()
+    }
+}
+
+/// A pass source with every `override` declaration turned into a `const`,
+/// for hosts whose pipeline cache cannot set pipeline-overridable constants
+/// (Bevy 0.19's descriptors have no `constants` field). `values` gives the
+/// overridden ones, as wgpu takes them (`f64`: a bool is `!= 0`, integers
+/// are truncated); the rest keep their declared defaults. Each variant is
+/// then its own shader module. Returns the name of an entry of `values`
+/// that the source does not declare as an error.
+pub fn specialize(source: &str, values: &[(&str, f64)]) -> Result<String, String> {
+    let mut used = vec![false; values.len()];
+    let mut out = String::with_capacity(source.len());
+    for line in source.lines() {
+        let decl = line
+            .strip_prefix("override ")
+            .and_then(|rest| rest.split_once(':'))
+            .and_then(|(name, rest)| {
+                let (ty, default) = rest.split_once('=')?;
+                Some((name.trim(), ty.trim(), default.trim().trim_end_matches(';')))
+            });
+        match decl {
+            Some((name, ty, default)) => {
+                let value = match values.iter().position(|(n, _)| *n == name) {
+                    Some(i) => {
+                        used[i] = true;
+                        let v = values[i].1;
+                        match ty {
+                            "bool" => (v != 0.0).to_string(),
+                            "u32" => format!("{}u", v.max(0.0) as u32),
+                            "i32" => format!("{}i", v as i32),
+                            _ => format!("{v:?}"),
+                        }
+                    }
+                    None => default.trim().to_string(),
+                };
+                out.push_str(&format!("const {name}: {ty} = {value};"));
+            }
+            None => out.push_str(line),
+        }
+        out.push('\n');
+    }
+    match used.iter().position(|u| !u) {
+        Some(i) => Err(values[i].0.to_string()),
+        None => Ok(out),
+    }
+}

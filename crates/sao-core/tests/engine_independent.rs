@@ -54,3 +54,84 @@ fn every_pass_source_is_shipped_and_names_its_entry_point() {
     }
     assert!(OUTPUT.contains("fn vs(") && OUTPUT.contains("fn fs("));
 }
+
+/// Parses and validates `source` with naga (the module a host compiles).
+fn validated(source: &str) -> naga::Module {
+    let module = naga::front::wgsl::parse_str(source).unwrap_or_else(|e| {
+        panic!("{}", e.emit_to_string(source));
+    });
+    naga::valid::Validator::new(
+        naga::valid::ValidationFlags::all(),
+        naga::valid::Capabilities::all(),
+    )
+    .validate(&module)
+    .unwrap_or_else(|e| panic!("{e:?}"));
+    module
+}
+
+/// The value of the module-scope constant `name`, if a scalar literal.
+fn constant(module: &naga::Module, name: &str) -> Option<naga::Literal> {
+    let (_, c) = module
+        .constants
+        .iter()
+        .find(|(_, c)| c.name.as_deref() == Some(name))?;
+    match module.global_expressions[c.init] {
+        naga::Expression::Literal(l) => Some(l),
+        _ => None,
+    }
+}
+
+#[test]
+fn specialize_turns_every_override_into_the_asked_constant() {
+    use naga::Literal::*;
+    use sao_core::shaders::*;
+    // Every override of every pass, given and left at its default.
+    let blur = specialize(
+        &with_common(BILATERAL_BLUR),
+        &[("AXIS", 1.0), ("BLUR_RADIUS", 5.0)],
+    )
+    .expect("blur overrides");
+    assert!(!blur.contains("override "), "an override is left");
+    let m = validated(&blur);
+    assert!(m.overrides.is_empty());
+    assert_eq!(constant(&m, "AXIS"), Some(U32(1)));
+    assert_eq!(constant(&m, "BLUR_RADIUS"), Some(I32(5)));
+    assert_eq!(constant(&m, "BENT_NORMALS"), Some(Bool(false)));
+
+    let ao = specialize(
+        &with_common(&sample_ao(true)),
+        &[
+            ("USE_NORMAL_BUFFER", 1.0),
+            ("ESTIMATOR", 0.0),
+            ("HORIZON", 0.0),
+        ],
+    )
+    .expect("sampling overrides");
+    let m = validated(&ao);
+    assert!(m.overrides.is_empty());
+    assert_eq!(constant(&m, "USE_NORMAL_BUFFER"), Some(Bool(true)));
+    assert_eq!(constant(&m, "ESTIMATOR"), Some(U32(0)));
+    assert_eq!(constant(&m, "BENT_NORMALS"), Some(Bool(false)));
+    assert!(ao.contains("texture_multisampled_2d<f32>"));
+
+    for source in [&with_common(TEMPORAL), &with_common(UPSAMPLE)] {
+        let m = validated(&specialize(source, &[]).expect("defaults"));
+        assert!(m.overrides.is_empty());
+    }
+    let depth = validated(&with_common(&linear_depth(true)));
+    assert!(
+        depth.types.iter().any(|(_, t)| matches!(
+            t.inner,
+            naga::TypeInner::Image {
+                class: naga::ImageClass::Depth { multi: true },
+                ..
+            }
+        )),
+        "the multisampled linear-depth source declares no multisampled image"
+    );
+    // A name the source does not declare is refused, not ignored.
+    assert_eq!(
+        specialize(BILATERAL_BLUR, &[("AXES", 1.0)]),
+        Err("AXES".to_string())
+    );
+}

@@ -6,8 +6,6 @@
 use crate::gpu::{Kernel, Slot};
 use crate::targets::Resources;
 
-const SOURCE: &str = sao_core::shaders::LINEAR_DEPTH;
-
 /// The pass for single-sampled (`[0]`) and multisampled (`[1]`) depth: the
 /// same source with the input declared `texture_depth_multisampled_2d`,
 /// where `textureLoad`'s last argument is the sample index (0) instead of
@@ -24,15 +22,12 @@ pub(crate) struct Bound {
 impl LinearDepth {
     pub fn new(device: &wgpu::Device) -> Self {
         Self([false, true].map(|multisampled| {
-            let (label, depth, source) = if multisampled {
-                (
-                    "sao linear depth (multisampled)",
-                    Slot::DepthMultisampled,
-                    SOURCE.replace("texture_depth_2d", "texture_depth_multisampled_2d"),
-                )
+            let (label, depth) = if multisampled {
+                ("sao linear depth (multisampled)", Slot::DepthMultisampled)
             } else {
-                ("sao linear depth", Slot::Depth, SOURCE.to_string())
+                ("sao linear depth", Slot::Depth)
             };
+            let source = sao_core::shaders::linear_depth(multisampled);
             Kernel::new(
                 device,
                 label,

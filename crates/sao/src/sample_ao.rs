@@ -9,7 +9,6 @@ use crate::gpu::{Slot, Variants, captured};
 use crate::targets::Resources;
 use crate::{Estimator, SaoError};
 
-const SOURCE: &str = sao_core::shaders::SAMPLE_AO;
 const FLAGS: [&str; 4] = ["USE_NORMAL_BUFFER", "ESTIMATOR", "BENT_NORMALS", "HORIZON"];
 
 /// The sampling pass compiled once per (normal source, sum estimator, bent
@@ -34,18 +33,15 @@ pub(crate) struct Bound {
 /// With `multisampled_normals` the normal input is declared
 /// `texture_multisampled_2d<f32>` (read at sample 0); the rest is the same.
 fn variants(device: &wgpu::Device, multisampled_normals: bool) -> Variants {
-    let (label, normals, source) = if multisampled_normals {
+    let (label, normals) = if multisampled_normals {
         (
             "sao sampling (multisampled normals)",
             Slot::TextureMultisampled,
-            SOURCE.replace(
-                "var normals_in: texture_2d<f32>;",
-                "var normals_in: texture_multisampled_2d<f32>;",
-            ),
         )
     } else {
-        ("sao sampling", Slot::Texture, SOURCE.to_string())
+        ("sao sampling", Slot::Texture)
     };
+    let source = sao_core::shaders::sample_ao(multisampled_normals);
     Variants::new(
         device,
         label,

@@ -1,0 +1,582 @@
+//! Bevy's SSAO against SAO (`bevy_sao`) in one process and one run: the
+//! same geometry and camera rendered by Bevy with its SSAO at Low / Medium /
+//! High / Ultra and with `Sao` at its four presets, each against the
+//! ray-traced truth (`sao-truth`) of the same camera, with and without the
+//! reference falloff; sky masked out.
+//!
+//! `cargo run -p bevy_sao --example compare -- [--out DIR] [--width W]
+//! [--height H] [--rays N] [--frames N] [SCENE...]`
+//! (defaults: docs/bevy, 320 x 180, 256 rays, 15 timed frames; scenes
+//! box_on_plane, courtyard and two glTF files from `$SAO_SCENES`).
+//!
+//! - **AO factor**: the texture Bevy's PBR reads (its SSAO result, or ours
+//!   swapped in), copied after the main pass: the raw visibility, before
+//!   PBR's multibounce, so no shading or albedo enters the comparison.
+//! - **Radius**: Bevy's SSAO has a fixed world-space radius (0.5 x 1.457 =
+//!   0.7285 units in its shader). Each scene is scaled so that its suggested
+//!   AO radius becomes that, and SAO and the truth use the same radius.
+//! - **Time**: wall clock of whole frames (`App::update`), median over the
+//!   timed frames, minus the median of the same frames without AO measured
+//!   in the same run (lavapipe's timestamps do not time passes).
+
+#[path = "../tests/common/mod.rs"]
+mod common;
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use bevy::asset::RenderAssetUsages;
+use bevy::camera::RenderTarget;
+use bevy::core_pipeline::Core3dSystems;
+use bevy::core_pipeline::schedule::Core3d;
+use bevy::core_pipeline::tonemapping::Tonemapping;
+use bevy::mesh::{Indices, PrimitiveTopology};
+use bevy::pbr::{
+    ScreenSpaceAmbientOcclusion, ScreenSpaceAmbientOcclusionQualityLevel as Level,
+    ScreenSpaceAmbientOcclusionResources,
+};
+use bevy::prelude::*;
+use bevy::render::render_resource::*;
+use bevy::render::renderer::{RenderAdapterInfo, RenderContext, RenderDevice, ViewQuery};
+use bevy::render::view::Msaa;
+use bevy::render::{GpuResourceAppExt, RenderApp};
+use bevy_sao::{Sao, SaoQuality};
+use sao_bench::stats::Stats;
+use sao_core::{DepthConvention, SaoCamera};
+use sao_scene::{Scene, View};
+use sao_truth::{Falloff, RayTracer, metrics};
+
+/// Bevy 0.19's SSAO radius (`effect_radius` in its ssao.wgsl), world units.
+const BEVY_RADIUS: f32 = 0.5 * 1.457;
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Config {
+    Off,
+    Bevy(Level),
+    Sao(SaoQuality),
+}
+
+impl Config {
+    fn name(self) -> String {
+        match self {
+            Config::Off => "no AO".into(),
+            Config::Bevy(l) => format!("Bevy SSAO {l:?}"),
+            Config::Sao(q) => format!("SAO {q:?}"),
+        }
+    }
+}
+
+const CONFIGS: [Config; 9] = [
+    Config::Off,
+    Config::Bevy(Level::Low),
+    Config::Bevy(Level::Medium),
+    Config::Bevy(Level::High),
+    Config::Bevy(Level::Ultra),
+    Config::Sao(SaoQuality::Low),
+    Config::Sao(SaoQuality::Medium),
+    Config::Sao(SaoQuality::High),
+    Config::Sao(SaoQuality::Ultra),
+];
+
+struct Args {
+    out: PathBuf,
+    width: u32,
+    height: u32,
+    rays: u32,
+    frames: usize,
+    scenes: Vec<String>,
+}
+
+fn args() -> Args {
+    let mut a = Args {
+        out: PathBuf::from("docs/bevy"),
+        width: 320,
+        height: 180,
+        rays: 256,
+        frames: 15,
+        scenes: Vec::new(),
+    };
+    let mut it = std::env::args().skip(1);
+    while let Some(arg) = it.next() {
+        let mut value = |name: &str| it.next().unwrap_or_else(|| panic!("{name} needs a value"));
+        match arg.as_str() {
+            "--out" => a.out = value("--out").into(),
+            "--width" => a.width = value("--width").parse().expect("--width: a number"),
+            "--height" => a.height = value("--height").parse().expect("--height: a number"),
+            "--rays" => a.rays = value("--rays").parse().expect("--rays: a number"),
+            "--frames" => a.frames = value("--frames").parse().expect("--frames: a number"),
+            s if s.starts_with("--") => panic!("unknown option {s}"),
+            s => a.scenes.push(s.to_string()),
+        }
+    }
+    if a.scenes.is_empty() {
+        a.scenes = vec!["box_on_plane".into(), "courtyard".into()];
+        match std::env::var("SAO_SCENES") {
+            Ok(dir) => {
+                for f in ["classic/cornell_box.glb", "real/sponza_curtains_notex.gltf"] {
+                    a.scenes.push(format!("{dir}/{f}"));
+                }
+            }
+            Err(_) => eprintln!("SAO_SCENES is not set: the glTF scenes are left out"),
+        }
+    }
+    a
+}
+
+/// The scene scaled by `k` about the world origin (geometry, view, radius).
+fn scaled(scene: &Scene, k: f32) -> Scene {
+    let mut s = scene.clone();
+    let kd = f64::from(k);
+    for o in &mut s.objects {
+        for p in &mut o.positions {
+            *p *= k;
+        }
+    }
+    s.origin *= kd;
+    s.view = View {
+        eye: scene.view.eye * kd,
+        target: scene.view.target * kd,
+        near: scene.view.near * kd,
+        far: scene.view.far * kd,
+        ..scene.view
+    };
+    s.ao_radius = scene.ao_radius * k;
+    s
+}
+
+/// Marks the measured camera in both worlds.
+#[derive(Component, Clone, Copy)]
+struct Measured;
+
+/// The copy pipeline (sao-core's output pass: `.r` into an R32Float target).
+#[derive(Resource)]
+struct CopyPipeline {
+    pipeline: RenderPipeline,
+    layout: BindGroupLayout,
+}
+
+impl FromWorld for CopyPipeline {
+    fn from_world(world: &mut World) -> Self {
+        let device = world.resource::<RenderDevice>();
+        let module = device.create_and_validate_shader_module(ShaderModuleDescriptor {
+            label: Some("compare copy"),
+            source: ShaderSource::Wgsl(sao_core::shaders::OUTPUT.into()),
+        });
+        let layout = device.create_bind_group_layout(
+            "compare copy",
+            &BindGroupLayoutEntries::single(
+                ShaderStages::FRAGMENT,
+                binding_types::texture_2d(TextureSampleType::Float { filterable: false }),
+            ),
+        );
+        let pipeline_layout = device.create_pipeline_layout(&PipelineLayoutDescriptor {
+            label: Some("compare copy"),
+            bind_group_layouts: &[Some(&layout)],
+            immediate_size: 0,
+        });
+        let pipeline = device.create_render_pipeline(&RawRenderPipelineDescriptor {
+            label: Some("compare copy"),
+            layout: Some(&pipeline_layout),
+            vertex: RawVertexState {
+                module: &module,
+                entry_point: Some("vs"),
+                compilation_options: Default::default(),
+                buffers: &[],
+            },
+            fragment: Some(RawFragmentState {
+                module: &module,
+                entry_point: Some("fs"),
+                compilation_options: Default::default(),
+                targets: &[Some(ColorTargetState {
+                    format: TextureFormat::R32Float,
+                    blend: None,
+                    write_mask: ColorWrites::ALL,
+                })],
+            }),
+            primitive: Default::default(),
+            depth_stencil: None,
+            multisample: Default::default(),
+            multiview_mask: None,
+            cache: None,
+        });
+        Self { pipeline, layout }
+    }
+}
+
+/// This frame's copy of the AO texture Bevy's PBR read.
+#[derive(Resource, Default)]
+struct Captured(Option<common::Copy>);
+
+/// After the main pass: the view's SSAO texture (Bevy's or ours) into an
+/// R32Float texture, then into a mappable buffer.
+fn capture(
+    view: ViewQuery<&ScreenSpaceAmbientOcclusionResources>,
+    device: Res<RenderDevice>,
+    copy: Res<CopyPipeline>,
+    mut captured: ResMut<Captured>,
+    mut ctx: RenderContext,
+) {
+    let ao = &view.into_inner().screen_space_ambient_occlusion_texture;
+    let (w, h) = (ao.texture.width(), ao.texture.height());
+    let target = device.create_texture(&TextureDescriptor {
+        label: Some("compare ao"),
+        size: Extent3d {
+            width: w,
+            height: h,
+            depth_or_array_layers: 1,
+        },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: TextureDimension::D2,
+        format: TextureFormat::R32Float,
+        usage: TextureUsages::RENDER_ATTACHMENT | TextureUsages::COPY_SRC,
+        view_formats: &[],
+    });
+    let target_view = target.create_view(&TextureViewDescriptor::default());
+    let group = device.create_bind_group(
+        "compare copy",
+        &copy.layout,
+        &BindGroupEntries::single(&ao.default_view),
+    );
+    {
+        let mut pass = ctx
+            .command_encoder()
+            .begin_render_pass(&RenderPassDescriptor {
+                label: Some("compare copy"),
+                color_attachments: &[Some(RenderPassColorAttachment {
+                    view: &target_view,
+                    depth_slice: None,
+                    resolve_target: None,
+                    ops: Operations {
+                        load: LoadOp::Clear(LinearRgba::WHITE.into()),
+                        store: StoreOp::Store,
+                    },
+                })],
+                ..Default::default()
+            });
+        pass.set_pipeline(&copy.pipeline);
+        pass.set_bind_group(0, &group, &[]);
+        pass.draw(0..3, 0..1);
+    }
+    captured.0 = Some(common::copy_to_buffer(&device, &mut ctx, &target));
+}
+
+fn arrays(v: &[glam::Vec3]) -> Vec<[f32; 3]> {
+    v.iter().map(|p| p.to_array()).collect()
+}
+
+/// One scene's Bevy world: its meshes and the measured camera.
+fn spawn_scene(app: &mut App, scene: &Scene, width: u32, height: u32) -> Entity {
+    let world = app.world_mut();
+    let material = world
+        .resource_mut::<Assets<StandardMaterial>>()
+        .add(StandardMaterial {
+            base_color: Color::linear_rgb(0.2, 0.2, 0.2),
+            perceptual_roughness: 1.0,
+            ..default()
+        });
+    for o in scene.objects.iter().filter(|o| !o.indices.is_empty()) {
+        let mesh = Mesh::new(
+            PrimitiveTopology::TriangleList,
+            RenderAssetUsages::default(),
+        )
+        .with_inserted_attribute(Mesh::ATTRIBUTE_POSITION, arrays(&o.positions))
+        .with_inserted_attribute(Mesh::ATTRIBUTE_NORMAL, arrays(&o.normals))
+        .with_inserted_indices(Indices::U32(o.indices.clone()));
+        let mesh = world.resource_mut::<Assets<Mesh>>().add(mesh);
+        world.spawn((Mesh3d(mesh), MeshMaterial3d(material.clone())));
+    }
+    let mut image = Image::new_target_texture(width, height, TextureFormat::Rgba8UnormSrgb, None);
+    image.texture_descriptor.usage |= TextureUsages::COPY_SRC;
+    let image = world.resource_mut::<Assets<Image>>().add(image);
+    // sao-scene is on glam 0.34, Bevy 0.19 on glam 0.32: through arrays.
+    let eye = Vec3::from_array((scene.view.eye - scene.origin).as_vec3().to_array());
+    let target = Vec3::from_array((scene.view.target - scene.origin).as_vec3().to_array());
+    world
+        .spawn((
+            Camera3d::default(),
+            Projection::Perspective(PerspectiveProjection {
+                fov: scene.view.fov_y as f32,
+                near: scene.view.near as f32,
+                ..default()
+            }),
+            RenderTarget::Image(image.into()),
+            Tonemapping::None,
+            Msaa::Off,
+            Transform::from_translation(eye).looking_at(target, Vec3::Y),
+            Measured,
+        ))
+        .id()
+}
+
+fn configure(app: &mut App, camera: Entity, config: Config) {
+    let mut e = app.world_mut().entity_mut(camera);
+    e.remove::<(Sao, ScreenSpaceAmbientOcclusion)>();
+    match config {
+        Config::Off => {}
+        Config::Bevy(quality_level) => {
+            e.insert(ScreenSpaceAmbientOcclusion {
+                quality_level,
+                ..default()
+            });
+        }
+        Config::Sao(quality) => {
+            e.insert(Sao {
+                quality,
+                radius: BEVY_RADIUS,
+                ..default()
+            });
+        }
+    }
+}
+
+struct Row {
+    scene: String,
+    config: Config,
+    frame_ms: f64,
+    cost_ms: f64,
+    /// (RMSE, bias) against the truth with the reference falloff, then binary.
+    reference: metrics::Errors,
+    binary: metrics::Errors,
+    /// Mean 1 - visibility where the truth (binary) is 1: darkening of open ground.
+    open_darkening: f64,
+}
+
+fn main() {
+    let a = args();
+    std::fs::create_dir_all(&a.out).expect("create the output folder");
+    let (w, h) = (a.width, a.height);
+    let mut rows = Vec::new();
+    let mut adapter = String::new();
+    for name in &a.scenes {
+        let raw = sao_bench::scenes::load(name).unwrap_or_else(|e| panic!("{e}"));
+        let k = BEVY_RADIUS / raw.ao_radius;
+        let scene = scaled(&raw, k);
+        let short = std::path::Path::new(name)
+            .file_stem()
+            .map_or(name.clone(), |s| s.to_string_lossy().into_owned());
+        println!("{short}: scaled by {k:.3} so its AO radius is Bevy's {BEVY_RADIUS} units");
+
+        // The truth through the same camera.
+        let camera = SaoCamera::perspective(
+            scene.view.fov_y,
+            scene.view.near,
+            f64::INFINITY,
+            DepthConvention::ReversedZ,
+        );
+        let tracer = RayTracer::new(&scene);
+        let t0 = Instant::now();
+        let mask: Vec<bool> = tracer
+            .primary_hits(&scene.view, &camera, w, h)
+            .iter()
+            .map(Option::is_some)
+            .collect();
+        let truth = |falloff| {
+            tracer.visibility_image(&scene.view, &camera, w, h, BEVY_RADIUS, a.rays, falloff)
+        };
+        let truth_ref = truth(Falloff::Reference);
+        let truth_bin = truth(Falloff::Binary);
+        println!(
+            "  truth ({} rays, both falloffs): {:.1} s",
+            a.rays,
+            t0.elapsed().as_secs_f64()
+        );
+
+        let mut app = common::headless_app(|app| {
+            app.sub_app_mut(RenderApp)
+                .init_gpu_resource::<CopyPipeline>()
+                .init_resource::<Captured>()
+                .add_systems(Core3d, capture.after(Core3dSystems::MainPass));
+        });
+        let camera_entity = spawn_scene(&mut app, &scene, w, h);
+        let device = common::device(&app);
+        adapter = app
+            .get_sub_app(RenderApp)
+            .unwrap()
+            .world()
+            .resource::<RenderAdapterInfo>()
+            .name
+            .clone();
+        // Off is measured first and last; its cost baseline is the mean.
+        let mut order: Vec<Config> = CONFIGS.to_vec();
+        order.push(Config::Off);
+        let mut off_ms = Vec::new();
+        let mut measured = Vec::new();
+        for config in order {
+            configure(&mut app, camera_entity, config);
+            for _ in 0..5 {
+                app.update();
+            }
+            let mut times = Vec::new();
+            for _ in 0..a.frames {
+                let t = Instant::now();
+                app.update();
+                times.push(t.elapsed().as_secs_f64() * 1e3);
+            }
+            common::assert_no_wgpu_error();
+            let median = Stats::of(&times).median;
+            let captured = app
+                .sub_app_mut(RenderApp)
+                .world_mut()
+                .resource_mut::<Captured>()
+                .0
+                .take();
+            if config == Config::Off {
+                off_ms.push(median);
+                continue;
+            }
+            let copy = captured.unwrap_or_else(|| panic!("{}: no AO texture", config.name()));
+            let ao = common::read(&device, &copy);
+            measured.push((config, median, ao));
+        }
+        let off = off_ms.iter().sum::<f64>() / off_ms.len() as f64;
+        println!(
+            "  frame without AO: {off:.1} ms (first {:.1}, last {:.1})",
+            off_ms[0], off_ms[1]
+        );
+        for (config, median, ao) in measured {
+            let open: Vec<bool> = mask
+                .iter()
+                .zip(&truth_bin)
+                .map(|(&m, &t)| m && t >= 0.9999)
+                .collect();
+            let open_n = open.iter().filter(|&&o| o).count().max(1);
+            let open_darkening = ao
+                .iter()
+                .zip(&open)
+                .filter(|(_, o)| **o)
+                .map(|(&v, _)| 1.0 - f64::from(v))
+                .sum::<f64>()
+                / open_n as f64;
+            let row = Row {
+                scene: short.clone(),
+                config,
+                frame_ms: median,
+                cost_ms: median - off,
+                reference: metrics::errors(&ao, &truth_ref, &mask),
+                binary: metrics::errors(&ao, &truth_bin, &mask),
+                open_darkening,
+            };
+            println!(
+                "  {:<18} frame {:7.1} ms, AO {:6.1} ms, RMSE {:.4} (bias {:+.4}) reference falloff, {:.4} ({:+.4}) binary, open ground darkened {:.4}",
+                config.name(),
+                row.frame_ms,
+                row.cost_ms,
+                row.reference.rmse,
+                row.reference.bias,
+                row.binary.rmse,
+                row.binary.bias,
+                row.open_darkening
+            );
+            rows.push(row);
+        }
+    }
+    let md = table(&rows, &a, &adapter);
+    std::fs::write(a.out.join("compare.md"), &md).expect("write compare.md");
+    print!("{md}");
+    match plot(&rows, &a.out.join("compare.png"), &adapter) {
+        Ok(()) => println!("wrote {}", a.out.join("compare.png").display()),
+        Err(e) => eprintln!("no plot: {e}"),
+    }
+}
+
+fn table(rows: &[Row], a: &Args, adapter: &str) -> String {
+    let mut s = format!(
+        "Bevy 0.19.1 SSAO against SAO (bevy_sao), {}x{}, {adapter}; truth: sao-truth, {} rays, \
+         radius {BEVY_RADIUS} (Bevy's), sky masked; time: median of {} frames minus the \
+         median frame without AO, same run.\n\n\
+         | scene | config | AO ms | / Bevy High | RMSE (reference falloff) | bias | RMSE (binary) | bias | open ground 1 - A |\n\
+         |---|---|---|---|---|---|---|---|---|\n",
+        a.width, a.height, a.rays, a.frames
+    );
+    for r in rows {
+        let high = rows
+            .iter()
+            .find(|o| o.scene == r.scene && o.config == Config::Bevy(Level::High))
+            .map_or(f64::NAN, |o| o.cost_ms);
+        s.push_str(&format!(
+            "| {} | {} | {:.1} | {:.2} | {:.4} | {:+.4} | {:.4} | {:+.4} | {:.4} |\n",
+            r.scene,
+            r.config.name(),
+            r.cost_ms,
+            r.cost_ms / high,
+            r.reference.rmse,
+            r.reference.bias,
+            r.binary.rmse,
+            r.binary.bias,
+            r.open_darkening
+        ));
+    }
+    s
+}
+
+fn plot(rows: &[Row], path: &std::path::Path, adapter: &str) -> Result<(), String> {
+    use plotters::prelude::*;
+    sao_bench::plots::font()?;
+    let (wpx, hpx) = (900u32, 560u32);
+    let mut buffer = vec![0u8; (wpx * hpx * 3) as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut buffer, (wpx, hpx)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| e.to_string())?;
+        let x_max = rows.iter().map(|r| r.cost_ms).fold(1.0, f64::max) * 1.1;
+        let y_max = rows.iter().map(|r| r.reference.rmse).fold(0.01, f64::max) * 1.1;
+        let mut chart = ChartBuilder::on(&root)
+            .caption(
+                format!("Bevy SSAO vs SAO: error against time ({adapter})"),
+                ("sans-serif", 20),
+            )
+            .margin(12)
+            .x_label_area_size(40)
+            .y_label_area_size(60)
+            .build_cartesian_2d(0.0..x_max, 0.0..y_max)
+            .map_err(|e| e.to_string())?;
+        chart
+            .configure_mesh()
+            .x_desc("AO cost, ms a frame (frame minus frame without AO)")
+            .y_desc("RMSE vs ray-traced truth (reference falloff)")
+            .draw()
+            .map_err(|e| e.to_string())?;
+        let mut scenes: Vec<&str> = rows.iter().map(|r| r.scene.as_str()).collect();
+        scenes.dedup();
+        for (si, scene) in scenes.iter().enumerate() {
+            let color = Palette99::pick(si).to_rgba();
+            for (family, is_bevy) in [("Bevy SSAO", true), ("SAO", false)] {
+                let points: Vec<(f64, f64)> = rows
+                    .iter()
+                    .filter(|r| r.scene == *scene && matches!(r.config, Config::Bevy(_)) == is_bevy)
+                    .map(|r| (r.cost_ms, r.reference.rmse))
+                    .collect();
+                let style = if is_bevy {
+                    color.stroke_width(1)
+                } else {
+                    color.stroke_width(3)
+                };
+                chart
+                    .draw_series(LineSeries::new(points.clone(), style))
+                    .map_err(|e| e.to_string())?
+                    .label(format!("{scene}: {family}"))
+                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], style));
+                if is_bevy {
+                    chart
+                        .draw_series(points.iter().map(|p| Cross::new(*p, 5, color.filled())))
+                        .map_err(|e| e.to_string())?;
+                } else {
+                    chart
+                        .draw_series(points.iter().map(|p| Circle::new(*p, 4, color.filled())))
+                        .map_err(|e| e.to_string())?;
+                }
+            }
+        }
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .draw()
+            .map_err(|e| e.to_string())?;
+        root.present().map_err(|e| e.to_string())?;
+    }
+    image::RgbImage::from_raw(wpx, hpx, buffer)
+        .ok_or("plot buffer size")?
+        .save(path)
+        .map_err(|e| e.to_string())
+}

@@ -1,0 +1,348 @@
+//! The passes' shaders and pipelines on Bevy's asset and pipeline caches.
+//! [`SaoShaders`] (main world, then cloned to the render world) holds one
+//! `Shader` asset per variant, made from `sao-core`'s WGSL with its
+//! `override` constants specialised into `const`s (Bevy 0.19's pipeline
+//! descriptors cannot set overrides). [`SaoPipelines`] (render world) holds
+//! the bind-group layouts, the output format, stand-in textures for unused
+//! bindings and the pipelines queued so far, one per [`Key`].
+
+use std::collections::HashMap;
+use std::num::NonZeroU64;
+
+use bevy::asset::{Assets, Handle};
+use bevy::ecs::prelude::*;
+use bevy::render::render_resource::binding_types::{
+    texture_2d, texture_2d_multisampled, texture_depth_2d, texture_depth_2d_multisampled,
+    texture_storage_2d, uniform_buffer_sized,
+};
+use bevy::render::render_resource::*;
+use bevy::render::renderer::{RenderAdapter, RenderDevice};
+use bevy::shader::Shader;
+use sao_core::uniforms::{GpuParams, MAX_BLUR_RADIUS};
+use sao_core::{Estimator, shaders};
+
+/// Which estimator variant of the sampling pass: the `ESTIMATOR` and
+/// `HORIZON` overrides together.
+pub(crate) fn estimator_code(e: Estimator) -> u8 {
+    match e {
+        Estimator::Paper => 0,
+        Estimator::Reference => 1,
+        Estimator::Horizon => 2,
+    }
+}
+
+/// The sampling pass's variant: (normal buffer, multisampled normals,
+/// estimator code).
+type AoVariant = (bool, bool, u8);
+
+/// One shader asset per pass variant.
+#[derive(Resource, Clone)]
+pub(crate) struct SaoShaders {
+    linear_depth: [Handle<Shader>; 2],
+    mip_pyramid: Handle<Shader>,
+    sample_ao: HashMap<AoVariant, Handle<Shader>>,
+    /// (axis, radius).
+    blur: HashMap<(u32, u32), Handle<Shader>>,
+    output: Handle<Shader>,
+}
+
+impl SaoShaders {
+    /// Adds every variant to the main world's shader assets.
+    pub fn add_to(world: &mut World) -> Self {
+        let mut assets = world.resource_mut::<Assets<Shader>>();
+        let mut add = |name: String, source: String, values: &[(&str, f64)]| {
+            let wgsl = shaders::specialize(&source, values)
+                .unwrap_or_else(|n| panic!("{name}: no override named {n}"));
+            assets.add(Shader::from_wgsl(wgsl, format!("bevy_sao/{name}.wgsl")))
+        };
+        let linear_depth = [false, true].map(|ms| {
+            add(
+                format!("linear_depth_ms{}", u8::from(ms)),
+                shaders::with_common(&shaders::linear_depth(ms)),
+                &[],
+            )
+        });
+        let mip_pyramid = add(
+            "mip_pyramid".into(),
+            shaders::with_common(shaders::MIP_PYRAMID),
+            &[],
+        );
+        let mut sample_ao = HashMap::new();
+        for normals in [false, true] {
+            for ms in [false, true] {
+                for estimator in [Estimator::Paper, Estimator::Reference, Estimator::Horizon] {
+                    let code = estimator_code(estimator);
+                    let handle = add(
+                        format!(
+                            "sample_ao_n{}_ms{}_e{code}",
+                            u8::from(normals),
+                            u8::from(ms)
+                        ),
+                        shaders::with_common(&shaders::sample_ao(ms)),
+                        &[
+                            ("USE_NORMAL_BUFFER", f64::from(u8::from(normals))),
+                            ("ESTIMATOR", f64::from(u8::from(code == 1))),
+                            ("HORIZON", f64::from(u8::from(code == 2))),
+                            ("BENT_NORMALS", 0.0),
+                        ],
+                    );
+                    sample_ao.insert((normals, ms, code), handle);
+                }
+            }
+        }
+        let mut blur = HashMap::new();
+        for axis in 0..2u32 {
+            for radius in 1..=MAX_BLUR_RADIUS {
+                let handle = add(
+                    format!("bilateral_blur_a{axis}_r{radius}"),
+                    shaders::with_common(shaders::BILATERAL_BLUR),
+                    &[
+                        ("AXIS", f64::from(axis)),
+                        ("BLUR_RADIUS", f64::from(radius)),
+                        ("BENT_NORMALS", 0.0),
+                    ],
+                );
+                blur.insert((axis, radius), handle);
+            }
+        }
+        let output = add("output".into(), shaders::OUTPUT.to_string(), &[]);
+        Self {
+            linear_depth,
+            mip_pyramid,
+            sample_ao,
+            blur,
+            output,
+        }
+    }
+}
+
+/// A compute pipeline variant.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub(crate) enum Key {
+    /// Multisampled depth input.
+    LinearDepth(bool),
+    MipPyramid,
+    /// (normal buffer, multisampled normals, estimator).
+    SampleAo(bool, bool, u8),
+    /// (axis, radius).
+    Blur(u32, u32),
+}
+
+/// The visibility texture's format: what Bevy's SSAO texture uses on this
+/// adapter (R16Float where it is a storage format, else R32Float), so it can
+/// stand in for it.
+pub(crate) fn output_format(adapter: &RenderAdapter) -> TextureFormat {
+    let r16 = adapter
+        .get_texture_format_features(TextureFormat::R16Float)
+        .allowed_usages
+        .contains(TextureUsages::STORAGE_BINDING);
+    if r16 {
+        TextureFormat::R16Float
+    } else {
+        TextureFormat::R32Float
+    }
+}
+
+#[derive(Resource)]
+pub(crate) struct SaoPipelines {
+    shaders: SaoShaders,
+    pub linear_depth_layout: [BindGroupLayoutDescriptor; 2],
+    pub mip_layout: BindGroupLayoutDescriptor,
+    /// Single-sampled and multisampled normals.
+    pub sample_ao_layout: [BindGroupLayoutDescriptor; 2],
+    pub blur_layout: BindGroupLayoutDescriptor,
+    pub output_layout: BindGroupLayoutDescriptor,
+    pub output_format: TextureFormat,
+    pub output_pipeline: CachedRenderPipelineId,
+    /// Bound where the sampling pass has no normal buffer.
+    pub unused_normals: TextureView,
+    /// Bound to the bent-normal slots (never written: BENT_NORMALS is off).
+    pub unused_bent_src: TextureView,
+    pub unused_bent_dst: TextureView,
+    compute: HashMap<Key, CachedComputePipelineId>,
+}
+
+fn unused_texture(device: &RenderDevice, label: &'static str, usage: TextureUsages) -> TextureView {
+    device
+        .create_texture(&TextureDescriptor {
+            label: Some(label),
+            size: Extent3d {
+                width: 1,
+                height: 1,
+                depth_or_array_layers: 1,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: TextureDimension::D2,
+            format: TextureFormat::Rgba16Float,
+            usage,
+            view_formats: &[],
+        })
+        .create_view(&TextureViewDescriptor::default())
+}
+
+impl FromWorld for SaoPipelines {
+    fn from_world(world: &mut World) -> Self {
+        let shaders = world.resource::<SaoShaders>().clone();
+        let device = world.resource::<RenderDevice>();
+        let output_format = output_format(world.resource::<RenderAdapter>());
+        let float = TextureSampleType::Float { filterable: false };
+        let uniform = uniform_buffer_sized(
+            false,
+            NonZeroU64::new(std::mem::size_of::<GpuParams>() as u64),
+        );
+        let write = |f| texture_storage_2d(f, StorageTextureAccess::WriteOnly);
+        let layout = |label: &'static str, entries: &BindGroupLayoutEntries<5>| {
+            BindGroupLayoutDescriptor::new(label, entries)
+        };
+        let c = ShaderStages::COMPUTE;
+        let linear_depth_layout = [
+            BindGroupLayoutDescriptor::new(
+                "sao linear depth",
+                &BindGroupLayoutEntries::sequential(
+                    c,
+                    (uniform, texture_depth_2d(), write(TextureFormat::R32Float)),
+                ),
+            ),
+            BindGroupLayoutDescriptor::new(
+                "sao linear depth (multisampled)",
+                &BindGroupLayoutEntries::sequential(
+                    c,
+                    (
+                        uniform,
+                        texture_depth_2d_multisampled(),
+                        write(TextureFormat::R32Float),
+                    ),
+                ),
+            ),
+        ];
+        let mip_layout = BindGroupLayoutDescriptor::new(
+            "sao mip pyramid",
+            &BindGroupLayoutEntries::sequential(
+                c,
+                (uniform, texture_2d(float), write(TextureFormat::R32Float)),
+            ),
+        );
+        let sample_ao_layout = [texture_2d(float), texture_2d_multisampled(float)].map(|normals| {
+            layout(
+                "sao sampling",
+                &BindGroupLayoutEntries::sequential(
+                    c,
+                    (
+                        uniform,
+                        texture_2d(float),
+                        normals,
+                        write(TextureFormat::Rg32Float),
+                        write(TextureFormat::Rgba16Float),
+                    ),
+                ),
+            )
+        });
+        let blur_layout = layout(
+            "sao bilateral blur",
+            &BindGroupLayoutEntries::sequential(
+                c,
+                (
+                    uniform,
+                    texture_2d(float),
+                    write(TextureFormat::Rg32Float),
+                    texture_2d(float),
+                    write(TextureFormat::Rgba16Float),
+                ),
+            ),
+        );
+        let output_layout = BindGroupLayoutDescriptor::new(
+            "sao output",
+            &BindGroupLayoutEntries::single(ShaderStages::FRAGMENT, texture_2d(float)),
+        );
+        let unused_normals =
+            unused_texture(device, "sao unused normals", TextureUsages::TEXTURE_BINDING);
+        let unused_bent_src = unused_texture(
+            device,
+            "sao unused bent normals",
+            TextureUsages::TEXTURE_BINDING,
+        );
+        let unused_bent_dst = unused_texture(
+            device,
+            "sao unused bent output",
+            TextureUsages::STORAGE_BINDING,
+        );
+        let output_pipeline =
+            world
+                .resource::<PipelineCache>()
+                .queue_render_pipeline(RenderPipelineDescriptor {
+                    label: Some("sao output".into()),
+                    layout: vec![output_layout.clone()],
+                    vertex: VertexState {
+                        shader: shaders.output.clone(),
+                        entry_point: Some("vs".into()),
+                        ..Default::default()
+                    },
+                    fragment: Some(FragmentState {
+                        shader: shaders.output.clone(),
+                        entry_point: Some("fs".into()),
+                        targets: vec![Some(ColorTargetState {
+                            format: output_format,
+                            blend: None,
+                            write_mask: ColorWrites::ALL,
+                        })],
+                        ..Default::default()
+                    }),
+                    ..Default::default()
+                });
+        Self {
+            shaders,
+            linear_depth_layout,
+            mip_layout,
+            sample_ao_layout,
+            blur_layout,
+            output_layout,
+            output_format,
+            output_pipeline,
+            unused_normals,
+            unused_bent_src,
+            unused_bent_dst,
+            compute: HashMap::new(),
+        }
+    }
+}
+
+impl SaoPipelines {
+    /// Queues the pipeline for `key` the first time it is asked for.
+    pub fn specialize(&mut self, cache: &PipelineCache, key: Key) -> CachedComputePipelineId {
+        if let Some(id) = self.compute.get(&key) {
+            return *id;
+        }
+        let (label, layout, shader) = match key {
+            Key::LinearDepth(ms) => (
+                "sao linear depth",
+                &self.linear_depth_layout[usize::from(ms)],
+                &self.shaders.linear_depth[usize::from(ms)],
+            ),
+            Key::MipPyramid => (
+                "sao mip pyramid",
+                &self.mip_layout,
+                &self.shaders.mip_pyramid,
+            ),
+            Key::SampleAo(normals, ms, estimator) => (
+                "sao sampling",
+                &self.sample_ao_layout[usize::from(ms)],
+                &self.shaders.sample_ao[&(normals, ms, estimator)],
+            ),
+            Key::Blur(axis, radius) => (
+                "sao bilateral blur",
+                &self.blur_layout,
+                &self.shaders.blur[&(axis, radius.clamp(1, MAX_BLUR_RADIUS))],
+            ),
+        };
+        let id = cache.queue_compute_pipeline(ComputePipelineDescriptor {
+            label: Some(label.into()),
+            layout: vec![layout.clone()],
+            shader: shader.clone(),
+            entry_point: Some("main".into()),
+            ..Default::default()
+        });
+        self.compute.insert(key, id);
+        id
+    }
+}

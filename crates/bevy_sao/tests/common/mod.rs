@@ -1,0 +1,151 @@
+//! The headless Bevy app of the tests and of the comparison example
+//! (`examples/compare.rs` includes this file): DefaultPlugins without a
+//! window, pipelines compiled synchronously, wgpu errors recorded instead of
+//! quitting, and texture readback through a buffer.
+#![allow(dead_code)]
+
+use std::sync::Mutex;
+
+use bevy::app::PluginsState;
+use bevy::prelude::*;
+use bevy::render::error_handler::{RenderErrorHandler, RenderErrorPolicy};
+use bevy::render::render_resource::*;
+use bevy::render::renderer::{RenderContext, RenderDevice};
+use bevy::render::{RenderApp, RenderPlugin};
+use bevy::window::ExitCondition;
+
+/// wgpu errors seen by the app (validation, out of memory).
+pub static ERRORS: Mutex<Vec<String>> = Mutex::new(Vec::new());
+
+/// Panics with the recorded wgpu errors, if any.
+pub fn assert_no_wgpu_error() {
+    let errors = ERRORS.lock().unwrap();
+    assert!(errors.is_empty(), "wgpu errors: {errors:?}");
+}
+
+/// A headless app with DefaultPlugins and `SaoPlugin`, ready to `update`.
+/// Fails with the install line when no adapter is found.
+pub fn headless_app(setup: impl FnOnce(&mut App)) -> App {
+    let mut app = App::new();
+    app.add_plugins(
+        DefaultPlugins
+            .set(WindowPlugin {
+                primary_window: None,
+                exit_condition: ExitCondition::DontExit,
+                ..default()
+            })
+            .set(RenderPlugin {
+                synchronous_pipeline_compilation: true,
+                ..default()
+            }),
+    )
+    .add_plugins(bevy_sao::SaoPlugin)
+    .insert_resource(RenderErrorHandler(|error, _, _| {
+        ERRORS
+            .lock()
+            .unwrap()
+            .push(format!("{:?}: {}", error.ty, error.description));
+        RenderErrorPolicy::StopRendering
+    }));
+    setup(&mut app);
+    while app.plugins_state() == PluginsState::Adding {
+        bevy::tasks::tick_global_task_pools_on_main_thread();
+    }
+    app.finish();
+    app.cleanup();
+    if app.get_sub_app(RenderApp).is_none() {
+        panic!(
+            "no GPU adapter: install Mesa's lavapipe (apt-get install -y libvulkan1 \
+             mesa-vulkan-drivers) and run with WGPU_BACKEND=vulkan"
+        );
+    }
+    app
+}
+
+/// Bytes of one padded row of a `width`-texel row.
+pub fn padded_row(width: u32, bytes_per_texel: u32) -> u32 {
+    // wgpu::COPY_BYTES_PER_ROW_ALIGNMENT (not re-exported by bevy_render).
+    (width * bytes_per_texel).next_multiple_of(256)
+}
+
+/// A texture read back: its size, texel size and the mappable buffer.
+pub struct Copy {
+    pub buffer: Buffer,
+    pub width: u32,
+    pub height: u32,
+    pub texel: u32,
+}
+
+/// Records a copy of mip 0 of `texture` (a one-channel or two-channel
+/// float format) into a new mappable buffer.
+pub fn copy_to_buffer(device: &RenderDevice, ctx: &mut RenderContext, texture: &Texture) -> Copy {
+    let (width, height) = (texture.width(), texture.height());
+    let texel = texture
+        .format()
+        .block_copy_size(None)
+        .expect("a colour format");
+    let row = padded_row(width, texel);
+    let buffer = device.create_buffer(&BufferDescriptor {
+        label: Some("readback"),
+        size: u64::from(row * height),
+        usage: BufferUsages::COPY_DST | BufferUsages::MAP_READ,
+        mapped_at_creation: false,
+    });
+    ctx.command_encoder().copy_texture_to_buffer(
+        texture.as_image_copy(),
+        TexelCopyBufferInfo {
+            buffer: &buffer,
+            layout: TexelCopyBufferLayout {
+                offset: 0,
+                bytes_per_row: Some(row),
+                rows_per_image: None,
+            },
+        },
+        Extent3d {
+            width,
+            height,
+            depth_or_array_layers: 1,
+        },
+    );
+    Copy {
+        buffer,
+        width,
+        height,
+        texel,
+    }
+}
+
+/// The first channel of every texel of a finished copy (R16Float, R32Float
+/// or Rg32Float), row-major.
+pub fn read(device: &RenderDevice, copy: &Copy) -> Vec<f32> {
+    let slice = copy.buffer.slice(..);
+    slice.map_async(MapMode::Read, |r| r.expect("map the readback buffer"));
+    device
+        .wgpu_device()
+        .poll(PollType::wait_indefinitely())
+        .expect("poll");
+    let data = slice.get_mapped_range();
+    let row = padded_row(copy.width, copy.texel) as usize;
+    let texel = copy.texel as usize;
+    let mut out = Vec::with_capacity((copy.width * copy.height) as usize);
+    for y in 0..copy.height as usize {
+        for x in 0..copy.width as usize {
+            let b = &data[y * row + x * texel..];
+            out.push(if texel == 2 {
+                half::f16::from_le_bytes([b[0], b[1]]).to_f32()
+            } else {
+                f32::from_le_bytes([b[0], b[1], b[2], b[3]])
+            });
+        }
+    }
+    out
+}
+
+/// The render world's device.
+pub fn device(app: &App) -> RenderDevice {
+    app.get_sub_app(RenderApp)
+        .expect("render app")
+        .world()
+        .resource::<RenderDevice>()
+        .clone()
+}
