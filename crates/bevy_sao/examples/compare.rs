@@ -5,9 +5,10 @@
 //! reference falloff; sky masked out.
 //!
 //! `cargo run -p bevy_sao --example compare -- [--out DIR] [--width W]
-//! [--height H] [--rays N] [--frames N] [SCENE...]`
-//! (defaults: docs/bevy, 320 x 180, 256 rays, 15 timed frames; scenes
-//! box_on_plane, courtyard and two glTF files from `$SAO_SCENES`).
+//! [--height H] [--rays N] [--rounds N] [SCENE...]`
+//! (defaults: docs/bevy, 320 x 180, 256 rays, 5 rounds; scenes
+//! box_on_plane, courtyard, the medical body and Sponza's curtains from
+//! `$SAO_SCENES`).
 //!
 //! - **AO factor**: the texture Bevy's PBR reads (its SSAO result, or ours
 //!   swapped in), copied after the main pass: the raw visibility, before
@@ -15,9 +16,10 @@
 //! - **Radius**: Bevy's SSAO has a fixed world-space radius (0.5 x 1.457 =
 //!   0.7285 units in its shader). Each scene is scaled so that its suggested
 //!   AO radius becomes that, and SAO and the truth use the same radius.
-//! - **Time**: wall clock of whole frames (`App::update`), median over the
-//!   timed frames, minus the median of the same frames without AO measured
-//!   in the same run (lavapipe's timestamps do not time passes).
+//! - **Time**: wall clock of whole frames (`App::update`; lavapipe's
+//!   timestamps do not time passes): in each round every configuration is
+//!   timed and then the frame without AO, so its cost is a paired
+//!   difference; the median over rounds is reported.
 
 #[path = "../tests/common/mod.rs"]
 mod common;
@@ -40,7 +42,7 @@ use bevy::render::render_resource::*;
 use bevy::render::renderer::{RenderAdapterInfo, RenderContext, RenderDevice, ViewQuery};
 use bevy::render::view::Msaa;
 use bevy::render::{GpuResourceAppExt, RenderApp};
-use bevy_sao::{Sao, SaoQuality};
+use bevy_sao::{Estimator, Sao, SaoQuality, SaoSettings};
 use sao_bench::stats::Stats;
 use sao_core::{DepthConvention, SaoCamera};
 use sao_scene::{Scene, View};
@@ -61,29 +63,57 @@ impl Config {
         match self {
             Config::Off => "no AO".into(),
             Config::Bevy(l) => format!("Bevy SSAO {l:?}"),
+            Config::Sao(SaoQuality::Custom(s)) => format!(
+                "SAO s = {}{}{}",
+                s.samples,
+                if s.blur { "" } else { ", no blur" },
+                if s.estimator == Estimator::Horizon {
+                    ", horizon"
+                } else {
+                    ""
+                }
+            ),
             Config::Sao(q) => format!("SAO {q:?}"),
         }
     }
 }
 
-const CONFIGS: [Config; 9] = [
-    Config::Off,
-    Config::Bevy(Level::Low),
-    Config::Bevy(Level::Medium),
-    Config::Bevy(Level::High),
-    Config::Bevy(Level::Ultra),
-    Config::Sao(SaoQuality::Low),
-    Config::Sao(SaoQuality::Medium),
-    Config::Sao(SaoQuality::High),
-    Config::Sao(SaoQuality::Ultra),
-];
+/// SAO's cheapest rungs: few taps, no blur (the presets blur).
+fn cheap(samples: u32) -> Config {
+    Config::Sao(SaoQuality::Custom(SaoSettings {
+        radius: BEVY_RADIUS,
+        samples,
+        blur: false,
+        ..SaoSettings::default()
+    }))
+}
+
+fn configs() -> Vec<Config> {
+    vec![
+        Config::Bevy(Level::Low),
+        Config::Bevy(Level::Medium),
+        Config::Bevy(Level::High),
+        Config::Bevy(Level::Ultra),
+        cheap(3),
+        cheap(6),
+        Config::Sao(SaoQuality::Low),
+        Config::Sao(SaoQuality::Medium),
+        Config::Sao(SaoQuality::High),
+        Config::Sao(SaoQuality::Ultra),
+        Config::Sao(SaoQuality::Custom(SaoSettings {
+            radius: BEVY_RADIUS,
+            estimator: Estimator::Horizon,
+            ..SaoSettings::preset(sao_core::Quality::High)
+        })),
+    ]
+}
 
 struct Args {
     out: PathBuf,
     width: u32,
     height: u32,
     rays: u32,
-    frames: usize,
+    rounds: usize,
     scenes: Vec<String>,
 }
 
@@ -93,7 +123,7 @@ fn args() -> Args {
         width: 320,
         height: 180,
         rays: 256,
-        frames: 15,
+        rounds: 5,
         scenes: Vec::new(),
     };
     let mut it = std::env::args().skip(1);
@@ -104,7 +134,7 @@ fn args() -> Args {
             "--width" => a.width = value("--width").parse().expect("--width: a number"),
             "--height" => a.height = value("--height").parse().expect("--height: a number"),
             "--rays" => a.rays = value("--rays").parse().expect("--rays: a number"),
-            "--frames" => a.frames = value("--frames").parse().expect("--frames: a number"),
+            "--rounds" => a.rounds = value("--rounds").parse().expect("--rounds: a number"),
             s if s.starts_with("--") => panic!("unknown option {s}"),
             s => a.scenes.push(s.to_string()),
         }
@@ -113,7 +143,10 @@ fn args() -> Args {
         a.scenes = vec!["box_on_plane".into(), "courtyard".into()];
         match std::env::var("SAO_SCENES") {
             Ok(dir) => {
-                for f in ["classic/cornell_box.glb", "real/sponza_curtains_notex.gltf"] {
+                for f in [
+                    "medical/hra_vh_male_organs.glb",
+                    "real/sponza_curtains_notex.gltf",
+                ] {
                     a.scenes.push(format!("{dir}/{f}"));
                 }
             }
@@ -273,6 +306,9 @@ fn spawn_scene(app: &mut App, scene: &Scene, width: u32, height: u32) -> Entity 
         .add(StandardMaterial {
             base_color: Color::linear_rgb(0.2, 0.2, 0.2),
             perceptual_roughness: 1.0,
+            // sao-scene's prepass and the truth see both sides of a face.
+            double_sided: true,
+            cull_mode: None,
             ..default()
         });
     for o in scene.objects.iter().filter(|o| !o.indices.is_empty()) {
@@ -397,44 +433,67 @@ fn main() {
             .resource::<RenderAdapterInfo>()
             .name
             .clone();
-        // Off is measured first and last; its cost baseline is the mean.
-        let mut order: Vec<Config> = CONFIGS.to_vec();
-        order.push(Config::Off);
+        // Round robin over the configurations, `frames` rounds: each round
+        // times every configuration and, right after it, the frame without
+        // AO, so the cost is a paired difference (drift cancels); a
+        // configuration's cost is the median over rounds. After a switch, 3
+        // frames settle (allocation, extraction) before 3 are timed, of which
+        // the fastest counts (a frame is one sample of lavapipe's scheduling).
+        let configs = configs();
+        let mut costs = vec![Vec::new(); configs.len()];
+        let mut frame_ms = vec![Vec::new(); configs.len()];
         let mut off_ms = Vec::new();
-        let mut measured = Vec::new();
-        for config in order {
-            configure(&mut app, camera_entity, config);
-            for _ in 0..5 {
+        let mut last_ao: Vec<Option<common::Copy>> = configs.iter().map(|_| None).collect();
+        let time = |app: &mut App, config: Config| {
+            configure(app, camera_entity, config);
+            for _ in 0..3 {
                 app.update();
             }
-            let mut times = Vec::new();
-            for _ in 0..a.frames {
-                let t = Instant::now();
-                app.update();
-                times.push(t.elapsed().as_secs_f64() * 1e3);
+            (0..3)
+                .map(|_| {
+                    let t = Instant::now();
+                    app.update();
+                    t.elapsed().as_secs_f64() * 1e3
+                })
+                .fold(f64::INFINITY, f64::min)
+        };
+        for _ in 0..a.rounds {
+            for (i, &config) in configs.iter().enumerate() {
+                let with = time(&mut app, config);
+                last_ao[i] = app
+                    .sub_app_mut(RenderApp)
+                    .world_mut()
+                    .resource_mut::<Captured>()
+                    .0
+                    .take();
+                let without = time(&mut app, Config::Off);
+                common::assert_no_wgpu_error();
+                costs[i].push(with - without);
+                frame_ms[i].push(with);
+                off_ms.push(without);
             }
-            common::assert_no_wgpu_error();
-            let median = Stats::of(&times).median;
-            let captured = app
-                .sub_app_mut(RenderApp)
-                .world_mut()
-                .resource_mut::<Captured>()
-                .0
-                .take();
-            if config == Config::Off {
-                off_ms.push(median);
-                continue;
-            }
-            let copy = captured.unwrap_or_else(|| panic!("{}: no AO texture", config.name()));
-            let ao = common::read(&device, &copy);
-            measured.push((config, median, ao));
         }
-        let off = off_ms.iter().sum::<f64>() / off_ms.len() as f64;
+        let off = Stats::of(&off_ms).median;
         println!(
-            "  frame without AO: {off:.1} ms (first {:.1}, last {:.1})",
-            off_ms[0], off_ms[1]
+            "  frame without AO: {off:.1} ms (median of {})",
+            off_ms.len()
         );
-        for (config, median, ao) in measured {
+        let measured: Vec<(Config, f64, f64, Vec<f32>)> = configs
+            .iter()
+            .enumerate()
+            .map(|(i, &config)| {
+                let copy = last_ao[i]
+                    .take()
+                    .unwrap_or_else(|| panic!("{}: no AO texture", config.name()));
+                (
+                    config,
+                    Stats::of(&frame_ms[i]).median,
+                    Stats::of(&costs[i]).median,
+                    common::read(&device, &copy),
+                )
+            })
+            .collect();
+        for (config, median, cost, ao) in measured {
             let open: Vec<bool> = mask
                 .iter()
                 .zip(&truth_bin)
@@ -452,7 +511,7 @@ fn main() {
                 scene: short.clone(),
                 config,
                 frame_ms: median,
-                cost_ms: median - off,
+                cost_ms: cost,
                 reference: metrics::errors(&ao, &truth_ref, &mask),
                 binary: metrics::errors(&ao, &truth_bin, &mask),
                 open_darkening,
@@ -483,11 +542,11 @@ fn main() {
 fn table(rows: &[Row], a: &Args, adapter: &str) -> String {
     let mut s = format!(
         "Bevy 0.19.1 SSAO against SAO (bevy_sao), {}x{}, {adapter}; truth: sao-truth, {} rays, \
-         radius {BEVY_RADIUS} (Bevy's), sky masked; time: median of {} frames minus the \
-         median frame without AO, same run.\n\n\
+         radius {BEVY_RADIUS} (Bevy's), sky masked; AO time: median over {} rounds of (fastest \
+         of 3 frames with the configuration) - (fastest of 3 frames without AO right after).\n\n\
          | scene | config | AO ms | / Bevy High | RMSE (reference falloff) | bias | RMSE (binary) | bias | open ground 1 - A |\n\
          |---|---|---|---|---|---|---|---|---|\n",
-        a.width, a.height, a.rays, a.frames
+        a.width, a.height, a.rays, a.rounds
     );
     for r in rows {
         let high = rows
@@ -519,6 +578,8 @@ fn plot(rows: &[Row], path: &std::path::Path, adapter: &str) -> Result<(), Strin
         let root = BitMapBackend::with_buffer(&mut buffer, (wpx, hpx)).into_drawing_area();
         root.fill(&WHITE).map_err(|e| e.to_string())?;
         let x_max = rows.iter().map(|r| r.cost_ms).fold(1.0, f64::max) * 1.1;
+        // A cost within the noise can come out below zero.
+        let x_min = rows.iter().map(|r| r.cost_ms).fold(0.0, f64::min) * 1.1;
         let y_max = rows.iter().map(|r| r.reference.rmse).fold(0.01, f64::max) * 1.1;
         let mut chart = ChartBuilder::on(&root)
             .caption(
@@ -528,7 +589,7 @@ fn plot(rows: &[Row], path: &std::path::Path, adapter: &str) -> Result<(), Strin
             .margin(12)
             .x_label_area_size(40)
             .y_label_area_size(60)
-            .build_cartesian_2d(0.0..x_max, 0.0..y_max)
+            .build_cartesian_2d(x_min..x_max, 0.0..y_max)
             .map_err(|e| e.to_string())?;
         chart
             .configure_mesh()
@@ -546,24 +607,24 @@ fn plot(rows: &[Row], path: &std::path::Path, adapter: &str) -> Result<(), Strin
                     .filter(|r| r.scene == *scene && matches!(r.config, Config::Bevy(_)) == is_bevy)
                     .map(|r| (r.cost_ms, r.reference.rmse))
                     .collect();
-                let style = if is_bevy {
-                    color.stroke_width(1)
-                } else {
-                    color.stroke_width(3)
-                };
-                chart
-                    .draw_series(LineSeries::new(points.clone(), style))
-                    .map_err(|e| e.to_string())?
-                    .label(format!("{scene}: {family}"))
-                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], style));
+                // Points only: configurations are not a sequence.
+                let label = format!("{scene}: {family}");
                 if is_bevy {
                     chart
-                        .draw_series(points.iter().map(|p| Cross::new(*p, 5, color.filled())))
-                        .map_err(|e| e.to_string())?;
+                        .draw_series(
+                            points
+                                .iter()
+                                .map(|p| Cross::new(*p, 6, color.stroke_width(2))),
+                        )
+                        .map_err(|e| e.to_string())?
+                        .label(label)
+                        .legend(move |(x, y)| Cross::new((x + 10, y), 5, color.stroke_width(2)));
                 } else {
                     chart
-                        .draw_series(points.iter().map(|p| Circle::new(*p, 4, color.filled())))
-                        .map_err(|e| e.to_string())?;
+                        .draw_series(points.iter().map(|p| Circle::new(*p, 5, color.filled())))
+                        .map_err(|e| e.to_string())?
+                        .label(label)
+                        .legend(move |(x, y)| Circle::new((x + 10, y), 4, color.filled()));
                 }
             }
         }

@@ -26,9 +26,15 @@ pub fn assert_no_wgpu_error() {
 /// A headless app with DefaultPlugins and `SaoPlugin`, ready to `update`.
 /// Fails with the install line when no adapter is found.
 pub fn headless_app(setup: impl FnOnce(&mut App)) -> App {
+    // The log subscriber is global: only the process's first app sets it.
+    static LOGGING: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+    let mut plugins = DefaultPlugins.build();
+    if LOGGING.swap(true, std::sync::atomic::Ordering::SeqCst) {
+        plugins = plugins.disable::<bevy::log::LogPlugin>();
+    }
     let mut app = App::new();
     app.add_plugins(
-        DefaultPlugins
+        plugins
             .set(WindowPlugin {
                 primary_window: None,
                 exit_condition: ExitCondition::DontExit,
