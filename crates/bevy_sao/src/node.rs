@@ -166,15 +166,7 @@ pub(crate) fn sao(
     {
         let mut pass = encoder.begin_render_pass(&RenderPassDescriptor {
             label: Some("sao output"),
-            color_attachments: &[Some(RenderPassColorAttachment {
-                view: output_view,
-                depth_slice: None,
-                resolve_target: None,
-                ops: Operations {
-                    load: LoadOp::Clear(LinearRgba::WHITE.into()),
-                    store: StoreOp::Store,
-                },
-            })],
+            color_attachments: &cleared_to_one(output_view),
             ..Default::default()
         });
         pass.set_pipeline(output);
@@ -185,20 +177,26 @@ pub(crate) fn sao(
     span.end(ctx.command_encoder());
 }
 
+/// The output as the one colour attachment of a pass, cleared to 1 first.
+fn cleared_to_one(view: &TextureView) -> [Option<RenderPassColorAttachment<'_>>; 1] {
+    [Some(RenderPassColorAttachment {
+        view,
+        depth_slice: None,
+        resolve_target: None,
+        ops: Operations {
+            load: LoadOp::Clear(LinearRgba::WHITE.into()),
+            store: StoreOp::Store,
+        },
+    })]
+}
+
 /// Visibility 1 everywhere: what a frame gets before the pipelines exist.
 fn clear_output(ctx: &mut RenderContext, view: &TextureView) {
-    let encoder = ctx.command_encoder();
-    let _ = encoder.begin_render_pass(&RenderPassDescriptor {
-        label: Some("sao output (not ready: cleared to 1)"),
-        color_attachments: &[Some(RenderPassColorAttachment {
-            view,
-            depth_slice: None,
-            resolve_target: None,
-            ops: Operations {
-                load: LoadOp::Clear(LinearRgba::WHITE.into()),
-                store: StoreOp::Store,
-            },
-        })],
-        ..Default::default()
-    });
+    let _ = ctx
+        .command_encoder()
+        .begin_render_pass(&RenderPassDescriptor {
+            label: Some("sao output (not ready: cleared to 1)"),
+            color_attachments: &cleared_to_one(view),
+            ..Default::default()
+        });
 }
