@@ -27,12 +27,8 @@ mod common;
 use std::path::PathBuf;
 use std::time::Instant;
 
-use bevy::asset::RenderAssetUsages;
-use bevy::camera::RenderTarget;
 use bevy::core_pipeline::Core3dSystems;
 use bevy::core_pipeline::schedule::Core3d;
-use bevy::core_pipeline::tonemapping::Tonemapping;
-use bevy::mesh::{Indices, PrimitiveTopology};
 use bevy::pbr::{
     ScreenSpaceAmbientOcclusion, ScreenSpaceAmbientOcclusionQualityLevel as Level,
     ScreenSpaceAmbientOcclusionResources,
@@ -40,7 +36,6 @@ use bevy::pbr::{
 use bevy::prelude::*;
 use bevy::render::render_resource::*;
 use bevy::render::renderer::{RenderAdapterInfo, RenderContext, RenderDevice, ViewQuery};
-use bevy::render::view::Msaa;
 use bevy::render::{GpuResourceAppExt, RenderApp};
 use bevy_sao::{Estimator, Sao, SaoQuality, SaoSettings};
 use sao_bench::stats::Stats;
@@ -177,10 +172,6 @@ fn scaled(scene: &Scene, k: f32) -> Scene {
     s
 }
 
-/// Marks the measured camera in both worlds.
-#[derive(Component, Clone, Copy)]
-struct Measured;
-
 /// The copy pipeline (sao-core's output pass: `.r` into an R32Float target).
 #[derive(Resource)]
 struct CopyPipeline {
@@ -294,57 +285,6 @@ fn capture(
     captured.0 = Some(common::copy_to_buffer(&device, &mut ctx, &target));
 }
 
-fn arrays(v: &[glam::Vec3]) -> Vec<[f32; 3]> {
-    v.iter().map(|p| p.to_array()).collect()
-}
-
-/// One scene's Bevy world: its meshes and the measured camera.
-fn spawn_scene(app: &mut App, scene: &Scene, width: u32, height: u32) -> Entity {
-    let world = app.world_mut();
-    let material = world
-        .resource_mut::<Assets<StandardMaterial>>()
-        .add(StandardMaterial {
-            base_color: Color::linear_rgb(0.2, 0.2, 0.2),
-            perceptual_roughness: 1.0,
-            // sao-scene's prepass and the truth see both sides of a face.
-            double_sided: true,
-            cull_mode: None,
-            ..default()
-        });
-    for o in scene.objects.iter().filter(|o| !o.indices.is_empty()) {
-        let mesh = Mesh::new(
-            PrimitiveTopology::TriangleList,
-            RenderAssetUsages::default(),
-        )
-        .with_inserted_attribute(Mesh::ATTRIBUTE_POSITION, arrays(&o.positions))
-        .with_inserted_attribute(Mesh::ATTRIBUTE_NORMAL, arrays(&o.normals))
-        .with_inserted_indices(Indices::U32(o.indices.clone()));
-        let mesh = world.resource_mut::<Assets<Mesh>>().add(mesh);
-        world.spawn((Mesh3d(mesh), MeshMaterial3d(material.clone())));
-    }
-    let mut image = Image::new_target_texture(width, height, TextureFormat::Rgba8UnormSrgb, None);
-    image.texture_descriptor.usage |= TextureUsages::COPY_SRC;
-    let image = world.resource_mut::<Assets<Image>>().add(image);
-    // sao-scene is on glam 0.34, Bevy 0.19 on glam 0.32: through arrays.
-    let eye = Vec3::from_array((scene.view.eye - scene.origin).as_vec3().to_array());
-    let target = Vec3::from_array((scene.view.target - scene.origin).as_vec3().to_array());
-    world
-        .spawn((
-            Camera3d::default(),
-            Projection::Perspective(PerspectiveProjection {
-                fov: scene.view.fov_y as f32,
-                near: scene.view.near as f32,
-                ..default()
-            }),
-            RenderTarget::Image(image.into()),
-            Tonemapping::None,
-            Msaa::Off,
-            Transform::from_translation(eye).looking_at(target, Vec3::Y),
-            Measured,
-        ))
-        .id()
-}
-
 fn configure(app: &mut App, camera: Entity, config: Config) {
     let mut e = app.world_mut().entity_mut(camera);
     e.remove::<(Sao, ScreenSpaceAmbientOcclusion)>();
@@ -424,7 +364,7 @@ fn main() {
                 .init_resource::<Captured>()
                 .add_systems(Core3d, capture.after(Core3dSystems::MainPass));
         });
-        let camera_entity = spawn_scene(&mut app, &scene, w, h);
+        let camera_entity = common::spawn_scene(&mut app, &scene, w, h);
         let device = common::device(&app);
         adapter = app
             .get_sub_app(RenderApp)

@@ -492,3 +492,89 @@ fn bevy_node_matches_the_cpu_reference() {
         "the reference sees no occlusion"
     );
 }
+
+#[test]
+fn bevy_node_equals_the_wgpu_node() {
+    // The same scene and camera through both hosts: sao-scene's prepass and
+    // the wgpu 30 node, and Bevy's prepass and bevy_sao (wgpu 29).
+    let scene = sao_scene::procedural::by_name("box_on_plane").expect("scene");
+    let settings = SaoSettings {
+        radius: scene.ao_radius,
+        ..cpu_settings()
+    };
+    let camera = SaoCamera::perspective(
+        scene.view.fov_y,
+        scene.view.near,
+        f64::INFINITY,
+        DepthConvention::ReversedZ,
+    );
+    let gpu = sao_testkit::Gpu::expect();
+    let mut run = sao_bench::scenes::SceneRun::new(
+        &gpu,
+        &scene,
+        scene.view,
+        camera,
+        wgpu::TextureFormat::Depth32Float,
+        false,
+        W,
+        H,
+        false,
+    )
+    .expect("the wgpu node");
+    run.render(&gpu, &settings, false).expect("render");
+    let reference = run.visibility(&gpu);
+
+    let mut app = headless_app(|app| {
+        app.sub_app_mut(RenderApp)
+            .init_resource::<Pending>()
+            .add_systems(
+                Core3d,
+                capture.after(SaoSystems).before(Core3dSystems::MainPass),
+            );
+    });
+    let entity = common::spawn_scene(&mut app, &scene, W, H);
+    app.world_mut().entity_mut(entity).insert(Sao {
+        quality: SaoQuality::Custom(settings),
+        use_normal_prepass: false,
+        ..default()
+    });
+    let device = common::device(&app);
+    let mut bevy = None;
+    for _ in 0..4 {
+        app.update();
+        common::assert_no_wgpu_error();
+        let pending = std::mem::take(
+            &mut app
+                .sub_app_mut(RenderApp)
+                .world_mut()
+                .resource_mut::<Pending>()
+                .0,
+        );
+        if let Some((_, vis, _)) = pending.last() {
+            bevy = Some(read(&device, vis));
+        }
+    }
+    let bevy = bevy.expect("the Bevy node ran");
+    // The CPU reference's sampling tolerance (tests/gpu_vs_cpu.rs) plus
+    // R16Float rounding; the two prepasses rasterise the same triangles with
+    // their own f32 matrices, so a few silhouette pixels may differ more.
+    let tol = 1e-3 + 4.9e-4;
+    let diff: Vec<f64> = bevy
+        .iter()
+        .zip(&reference)
+        .map(|(&b, &r)| (f64::from(b) - f64::from(r)).abs())
+        .collect();
+    let over = diff.iter().filter(|&&d| d > tol).count();
+    let mean = diff.iter().sum::<f64>() / diff.len() as f64;
+    println!(
+        "Bevy node vs wgpu node: mean |diff| {mean:.6}, {over} of {} px beyond {tol}, max {:.4}",
+        diff.len(),
+        diff.iter().fold(0.0f64, |a, &b| a.max(b))
+    );
+    assert!(
+        reference.iter().any(|&v| v < 0.9),
+        "the wgpu node sees no occlusion"
+    );
+    assert!(over * 100 <= diff.len(), "{over} px beyond {tol}");
+    assert!(mean < 2e-4, "mean |diff| {mean}");
+}

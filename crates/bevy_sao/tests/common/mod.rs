@@ -7,12 +7,18 @@
 use std::sync::Mutex;
 
 use bevy::app::PluginsState;
+use bevy::asset::RenderAssetUsages;
+use bevy::camera::RenderTarget;
+use bevy::core_pipeline::tonemapping::Tonemapping;
+use bevy::mesh::{Indices, PrimitiveTopology};
 use bevy::prelude::*;
 use bevy::render::error_handler::{RenderErrorHandler, RenderErrorPolicy};
 use bevy::render::render_resource::*;
 use bevy::render::renderer::{RenderContext, RenderDevice};
+use bevy::render::view::Msaa;
 use bevy::render::{RenderApp, RenderPlugin};
 use bevy::window::ExitCondition;
+use sao_scene::Scene;
 
 /// wgpu errors seen by the app (validation, out of memory).
 pub static ERRORS: Mutex<Vec<String>> = Mutex::new(Vec::new());
@@ -154,4 +160,56 @@ pub fn device(app: &App) -> RenderDevice {
         .world()
         .resource::<RenderDevice>()
         .clone()
+}
+
+pub fn arrays(v: &[glam::Vec3]) -> Vec<[f32; 3]> {
+    v.iter().map(|p| p.to_array()).collect()
+}
+
+/// A `sao-scene` scene in a Bevy world: its meshes (double-sided, dark
+/// grey) and a camera with the scene's view (no AO, `Msaa::Off`, no
+/// tonemapping) rendering to a `width` x `height` image. Returns the camera.
+pub fn spawn_scene(app: &mut App, scene: &Scene, width: u32, height: u32) -> Entity {
+    let world = app.world_mut();
+    let material = world
+        .resource_mut::<Assets<StandardMaterial>>()
+        .add(StandardMaterial {
+            base_color: Color::linear_rgb(0.2, 0.2, 0.2),
+            perceptual_roughness: 1.0,
+            // sao-scene's prepass and the truth see both sides of a face.
+            double_sided: true,
+            cull_mode: None,
+            ..default()
+        });
+    for o in scene.objects.iter().filter(|o| !o.indices.is_empty()) {
+        let mesh = Mesh::new(
+            PrimitiveTopology::TriangleList,
+            RenderAssetUsages::default(),
+        )
+        .with_inserted_attribute(Mesh::ATTRIBUTE_POSITION, arrays(&o.positions))
+        .with_inserted_attribute(Mesh::ATTRIBUTE_NORMAL, arrays(&o.normals))
+        .with_inserted_indices(Indices::U32(o.indices.clone()));
+        let mesh = world.resource_mut::<Assets<Mesh>>().add(mesh);
+        world.spawn((Mesh3d(mesh), MeshMaterial3d(material.clone())));
+    }
+    let mut image = Image::new_target_texture(width, height, TextureFormat::Rgba8UnormSrgb, None);
+    image.texture_descriptor.usage |= TextureUsages::COPY_SRC;
+    let image = world.resource_mut::<Assets<Image>>().add(image);
+    // sao-scene is on glam 0.34, Bevy 0.19 on glam 0.32: through arrays.
+    let eye = Vec3::from_array((scene.view.eye - scene.origin).as_vec3().to_array());
+    let target = Vec3::from_array((scene.view.target - scene.origin).as_vec3().to_array());
+    world
+        .spawn((
+            Camera3d::default(),
+            Projection::Perspective(PerspectiveProjection {
+                fov: scene.view.fov_y as f32,
+                near: scene.view.near as f32,
+                ..default()
+            }),
+            RenderTarget::Image(image.into()),
+            Tonemapping::None,
+            Msaa::Off,
+            Transform::from_translation(eye).looking_at(target, Vec3::Y),
+        ))
+        .id()
 }
