@@ -6,6 +6,7 @@
 //! per camera about what it cannot do.
 
 use bevy::camera::{Camera, Camera3d, Projection};
+use bevy::core_pipeline::prepass::{DepthPrepass, NormalPrepass};
 use bevy::ecs::entity::{Entity, EntityHashSet};
 use bevy::ecs::prelude::*;
 use bevy::log::warn;
@@ -16,7 +17,7 @@ use bevy::render::view::Msaa;
 use sao_core::{DepthConvention, Resolution, SaoCamera, SaoSettings};
 
 use crate::Sao;
-use crate::prepare::SaoViewResources;
+use crate::prepare::{SaoOutput, SaoViewResources, params};
 
 /// What the passes need from a camera, on its render-world view.
 #[derive(Component, Clone, Debug)]
@@ -95,29 +96,44 @@ pub(crate) fn node_settings(sao: &Sao) -> Result<(SaoSettings, Option<String>), 
     Ok((settings, dropped))
 }
 
+/// Whether Bevy's SSAO plugin runs on this device (it bails out below 5
+/// storage textures per shader stage, and then no view may carry
+/// `ScreenSpaceAmbientOcclusion`: the PBR layout would expect a texture
+/// nobody binds).
+#[derive(Resource, Clone, Copy)]
+pub(crate) struct BevySsaoAvailable(pub bool);
+
 type SaoCameraQuery<'w, 's> = Query<
     'w,
     's,
     (
-        Entity,
-        RenderEntity,
-        &'static Camera,
-        &'static Sao,
-        &'static Projection,
-        &'static Msaa,
-        Has<ScreenSpaceAmbientOcclusion>,
+        (Entity, RenderEntity, &'static Camera, &'static Sao),
+        (&'static Projection, &'static Msaa),
+        (
+            Has<ScreenSpaceAmbientOcclusion>,
+            Has<DepthPrepass>,
+            Has<NormalPrepass>,
+        ),
     ),
     With<Camera3d>,
 >;
 
+/// Main-world cameras Bevy's own SSAO extraction keeps (active, no MSAA).
+type BevySsaoQuery<'w, 's> =
+    Query<'w, 's, (&'static Camera, &'static Msaa), With<ScreenSpaceAmbientOcclusion>>;
+
 pub(crate) fn extract_sao(
     mut commands: Commands,
     cameras: Extract<SaoCameraQuery>,
+    bevy_ssao: Extract<BevySsaoQuery>,
     extracted: Query<(Entity, &MainEntity), With<ExtractedSao>>,
+    available: Res<BevySsaoAvailable>,
     mut warned: ResMut<Warned>,
 ) {
     let mut live = EntityHashSet::default();
-    for (main, render, camera, sao, projection, msaa, has_bevy_ssao) in &cameras {
+    for ((main, render, camera, sao), (projection, msaa), (has_bevy_ssao, depth, normal)) in
+        &cameras
+    {
         if !camera.is_active {
             continue;
         }
@@ -127,6 +143,25 @@ pub(crate) fn extract_sao(
                  used (Bevy's SSAO passes are suppressed); remove one of them"
                     .into()
             });
+        }
+        if !depth {
+            warned.once(main, "prepass", || {
+                "has no DepthPrepass (removed after Sao inserted it): no AO on this camera".into()
+            });
+            continue;
+        }
+        let (target, viewport) = (
+            camera.physical_target_size(),
+            camera.physical_viewport_size(),
+        );
+        if target != viewport {
+            warned.once(main, "viewport", || {
+                format!(
+                    "a viewport ({viewport:?}) smaller than its target ({target:?}) is not \
+                     supported (no AO on this camera)"
+                )
+            });
+            continue;
         }
         let found = sao_camera(projection).and_then(|cam| Ok((cam, node_settings(sao)?)));
         let (sao_cam, (settings, dropped)) = match found {
@@ -139,8 +174,17 @@ pub(crate) fn extract_sao(
         if let Some(reason) = dropped {
             warned.once(main, "unsupported", || reason);
         }
-        let feeds_pbr = *msaa == Msaa::Off;
-        if !feeds_pbr {
+        let normals = sao.use_normal_prepass && normal;
+        if let Some(size) = target
+            && let Err(reason) = params(&settings, &sao_cam, (size.x, size.y), normals)
+        {
+            warned.once(main, "constants", || reason.into());
+            continue;
+        }
+        // Bevy builds bind groups for every view with its SSAO component,
+        // reading both prepass textures (and unwrapping them).
+        let feeds_pbr = *msaa == Msaa::Off && normal && available.0;
+        if *msaa != Msaa::Off {
             warned.once(main, "msaa", || {
                 format!(
                     "Sao runs with Msaa::{msaa:?} (SaoOutput holds the result) but \
@@ -148,13 +192,19 @@ pub(crate) fn extract_sao(
                      only for single-sampled prepasses. Put Msaa::Off on the camera."
                 )
             });
+        } else if !feeds_pbr {
+            warned.once(main, "feed", || {
+                "StandardMaterial gets no AO from Sao on this camera: it has no NormalPrepass, \
+                 or Bevy's SSAO is unavailable on this device (SaoOutput holds the result)"
+                    .into()
+            });
         }
         live.insert(render);
         let mut view = commands.entity(render);
         view.insert(ExtractedSao {
             settings,
             camera: sao_cam,
-            normals: sao.use_normal_prepass,
+            normals,
             feeds_pbr,
         });
         if feeds_pbr {
@@ -166,13 +216,20 @@ pub(crate) fn extract_sao(
             )>();
         }
     }
-    // Views whose camera lost Sao or went inactive: back to Bevy's state
-    // (its own extraction re-inserts its SSAO where the camera has it).
-    for (render, _) in &extracted {
-        if !live.contains(&render) {
-            commands.entity(render).remove::<(
-                ExtractedSao,
-                SaoViewResources,
+    // Views whose camera lost Sao or went inactive: back to Bevy's state.
+    // Where Bevy's own extraction keeps its SSAO (it re-inserts it every
+    // frame, in no fixed order with this system), its components stay.
+    for (render, main) in &extracted {
+        if live.contains(&render) {
+            continue;
+        }
+        let mut view = commands.entity(render);
+        view.remove::<(ExtractedSao, SaoViewResources, SaoOutput)>();
+        let bevy_keeps = bevy_ssao
+            .get(main.id())
+            .is_ok_and(|(camera, msaa)| camera.is_active && *msaa == Msaa::Off);
+        if !bevy_keeps {
+            view.remove::<(
                 ScreenSpaceAmbientOcclusion,
                 ScreenSpaceAmbientOcclusionResources,
             )>();

@@ -54,9 +54,11 @@
 //! - **Bevy's SSAO and `Sao` on one camera**: a warning, and only `Sao`'s
 //!   result is used (Bevy's passes are suppressed as above): never two AO terms.
 //! - **Prepass**: [`Sao`] requires `DepthPrepass` and `NormalPrepass` (Bevy
-//!   inserts them). With `Sao::use_normal_prepass = false` the normals are
-//!   reconstructed from depth instead (the normal prepass still runs, as
-//!   Bevy's SSAO resources need it).
+//!   inserts them when `Sao` is added). With `Sao::use_normal_prepass =
+//!   false` the normals are reconstructed from depth instead. A camera whose
+//!   `DepthPrepass` was removed gets no AO; one whose `NormalPrepass` was
+//!   removed gets normals from depth and, since Bevy's SSAO resources need
+//!   the normal prepass, its result only in [`SaoOutput`] (warned).
 //! - **Resizes** reallocate the textures through Bevy's texture cache on the
 //!   next frame; nothing to do.
 //! - **Several cameras**: each camera with [`Sao`] gets its own textures and
@@ -89,7 +91,7 @@ use bevy::core_pipeline::prepass::{DepthPrepass, NormalPrepass};
 use bevy::core_pipeline::schedule::Core3d;
 use bevy::ecs::component::Component;
 use bevy::ecs::schedule::{IntoScheduleConfigs, SystemSet};
-use bevy::render::renderer::render_system;
+use bevy::render::renderer::{RenderDevice, render_system};
 use bevy::render::{ExtractSchedule, GpuResourceAppExt, Render, RenderApp, RenderSystems};
 
 pub use prepare::SaoOutput;
@@ -103,11 +105,20 @@ impl Plugin for SaoPlugin {
     fn build(&self, _app: &mut App) {}
 
     fn finish(&self, app: &mut App) {
+        if app.get_sub_app(RenderApp).is_none() {
+            return;
+        }
         let shaders = pipelines::SaoShaders::add_to(app.world_mut());
         let Some(render_app) = app.get_sub_app_mut(RenderApp) else {
             return;
         };
+        // Bevy's SSAO plugin needs 5 storage textures a stage (our passes 2).
+        let available = render_app
+            .world()
+            .get_resource::<RenderDevice>()
+            .is_some_and(|d| d.limits().max_storage_textures_per_shader_stage >= 5);
         render_app
+            .insert_resource(extract::BevySsaoAvailable(available))
             .insert_resource(shaders)
             .init_resource::<extract::Warned>()
             .init_gpu_resource::<pipelines::SaoPipelines>()

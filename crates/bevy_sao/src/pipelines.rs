@@ -51,8 +51,8 @@ impl SaoShaders {
     pub fn add_to(world: &mut World) -> Self {
         let mut assets = world.resource_mut::<Assets<Shader>>();
         let mut add = |name: String, source: String, values: &[(&str, f64)]| {
-            let wgsl = shaders::specialize(&source, values)
-                .unwrap_or_else(|n| panic!("{name}: no override named {n}"));
+            let wgsl =
+                shaders::specialize(&source, values).unwrap_or_else(|e| panic!("{name}: {e}"));
             assets.add(Shader::from_wgsl(wgsl, format!("bevy_sao/{name}.wgsl")))
         };
         let linear_depth = [false, true].map(|ms| {

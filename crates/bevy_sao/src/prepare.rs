@@ -14,7 +14,7 @@ use bevy::render::renderer::{RenderDevice, RenderQueue};
 use bevy::render::texture::{CachedTexture, TextureCache};
 use bevy::render::view::ExtractedView;
 use sao_core::uniforms::{Derived, derive};
-use sao_core::{CameraConstants, DepthPrecision, NormalEncoding};
+use sao_core::{CameraConstants, DepthPrecision, NormalEncoding, SaoCamera, SaoSettings};
 
 use crate::extract::{ExtractedSao, Warned};
 use crate::pipelines::{Key, SaoPipelines, estimator_code};
@@ -98,18 +98,19 @@ fn cached(
     )
 }
 
-/// The uniform block for one view, or why there is none.
-pub(crate) fn view_params(
-    sao: &ExtractedSao,
-    view: &ExtractedView,
+/// The uniform block for `settings` and `camera` at `size`, without the
+/// view transform, or why there is none.
+pub(crate) fn params(
+    settings: &SaoSettings,
+    camera: &SaoCamera,
     size: (u32, u32),
     normals: bool,
 ) -> Result<Derived, &'static str> {
-    let cam = CameraConstants::new(&sao.camera, size.0, size.1);
-    let mut derived = derive(
-        &sao.settings,
+    let cam = CameraConstants::new(camera, size.0, size.1);
+    let derived = derive(
+        settings,
         &cam,
-        sao.camera.near,
+        camera.near,
         size.0,
         size.1,
         if normals {
@@ -119,18 +120,32 @@ pub(crate) fn view_params(
         },
         DepthPrecision::Float32,
     );
-    if normals {
-        // Bevy's normal prepass is world space: to view space with the
-        // inverse transpose of the world-to-view rotation.
-        let world_to_view = view.world_from_view.to_matrix().as_dmat4().inverse();
-        let m = DMat3::from_mat4(world_to_view).inverse().transpose();
-        derived.params.normal_to_view = DMat4::from_mat3(m).to_cols_array().map(|x| x as f32);
-    }
     if derived.params.is_finite() {
         Ok(derived)
     } else {
         Err("this camera, size and radius give constants outside f32's range (no AO)")
     }
+}
+
+/// The uniform block for one view: [`params`] with the normal prepass's
+/// world-to-view transform.
+pub(crate) fn view_params(
+    sao: &ExtractedSao,
+    view: &ExtractedView,
+    size: (u32, u32),
+) -> Result<Derived, &'static str> {
+    let mut derived = params(&sao.settings, &sao.camera, size, sao.normals)?;
+    if sao.normals {
+        // Bevy's normal prepass is world space: to view space with the
+        // inverse transpose of the world-to-view rotation.
+        let world_to_view = view.world_from_view.to_matrix().as_dmat4().inverse();
+        let m = DMat3::from_mat4(world_to_view).inverse().transpose();
+        derived.params.normal_to_view = DMat4::from_mat3(m).to_cols_array().map(|x| x as f32);
+        if !derived.params.is_finite() {
+            return Err("the camera's transform is not invertible (no AO)");
+        }
+    }
+    Ok(derived)
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -170,7 +185,7 @@ pub(crate) fn prepare_sao(
         }
         let size = (target.x, target.y);
         let normals = sao.normals;
-        let derived = match view_params(sao, view, size, normals) {
+        let derived = match view_params(sao, view, size) {
             Ok(d) => d,
             Err(reason) => {
                 warned.once(entity, "constants", || reason.into());
@@ -287,9 +302,11 @@ pub(crate) fn swap_ssao_texture(
 
 /// Removes Bevy's SSAO bind groups from our views before the render graph
 /// runs, so Bevy's SSAO system (whose view query needs them) skips them.
+/// Only views our passes run on this frame (a view `prepare_sao` skipped
+/// keeps Bevy's SSAO rather than reading a texture nobody writes).
 pub(crate) fn suppress_bevy_ssao(
     mut commands: Commands,
-    views: Query<Entity, (With<ExtractedSao>, With<SsaoBindGroups>)>,
+    views: Query<Entity, (With<SaoOutput>, With<SsaoBindGroups>)>,
 ) {
     for entity in &views {
         commands.entity(entity).remove::<SsaoBindGroups>();

@@ -21,7 +21,9 @@ use bevy::camera::RenderTarget;
 use bevy::core_pipeline::Core3dSystems;
 use bevy::core_pipeline::schedule::Core3d;
 use bevy::core_pipeline::tonemapping::Tonemapping;
-use bevy::pbr::ScreenSpaceAmbientOcclusion;
+use bevy::pbr::{
+    ScreenSpaceAmbientOcclusion, ScreenSpaceAmbientOcclusionResources, SsaoBindGroups,
+};
 use bevy::prelude::*;
 use bevy::render::RenderApp;
 use bevy::render::gpu_readback::{Readback, ReadbackComplete};
@@ -52,6 +54,7 @@ struct Shot {
     /// Our visibility and camera-space z (row-major), when the camera has Sao.
     visibility: Option<Vec<f32>>,
     depth: Option<Vec<f32>>,
+    state: Option<ViewState>,
 }
 
 #[derive(Resource, Default)]
@@ -61,18 +64,38 @@ struct Shots(Vec<Shot>);
 #[derive(Component, Clone, Copy)]
 struct Index(usize);
 
+/// How a view stood when our passes had run: whether Bevy's SSAO bind
+/// groups were still there (its passes would run), and whether the texture
+/// PBR reads is ours (`None`: the view has no Bevy SSAO resources).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+struct ViewState {
+    bevy_bind_groups: bool,
+    pbr_reads_ours: Option<bool>,
+}
+
 /// Copies made in the render world this frame, mapped after the update.
 #[derive(Resource, Default)]
-struct Pending(Vec<(Entity, Copy, Copy)>);
+struct Pending(Vec<(Entity, Copy, Copy, ViewState)>);
 
 /// After the passes: copy the view's SaoOutput (visibility, z level 0).
 fn capture(
-    view: ViewQuery<(&SaoOutput, &MainEntity)>,
+    view: ViewQuery<(
+        &SaoOutput,
+        &MainEntity,
+        Has<SsaoBindGroups>,
+        Option<&ScreenSpaceAmbientOcclusionResources>,
+    )>,
     device: Res<RenderDevice>,
     mut pending: ResMut<Pending>,
     mut ctx: RenderContext,
 ) {
-    let (out, main) = view.into_inner();
+    let (out, main, bevy_bind_groups, resources) = view.into_inner();
+    let state = ViewState {
+        bevy_bind_groups,
+        pbr_reads_ours: resources.map(|r| {
+            r.screen_space_ambient_occlusion_texture.texture.id() == out.visibility.texture.id()
+        }),
+    };
     assert_eq!(
         out.visibility.texture.width(),
         W,
@@ -80,7 +103,7 @@ fn capture(
     );
     let vis = copy_to_buffer(&device, &mut ctx, &out.visibility.texture);
     let z = copy_to_buffer(&device, &mut ctx, &out.linear_depth.texture);
-    pending.0.push((main.id(), vis, z));
+    pending.0.push((main.id(), vis, z, state));
 }
 
 fn cpu_settings() -> SaoSettings {
@@ -209,19 +232,20 @@ fn render() -> Frames {
         let pending = std::mem::take(&mut render_world.resource_mut::<Pending>().0);
         let outputs: Vec<_> = pending
             .into_iter()
-            .map(|(main, vis, z)| (main, read(&device, &vis), read(&device, &z)))
+            .map(|(main, vis, z, state)| (main, read(&device, &vis), read(&device, &z), state))
             .collect();
         let world = app.world_mut();
         let mut index = world.query::<(Entity, &Index)>();
         let by_entity: Vec<(Entity, usize)> = index.iter(world).map(|(e, i)| (e, i.0)).collect();
         let mut shots = world.resource_mut::<Shots>();
-        for (main, vis, z) in outputs {
+        for (main, vis, z, state) in outputs {
             let (_, i) = by_entity
                 .iter()
                 .find(|(e, _)| *e == main)
                 .expect("a test camera");
             shots.0[*i].visibility = Some(vis);
             shots.0[*i].depth = Some(z);
+            shots.0[*i].state = Some(state);
         }
         let ready =
             shots.0.iter().enumerate().all(|(i, s)| {
@@ -550,7 +574,7 @@ fn bevy_node_equals_the_wgpu_node() {
                 .resource_mut::<Pending>()
                 .0,
         );
-        if let Some((_, vis, _)) = pending.last() {
+        if let Some((_, vis, _, _)) = pending.last() {
             bevy = Some(read(&device, vis));
         }
     }
@@ -577,4 +601,26 @@ fn bevy_node_equals_the_wgpu_node() {
     );
     assert!(over * 100 <= diff.len(), "{over} px beyond {tol}");
     assert!(mean < 2e-4, "mean |diff| {mean}");
+}
+
+#[test]
+fn bevy_ssao_never_runs_on_a_sao_view_and_pbr_reads_ours() {
+    for name in ["sao", "both", "cpu"] {
+        let state = shot(name).state.expect("captured");
+        assert_eq!(
+            state,
+            ViewState {
+                bevy_bind_groups: false,
+                pbr_reads_ours: Some(true)
+            },
+            "{name}"
+        );
+    }
+    // With MSAA, Bevy's SSAO resources must not be on the view at all.
+    let msaa = shot("msaa").state.expect("captured");
+    assert_eq!(
+        msaa.pbr_reads_ours, None,
+        "msaa view carries Bevy's SSAO resources"
+    );
+    assert!(!msaa.bevy_bind_groups);
 }

@@ -56,43 +56,64 @@ pub fn sample_ao(multisampled_normals: bool) -> String {
 /// for hosts whose pipeline cache cannot set pipeline-overridable constants
 /// (Bevy 0.19's descriptors have no `constants` field). `values` gives the
 /// overridden ones, as wgpu takes them (`f64`: a bool is `!= 0`, integers
-/// are truncated); the rest keep their declared defaults. Each variant is
-/// then its own shader module. Returns the name of an entry of `values`
-/// that the source does not declare as an error.
+/// must be whole and in range); the rest keep their declared defaults. Each
+/// variant is then its own shader module. An error names what is wrong: a
+/// name in `values` the source does not declare (or given twice), a value
+/// that is not finite or does not fit the constant's type, an override left
+/// without a default, or one this function cannot parse (`@id(..)`).
 pub fn specialize(source: &str, values: &[(&str, f64)]) -> Result<String, String> {
     let mut used = vec![false; values.len()];
     let mut out = String::with_capacity(source.len());
     for line in source.lines() {
-        let decl = line
-            .strip_prefix("override ")
-            .and_then(|rest| rest.split_once(':'))
-            .and_then(|(name, rest)| {
-                let (ty, default) = rest.split_once('=')?;
-                Some((name.trim(), ty.trim(), default.trim().trim_end_matches(';')))
-            });
-        match decl {
-            Some((name, ty, default)) => {
-                let value = match values.iter().position(|(n, _)| *n == name) {
-                    Some(i) => {
-                        used[i] = true;
-                        let v = values[i].1;
-                        match ty {
-                            "bool" => (v != 0.0).to_string(),
-                            "u32" => format!("{}u", v.max(0.0) as u32),
-                            "i32" => format!("{}i", v as i32),
-                            _ => format!("{v:?}"),
-                        }
-                    }
-                    None => default.trim().to_string(),
-                };
-                out.push_str(&format!("const {name}: {ty} = {value};"));
+        let trimmed = line.trim_start();
+        if !trimmed.starts_with("override ") {
+            if trimmed.contains("override ") && trimmed.starts_with('@') {
+                return Err(format!("cannot specialise `{trimmed}`"));
             }
-            None => out.push_str(line),
+            out.push_str(line);
+            out.push('\n');
+            continue;
         }
-        out.push('\n');
+        let rest = &trimmed["override ".len()..];
+        let (name, rest) = rest
+            .split_once(':')
+            .ok_or_else(|| format!("no type in `{trimmed}`"))?;
+        let name = name.trim();
+        let (ty, default) = match rest.split_once('=') {
+            Some((ty, d)) => (ty.trim(), Some(d.trim().trim_end_matches(';').trim())),
+            None => (rest.trim().trim_end_matches(';').trim(), None),
+        };
+        let given: Vec<usize> = (0..values.len()).filter(|&i| values[i].0 == name).collect();
+        if given.len() > 1 {
+            return Err(format!("{name} given {} times", given.len()));
+        }
+        let value = match given.first() {
+            Some(&i) => {
+                used[i] = true;
+                let v = values[i].1;
+                let whole = v.is_finite() && v.fract() == 0.0;
+                match ty {
+                    "bool" if v.is_finite() => (v != 0.0).to_string(),
+                    "u32" if whole && (0.0..=f64::from(u32::MAX)).contains(&v) => {
+                        format!("{}u", v as u32)
+                    }
+                    "i32" if whole && (f64::from(i32::MIN)..=f64::from(i32::MAX)).contains(&v) => {
+                        format!("{}i", v as i32)
+                    }
+                    "f32" if v.is_finite() && v.abs() <= f64::from(f32::MAX) => {
+                        format!("{:?}f", v as f32)
+                    }
+                    _ => return Err(format!("{name}: {v} does not fit {ty}")),
+                }
+            }
+            None => default
+                .ok_or_else(|| format!("{name} has no default and no value"))?
+                .to_string(),
+        };
+        out.push_str(&format!("const {name}: {ty} = {value};\n"));
     }
     match used.iter().position(|u| !u) {
-        Some(i) => Err(values[i].0.to_string()),
+        Some(i) => Err(format!("no override named {}", values[i].0)),
         None => Ok(out),
     }
 }

@@ -129,9 +129,17 @@ fn specialize_turns_every_override_into_the_asked_constant() {
         )),
         "the multisampled linear-depth source declares no multisampled image"
     );
-    // A name the source does not declare is refused, not ignored.
+    // What cannot be specialised is refused, not ignored.
+    let err = |src: &str, v: &[(&str, f64)]| specialize(src, v).unwrap_err();
+    assert!(err(BILATERAL_BLUR, &[("AXES", 1.0)]).contains("AXES"));
+    assert!(err(BILATERAL_BLUR, &[("AXIS", f64::NAN)]).contains("AXIS"));
+    assert!(err(BILATERAL_BLUR, &[("AXIS", -1.0)]).contains("AXIS"));
+    assert!(err(BILATERAL_BLUR, &[("BLUR_RADIUS", 2.5)]).contains("BLUR_RADIUS"));
+    assert!(err(BILATERAL_BLUR, &[("AXIS", 1.0), ("AXIS", 0.0)]).contains("AXIS"));
+    assert!(err("override K: f32;\n", &[]).contains("K"));
+    assert!(err("@id(3) override K: f32 = 1.0;\n", &[]).contains("@id"));
     assert_eq!(
-        specialize(BILATERAL_BLUR, &[("AXES", 1.0)]),
-        Err("AXES".to_string())
+        specialize("override K: f32;\n", &[("K", 0.5)]).unwrap(),
+        "const K: f32 = 0.5f;\n"
     );
 }
