@@ -75,7 +75,7 @@ fn setup(
     commands.spawn((
         DirectionalLight {
             illuminance: 2500.0,
-            shadows_enabled: true,
+            shadow_maps_enabled: true,
             ..default()
         },
         Transform::from_xyz(4.0, 8.0, 3.0).looking_at(Vec3::ZERO, Vec3::Y),
