@@ -68,6 +68,17 @@ struct Args {
     /// With --calibrate: these intensities instead of each grid's.
     #[arg(long, value_delimiter = ',')]
     intensities: Option<Vec<f32>>,
+    /// With --calibrate: these contrasts instead of each grid's.
+    #[arg(long, value_delimiter = ',')]
+    contrasts: Option<Vec<f32>>,
+    /// With --calibrate: these thicknesses (units of r; `inf` for none)
+    /// instead of the preset's.
+    #[arg(long, value_delimiter = ',')]
+    thicknesses: Option<Vec<f32>>,
+    /// With --calibrate: separations Δ (units of r) of the second depth layer
+    /// for the layer ceilings, instead of the preset's.
+    #[arg(long, value_delimiter = ',')]
+    layer_separations: Option<Vec<f32>>,
     /// cargo bench passes --bench; ignored.
     #[arg(long, hide = true)]
     bench: bool,
@@ -106,6 +117,20 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             for g in &mut config.grids {
                 g.intensities = v.clone();
             }
+        }
+        if let Some(v) = args.contrasts {
+            for g in &mut config.grids {
+                g.contrasts = v.clone();
+            }
+        }
+        if let Some(v) = args.thicknesses {
+            config.thicknesses = v.into_iter().map(|t| t.is_finite().then_some(t)).collect();
+        }
+        if let Some(v) = args.layer_separations {
+            if v.iter().any(|d| !(d.is_finite() && *d > 0.0)) {
+                return Err("--layer-separations: each must be finite and > 0".into());
+            }
+            config.layer_separations = v;
         }
         config.images = Some(args.out.join("images"));
         let report = calibrate::run(&gpu, config, |line| eprintln!("{line}"));

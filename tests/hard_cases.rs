@@ -113,6 +113,7 @@ impl Runner {
                 encoding: sao::NormalEncoding::Signed,
                 space: sao::NormalSpace::View,
             }),
+            second_layer: None,
         };
         node.prepare(&g.device, &g.queue, &inputs, &camera, &settings)
             .map_err(|e| format!("prepare: {e}"))?;

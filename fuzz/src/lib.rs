@@ -4,7 +4,7 @@
 //! proptest inputs, so a body that stops compiling or starts panicking
 //! fails `cargo test`. Each body panics only on a bug of ours.
 
-use sao::{DepthConvention, Estimator, Resolution, SaoCamera, SaoSettings};
+use sao::{DepthConvention, Estimator, LayerCombine, Resolution, SaoCamera, SaoSettings};
 use std::path::{Path, PathBuf};
 
 fn f32_at(d: &[u8], i: usize) -> f32 {
@@ -43,6 +43,8 @@ pub fn settings(data: &[u8]) {
         bent_normals: u(9) & 64 == 64,
         thickness: (u(19) & 1 == 1).then_some(f32_at(data, 20)),
         temporal: (u(21) & 1 == 1).then_some(u(21) >> 1),
+        layer_separation: f32_at(data, 22),
+        layer_combine: [LayerCombine::Sum, LayerCombine::Max][(u(21) >> 1) as usize % 2],
     };
     let _ = s.validate();
     let _ = s.quality();

@@ -14,7 +14,7 @@ use crate::config::ser_debug;
 use crate::images::write_grey_png;
 use crate::results::{short, stem};
 use crate::scenes::{SceneRun, load};
-use sao::{Estimator, Quality, SaoSettings};
+use sao::{Estimator, LayerCombine, Quality, SaoSettings};
 use sao_testkit::Gpu;
 use sao_truth::metrics::errors;
 use sao_truth::{Falloff, RayTracer};
@@ -53,6 +53,31 @@ pub struct CalibrationConfig {
     /// Where to write each scene's images (truth, fitted, signed and
     /// absolute error against the truth); none when `None`.
     pub images: Option<std::path::PathBuf>,
+    /// Separations Δ (units of r) of the second depth layer at which the
+    /// truth's occlusion is split by layer ([`sao_truth::LayeredVisibility`]):
+    /// the ceilings of one- and two-layer estimators, per scene.
+    pub layer_separations: Vec<f32>,
+    /// The two-layer node's grid, fitted on its own over the same training
+    /// scenes (`None`: one layer only).
+    pub two_layer: Option<TwoLayerGrid>,
+    /// Taps (radius steps, angle steps) of the converged estimator reported
+    /// with each fit (no spiral noise, no blur, mip 0 at every tap).
+    pub converged_steps: (u32, u32),
+}
+
+/// The two-layer grid: the reference estimator, infinitely thick, every
+/// intensity with every contrast, combine rule and separation.
+#[derive(Clone, Debug, Serialize)]
+pub struct TwoLayerGrid {
+    /// Combine rules tried.
+    #[serde(serialize_with = "ser_debug")]
+    pub combines: Vec<LayerCombine>,
+    /// Separations Δ tried, units of r.
+    pub separations: Vec<f32>,
+    /// Intensities `σ` tried.
+    pub intensities: Vec<f32>,
+    /// Contrasts `k` tried.
+    pub contrasts: Vec<f32>,
 }
 
 impl CalibrationConfig {
@@ -95,6 +120,14 @@ impl CalibrationConfig {
             ],
             thicknesses: vec![None, Some(0.5), Some(0.3), Some(0.2), Some(0.1)],
             images: None,
+            layer_separations: vec![0.1, 0.25, 0.5],
+            two_layer: Some(TwoLayerGrid {
+                combines: vec![LayerCombine::Sum, LayerCombine::Max],
+                separations: vec![0.1, 0.25, 0.5],
+                intensities: (1..=20).map(|i| 0.05 * i as f32).collect(),
+                contrasts: vec![0.5, 0.7, 0.85, 1.0, 1.25, 1.5],
+            }),
+            converged_steps: (16, 32),
         }
     }
 
@@ -120,6 +153,14 @@ impl CalibrationConfig {
             ],
             thicknesses: vec![None, Some(0.25)],
             images: None,
+            layer_separations: vec![0.25],
+            two_layer: Some(TwoLayerGrid {
+                combines: vec![LayerCombine::Sum],
+                separations: vec![0.25],
+                intensities: vec![0.25],
+                contrasts: vec![1.25],
+            }),
+            converged_steps: (4, 8),
         }
     }
 }
@@ -136,6 +177,18 @@ pub struct Constants {
     pub contrast: f32,
     /// Thickness (units of r; `None`: infinite).
     pub thickness: Option<f32>,
+    /// With a second depth layer: its combine rule and separation.
+    pub layers: Option<Layers>,
+}
+
+/// The second depth layer of a grid point.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Layers {
+    /// How each tap combines its two terms.
+    #[serde(serialize_with = "ser_debug")]
+    pub combine: LayerCombine,
+    /// Separation Δ, units of r.
+    pub separation: f32,
 }
 
 impl Constants {
@@ -147,6 +200,7 @@ impl Constants {
             intensity: c.intensity,
             contrast: c.contrast,
             thickness: c.thickness,
+            layers: None,
         }
     }
 
@@ -159,10 +213,18 @@ impl Constants {
             contrast: self.contrast,
             thickness: self.thickness,
         };
-        c.apply(SaoSettings {
+        let s = c.apply(SaoSettings {
             radius,
             ..SaoSettings::preset(Quality::Authors)
-        })
+        });
+        match self.layers {
+            Some(l) => SaoSettings {
+                layer_combine: l.combine,
+                layer_separation: l.separation,
+                ..s
+            },
+            None => s,
+        }
     }
 }
 
@@ -173,6 +235,23 @@ pub struct Score {
     pub rmse: f64,
     /// Signed mean error (negative: too dark).
     pub bias: f64,
+}
+
+/// What a perfect estimator that sees only some depth layers reaches on one
+/// scene: the truth restricted to the occluders those layers hold, scored
+/// against the whole truth (geometry pixels).
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct Ceiling {
+    /// Separation Δ of the second layer, in units of r.
+    pub delta_r: f32,
+    /// Occluders in the first depth layer only: the best any one-layer
+    /// estimator (SAO on a depth buffer) can do.
+    pub first_layer: Score,
+    /// Occluders in the first two layers.
+    pub two_layers: Score,
+    /// Share of the truth's occlusion whose occluder lies in the first layer,
+    /// the second, hidden deeper, and off screen (sums to 1).
+    pub shares: [f64; 4],
 }
 
 /// One scene's result.
@@ -192,6 +271,15 @@ pub struct SceneFit {
     pub own_best: (Constants, Score),
     /// RMSE between the truth at N and at 4N rays, when checked.
     pub ray_check_rmse: Option<f64>,
+    /// Per entry of [`CalibrationConfig::layer_separations`], the ceilings.
+    pub ceilings: Vec<Ceiling>,
+    /// With the two-layer fit ([`CalibrationReport::two_layer`]).
+    pub two_layer: Option<Score>,
+    /// The converged estimator (no noise, no blur) with the chosen one-layer
+    /// fit, and with the two-layer fit.
+    pub converged: Option<Score>,
+    /// See [`Self::converged`].
+    pub converged_two_layer: Option<Score>,
     /// Why the scene could not be used.
     pub error: Option<String>,
 }
@@ -223,6 +311,8 @@ pub struct CalibrationReport {
     pub authors_train_rmse: f64,
     /// The best fit of each estimator.
     pub fits: Vec<EstimatorFit>,
+    /// The two-layer fit (lowest mean training RMSE over the two-layer grid).
+    pub two_layer: Option<EstimatorFit>,
     /// Per scene.
     pub scenes: Vec<SceneFit>,
     /// Seconds the run took.
@@ -242,7 +332,28 @@ fn grid(c: &CalibrationConfig) -> Vec<Constants> {
                         intensity,
                         contrast,
                         thickness,
+                        layers: None,
                     });
+                }
+            }
+        }
+    }
+    if let Some(g) = &c.two_layer {
+        for &combine in &g.combines {
+            for &separation in &g.separations {
+                for &contrast in &g.contrasts {
+                    for &intensity in &g.intensities {
+                        out.push(Constants {
+                            estimator: Estimator::Reference,
+                            intensity,
+                            contrast,
+                            thickness: None,
+                            layers: Some(Layers {
+                                combine,
+                                separation,
+                            }),
+                        });
+                    }
                 }
             }
         }
@@ -259,6 +370,12 @@ struct Scored {
     grid: Vec<Score>,
     authors: Score,
     ray_check_rmse: Option<f64>,
+    ceilings: Vec<Ceiling>,
+    /// The first layer's linear depth, and per separation tried the second's.
+    z: Vec<f32>,
+    z2: Vec<(f32, Vec<f32>)>,
+    camera: sao::SaoCamera,
+    radius: f32,
 }
 
 fn score_scene(
@@ -284,7 +401,51 @@ fn score_scene(
     let tracer = RayTracer::new(&scene);
     let trace =
         |rays| tracer.visibility_image(&scene.view, &run.camera, w, h, r, rays, Falloff::Reference);
-    let truth = trace(c.rays);
+    let deltas: Vec<f32> = c.layer_separations.iter().map(|d| d * r).collect();
+    let layered = tracer.layered_visibility_images(
+        &scene.view,
+        &run.camera,
+        w,
+        h,
+        r,
+        c.rays,
+        Falloff::Reference,
+        &deltas,
+    );
+    let truth = layered
+        .first()
+        .map_or_else(|| trace(c.rays), |l| l.truth.clone());
+    let score_of = |v: &[f32]| {
+        let e = errors(v, &truth, &geometry);
+        Score {
+            rmse: e.rmse,
+            bias: e.bias,
+        }
+    };
+    let ceilings: Vec<Ceiling> = layered
+        .iter()
+        .zip(&c.layer_separations)
+        .map(|(l, &delta_r)| Ceiling {
+            delta_r,
+            first_layer: score_of(&l.first_layer_ceiling()),
+            two_layers: score_of(&l.two_layer_ceiling()),
+            shares: l.shares(&geometry),
+        })
+        .collect();
+    for k in &ceilings {
+        log(&format!(
+            "{name}: Δ = {} r: one-layer ceiling RMSE {:.4} ({:+.4}), two layers {:.4} ({:+.4}); occlusion from first/second/hidden/off screen {:.0}/{:.0}/{:.0}/{:.0}%",
+            k.delta_r,
+            k.first_layer.rmse,
+            k.first_layer.bias,
+            k.two_layers.rmse,
+            k.two_layers.bias,
+            100.0 * k.shares[0],
+            100.0 * k.shares[1],
+            100.0 * k.shares[2],
+            100.0 * k.shares[3]
+        ));
+    }
     log(&format!(
         "{name}: truth at {} rays in {:.1} s, {:.1}% covered",
         c.rays,
@@ -303,9 +464,27 @@ fn score_scene(
     } else {
         None
     };
+    let mut run2 = if points.iter().any(|k| k.layers.is_some()) {
+        let mut r2 =
+            SceneRun::of_scene(gpu, &scene, w, h, false, false).map_err(|e| e.to_string())?;
+        r2.set_second_layer(gpu, true);
+        Some(r2)
+    } else {
+        None
+    };
+    let mut z2 = Vec::new();
     let mut score = |k: &Constants| -> Result<Score, String> {
+        let run = match (k.layers, run2.as_mut()) {
+            (Some(_), Some(r2)) => r2,
+            _ => &mut run,
+        };
         run.render(gpu, &k.settings(r), false)
             .map_err(|e| e.to_string())?;
+        if let (Some(l), Some(second)) = (k.layers, run.node.second_linear_depth())
+            && !z2.iter().any(|(d, _)| *d == l.separation)
+        {
+            z2.push((l.separation, gpu.read_f32(second, 0, 1)));
+        }
         let e = errors(&run.visibility(gpu), &truth, &geometry);
         Ok(Score {
             rmse: e.rmse,
@@ -324,6 +503,11 @@ fn score_scene(
         grid,
         authors,
         ray_check_rmse,
+        ceilings,
+        z,
+        z2,
+        camera: run.camera,
+        radius: r,
     })
 }
 
@@ -369,8 +553,9 @@ pub fn run(gpu: &Gpu, c: CalibrationConfig, mut log: impl FnMut(&str)) -> Calibr
     let best_per: Vec<usize> = c
         .grids
         .iter()
-        .filter_map(|g| best_of(&|k: &Constants| k.estimator == g.estimator))
+        .filter_map(|g| best_of(&|k: &Constants| k.estimator == g.estimator && k.layers.is_none()))
         .collect();
+    let best_two = best_of(&|k: &Constants| k.layers.is_some());
     // Within an estimator the constants are fitted on the training scenes;
     // between estimator forms (a choice of model, not of constants) the one
     // with the lower held-out mean wins (training when nothing is held out).
@@ -395,6 +580,11 @@ pub fn run(gpu: &Gpu, c: CalibrationConfig, mut log: impl FnMut(&str)) -> Calibr
             held_out_rmse: mean_over(false, &|s: &Scored| s.grid[i].rmse),
         })
         .collect();
+    let two_layer = best_two.map(|i| EstimatorFit {
+        constants: points[i],
+        train_rmse: mean_over(true, &|s: &Scored| s.grid[i].rmse),
+        held_out_rmse: mean_over(false, &|s: &Scored| s.grid[i].rmse),
+    });
     let authors_train_rmse = mean_over(true, &|s: &Scored| s.authors.rmse);
     let fitted_train_rmse = mean_over(true, &|s: &Scored| s.grid[best].rmse);
     let mut scenes = Vec::new();
@@ -409,6 +599,37 @@ pub fn run(gpu: &Gpu, c: CalibrationConfig, mut log: impl FnMut(&str)) -> Calibr
                 {
                     log(&format!("{name}: images not written: {e}"));
                 }
+                let (w, h) = c.size;
+                let geometry = &s.geometry;
+                let converged = |k: &Constants, second: Option<&[f32]>| {
+                    let r = s.radius;
+                    let v = crate::converged::converged_layers_parallel(
+                        &s.camera,
+                        &k.settings(r),
+                        &s.z,
+                        second,
+                        w,
+                        h,
+                        c.converged_steps,
+                    );
+                    let e = errors(&v, &s.truth, geometry);
+                    Score {
+                        rmse: e.rmse,
+                        bias: e.bias,
+                    }
+                };
+                let converged_one = points.get(best).map(|k| converged(k, None));
+                let converged_two = best_two.and_then(|i| {
+                    let k = &points[i];
+                    let l = k.layers?;
+                    let z2 = s.z2.iter().find(|(d, _)| *d == l.separation)?;
+                    Some(converged(k, Some(&z2.1)))
+                });
+                log(&format!(
+                    "{name}: converged one layer {:?}, two layers {:?}",
+                    converged_one.map(|e| e.rmse),
+                    converged_two.map(|e| e.rmse)
+                ));
                 scenes.push(SceneFit {
                     name,
                     training,
@@ -417,6 +638,10 @@ pub fn run(gpu: &Gpu, c: CalibrationConfig, mut log: impl FnMut(&str)) -> Calibr
                     fitted: best_per.iter().map(|&i| s.grid[i]).collect(),
                     own_best: (points[own], s.grid[own]),
                     ray_check_rmse: s.ray_check_rmse,
+                    ceilings: s.ceilings.clone(),
+                    two_layer: best_two.map(|i| s.grid[i]),
+                    converged: converged_one,
+                    converged_two_layer: converged_two,
                     error: None,
                 });
             }
@@ -433,6 +658,10 @@ pub fn run(gpu: &Gpu, c: CalibrationConfig, mut log: impl FnMut(&str)) -> Calibr
                     fitted: vec![nan; best_per.len()],
                     own_best: (AUTHORS_POINT, nan),
                     ray_check_rmse: None,
+                    ceilings: Vec::new(),
+                    two_layer: None,
+                    converged: None,
+                    converged_two_layer: None,
                     error: Some(e),
                 });
             }
@@ -444,6 +673,7 @@ pub fn run(gpu: &Gpu, c: CalibrationConfig, mut log: impl FnMut(&str)) -> Calibr
         fitted_train_rmse,
         authors_train_rmse,
         fits,
+        two_layer,
         config: c,
         scenes,
         seconds: started.elapsed().as_secs_f64(),
@@ -599,11 +829,118 @@ pub fn markdown(r: &CalibrationReport) -> String {
                 .map_or_else(String::new, |e| format!("{e:.4}"))
         );
     }
+    md.push_str(&ceilings_markdown(r));
+    md.push_str(&two_layer_markdown(r));
     if let Some(dir) = &r.config.images {
         let _ = writeln!(
             md,
             "\nImages per scene in `{}`: `<scene>_truth.png`, `<scene>_sao.png` (fitted constants), `<scene>_error_signed.png` (red: darker than the truth, blue: lighter, full at 0.25), `<scene>_error_abs.png` (|error| x 4).",
             dir.display()
+        );
+    }
+    md
+}
+
+/// The ceilings table: per scene, the fitted constants' error beside what a
+/// perfect one-layer and two-layer estimator reach on the same truth.
+pub fn ceilings_markdown(r: &CalibrationReport) -> String {
+    use std::fmt::Write as _;
+    let mut md = String::new();
+    let Some(chosen) = r.fits.iter().position(|e| e.constants == r.fitted) else {
+        return md;
+    };
+    let _ = writeln!(
+        md,
+        "\n## What one depth layer can ever reach\n\nThe same truth with each ray's occlusion counted only when its first hit lies in the first depth layer at the hit's own pixel (the ceiling of any estimator that reads one depth buffer), or in the first two layers (the second: the nearest surface at least Δ behind the first in view depth, what a depth peel with separation Δ stores). Shares: of the truth's occlusion over geometry pixels, where the occluder lies: first layer / second / hidden deeper / off screen. RMSE (bias) against the full truth; the fitted column is the node with the fitted constants.\n"
+    );
+    let _ = writeln!(
+        md,
+        "| scene | set | fitted SAO | Δ (r) | one-layer ceiling | two-layer ceiling | occlusion shares (first / second / hidden / off screen) |"
+    );
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|");
+    for s in r.scenes.iter().filter(|s| s.error.is_none()) {
+        let set = if s.training { "training" } else { "held out" };
+        let fitted = s.fitted[chosen];
+        for k in &s.ceilings {
+            let _ = writeln!(
+                md,
+                "| {} | {set} | {:.4} ({:+.4}) | {} | {:.4} ({:+.4}) | {:.4} ({:+.4}) | {:.0}% / {:.0}% / {:.0}% / {:.0}% |",
+                short(&s.name),
+                fitted.rmse,
+                fitted.bias,
+                k.delta_r,
+                k.first_layer.rmse,
+                k.first_layer.bias,
+                k.two_layers.rmse,
+                k.two_layers.bias,
+                100.0 * k.shares[0],
+                100.0 * k.shares[1],
+                100.0 * k.shares[2],
+                100.0 * k.shares[3]
+            );
+        }
+    }
+    md
+}
+
+/// The two-layer table: the two-layer fit beside the one-layer fit, the
+/// converged estimators and the ceilings at the fit's separation.
+pub fn two_layer_markdown(r: &CalibrationReport) -> String {
+    use std::fmt::Write as _;
+    let mut md = String::new();
+    let (Some(fit), Some(chosen)) = (
+        &r.two_layer,
+        r.fits.iter().position(|e| e.constants == r.fitted),
+    ) else {
+        return md;
+    };
+    let k = fit.constants;
+    let Some(l) = k.layers else { return md };
+    let _ = writeln!(
+        md,
+        "\n## Two depth layers\n\n**Two-layer fit**: over {:?} combine rules, separations Δ in {:?} r, the one-layer σ and k grids (reference estimator, infinitely thick), the lowest mean training RMSE: {:?}, Δ = {} r, σ = {}, k = {}: training {:.4}, held out {:.4} (one layer: {:.4}, {:.4}). Converged: the same estimator with {}x{} stratified taps at mip 0, no noise, no blur. Ceilings at the fit's Δ.\n",
+        r.config
+            .two_layer
+            .as_ref()
+            .map(|g| g.combines.clone())
+            .unwrap_or_default(),
+        r.config
+            .two_layer
+            .as_ref()
+            .map(|g| g.separations.clone())
+            .unwrap_or_default(),
+        l.combine,
+        l.separation,
+        k.intensity,
+        k.contrast,
+        fit.train_rmse,
+        fit.held_out_rmse,
+        r.fits[chosen].train_rmse,
+        r.fits[chosen].held_out_rmse,
+        r.config.converged_steps.0,
+        r.config.converged_steps.1,
+    );
+    let _ = writeln!(
+        md,
+        "| scene | set | one layer: RMSE (bias) | converged | two layers: RMSE (bias) | converged | ceiling, one layer | ceiling, two layers |"
+    );
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|");
+    let f = |s: Option<Score>| {
+        s.map_or_else(|| "-".into(), |s| format!("{:.4} ({:+.4})", s.rmse, s.bias))
+    };
+    for s in r.scenes.iter().filter(|s| s.error.is_none()) {
+        let ceiling = s.ceilings.iter().find(|c| c.delta_r == l.separation);
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} | {} | {} | {} | {} | {} |",
+            short(&s.name),
+            if s.training { "training" } else { "held out" },
+            f(s.fitted.get(chosen).copied()),
+            f(s.converged),
+            f(s.two_layer),
+            f(s.converged_two_layer),
+            f(ceiling.map(|c| c.first_layer)),
+            f(ceiling.map(|c| c.two_layers)),
         );
     }
     md

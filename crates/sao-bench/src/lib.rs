@@ -3,7 +3,7 @@
 //!
 //! Data flows one way (a test, `tests/layers.rs`, parses the `crate::`
 //! paths of every module and fails on a circle):
-//! - [`config`], [`stats`], [`scenes`], [`timer`], [`images`]: depend on no
+//! - [`config`], [`stats`], [`scenes`], [`timer`], [`images`], [`converged`]: depend on no
 //!   other module here;
 //! - [`results`]: what was measured, its labels and frontier (reads
 //!   [`config`]);
@@ -14,6 +14,7 @@
 
 pub mod calibrate;
 pub mod config;
+pub mod converged;
 pub mod images;
 pub mod plots;
 pub mod report;

@@ -5,6 +5,7 @@
 use glam::{DMat4, Vec3};
 use sao::{DepthConvention, SaoCamera, SaoDescriptor, SaoInputs, SaoNode, SaoSettings};
 use sao_scene::gpu::GpuScene;
+use sao_scene::peel::Peel;
 use sao_scene::prepass::{Prepass, PrepassTargets};
 use sao_scene::{Scene, View};
 use sao_testkit::Gpu;
@@ -71,6 +72,9 @@ pub struct SceneRun {
     pub camera: SaoCamera,
     /// The placement.
     pub view: View,
+    /// The depth peel and its second-layer target, when the node is fed a
+    /// second depth layer ([`Self::set_second_layer`]).
+    pub second: Option<(Peel, wgpu::Texture)>,
 }
 
 /// Why a [`SceneRun`] could not be built.
@@ -119,7 +123,25 @@ impl SceneRun {
             node,
             camera,
             view,
+            second: None,
         })
+    }
+
+    /// Renders (on) or stops rendering (off) a second depth layer with the
+    /// depth peel every frame and feeds it to the node, at the separation
+    /// of the settings each `render` gets.
+    pub fn set_second_layer(&mut self, gpu: &Gpu, on: bool) {
+        if on && self.second.is_none() {
+            let peel = Peel::new(&gpu.device, &self.prepass);
+            let target = peel.target(
+                &gpu.device,
+                self.targets.depth.width(),
+                self.targets.depth.height(),
+            );
+            self.second = Some((peel, target));
+        } else if !on {
+            self.second = None;
+        }
     }
 
     /// The common case: `scene` from its own suggested view, a reversed-Z
@@ -193,6 +215,7 @@ impl SceneRun {
                 encoding: sao::NormalEncoding::Signed,
                 space: sao::NormalSpace::View,
             }),
+            second_layer: self.second.as_ref().map(|(_, t)| t),
         };
         // The camera's transform, for temporal accumulation's reprojection.
         self.node.set_world_to_view(world_to_view);
@@ -209,6 +232,21 @@ impl SceneRun {
             self.projection(),
             &[],
         );
+        if let Some((peel, target)) = &self.second {
+            peel.encode(
+                &gpu.device,
+                &gpu.queue,
+                &mut encoder,
+                &self.gpu_scene,
+                &self.targets.depth,
+                target,
+                &self.view,
+                self.projection(),
+                settings.layer_separation_world(),
+                &[],
+            )
+            .map_err(|e| sao::SaoError::Wgpu(format!("depth peel: {e}")))?;
+        }
         self.node.encode(&mut encoder);
         gpu.queue.submit([encoder.finish()]);
         Ok(())

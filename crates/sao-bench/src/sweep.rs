@@ -7,14 +7,14 @@
 //! types are [`crate::config`]'s and [`crate::results`]'.
 
 use crate::config::{Case, Normals, SweepConfig};
+pub use crate::converged::converged_parallel;
 use crate::results::{
     Accuracy, CaseResult, PassTime, Report, SceneInfo, TimestampCheck, Timing, edge_band,
 };
 use crate::scenes::{COVERAGE_SCENE, SceneRun, load};
 use crate::stats::Stats;
 use crate::timer::{CopyFloor, time_submission};
-use rayon::prelude::*;
-use sao::{DepthConvention, Resolution, SaoCamera, SaoSettings};
+use sao::{DepthConvention, Resolution, SaoSettings};
 use sao_scene::Scene;
 use sao_testkit::Gpu;
 use sao_truth::metrics::{edge_mask, errors, flip_mean, ssim};
@@ -628,35 +628,4 @@ pub fn host_cpu() -> String {
         .unwrap_or_else(|| std::env::consts::ARCH.to_string());
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     format!("{model}, {cores} cores")
-}
-
-/// `sao_cpu::converged` (normals from depth) on all cores, row by row: the same
-/// values, as f32, from the node's linear depth `z` (row-major).
-pub fn converged_parallel(
-    camera: &SaoCamera,
-    settings: &SaoSettings,
-    z: &[f32],
-    w: u32,
-    h: u32,
-    steps: (u32, u32),
-) -> Vec<f32> {
-    let frame = sao_cpu::Frame::new(camera, w, h);
-    let z0 = sao_cpu::Image {
-        width: w,
-        height: h,
-        data: z.iter().map(|&v| f64::from(v)).collect(),
-    };
-    (0..h as i64)
-        .into_par_iter()
-        .flat_map_iter(|y| {
-            let (frame, z0) = (&frame, &z0);
-            (0..w as i64).map(move |x| {
-                if sao_cpu::is_sky(z0.at(x, y)) {
-                    return 1.0;
-                }
-                let n = sao_cpu::normal_from_depth(frame, z0, x, y);
-                sao_cpu::converged_visibility(frame, settings, z0, n, true, x, y, steps) as f32
-            })
-        })
-        .collect()
 }

@@ -112,7 +112,7 @@ fn the_harness_modules_have_no_import_circle() {
         })
         .collect();
     // The layering lib.rs documents: these read no other module.
-    for leaf in ["config", "stats", "scenes", "timer", "images"] {
+    for leaf in ["config", "stats", "scenes", "timer", "images", "converged"] {
         assert_eq!(
             graph[leaf],
             BTreeSet::new(),

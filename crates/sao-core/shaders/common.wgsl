@@ -55,7 +55,9 @@ struct Params {
     reject_abs: f32,
     // Motion vectors (when given): previous uv = uv - motion.xy * motion_scale.
     motion_scale: vec2<f32>,
-    _pad_motion: vec2<f32>,
+    // Two depth layers: 1 adds a tap's two terms, 0 takes the larger.
+    layer_sum: f32,
+    _pad_layers: f32,
     // Current camera space to the previous frame's camera space.
     reprojection: mat4x4<f32>,
     // The normal buffer's space to camera space: the identity for view-space

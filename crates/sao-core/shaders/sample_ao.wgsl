@@ -1,5 +1,5 @@
 // Pass 3: the SAO estimator. Reads the z pyramid (and, when enabled, a
-// view-space normal buffer); writes (visibility A, blur key) per texel of the
+// view-space normal buffer and the second depth layer's z pyramid); writes (visibility A, blur key) per texel of the
 // working level L (0 = full resolution) and, when asked, the bent normal.
 // Working texel t stands for the full-resolution pixel C0 = source_pixel(t, L)
 // whose depth it holds: s spiral taps in a disk of radius r' = projScale r / -z
@@ -10,6 +10,12 @@
 override USE_NORMAL_BUFFER: bool = false;
 // Also accumulate and write the bent normal.
 override BENT_NORMALS: bool = false;
+// A second depth layer (the nearest surface at least Delta behind the first;
+// its own z pyramid, built by the same point sample, so a texel of either
+// pyramid comes from the same source pixel): every tap evaluates the
+// estimator at the first layer's point and at the second layer's point behind
+// it, and combines the two terms (sum or max, P.layer_sum).
+override TWO_LAYERS: bool = false;
 
 // Tau is the number of spiral turns; the rotation phi is the reference's pixel
 // hash, taken mod 2^16 so the angle is exact in f32. 10 / (2 pi):
@@ -32,6 +38,14 @@ const BENT_MIN_COS: f32 = 0.25;
 @group(0) @binding(2) var normals_in: texture_2d<f32>;
 @group(0) @binding(3) var ao_out: texture_storage_2d<rg32float, write>;
 @group(0) @binding(4) var bent_out: texture_storage_2d<rgba16float, write>;
+
+// The second layer's camera-space z at texel t of mip m. Only reached with
+// TWO_LAYERS; this source's stub reads nothing, so one-layer pipelines bind
+// nothing more. `sao_core::shaders::sample_ao_two_layers` swaps it for a read
+// of the second layer's z pyramid at binding 5.
+fn second_layer_z(t: vec2<i32>, m: i32) -> f32 {
+    return SKY_Z;
+}
 
 fn level() -> u32 {
     return u32(P.level);
@@ -115,33 +129,65 @@ fn bend(n: vec3<f32>, occluded: vec3<f32>) -> vec3<f32> {
     return normalize(across + max(along, BENT_MIN_COS) * n);
 }
 
-// The camera-space point a tap at full-resolution pixel q (in the image),
-// h px from its centre, reads: mip m = clamp(floor(log2 h) - log2 q, L,
-// max_mip), placed at the full-resolution pixel that texel was point-sampled
-// from, so the tap's xy and z describe the same surface point. w = 1 on sky,
-// where C's depth z stands in so every value stays finite.
-// The caller passes the image size, log2 q, L and max_mip, read from the
-// uniform once outside its tap loop.
-fn pyramid_point(q: vec2<i32>, h: f32, z: f32, size: vec2<i32>, log_q: i32, lowest: i32, max_mip: i32) -> vec4<f32> {
+// The texel (xy) of mip m (z) a tap at full-resolution pixel q (in the
+// image), h px from its centre, reads: m = clamp(floor(log2 h) - log2 q, L,
+// max_mip). The caller passes the image size, log2 q, L and max_mip, read
+// from the uniform once outside its tap loop.
+fn tap_texel(q: vec2<i32>, h: f32, size: vec2<i32>, log_q: i32, lowest: i32, max_mip: i32) -> vec3<i32> {
     let m = u32(clamp(firstLeadingBit(i32(h)) - log_q, lowest, max_mip));
     // Level m is floor(size / 2^m) >= 1 texel on each side (host cap).
     let texel = min(q >> vec2<u32>(m), max((size >> vec2<u32>(m)) - 1, vec2<i32>(0)));
-    let zq = textureLoad(z_pyramid, texel, i32(m)).x;
+    return vec3<i32>(texel, i32(m));
+}
+
+// The camera-space point at the centre `pc` of the full-resolution pixel a
+// texel was point-sampled from, at the texel's depth zq, so a tap's xy and z
+// describe the same surface point. w = 1 on sky, where C's depth z stands in
+// so every value stays finite.
+fn texel_point(pc: vec2<f32>, zq: f32, z: f32) -> vec4<f32> {
     let sky = is_sky(zq);
-    let p = view_pos(vec2<f32>(source_pixel(texel, m)) + 0.5, select(zq, z, sky));
-    return vec4<f32>(p, select(0.0, 1.0, sky));
+    return vec4<f32>(view_pos(pc, select(zq, z, sky)), select(0.0, 1.0, sky));
+}
+
+// The point the tap's texel holds in the first layer (`second` false) or the
+// second layer behind it.
+fn layer_point(q: vec2<i32>, h: f32, z: f32, size: vec2<i32>, log_q: i32, lowest: i32, max_mip: i32, second: bool) -> vec4<f32> {
+    let t = tap_texel(q, h, size, log_q, lowest, max_mip);
+    let pc = vec2<f32>(source_pixel(t.xy, u32(t.z))) + 0.5;
+    var zq: f32;
+    if (second) {
+        zq = second_layer_z(t.xy, t.z);
+    } else {
+        zq = textureLoad(z_pyramid, t.xy, t.z).x;
+    }
+    return texel_point(pc, zq, z);
 }
 
 // The point a horizon step at pixel offset `off` from C0 reads. The offset
 // is rounded to the nearest pixel (not truncated like the spiral's), so a
 // step of h >= 1 px never lands on C0 itself. w = 1 when the tap is sky or
 // off the image (a clamped tap would not lie on the slice).
-fn tap_point(c0: vec2<i32>, off: vec2<f32>, h: f32, z: f32) -> vec4<f32> {
+fn tap_point(c0: vec2<i32>, off: vec2<f32>, h: f32, z: f32, second: bool) -> vec4<f32> {
     let size = image_size();
     let q0 = c0 + vec2<i32>(floor(off + 0.5));
     let q = clamp(q0, vec2<i32>(0), size - 1);
-    let p = pyramid_point(q, h, z, size, P.log2_q, i32(level()), P.max_mip);
+    let p = layer_point(q, h, z, size, P.log2_q, i32(level()), P.max_mip, second);
     return vec4<f32>(p.xyz, select(p.w, 1.0, any(q != q0)));
+}
+
+// A horizon step's candidate: its elevation as the cosine from the
+// projected normal (np_len its length), faded by the reference falloff and
+// the thickness weight; 0 (open) on sky, off the image and at C itself. The
+// point is lowered by the bias along n, so a plane never occludes itself.
+fn horizon_candidate(tap: vec4<f32>, c: vec3<f32>, n: vec3<f32>, inv_r: f32, bias: f32, inv_t: f32, np_len: f32) -> f32 {
+    let v = (tap.xyz - c) * inv_r - bias * n;
+    let vv = dot(v, v);
+    if (tap.w > 0.5 || vv < 1.0e-12) {
+        return 0.0;
+    }
+    let f = max(1.0 - vv, 0.0);
+    let w = f * f * f * clamp(2.0 - v.z * inv_t, 0.0, 1.0);
+    return w * clamp(dot(v, n) * inverseSqrt(vv) / np_len, 0.0, 1.0);
 }
 
 // Twice the cosine-weighted measure of one slice side, from the view vector
@@ -194,16 +240,14 @@ fn horizon(t: vec2<i32>, c0: vec2<i32>, c: vec3<f32>, n: vec3<f32>, r_px: f32, b
             let sgn = select(-1.0, 1.0, side == 0);
             for (var k = 0; k < HORIZON_STEPS; k += 1) {
                 let h = max(r_px * (f32(k) + jitter) / f32(HORIZON_STEPS), 1.0);
-                let tap = tap_point(c0, sgn * dir * h, h, c.z);
-                // Lowered by the bias along n, so a plane never occludes itself.
-                let v = (tap.xyz - c) * inv_r - bias * n;
-                let vv = dot(v, v);
-                if (tap.w > 0.5 || vv < 1.0e-12) {
-                    continue;
+                let tap = tap_point(c0, sgn * dir * h, h, c.z, false);
+                var cand = horizon_candidate(tap, c, n, inv_r, bias, inv_t, np_len);
+                if (TWO_LAYERS) {
+                    // The hidden surface behind the step raises the horizon
+                    // when it is higher than the visible one.
+                    let tap2 = tap_point(c0, sgn * dir * h, h, c.z, true);
+                    cand = max(cand, horizon_candidate(tap2, c, n, inv_r, bias, inv_t, np_len));
                 }
-                let f = max(1.0 - vv, 0.0);
-                let w = f * f * f * clamp(2.0 - v.z * inv_t, 0.0, 1.0);
-                let cand = w * clamp(dot(v, n) * inverseSqrt(vv) / np_len, 0.0, 1.0);
                 if (side == 0) {
                     cos_h.x = max(cos_h.x, cand);
                 } else {
@@ -228,6 +272,34 @@ fn horizon(t: vec2<i32>, c0: vec2<i32>, c: vec3<f32>, n: vec3<f32>, r_px: f32, b
     }
     let o = select(0.0, occluded / weight, weight > 1.0e-6);
     return Occlusion(o, safe_normalize(bent, n));
+}
+
+// The estimator's term for a tap point (xyz camera space, w = 1 on sky) at C
+// (c, normal n): .w = the term, .xyz = the term times the tap's unit
+// direction (the bent normal's sum).
+fn tap_term(tap_p: vec4<f32>, c: vec3<f32>, n: vec3<f32>, inv_r: f32, paper_bias: f32, ref_bias: f32, eps: f32, inv_t: f32) -> vec4<f32> {
+    // Sky taps add nothing; they are masked arithmetically (no branch).
+    let sky = tap_p.w > 0.5;
+    let v = (tap_p.xyz - c) * inv_r;
+    let vv = dot(v, v);
+    let vn = dot(v, n);
+    var term: f32;
+    if (ESTIMATOR == PAPER) {
+        term = max(0.0, vn - paper_bias) / (vv + eps);
+    } else {
+        let f = max(1.0 - vv, 0.0);
+        term = f * f * f * max(vn - ref_bias, 0.0) / (vv + eps);
+    }
+    // Thickness: a tap more than t r in front of C (toward the camera)
+    // is a thin surface that hides less; it fades out by 2 t r.
+    term *= clamp(2.0 - v.z * inv_t, 0.0, 1.0);
+    term = select(term, 0.0, sky);
+    var toward = vec3<f32>(0.0);
+    if (BENT_NORMALS) {
+        // A term > 0 has vn > 0, so vv > 0 and the direction is defined.
+        toward = term * v * inverseSqrt(max(vv, 1.0e-20));
+    }
+    return vec4<f32>(toward, term);
 }
 
 // Occlusion at a non-sky working texel t (depth z).
@@ -283,28 +355,27 @@ fn occlusion(t: vec2<i32>, z: f32) -> Occlusion {
         let dir = vec2<f32>(tap.x * rot.x - tap.y * rot.y, tap.x * rot.y + tap.y * rot.x);
         let h = (tap.z + P.temporal_shift) * r_px;
         let q = clamp(c0 + vec2<i32>(dir * h), vec2<i32>(0), size - 1);
-        let tap_p = pyramid_point(q, h, z, size, log_q, lowest, max_mip);
-        // Sky taps add nothing; they are masked arithmetically (no branch in
-        // the loop).
-        let sky = tap_p.w > 0.5;
-        let v = (tap_p.xyz - c) * inv_r;
-        let vv = dot(v, v);
-        let vn = dot(v, n);
-        var term: f32;
-        if (ESTIMATOR == PAPER) {
-            term = max(0.0, vn - paper_bias) / (vv + eps);
-        } else {
-            let f = max(1.0 - vv, 0.0);
-            term = f * f * f * max(vn - ref_bias, 0.0) / (vv + eps);
+        let texel = tap_texel(q, h, size, log_q, lowest, max_mip);
+        let pc = vec2<f32>(source_pixel(texel.xy, u32(texel.z))) + 0.5;
+        let tap_p = texel_point(pc, textureLoad(z_pyramid, texel.xy, texel.z).x, z);
+        let t1 = tap_term(tap_p, c, n, inv_r, paper_bias, ref_bias, eps, inv_t);
+        var term = t1.w;
+        var toward_tap = t1.xyz;
+        if (TWO_LAYERS) {
+            // The second layer's point behind the tap (same pixel).
+            let tap_p2 = texel_point(pc, second_layer_z(texel.xy, texel.z), z);
+            let t2 = tap_term(tap_p2, c, n, inv_r, paper_bias, ref_bias, eps, inv_t);
+            if (P.layer_sum > 0.5) {
+                term = t1.w + t2.w;
+                toward_tap = t1.xyz + t2.xyz;
+            } else if (t2.w > t1.w) {
+                term = t2.w;
+                toward_tap = t2.xyz;
+            }
         }
-        // Thickness: a tap more than t r in front of C (toward the camera)
-        // is a thin surface that hides less; it fades out by 2 t r.
-        term *= clamp(2.0 - v.z * inv_t, 0.0, 1.0);
-        term = select(term, 0.0, sky);
         sum += term;
         if (BENT_NORMALS) {
-            // A term > 0 has vn > 0, so vv > 0 and the direction is defined.
-            toward += term * v * inverseSqrt(max(vv, 1.0e-20));
+            toward += toward_tap;
         }
     }
     // Paper: A = max(0, 1 - 2 sigma / s * sum)^k; reference: max(0, 1 - 5 sigma / s * sum)^k.

@@ -37,7 +37,7 @@ const fn rung(resolution: Resolution, samples: u32, blur: bool, rmse: f32) -> Bu
 /// scenes (courtyard, box_on_plane, the medical body, the Japanese garden,
 /// Sponza's curtains, dragon_res3) at 640x360 with the calibrated constants
 /// and blur R = 2 x stride 1: `cargo bench --bench sweep -- --out docs/sweep`
-/// (2026-12-15, docs/sweep/sweep.json; `tests/ladder.rs` recomputes them from
+/// (2026-12-15, docs/sweep/sweep.json; `tests/suite/ladder.rs` recomputes them from
 /// that file). Settings whose mean differs from a listed one by less than the
 /// truth's own noise (about 1e-4 here) are left out. Which of them is cheapest
 /// for its accuracy depends on the adapter (on llvmpipe one blur pass costs

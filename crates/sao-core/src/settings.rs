@@ -32,6 +32,23 @@ pub enum Estimator {
     Horizon,
 }
 
+/// How a tap's two estimator terms combine when the node reads a second
+/// depth layer (`sao::SaoInputs::second_layer`): the term of the point the
+/// first layer holds at the tap and that of the point the second layer holds
+/// behind it (the same pixel, the nearest surface at least
+/// [`SaoSettings::layer_separation`] behind). Without a second layer both
+/// rules give the one-layer result exactly.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Hash)]
+pub enum LayerCombine {
+    /// The larger of the two terms: a tap counts its nearer or its hidden
+    /// occluder, never both (never darker than either layer alone).
+    Max,
+    /// Their sum (default): both occluders count, as the truth's rays see a
+    /// hidden surface that the first layer's point does not block.
+    #[default]
+    Sum,
+}
+
 /// At which resolution sampling and the blur run. The linear-depth pass always
 /// reads the full-resolution depth, the pyramid is built from it by point
 /// sampling (depth-preserving), and a joint bilateral upsample writes the
@@ -176,6 +193,15 @@ pub struct SaoSettings {
     /// accumulated). Default `None`: off, no history is allocated and no
     /// pass recorded, results identical to a node without it. `Some(n)`: 2..=256.
     pub temporal: Option<u32>,
+    /// The second depth layer's separation `Δ`, in units of the radius `r`:
+    /// the engine's peel pass keeps, per pixel, the nearest surface whose
+    /// view depth is at least `Δ` behind the first layer's (get it in world
+    /// units from [`Self::layer_separation_world`]). Only used when a second
+    /// layer is given. Default 0.25; finite, 0.01..=10.
+    pub layer_separation: f32,
+    /// How each tap combines its first- and second-layer terms. Only used
+    /// when a second layer is given. Default [`LayerCombine::Sum`].
+    pub layer_combine: LayerCombine,
 }
 
 /// The estimator's free constants fitted to the ray-traced truth (reference
@@ -301,7 +327,16 @@ impl SaoSettings {
             bent_normals: false,
             thickness: constants.thickness,
             temporal: None,
+            layer_separation: 0.25,
+            layer_combine: LayerCombine::Sum,
         }
+    }
+
+    /// [`Self::layer_separation`] in world units of view depth (`Δ r`): what
+    /// a peel pass compares view depths against, so the second layer it
+    /// renders is the one these settings describe.
+    pub fn layer_separation_world(&self) -> f32 {
+        self.layer_separation * self.radius
     }
 
     /// Which preset these settings are, ignoring `radius` (a scene property);
@@ -402,6 +437,14 @@ impl SaoSettings {
         if let Some(n) = self.temporal {
             int("temporal", n, 2, 256, "2..=256")?;
         }
+        float(
+            "layer_separation",
+            self.layer_separation,
+            0.01,
+            10.0,
+            false,
+            "0.01..=10",
+        )?;
         Ok(())
     }
 }

@@ -52,6 +52,27 @@ pub fn sample_ao(multisampled_normals: bool) -> String {
     }
 }
 
+/// The one-layer stub of `second_layer_z` in [`SAMPLE_AO`].
+const SECOND_LAYER_STUB: &str =
+    "fn second_layer_z(t: vec2<i32>, m: i32) -> f32 {\n    return SKY_Z;\n}";
+
+/// [`sample_ao`] for a second depth layer: `second_layer_z` reads the second
+/// layer's z pyramid, declared at group 0, binding 5 (`texture_2d<f32>`,
+/// R32Float, the first pyramid's size and levels); compile it with the
+/// override `TWO_LAYERS = true`. The one-layer source declares no binding 5,
+/// so hosts without a second layer bind what they always did.
+pub fn sample_ao_two_layers(multisampled_normals: bool) -> String {
+    let source = sample_ao(multisampled_normals);
+    assert!(
+        source.contains(SECOND_LAYER_STUB),
+        "sample_ao.wgsl lost its second_layer_z stub"
+    );
+    source.replace(
+        SECOND_LAYER_STUB,
+        "@group(0) @binding(5) var z2_pyramid: texture_2d<f32>;\nfn second_layer_z(t: vec2<i32>, m: i32) -> f32 {\n    return textureLoad(z2_pyramid, t, m).x;\n}",
+    )
+}
+
 /// A pass source with every `override` declaration turned into a `const`,
 /// for hosts whose pipeline cache cannot set pipeline-overridable constants
 /// (Bevy 0.19's descriptors have no `constants` field). `values` gives the

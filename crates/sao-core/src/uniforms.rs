@@ -89,8 +89,11 @@ pub struct GpuParams {
     pub reject_abs: f32,
     /// Motion vectors (when given): previous uv = uv - motion.xy * this.
     pub motion_scale: [f32; 2],
+    /// 1: a tap adds its two layers' terms; 0: it takes the larger
+    /// ([`crate::LayerCombine`]). Read only by the two-layer sampling variants.
+    pub layer_sum: f32,
     /// Unused: keeps the matrix below 16-byte aligned (named in WGSL too).
-    pub _pad_motion: [f32; 2],
+    pub _pad_layers: f32,
     /// Current camera space to the previous frame's (column-major).
     pub reprojection: [f32; 16],
     /// The normal buffer's space to camera space (column-major).
@@ -280,7 +283,11 @@ pub fn derive(
         reject_rel: 0.01,
         reject_abs: f(0.1 * r),
         motion_scale: [0.0; 2],
-        _pad_motion: [0.0; 2],
+        layer_sum: match s.layer_combine {
+            crate::LayerCombine::Sum => 1.0,
+            crate::LayerCombine::Max => 0.0,
+        },
+        _pad_layers: 0.0,
         reprojection: glam::Mat4::IDENTITY.to_cols_array(),
         normal_to_view: glam::Mat4::IDENTITY.to_cols_array(),
         blur_weights,
@@ -362,7 +369,8 @@ mod tests {
             reject_rel,
             reject_abs,
             motion_scale,
-            _pad_motion,
+            layer_sum,
+            _pad_layers,
             reprojection,
             normal_to_view,
             blur_weights,
@@ -438,8 +446,9 @@ mod tests {
                 proptest::option::of(0.01f32..=1000.0),
                 proptest::option::of(2u32..=256),
             ),
+            (0.01f32..=10.0, any::<bool>()),
         )
-            .prop_map(|(a, b, c, d)| SaoSettings {
+            .prop_map(|(a, b, c, d, e)| SaoSettings {
                 radius: a.0,
                 samples: a.1,
                 spiral_turns: a.2,
@@ -459,6 +468,12 @@ mod tests {
                 bent_normals: d.2,
                 thickness: d.3,
                 temporal: d.4,
+                layer_separation: e.0,
+                layer_combine: if e.1 {
+                    crate::LayerCombine::Sum
+                } else {
+                    crate::LayerCombine::Max
+                },
             })
     }
 

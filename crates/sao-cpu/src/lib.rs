@@ -1,8 +1,11 @@
 //! A plain-Rust f64 implementation of the `sao` crate's four passes, written
 //! from the formulas (not from the shaders' code paths) so tests can check
-//! the GPU against it pass by pass. Slow and simple on purpose.
+//! the GPU against it pass by pass. Slow and simple on purpose. With a second
+//! depth layer ([`run_layers`]), each tap also evaluates the estimator at the
+//! point the second layer holds at the same pixel and combines the two terms
+//! by [`SaoSettings::layer_combine`].
 
-use sao::{DepthConvention, Estimator, Projection, SaoCamera, SaoSettings};
+use sao::{DepthConvention, Estimator, LayerCombine, Projection, SaoCamera, SaoSettings};
 
 /// Camera-space z written for sky pixels (the GPU's sentinel).
 pub const SKY_Z: f64 = -1.0e30;
@@ -440,6 +443,7 @@ impl PixelTaps {
         frame: &Frame,
         s: &SaoSettings,
         levels: &[Image],
+        second: Option<&[Image]>,
         x: i64,
         y: i64,
         slices: u32,
@@ -479,17 +483,25 @@ impl PixelTaps {
                 for k in 0..steps {
                     let h = (self.r_px * (f64::from(k) + jitter) / f64::from(steps)).max(1.0);
                     let off = (sgn * dir.0 * h, sgn * dir.1 * h);
-                    let Some(q) = Self::tap_point(frame, s, levels, (x, y), off, h) else {
-                        continue;
+                    // The step's candidate in each layer (0: sky, off the
+                    // image or at C); the higher horizon wins.
+                    let candidate = |pyr: &[Image]| -> f64 {
+                        let Some(q) = Self::tap_point(frame, s, pyr, (x, y), off, h) else {
+                            return 0.0;
+                        };
+                        let v = [0, 1, 2].map(|i| (q[i] - self.c[i]) / self.r - bias * n[i]);
+                        let vv = dot(v, v);
+                        if vv < 1e-12 {
+                            return 0.0;
+                        }
+                        let thick = (2.0 - v[2] * self.inv_thickness).clamp(0.0, 1.0);
+                        let w = (1.0 - vv).max(0.0).powi(3) * thick;
+                        w * (dot(v, n) / vv.sqrt() / np_len).clamp(0.0, 1.0)
                     };
-                    let v = [0, 1, 2].map(|i| (q[i] - self.c[i]) / self.r - bias * n[i]);
-                    let vv = dot(v, v);
-                    if vv < 1e-12 {
-                        continue;
+                    let mut cand = candidate(levels);
+                    if let Some(pyr) = second {
+                        cand = cand.max(candidate(pyr));
                     }
-                    let thick = (2.0 - v[2] * self.inv_thickness).clamp(0.0, 1.0);
-                    let w = (1.0 - vv).max(0.0).powi(3) * thick;
-                    let cand = w * (dot(v, n) / vv.sqrt() / np_len).clamp(0.0, 1.0);
                     cos_h[side] = cos_h[side].max(cand);
                 }
             }
@@ -506,6 +518,22 @@ impl PixelTaps {
             occluded / weight
         } else {
             0.0
+        }
+    }
+
+    /// The combined term of a tap whose first layer holds `q1` and whose
+    /// second layer holds `q2` (`None`: sky / nothing behind).
+    fn layered_term(
+        &self,
+        combine: LayerCombine,
+        q1: Option<[f64; 3]>,
+        q2: Option<[f64; 3]>,
+    ) -> f64 {
+        let t1 = q1.map_or(0.0, |q| self.term(q));
+        let t2 = q2.map_or(0.0, |q| self.term(q));
+        match combine {
+            LayerCombine::Sum => t1 + t2,
+            LayerCombine::Max => t1.max(t2),
         }
     }
 
@@ -565,12 +593,27 @@ pub fn visibility(
     x: i64,
     y: i64,
 ) -> f64 {
+    visibility_layers(frame, s, levels, None, normal, from_depth, x, y)
+}
+
+/// [`visibility`] with an optional second layer's pyramid (same sizes).
+#[allow(clippy::too_many_arguments)]
+pub fn visibility_layers(
+    frame: &Frame,
+    s: &SaoSettings,
+    levels: &[Image],
+    second: Option<&[Image]>,
+    normal: [f64; 3],
+    from_depth: bool,
+    x: i64,
+    y: i64,
+) -> f64 {
     let Some(taps) = PixelTaps::at(frame, s, levels[0].at(x, y), normal, from_depth, x, y) else {
         return 1.0;
     };
     if s.estimator == Estimator::Horizon {
         let slices = s.samples.div_ceil(2 * HORIZON_STEPS);
-        return taps.finish(taps.horizon(frame, s, levels, x, y, slices, HORIZON_STEPS));
+        return taps.finish(taps.horizon(frame, s, levels, second, x, y, slices, HORIZON_STEPS));
     }
     let r_px = taps.r_px;
     let phi = std::f64::consts::TAU * rotation_turns(x, y);
@@ -583,9 +626,9 @@ pub fn visibility(
         let h = alpha * r_px;
         let qx = (x + (theta.cos() * h).trunc() as i64).clamp(0, i64::from(frame.width) - 1);
         let qy = (y + (theta.sin() * h).trunc() as i64).clamp(0, i64::from(frame.height) - 1);
-        if let Some(q) = pyramid_point(frame, s, levels, (qx, qy), h) {
-            sum += taps.term(q);
-        }
+        let q1 = pyramid_point(frame, s, levels, (qx, qy), h);
+        let q2 = second.and_then(|pyr| pyramid_point(frame, s, pyr, (qx, qy), h));
+        sum += taps.layered_term(s.layer_combine, q1, q2);
     }
     taps.finish(sum / n_taps)
 }
@@ -603,6 +646,22 @@ pub fn converged_visibility(
     from_depth: bool,
     x: i64,
     y: i64,
+    steps: (u32, u32),
+) -> f64 {
+    converged_visibility_layers(frame, s, z0, None, normal, from_depth, x, y, steps)
+}
+
+/// [`converged_visibility`] with an optional second layer (its linear depth).
+#[allow(clippy::too_many_arguments)]
+pub fn converged_visibility_layers(
+    frame: &Frame,
+    s: &SaoSettings,
+    z0: &Image,
+    second: Option<&Image>,
+    normal: [f64; 3],
+    from_depth: bool,
+    x: i64,
+    y: i64,
     (alpha_steps, angle_steps): (u32, u32),
 ) -> f64 {
     let Some(taps) = PixelTaps::at(frame, s, z0.at(x, y), normal, from_depth, x, y) else {
@@ -612,7 +671,8 @@ pub fn converged_visibility(
         // Slices x steps each way from mip 0 (h >= 1 px, so the mip-0
         // pyramid of one level is what the tap reads).
         let levels = std::slice::from_ref(z0);
-        let o = taps.horizon(frame, s, levels, x, y, angle_steps, alpha_steps);
+        let second = second.map(std::slice::from_ref);
+        let o = taps.horizon(frame, s, levels, second, x, y, angle_steps, alpha_steps);
         return taps.finish(o);
     }
     let r_px = taps.r_px;
@@ -623,11 +683,11 @@ pub fn converged_visibility(
             let theta = std::f64::consts::TAU * (f64::from(j) + 0.5) / f64::from(angle_steps);
             let qx = (x + (theta.cos() * h).trunc() as i64).clamp(0, i64::from(frame.width) - 1);
             let qy = (y + (theta.sin() * h).trunc() as i64).clamp(0, i64::from(frame.height) - 1);
-            let zq = z0.at(qx, qy);
-            if is_sky(zq) {
-                continue;
-            }
-            sum += taps.term(frame.position(qx as f64 + 0.5, qy as f64 + 0.5, zq));
+            let point = |z: &Image| {
+                let zq = z.at(qx, qy);
+                (!is_sky(zq)).then(|| frame.position(qx as f64 + 0.5, qy as f64 + 0.5, zq))
+            };
+            sum += taps.layered_term(s.layer_combine, point(z0), second.and_then(point));
         }
     }
     taps.finish(sum / f64::from(alpha_steps * angle_steps))
@@ -635,12 +695,23 @@ pub fn converged_visibility(
 
 /// [`converged_visibility`] for every pixel (sky = 1), normals from depth.
 pub fn converged(frame: &Frame, s: &SaoSettings, z0: &Image, steps: (u32, u32)) -> Image {
+    converged_layers(frame, s, z0, None, steps)
+}
+
+/// [`converged`] with an optional second layer (its linear depth).
+pub fn converged_layers(
+    frame: &Frame,
+    s: &SaoSettings,
+    z0: &Image,
+    second: Option<&Image>,
+    steps: (u32, u32),
+) -> Image {
     Image::from_fn(frame.width, frame.height, |x, y| {
         if is_sky(z0.at(x, y)) {
             return 1.0;
         }
         let n = normal_from_depth(frame, z0, x, y);
-        converged_visibility(frame, s, z0, n, true, x, y, steps)
+        converged_visibility_layers(frame, s, z0, second, n, true, x, y, steps)
     })
 }
 
@@ -650,6 +721,17 @@ pub fn sample(
     frame: &Frame,
     s: &SaoSettings,
     levels: &[Image],
+    normals: Option<&[[f64; 3]]>,
+) -> (Image, Image) {
+    sample_layers(frame, s, levels, None, normals)
+}
+
+/// [`sample`] with an optional second layer's pyramid (same sizes as `levels`).
+pub fn sample_layers(
+    frame: &Frame,
+    s: &SaoSettings,
+    levels: &[Image],
+    second: Option<&[Image]>,
     normals: Option<&[[f64; 3]]>,
 ) -> (Image, Image) {
     let z = &levels[0];
@@ -662,7 +744,7 @@ pub fn sample(
             Some(ns) => ns[(y * i64::from(w) + x) as usize],
             None => normal_from_depth(frame, z, x, y),
         };
-        visibility(frame, s, levels, n, normals.is_none(), x, y)
+        visibility_layers(frame, s, levels, second, n, normals.is_none(), x, y)
     });
     // 2x2 smoothing: pairs (x, x^1) then (y, y^1) where depth differs by less
     // than 0.02 m per 1.5 m of radius and neither pixel is sky.
@@ -745,9 +827,24 @@ pub fn run(
     height: u32,
     raw_depth: &[f32],
 ) -> Output {
+    run_layers(camera, s, width, height, raw_depth, None)
+}
+
+/// [`run`] with an optional second depth layer (raw depth, same size and
+/// convention; the far value where nothing lies behind the first layer).
+pub fn run_layers(
+    camera: &SaoCamera,
+    s: &SaoSettings,
+    width: u32,
+    height: u32,
+    raw_depth: &[f32],
+    raw_second: Option<&[f32]>,
+) -> Output {
     let frame = Frame::new(camera, width, height);
-    let levels = pyramid(linear_depth(&frame, raw_depth), frame.max_mip(s));
-    let (raw, key) = sample(&frame, s, &levels, None);
+    let max_mip = frame.max_mip(s);
+    let levels = pyramid(linear_depth(&frame, raw_depth), max_mip);
+    let second = raw_second.map(|d| pyramid(linear_depth(&frame, d), max_mip));
+    let (raw, key) = sample_layers(&frame, s, &levels, second.as_deref(), None);
     let visibility = if s.blur {
         blur(s, &blur(s, &raw, &key, 0), &key, 1)
     } else {

@@ -1,12 +1,14 @@
 //! Scenes for the `sao` crate's examples, tests, benches and viewer:
 //! triangle meshes in world space with named objects ([`Scene`]), procedural
 //! test scenes ([`procedural`]), glTF loading ([`load_gltf`]), and a wgpu
-//! depth (+ optional view-space normal) prepass and a shading composite
+//! depth (+ optional view-space normal) prepass, the depth peel that renders
+//! a second depth layer behind it ([`peel`]), and a shading composite
 //! ([`gpu`]).
 
 pub mod effects;
 mod gltf_load;
 pub mod gpu;
+pub mod peel;
 pub mod prepass;
 pub mod procedural;
 pub mod shade;

@@ -245,6 +245,11 @@ impl Prepass {
         }
     }
 
+    /// Whether it renders reversed-Z depth (cleared to 0, `Greater` test).
+    pub fn reversed_z(&self) -> bool {
+        self.reversed_z
+    }
+
     /// Whether it can write accessibility ([`Prepass::with_vertex_ao`]).
     pub fn writes_vertex_ao(&self) -> bool {
         self.vertex_ao.is_some()

@@ -27,6 +27,9 @@ pub fn by_name(name: &str) -> Result<Scene, SceneError> {
         "crease" => crease(),
         "thin_wall" => thin_wall(),
         "fence" => fence(),
+        "slab_over_sphere" => slab_over_sphere(),
+        "nested_shells" => nested_shells(),
+        "box_behind_wall" => box_behind_wall(),
         other => return Err(SceneError::UnknownScene(other.to_string())),
     })
 }
@@ -131,6 +134,42 @@ impl Builder {
         let start = self.obj.positions.len() as u32;
         for r in 0..=rings {
             let theta = std::f32::consts::PI * r as f32 / rings as f32;
+            for s in 0..=segments {
+                let phi = std::f32::consts::TAU * s as f32 / segments as f32;
+                let n = Vec3::new(
+                    theta.sin() * phi.cos(),
+                    theta.cos(),
+                    -theta.sin() * phi.sin(),
+                );
+                self.vertex(centre + n * radius, n);
+            }
+        }
+        let row = segments + 1;
+        for r in 0..rings {
+            for s in 0..segments {
+                let a = start + r * row + s;
+                let b = a + row;
+                self.obj
+                    .indices
+                    .extend_from_slice(&[a, b, b + 1, a, b + 1, a + 1]);
+            }
+        }
+    }
+
+    /// The part of a UV sphere with polar angle theta in [theta0, theta1]
+    /// (0 at +y): an open shell (a bowl when theta0 > 0) with outward normals.
+    fn sphere_zone(
+        &mut self,
+        centre: Vec3,
+        radius: f32,
+        theta0: f32,
+        theta1: f32,
+        rings: u32,
+        segments: u32,
+    ) {
+        let start = self.obj.positions.len() as u32;
+        for r in 0..=rings {
+            let theta = theta0 + (theta1 - theta0) * r as f32 / rings as f32;
             for s in 0..=segments {
                 let phi = std::f32::consts::TAU * s as f32 / segments as f32;
                 let n = Vec3::new(
@@ -339,6 +378,95 @@ pub fn thin_wall() -> Scene {
     scene(
         "thin_wall",
         vec![ground(100.0), b.finish("panel")],
+        view,
+        0.5,
+    )
+}
+
+/// A slab (2 x 0.3 x 2 m) floating 0.15 m over the top of a sphere of
+/// radius 0.6 resting on the plane, seen from in front and above: the
+/// sphere's top and the ground around it are shaded by the slab's
+/// underside, which the depth buffer hides behind the slab's top face.
+/// A second depth layer holds it. AO radius 0.5.
+pub fn slab_over_sphere() -> Scene {
+    let mut sphere = Builder::default();
+    sphere.sphere(Vec3::new(0.0, 0.6, 0.0), 0.6, 32, 64);
+    let mut slab = Builder::default();
+    slab.aabb(Vec3::new(-1.0, 1.35, -1.0), Vec3::new(1.0, 1.65, 1.0));
+    let view = View {
+        eye: DVec3::new(1.2, 2.4, 3.4),
+        target: DVec3::new(0.0, 0.8, 0.0),
+        fov_y: 1.0,
+        near: 0.05,
+        far: 200.0,
+    };
+    scene(
+        "slab_over_sphere",
+        vec![ground(100.0), sphere.finish("sphere"), slab.finish("slab")],
+        view,
+        0.5,
+    )
+}
+
+/// Nested shells: a sphere (radius 0.8) inside a larger open shell (a bowl
+/// of radius 1.2 cut open above 60 degrees from the top), on the plane,
+/// seen from above into the bowl: the bowl's inner wall beyond the sphere
+/// is shaded by the sphere's far side, which the depth buffer hides behind
+/// the sphere's near side, as an organ's capsule hides what lies inside it.
+/// AO radius 0.5.
+pub fn nested_shells() -> Scene {
+    let mut inner = Builder::default();
+    inner.sphere(Vec3::new(0.0, 1.0, 0.0), 0.8, 32, 64);
+    let mut shell = Builder::default();
+    shell.sphere_zone(
+        Vec3::new(0.0, 1.2, 0.0),
+        1.2,
+        std::f32::consts::FRAC_PI_3,
+        std::f32::consts::PI,
+        32,
+        64,
+    );
+    let view = View {
+        eye: DVec3::new(0.8, 4.0, 2.4),
+        target: DVec3::new(0.0, 0.6, 0.0),
+        fov_y: 1.0,
+        near: 0.05,
+        far: 200.0,
+    };
+    scene(
+        "nested_shells",
+        vec![
+            ground(100.0),
+            shell.finish("shell"),
+            inner.finish("inner sphere"),
+        ],
+        view,
+        0.5,
+    )
+}
+
+/// A box (1 x 1.2 x 1 m) standing 0.2 m behind a thin wall (2 cm thick,
+/// 0.8 m high, 3 m wide), seen from in front and above: the box's upper part
+/// shows over the wall, its lower front face and the ground between them
+/// are hidden behind the wall. The wall's back lies within 2 cm of its
+/// front, so one layer already holds what shades the visible surfaces: the
+/// control case, where a second layer must not make things worse. AO
+/// radius 0.5.
+pub fn box_behind_wall() -> Scene {
+    let mut wall = Builder::default();
+    wall.aabb(Vec3::new(-1.5, 0.0, 0.2), Vec3::new(1.5, 0.8, 0.22));
+    let mut b = Builder::default();
+    b.aabb(Vec3::new(-0.5, 0.0, -1.0), Vec3::new(0.5, 1.2, 0.0));
+    let view = View {
+        eye: DVec3::new(0.7, 1.8, 3.0),
+        target: DVec3::new(0.0, 0.5, -0.3),
+        fov_y: 1.0,
+        near: 0.05,
+        far: 200.0,
+    };
+    scene(
+        "box_behind_wall",
+        vec![ground(100.0), wall.finish("wall"), b.finish("box")],
         view,
         0.5,
     )

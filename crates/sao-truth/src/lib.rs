@@ -5,10 +5,17 @@
 //!   the AO radius, weighted by the same distance falloff as the estimator
 //!   compared with, stratified and seeded per pixel (deterministic), on all
 //!   cores (rayon), over an obvhs BVH.
+//! - [`LayeredVisibility`]: the same truth split by where each ray's
+//!   occluder lies as the camera sees it (first depth layer, second layer,
+//!   hidden deeper, off screen): what a one- or two-layer screen-space
+//!   estimator can ever reach.
 //! - [`metrics`]: RMSE, mean absolute error, 99th-percentile error, and the
 //!   error within a few pixels of depth discontinuities (edge leak).
 
+mod layers;
 pub mod metrics;
+
+pub use layers::{DepthLayers, LayerClass, LayeredVisibility};
 
 use glam::{DVec3, Vec3, Vec3A};
 use obvhs::cwbvh::CwBvh;
@@ -109,11 +116,31 @@ impl RayTracer {
         falloff: Falloff,
         seed: u64,
     ) -> f32 {
+        let mut occlusion = 0.0f64;
+        let count = self.hemisphere(p, n, radius, rays, falloff, seed, |_, w| {
+            occlusion += f64::from(w);
+        });
+        (1.0 - occlusion / f64::from(count)) as f32
+    }
+
+    /// Traces the hemisphere rays of [`Self::visibility_at`] and calls `hit`
+    /// with each first hit (scene-local point, falloff weight); returns the
+    /// number of rays (the mean's denominator).
+    #[allow(clippy::too_many_arguments)]
+    fn hemisphere(
+        &self,
+        p: Vec3,
+        n: Vec3,
+        radius: f32,
+        rays: u32,
+        falloff: Falloff,
+        seed: u64,
+        mut hit: impl FnMut(Vec3, f32),
+    ) -> u32 {
         let side = (rays as f32).sqrt().ceil().max(1.0) as u32;
         let (t, b) = n.any_orthonormal_pair();
         let mut rng = Rng(seed.wrapping_mul(0x9e37_79b9_7f4a_7c15) | 1);
         let lift = n * (1e-4 * radius.max(1e-30)).max(p.abs().max_element() * 4e-7);
-        let mut occlusion = 0.0f64;
         for i in 0..side {
             for j in 0..side {
                 // Uniform point on the unit disk (concentric map), lifted to the
@@ -124,11 +151,11 @@ impl RayTracer {
                 let dz = (1.0 - dx * dx - dy * dy).max(0.0).sqrt();
                 let dir = (t * dx + b * dy + n * dz).normalize_or(n);
                 if let Some((hit_t, _)) = self.hit(p + lift, dir, radius) {
-                    occlusion += f64::from(falloff.weight(hit_t, radius));
+                    hit(p + lift + dir * hit_t, falloff.weight(hit_t, radius));
                 }
             }
         }
-        (1.0 - occlusion / f64::from(side * side)) as f32
+        side * side
     }
 
     /// The primary ray through the centre of pixel (x, y) of a `width` x
@@ -182,6 +209,20 @@ impl RayTracer {
         width: u32,
         height: u32,
     ) -> Vec<Option<(Vec3, Vec3, f64)>> {
+        self.primary(view, camera, width, height)
+            .into_iter()
+            .map(|h| h.map(|h| (h.point, h.normal, h.z)))
+            .collect()
+    }
+
+    /// [`Self::primary_hits`] with each pixel's ray kept.
+    fn primary(
+        &self,
+        view: &View,
+        camera: &SaoCamera,
+        width: u32,
+        height: u32,
+    ) -> Vec<Option<Primary>> {
         let world_to_view = view.view_matrix();
         let view_to_world = world_to_view.inverse();
         let eye_local = (view.eye - self.origin).as_vec3();
@@ -207,7 +248,15 @@ impl RayTracer {
                     Some((t, n)) if t * cos >= near_t => {
                         let n = if n.dot(dir) > 0.0 { -n } else { n };
                         let z = -f64::from(t) * f64::from(cos);
-                        Some((origin + dir * t, n, z))
+                        Some(Primary {
+                            origin,
+                            dir,
+                            cos,
+                            far_t,
+                            point: origin + dir * t,
+                            normal: n,
+                            z,
+                        })
                     }
                     _ => None,
                 }
@@ -237,6 +286,21 @@ impl RayTracer {
             })
             .collect()
     }
+}
+
+/// A pixel's primary ray and its visible point (scene-local).
+struct Primary {
+    origin: Vec3,
+    dir: Vec3,
+    /// Cosine between the ray and the view axis (view depth = t * cos).
+    cos: f32,
+    /// The far plane's view depth (`f32::MAX` when infinite).
+    far_t: f32,
+    point: Vec3,
+    /// Unit normal facing the ray.
+    normal: Vec3,
+    /// Camera-space z (negative).
+    z: f64,
 }
 
 /// Shirley-Chiu concentric map of the unit square onto the unit disk.

@@ -31,7 +31,7 @@ pub enum Method {
     /// further away). The paper descends when `d² < 4A`. `descend` must be
     /// finite and ≥ 1 (so a parent holding the receiver is always opened);
     /// larger is slower and closer to exact. Measured pass-1 error against the
-    /// exact sum at `descend` 4 / 16 (tests/hierarchy.rs): RMSE 0.033 / 0.011
+    /// exact sum at `descend` 4 / 16 (tests/vertex_ao/hierarchy.rs): RMSE 0.033 / 0.011
     /// on the dragon (res4), 0.030 / 0.012 on the medical body, which costs
     /// about 2.7 times more node visits at 16; the hierarchy under-shadows (a
     /// large disk's solid angle saturates where the sum of its parts does not).

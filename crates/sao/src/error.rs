@@ -62,6 +62,18 @@ pub enum SaoError {
     #[error("the device was lost: {0}")]
     DeviceLost(String),
     /// The normal texture's size differs from the depth texture's.
+    /// The second depth layer differs from the first in size, format or
+    /// sample count: `what` names the property, `depth` and `second` give
+    /// each texture's value.
+    #[error("second depth layer's {what} is {second}, the depth's is {depth}: they must match")]
+    SecondLayerMismatch {
+        /// "size", "format" or "sample count".
+        what: &'static str,
+        /// The depth texture's value.
+        depth: String,
+        /// The second layer's value.
+        second: String,
+    },
     #[error("normal texture is {normal:?}, depth is {depth:?}: they must match")]
     SizeMismatch {
         /// Depth size (width, height).

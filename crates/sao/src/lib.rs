@@ -19,7 +19,9 @@
 //!
 //! Optional: bent normals ([`SaoSettings::bent_normals`]), accumulated by the
 //! sampling pass, blurred with the same weights, read from
-//! [`SaoNode::bent_normals`].
+//! [`SaoNode::bent_normals`]; a second depth layer
+//! ([`SaoInputs::second_layer`]), whose hidden surfaces every tap also counts
+//! (the linear-depth and pyramid passes then build its pyramid too).
 //!
 //! ```no_run
 //! # fn frame(device: &wgpu::Device, queue: &wgpu::Queue, depth: &wgpu::Texture) -> Result<(), sao::SaoError> {
@@ -28,7 +30,7 @@
 //! let camera = SaoCamera::perspective(1.0, 0.1, f64::INFINITY, DepthConvention::ReversedZ);
 //! let settings = SaoSettings { radius: 1.5, ..Default::default() };
 //! // every frame: prepare uploads / reallocates, encode only records
-//! node.prepare(device, queue, &SaoInputs { depth, normals: None }, &camera, &settings)?;
+//! node.prepare(device, queue, &SaoInputs { depth, normals: None, second_layer: None }, &camera, &settings)?;
 //! let mut encoder = device.create_command_encoder(&Default::default());
 //! node.encode(&mut encoder);
 //! queue.submit([encoder.finish()]);
@@ -66,9 +68,9 @@ pub use node::{DeviceLossFlag, SaoNode};
 pub use sao_core;
 pub use sao_core::{
     AUTHORS, BudgetRung, CALIBRATED, CALIBRATED_HORIZON, Calibration, DepthConvention, Estimator,
-    LADDER, MIN_STILL_SAMPLES, NormalEncoding, PRIOR_MS_PER_MEGAPIXEL, PriorCosts, Projection,
-    Quality, Resolution, SaoBudget, SaoCamera, SaoPass, SaoSettings, SaoTimings, SettingsError,
-    spiral_turns_for,
+    LADDER, LayerCombine, MIN_STILL_SAMPLES, NormalEncoding, PRIOR_MS_PER_MEGAPIXEL, PriorCosts,
+    Projection, Quality, Resolution, SaoBudget, SaoCamera, SaoPass, SaoSettings, SaoTimings,
+    SettingsError, spiral_turns_for,
 };
 pub use timing::GpuTimer;
 
@@ -127,6 +129,20 @@ pub struct SaoInputs<'a> {
     /// or world space ([`NormalInput::space`]).
     /// `None`: normals are reconstructed from depth.
     pub normals: Option<NormalInput<'a>>,
+    /// Optional second depth layer: per pixel, the nearest surface whose view
+    /// depth is at least [`SaoSettings::layer_separation_world`] behind the
+    /// first layer's, cleared to the far value (1, or 0 with reversed-Z)
+    /// where there is none. Same size, format, sample count (read at sample
+    /// 0) and depth convention as `depth`, `TEXTURE_BINDING`. Each tap then
+    /// also counts the hidden surface behind it
+    /// ([`SaoSettings::layer_combine`]), which the first layer alone cannot
+    /// see (organs inside organs, the underside of a floating slab). `None`
+    /// (the default): the one-layer node, no extra target or pass. An engine
+    /// renders it with a peel pass: its opaque geometry again, two-sided,
+    /// into a second depth target, discarding every fragment whose view
+    /// depth is less than the first layer's (read at the same pixel) plus Δ;
+    /// see the crate README.
+    pub second_layer: Option<&'a wgpu::Texture>,
 }
 
 /// Per-pixel motion for temporal accumulation (see

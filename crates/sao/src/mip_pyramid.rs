@@ -1,6 +1,8 @@
 //! Pass 2 (`mip_pyramid.wgsl`). Reads z pyramid level m and writes level
 //! m + 1 (R32Float, floor sizes) by the rotated-grid point sample, one
-//! dispatch per level, all in one compute pass.
+//! dispatch per level, all in one compute pass; the second layer's pyramid,
+//! when there is one, by the same kernel, so a texel of either pyramid holds
+//! the same source pixel.
 
 use crate::gpu::{Kernel, Slot};
 use crate::targets::Resources;
@@ -25,15 +27,15 @@ impl MipPyramid {
         ))
     }
 
-    /// Binds each pair of consecutive pyramid levels.
+    /// Binds each pair of consecutive levels of each pyramid.
     pub fn bind(&self, r: &Resources<'_>) -> Bound {
         use wgpu::BindingResource as R;
         let shape = &r.targets.shape;
+        let second = r.targets.second.iter().map(|p| &p.levels);
         Bound(
-            r.targets
-                .levels
-                .windows(2)
-                .enumerate()
+            std::iter::once(&r.targets.levels)
+                .chain(second)
+                .flat_map(|levels| levels.windows(2).enumerate())
                 .map(|(m, pair)| {
                     let group = self.0.bind(
                         r.device,

@@ -137,6 +137,7 @@ impl DeviceLossFlag {
 /// Each pass bound to one (targets, inputs) pair, and what this frame runs.
 struct Bound {
     depth: wgpu::Texture,
+    second: Option<wgpu::Texture>,
     normals: Option<wgpu::Texture>,
     motion: Option<wgpu::Texture>,
     linear: linear_depth::Bound,
@@ -296,6 +297,7 @@ impl SaoNode {
                     bent: false,
                     temporal: false,
                     compact: None,
+                    two_layers: false,
                 },
             ),
             bound: None,
@@ -462,6 +464,37 @@ impl SaoNode {
             return Err(SaoError::UnsupportedDepthFormat(depth.format()));
         }
         check_input("depth", depth)?;
+        if let Some(second) = inputs.second_layer {
+            check_input("second layer", second)?;
+            let mismatch = |what, depth: String, second: String| {
+                Err(SaoError::SecondLayerMismatch {
+                    what,
+                    depth,
+                    second,
+                })
+            };
+            if (second.width(), second.height()) != (width, height) {
+                return mismatch(
+                    "size",
+                    format!("{width}x{height}"),
+                    format!("{}x{}", second.width(), second.height()),
+                );
+            }
+            if second.format() != depth.format() {
+                return mismatch(
+                    "format",
+                    format!("{:?}", depth.format()),
+                    format!("{:?}", second.format()),
+                );
+            }
+            if second.sample_count() != depth.sample_count() {
+                return mismatch(
+                    "sample count",
+                    depth.sample_count().to_string(),
+                    second.sample_count().to_string(),
+                );
+            }
+        }
         if let Some(n) = &inputs.normals {
             let t = n.texture;
             check_input("normal", t)?;
@@ -543,6 +576,7 @@ impl SaoNode {
             bent: settings.bent_normals,
             temporal: settings.temporal.is_some(),
             compact: self.compact.as_ref().map(|c| c.0),
+            two_layers: inputs.second_layer.is_some(),
         };
         // Temporal: this frame's spiral offsets, the reprojection, and whether
         // the history may be used (committed to self.history only on success).
@@ -594,8 +628,10 @@ impl SaoNode {
         }
         let resized = self.targets.shape != shape;
         let normals = inputs.normals.as_ref().map(|n| n.texture.clone());
+        let second = inputs.second_layer.cloned();
         let same_inputs = self.bound.as_ref().is_some_and(|b| {
             b.depth == *depth
+                && b.second == second
                 && b.normals == normals
                 && b.motion.as_ref() == motion_input.as_ref().map(|m| &m.0)
         });
@@ -604,7 +640,8 @@ impl SaoNode {
         let blur = captured(device, || {
             self.blur.with_radius(device, settings.blur_radius)
         })?;
-        self.sample.support(device, normals.as_ref())?;
+        self.sample
+            .support(device, normals.as_ref(), second.is_some())?;
         let (targets, bound) = captured(device, || {
             let targets = resized.then(|| Targets::new(device, shape));
             let bound = (resized || !same_inputs).then(|| {
@@ -612,6 +649,7 @@ impl SaoNode {
                     device,
                     targets.as_ref().unwrap_or(&self.targets),
                     depth,
+                    second,
                     normals,
                     motion_input.map(|m| m.0),
                 )
@@ -659,6 +697,7 @@ impl SaoNode {
         device: &wgpu::Device,
         t: &Targets,
         depth: &wgpu::Texture,
+        second: Option<wgpu::Texture>,
         normals: Option<wgpu::Texture>,
         motion: Option<wgpu::Texture>,
     ) -> Bound {
@@ -670,7 +709,7 @@ impl SaoNode {
             unused_storage: &self.unused_storage,
         };
         Bound {
-            linear: self.linear.bind(&r, depth),
+            linear: self.linear.bind(&r, depth, second.as_ref()),
             mips: self.mip.bind(&r),
             sample: self.sample.bind(&r, normals.as_ref()),
             blur: self.blur.bind(&r),
@@ -679,6 +718,7 @@ impl SaoNode {
             compact: self.compact.as_ref().and_then(|(_, pass)| pass.bind(&r)),
             parity: 0,
             depth: depth.clone(),
+            second,
             normals,
             motion,
             estimator: crate::Estimator::Reference,
@@ -808,6 +848,13 @@ impl SaoNode {
     /// camera-space z (negative, world units; sky = -1e30). For debug views.
     pub fn linear_depth(&self) -> &wgpu::Texture {
         &self.targets.pyramid
+    }
+
+    /// The second depth layer's z pyramid, like [`Self::linear_depth`]
+    /// (sky where nothing lies behind the first layer), when the last
+    /// `prepare` was given [`crate::SaoInputs::second_layer`].
+    pub fn second_linear_depth(&self) -> Option<&wgpu::Texture> {
+        self.targets.second.as_ref().map(|p| &p.texture)
     }
 
     /// Levels in the z pyramid (1 = mip 0 only).

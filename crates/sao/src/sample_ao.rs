@@ -1,6 +1,7 @@
 //! Pass 3 (`sample_ao.wgsl`). Reads the z pyramid (all levels) and, in its
 //! normal-buffer variants, the engine's normals (view or world space,
-//! single-sampled or multisampled and read at sample 0); writes
+//! single-sampled or multisampled and read at sample 0), and in its
+//! two-layer variants the second depth layer's z pyramid; writes
 //! (visibility, blur key) as Rg32Float at the working level (into the
 //! temporal pass's scratch target when temporal accumulation is on) and, in
 //! its bent-normal variants, the bent normals as Rgba16Float.
@@ -11,107 +12,144 @@ use crate::{Estimator, SaoError};
 
 const FLAGS: [&str; 4] = ["USE_NORMAL_BUFFER", "ESTIMATOR", "BENT_NORMALS", "HORIZON"];
 
+/// Which inputs a set of variants is compiled for.
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+struct Kind {
+    /// The normal input is declared `texture_multisampled_2d<f32>`.
+    multisampled_normals: bool,
+    /// `TWO_LAYERS`: the second layer's pyramid is read.
+    two_layers: bool,
+}
+
+const SINGLE: Kind = Kind {
+    multisampled_normals: false,
+    two_layers: false,
+};
+
 /// The sampling pass compiled once per (normal source, sum estimator, bent
 /// normals, horizon estimator), all sharing one bind-group layout; the
-/// variants for multisampled normal buffers are compiled on the first
-/// `prepare` that is given one ([`Self::support`]).
+/// variants for multisampled normal buffers and for a second depth layer
+/// are compiled on the first `prepare` that is given one ([`Self::support`]),
+/// so a node that never sees them compiles only the one-layer set.
 pub(crate) struct SampleAo {
-    single: Variants,
-    multisampled: Option<Variants>,
+    sets: Vec<(Kind, Variants)>,
 }
 
 /// The pass bound to one pyramid, normal input and output chain.
 pub(crate) struct Bound {
     group: wgpu::BindGroup,
     normals: bool,
-    multisampled_normals: bool,
+    kind: Kind,
     bent: bool,
     /// One invocation per 2x2 quad of the working size.
     size: (u32, u32),
 }
 
-/// With `multisampled_normals` the normal input is declared
-/// `texture_multisampled_2d<f32>` (read at sample 0); the rest is the same.
-fn variants(device: &wgpu::Device, multisampled_normals: bool) -> Variants {
-    let (label, normals) = if multisampled_normals {
-        (
+/// The variants of one [`Kind`]: with `multisampled_normals` the normal input
+/// is declared `texture_multisampled_2d<f32>` (read at sample 0); with
+/// `two_layers`, `TWO_LAYERS` is on. The rest is the same source.
+fn variants(device: &wgpu::Device, kind: Kind) -> Variants {
+    let (label, normals) = match (kind.multisampled_normals, kind.two_layers) {
+        (false, false) => ("sao sampling", Slot::Texture),
+        (true, false) => (
             "sao sampling (multisampled normals)",
             Slot::TextureMultisampled,
+        ),
+        (false, true) => ("sao sampling (two layers)", Slot::Texture),
+        (true, true) => (
+            "sao sampling (two layers, multisampled normals)",
+            Slot::TextureMultisampled,
+        ),
+    };
+    let slots = [
+        Slot::Uniform,
+        Slot::Texture,
+        normals,
+        Slot::Storage(wgpu::TextureFormat::Rg32Float),
+        Slot::Storage(wgpu::TextureFormat::Rgba16Float),
+        Slot::Texture,
+    ];
+    if kind.two_layers {
+        let source = sao_core::shaders::sample_ao_two_layers(kind.multisampled_normals);
+        Variants::new(
+            device,
+            label,
+            &source,
+            &slots,
+            &[("TWO_LAYERS", 1.0)],
+            &FLAGS,
         )
     } else {
-        ("sao sampling", Slot::Texture)
-    };
-    let source = sao_core::shaders::sample_ao(multisampled_normals);
-    Variants::new(
-        device,
-        label,
-        &source,
-        &[
-            Slot::Uniform,
-            Slot::Texture,
-            normals,
-            Slot::Storage(wgpu::TextureFormat::Rg32Float),
-            Slot::Storage(wgpu::TextureFormat::Rgba16Float),
-        ],
-        &[],
-        &FLAGS,
-    )
+        // The one-layer source declares no binding 5.
+        let source = sao_core::shaders::sample_ao(kind.multisampled_normals);
+        Variants::new(device, label, &source, &slots[..5], &[], &FLAGS)
+    }
 }
 
 impl SampleAo {
     pub fn new(device: &wgpu::Device) -> Self {
         Self {
-            single: variants(device, false),
-            multisampled: None,
+            sets: vec![(SINGLE, variants(device, SINGLE))],
         }
     }
 
-    /// Compiles the multisampled-normal variants (inside error scopes) when
-    /// `normals` is multisampled and they are not built yet.
+    /// Compiles (inside error scopes) the variants for these inputs when they
+    /// are not built yet: multisampled `normals`, a second layer.
     pub fn support(
         &mut self,
         device: &wgpu::Device,
         normals: Option<&wgpu::Texture>,
+        two_layers: bool,
     ) -> Result<(), SaoError> {
-        if normals.is_some_and(|n| n.sample_count() > 1) && self.multisampled.is_none() {
-            self.multisampled = Some(captured(device, || variants(device, true))?);
+        let kind = Kind {
+            multisampled_normals: normals.is_some_and(|n| n.sample_count() > 1),
+            two_layers,
+        };
+        if !self.sets.iter().any(|(k, _)| *k == kind) {
+            let set = captured(device, || variants(device, kind))?;
+            self.sets.push((kind, set));
         }
         Ok(())
     }
 
-    /// The variants for single-sampled or multisampled normals (the latter
-    /// built by [`Self::support`] before any bind group needs them).
-    fn variants(&self, multisampled_normals: bool) -> &Variants {
-        match (multisampled_normals, &self.multisampled) {
-            (true, Some(ms)) => ms,
-            _ => &self.single,
-        }
+    /// The variants for `kind` (built by [`Self::support`] before any bind
+    /// group needs them; the one-layer set otherwise).
+    fn variants(&self, kind: Kind) -> &Variants {
+        self.sets
+            .iter()
+            .find(|(k, _)| *k == kind)
+            .map_or(&self.sets[0].1, |(_, v)| v)
     }
 
-    /// Binds the pyramid, `normals` (or the stand-in) and the chain's first
-    /// targets: `ao.work[0]`, or the scratch `ao.work[1]` the temporal pass
-    /// reads when there is a history.
+    /// Binds the pyramid, `normals` (or the stand-in), the chain's first
+    /// targets (`ao.work[0]`, or the scratch `ao.work[1]` the temporal pass
+    /// reads when there is a history) and, with two layers, the second
+    /// layer's pyramid.
     pub fn bind(&self, r: &Resources<'_>, normals: Option<&wgpu::Texture>) -> Bound {
         use wgpu::BindingResource as R;
         let t = r.targets;
         let normal_view = normals.map(|n| n.create_view(&Default::default()));
-        let multisampled_normals = normals.is_some_and(|n| n.sample_count() > 1);
+        let kind = Kind {
+            multisampled_normals: normals.is_some_and(|n| n.sample_count() > 1),
+            two_layers: t.second.is_some(),
+        };
         let raw = usize::from(t.history.is_some());
-        let group = self.variants(multisampled_normals).bind(
-            r.device,
-            &[
-                r.uniform(),
-                R::TextureView(&t.pyramid_view),
-                R::TextureView(normal_view.as_ref().unwrap_or(r.unused_texture)),
-                R::TextureView(&t.ao.work[raw].view),
-                r.bent_write(0),
-            ],
-        );
+        let mut resources = vec![
+            r.uniform(),
+            R::TextureView(&t.pyramid_view),
+            R::TextureView(normal_view.as_ref().unwrap_or(r.unused_texture)),
+            R::TextureView(&t.ao.work[raw].view),
+            r.bent_write(0),
+        ];
+        if let Some(p) = &t.second {
+            resources.push(R::TextureView(&p.view));
+        }
+        let group = self.variants(kind).bind(r.device, &resources);
         let (w, h) = t.shape.work;
         Bound {
             group,
             normals: normals.is_some(),
-            multisampled_normals,
+            kind,
             bent: t.shape.bent,
             size: (w.div_ceil(2), h.div_ceil(2)),
         }
@@ -119,7 +157,7 @@ impl SampleAo {
 
     /// The variant for the bound inputs and `estimator`.
     pub fn dispatch(&self, pass: &mut wgpu::ComputePass<'_>, b: &Bound, estimator: Estimator) {
-        self.variants(b.multisampled_normals)
+        self.variants(b.kind)
             .get(&[
                 b.normals,
                 estimator == Estimator::Reference,

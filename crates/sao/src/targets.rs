@@ -1,4 +1,5 @@
-//! The node's size-dependent textures: the z pyramid, the working pair of
+//! The node's size-dependent textures: the z pyramid (and the second depth
+//! layer's, only when one is given), the working pair of
 //! (visibility, key) textures at the working level, the full-resolution output
 //! when the working level is reduced, and the bent normals only when asked for.
 
@@ -22,6 +23,8 @@ pub(crate) struct Shape {
     pub temporal: bool,
     /// The compact output's format (R16Float or R8Unorm), if any.
     pub compact: Option<wgpu::TextureFormat>,
+    /// A second depth layer's z pyramid.
+    pub two_layers: bool,
 }
 
 /// A texture and its full view.
@@ -43,6 +46,33 @@ impl Target {
     fn of(texture: wgpu::Texture) -> Self {
         Self {
             view: texture.create_view(&Default::default()),
+            texture,
+        }
+    }
+}
+
+/// A z pyramid other than the first: its texture, full view and one view per level.
+pub(crate) struct Pyramid {
+    pub texture: wgpu::Texture,
+    pub view: wgpu::TextureView,
+    pub levels: Vec<wgpu::TextureView>,
+}
+
+impl Pyramid {
+    fn new(device: &wgpu::Device, label: &str, shape: &Shape) -> Self {
+        let texture = target(
+            device,
+            label,
+            Z_FORMAT,
+            shape.width,
+            shape.height,
+            shape.max_mip + 1,
+        );
+        Self {
+            view: texture.create_view(&Default::default()),
+            levels: (0..=shape.max_mip)
+                .map(|m| level_view(&texture, m))
+                .collect(),
             texture,
         }
     }
@@ -82,6 +112,9 @@ pub(crate) struct Targets {
     pub pyramid: wgpu::Texture,
     pub pyramid_view: wgpu::TextureView,
     pub levels: Vec<wgpu::TextureView>,
+    /// The second depth layer's z pyramid (same size, levels and point
+    /// sample as the first), with [`Shape::two_layers`].
+    pub second: Option<Pyramid>,
     pub ao: Chain,
     pub bent: Option<Chain>,
     /// Temporal accumulation's ping-pong history, at the working size.
@@ -117,6 +150,10 @@ impl Targets {
     /// Bytes of every texture here (see [`crate::SaoNode::allocated_bytes`]).
     pub fn bytes(&self) -> u64 {
         texture_bytes(&self.pyramid)
+            + self
+                .second
+                .as_ref()
+                .map_or(0, |p| texture_bytes(&p.texture))
             + self.ao.bytes()
             + self.bent.as_ref().map_or(0, Chain::bytes)
             + self
@@ -146,6 +183,9 @@ impl Targets {
                 .map(|m| level_view(&pyramid, m))
                 .collect(),
             pyramid,
+            second: shape
+                .two_layers
+                .then(|| Pyramid::new(device, "sao z pyramid (second layer)", &shape)),
             ao: Chain::new(device, "visibility", AO_FORMAT, &shape),
             bent: shape
                 .bent

@@ -377,6 +377,7 @@ impl Renderer {
                     encoding: NormalEncoding::Signed,
                     space: sao::NormalSpace::View,
                 }),
+            second_layer: None,
         };
         // The camera's transform, for temporal accumulation's reprojection.
         self.node.set_world_to_view(params.view.view_matrix());

@@ -89,7 +89,11 @@ impl Node for SaoEffect {
             .prepare(
                 cx.device,
                 cx.queue,
-                &SaoInputs { depth, normals },
+                &SaoInputs {
+                    depth,
+                    normals,
+                    second_layer: None,
+                },
                 &cx.frame.camera,
                 &settings,
             )

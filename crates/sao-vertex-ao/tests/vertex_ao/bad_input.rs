@@ -2,8 +2,6 @@
 //! degenerate meshes and out-of-range settings give typed errors or a
 //! documented fallback, never a panic.
 
-mod common;
-
 use glam::Vec3;
 use sao_vertex_ao::{Elements, Error, Method, Settings, cpu};
 

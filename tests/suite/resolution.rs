@@ -1,7 +1,7 @@
 //! Half- and quarter-resolution AO (issue 8): the joint bilateral upsample
 //! against the full-resolution result of the same node, on box_on_plane.
 
-mod common;
+use crate::common;
 
 use common::{Frame, camera, run};
 use sao::{DepthConvention, Resolution, SaoPass, SaoSettings};

@@ -3,7 +3,7 @@
 //! settings change reset the history; a surface uncovered by a camera move
 //! is not given the occluder's history; outputs stay finite.
 
-mod common;
+use crate::common;
 
 use common::gpu;
 use glam::DVec3;
@@ -166,6 +166,7 @@ fn cuts_resizes_and_settings_changes_reset_the_history() {
         &sao::SaoInputs {
             depth,
             normals: None,
+            second_layer: None,
         },
         &acc.camera,
         &s,

@@ -3,7 +3,7 @@
 //! Tolerance 1e-4 on accessibility and 1e-3 on bent normals (f32 sums in a
 //! different order; set on lavapipe, Mesa's Vulkan on the CPU).
 
-mod common;
+use crate::common;
 
 use common::{quad, sphere};
 use glam::Vec3;

@@ -5,7 +5,7 @@
 //! the same tiny preset (every sum measured on both devices) and with a 0 s
 //! limit (every sum extrapolated, none run).
 
-mod common;
+use crate::common;
 
 use sao_bench::config::SweepConfig;
 use sao_bench::config::{Device, Sum, VertexAoConfig};

@@ -5,7 +5,7 @@
 //! - the calibrated defaults are closer to the truth than the authors'
 //!   constants (so losing the calibration fails a test).
 
-mod common;
+use crate::common;
 
 use common::gpu;
 use sao::{Quality, SaoSettings};

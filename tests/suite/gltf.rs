@@ -1,7 +1,7 @@
 //! glTF loading: real files from ../shared/scenes keep node names and
 //! hierarchy and render through the node; bad files give errors naming them.
 
-mod common;
+use crate::common;
 
 use sao::{DepthConvention, SaoSettings};
 use sao_scene::{SceneError, load_gltf};
@@ -154,11 +154,11 @@ fn a_file_that_panics_the_gltf_parser_gives_an_error() {
     for (name, bytes) in [
         (
             "validation.glb",
-            &include_bytes!("data/gltf_json_panic.glb")[..],
+            &include_bytes!("../data/gltf_json_panic.glb")[..],
         ),
         (
             "reader.glb",
-            &include_bytes!("data/gltf_reader_panic.glb")[..],
+            &include_bytes!("../data/gltf_reader_panic.glb")[..],
         ),
     ] {
         match sao_scene::load_gltf_slice(bytes, name) {
@@ -168,11 +168,7 @@ fn a_file_that_panics_the_gltf_parser_gives_an_error() {
     }
 }
 
-/// The fuzz targets' helpers (triangle files, the folder with a secret
-/// outside it) reused for the named cases below.
-#[path = "../fuzz/src/lib.rs"]
-#[allow(dead_code)]
-mod fuzz_bodies;
+use crate::fuzz_bodies;
 
 /// Writes `scene/scene.gltf` with a buffer URI under the fuzz root and loads it.
 fn load_with_uri(uri: &str) -> Result<sao_scene::Scene, SceneError> {

@@ -2,7 +2,7 @@
 //! quad's solid angle, the inside and outside of a closed sphere, two disks
 //! through several passes, bent normals, Heron areas.
 
-mod common;
+use crate::common;
 
 use common::{Mesh, quad, sphere};
 use glam::Vec3;

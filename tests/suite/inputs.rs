@@ -6,7 +6,7 @@
 //! the compact outputs (R16Float, R8Unorm) hold the Rg32Float visibility
 //! to their formats' rounding.
 
-mod common;
+use crate::common;
 
 use common::gpu;
 use sao::{
@@ -71,6 +71,7 @@ fn render_with(r: &mut SceneRun, projection: glam::DMat4, use_normals: bool) -> 
             encoding: NormalEncoding::Signed,
             space: NormalSpace::View,
         }),
+        second_layer: None,
     };
     r.node
         .prepare(&g.device, &g.queue, &inputs, &r.camera, &settings())
@@ -216,6 +217,7 @@ fn world_space_normals_match_the_same_normals_in_view_space() {
                 encoding: *encoding,
                 space: NormalSpace::World,
             }),
+            second_layer: None,
         };
         node.set_world_to_view(view);
         let out = frame(&mut node, input).expect("world-space normals");

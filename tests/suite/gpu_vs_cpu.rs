@@ -13,7 +13,7 @@
 //!   SAO_DEBUG_PIXELS=1 to list them;
 //! - blur: 2e-3 per pixel on the same input.
 
-mod common;
+use crate::common;
 
 use common::{compare, run_with};
 use sao::{DepthConvention, Estimator, SaoCamera, SaoSettings};

@@ -3,7 +3,7 @@
 //! output's values), a lost device, and a soak of 1000 prepares whose host
 //! and GPU memory must stay flat.
 
-mod common;
+use crate::common;
 
 use common::gpu;
 use sao::{
@@ -117,6 +117,7 @@ fn prepare_with(
         &SaoInputs {
             depth,
             normals: None,
+            second_layer: None,
         },
         cam,
         s,
@@ -160,6 +161,7 @@ fn arrays_3d_textures_and_multiview_targets_are_typed_errors() {
                     encoding: NormalEncoding::Signed,
                     space: sao::NormalSpace::View,
                 }),
+                second_layer: None,
             },
             &camera(),
             &settings(),
@@ -340,6 +342,7 @@ fn a_lost_device_is_a_typed_error_from_the_next_prepare() {
     let inputs = SaoInputs {
         depth: &depth,
         normals: None,
+        second_layer: None,
     };
     node.prepare(&g.device, &g.queue, &inputs, &camera(), &settings())
         .expect("before the loss");
@@ -414,6 +417,7 @@ fn a_thousand_prepares_with_changing_sizes_keep_memory_flat() {
         let inputs = SaoInputs {
             depth: &depth,
             normals: None,
+            second_layer: None,
         };
         node.prepare(&g.device, &g.queue, &inputs, &camera(), &s)
             .expect("valid frame");

@@ -1,7 +1,7 @@
 //! Every WGSL file of the crate parses and validates with naga, as the nodes
 //! assemble them (common.wgsl prepended): no GPU needed.
 
-const COMMON: &str = include_str!("../src/shaders/common.wgsl");
+const COMMON: &str = include_str!("../../src/shaders/common.wgsl");
 
 fn validate(name: &str, source: &str) {
     let module = naga::front::wgsl::parse_str(source)
@@ -19,11 +19,11 @@ fn composites_validate() {
     for (name, body) in [
         (
             "env_light.wgsl",
-            include_str!("../src/shaders/env_light.wgsl"),
+            include_str!("../../src/shaders/env_light.wgsl"),
         ),
         (
             "debug_view.wgsl",
-            include_str!("../src/shaders/debug_view.wgsl"),
+            include_str!("../../src/shaders/debug_view.wgsl"),
         ),
     ] {
         validate(name, &format!("{COMMON}{body}"));

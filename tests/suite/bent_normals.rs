@@ -1,7 +1,7 @@
 //! Bent normals (issue 6): the mean unoccluded direction the sampling pass
 //! can write beside visibility. Checked against geometry, not recorded output.
 
-mod common;
+use crate::common;
 
 use common::{Frame, camera, gpu, plane_view, run, run_with};
 use glam::{DMat3, DVec3};

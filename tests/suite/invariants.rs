@@ -3,7 +3,7 @@
 //! are finite and in [0, 1] with sky exactly 1, and only the work asked for
 //! is recorded.
 
-mod common;
+use crate::common;
 
 use common::{camera, gpu, plane_view, run, run_with};
 use sao::{DepthConvention, SaoCamera, SaoPass, SaoSettings};
@@ -279,6 +279,7 @@ fn bad_input_gives_typed_errors_and_keeps_the_last_frame() {
     let ok = SaoInputs {
         depth: &depth,
         normals: None,
+        second_layer: None,
     };
     node.prepare(&g.device, &g.queue, &ok, &cam, &s)
         .expect("valid input");
@@ -307,7 +308,8 @@ fn bad_input_gives_typed_errors_and_keeps_the_last_frame() {
         bad(prep(
             SaoInputs {
                 depth: &color,
-                normals: None
+                normals: None,
+                second_layer: None,
             },
             &cam,
             &s
@@ -318,7 +320,8 @@ fn bad_input_gives_typed_errors_and_keeps_the_last_frame() {
         bad(prep(
             SaoInputs {
                 depth: &no_binding,
-                normals: None
+                normals: None,
+                second_layer: None,
             },
             &cam,
             &s
@@ -330,7 +333,8 @@ fn bad_input_gives_typed_errors_and_keeps_the_last_frame() {
         bad(prep(
             SaoInputs {
                 depth: &depth,
-                normals: n(&small_normals)
+                normals: n(&small_normals),
+                second_layer: None,
             },
             &cam,
             &s
@@ -341,7 +345,8 @@ fn bad_input_gives_typed_errors_and_keeps_the_last_frame() {
         bad(prep(
             SaoInputs {
                 depth: &depth,
-                normals: n(&int_normals)
+                normals: n(&int_normals),
+                second_layer: None,
             },
             &cam,
             &s

@@ -6,7 +6,7 @@
 //! < 0.045 and mean bias < 0.035; at 16, RMSE < 0.02, bias < 0.015 and the
 //! worst receiver < 0.12.
 
-mod common;
+use crate::common;
 
 use sao_vertex_ao::{Combine, Elements, Gathered, Method, Settings, Tree, cpu};
 

@@ -190,3 +190,107 @@ fn the_traced_image_is_deterministic_finite_and_dark_at_contacts() {
         "open ground and sky stay 1"
     );
 }
+
+/// A top-down view of `boxes` on a ground plane, 48x36, and its layered truth
+/// (64 rays, r = 0.5, reference falloff, separation `delta`).
+fn layered_top_down(
+    boxes: &[(Vec3, Vec3)],
+    delta: f32,
+) -> (sao_truth::LayeredVisibility, Vec<f32>) {
+    let view = sao_scene::View {
+        eye: glam::DVec3::new(0.0, 5.0, 0.0),
+        target: glam::DVec3::ZERO,
+        fov_y: 1.0,
+        near: 0.05,
+        far: 100.0,
+    };
+    let scene = sao_scene::procedural::boxes("layers", Some(50.0), boxes, view);
+    let cam = sao::SaoCamera::perspective(
+        view.fov_y,
+        view.near,
+        view.far,
+        sao::DepthConvention::ReversedZ,
+    );
+    let rt = RayTracer::new(&scene);
+    let layered =
+        rt.layered_visibility_image(&view, &cam, 48, 36, 0.5, 64, Falloff::Reference, delta);
+    let plain = rt.visibility_image(&view, &cam, 48, 36, 0.5, 64, Falloff::Reference);
+    (layered, plain)
+}
+
+#[test]
+fn the_layered_truth_is_the_truth_and_its_classes_sum_to_it() {
+    let slab = [(Vec3::new(-1.0, 0.15, -1.0), Vec3::new(1.0, 0.45, 1.0))];
+    let (layered, plain) = layered_top_down(&slab, 0.1);
+    assert_eq!(layered.truth, plain, "same rays, seeds and falloff");
+    for (t, o) in layered.truth.iter().zip(&layered.occlusion) {
+        assert!(o.iter().all(|v| (0.0..=1.0).contains(v)));
+        assert!(
+            (1.0 - t - o.iter().sum::<f32>()).abs() < 1e-5,
+            "truth {t}, classes {o:?}"
+        );
+    }
+    // Depth layers: the slab's top at 4.55, its underside (0.3 behind) second.
+    let centre = 18 * 48 + 24;
+    let (d1, d2) = (
+        layered.layers.first[centre].unwrap(),
+        layered.layers.second[centre].unwrap(),
+    );
+    assert!(
+        (d1 - 4.55).abs() < 1e-3 && (d2 - 4.85).abs() < 1e-3,
+        "layers {d1} {d2}"
+    );
+}
+
+#[test]
+fn a_floating_slab_occludes_the_ground_from_the_second_layer() {
+    // Seen from straight above, the ground around a slab floating 0.15 over it
+    // is shaded by the slab's underside, which the depth buffer hides behind
+    // the slab's top: the second layer (0.3 behind the top, Δ = 0.1) holds it.
+    let slab = [(Vec3::new(-1.0, 0.15, -1.0), Vec3::new(1.0, 0.45, 1.0))];
+    let (layered, _) = layered_top_down(&slab, 0.1);
+    let all = vec![true; layered.truth.len()];
+    let s = layered.shares(&all);
+    assert!(
+        s[1] > 0.5 && s[0] < 0.3,
+        "shares first/second/hidden/off {s:?}"
+    );
+    let e1 = errors(&layered.first_layer_ceiling(), &layered.truth, &all).rmse;
+    let e2 = errors(&layered.two_layer_ceiling(), &layered.truth, &all).rmse;
+    // Measured: 0.0122 and 0.0035.
+    assert!(
+        e1 > 0.008 && e2 < 0.5 * e1,
+        "ceilings: one layer {e1}, two layers {e2}"
+    );
+}
+
+#[test]
+fn an_occluder_outside_the_image_is_off_screen_and_visible_surfaces_are_first() {
+    // A wall just right of the frame (half width at the ground: 5 tan(0.5)
+    // 4/3 = 3.64): all the ground's occlusion comes from off screen.
+    let wall = [(Vec3::new(3.7, 0.0, -5.0), Vec3::new(4.0, 3.0, 5.0))];
+    let (layered, _) = layered_top_down(&wall, 0.1);
+    let all = vec![true; layered.truth.len()];
+    let s = layered.shares(&all);
+    assert!(s[3] > 0.95, "shares first/second/hidden/off {s:?}");
+    // The inside corner seen from its own view: every occluder is visible.
+    let scene = sao_scene::procedural::inside_corner();
+    let cam = sao::SaoCamera::perspective(
+        scene.view.fov_y,
+        scene.view.near,
+        scene.view.far,
+        sao::DepthConvention::ReversedZ,
+    );
+    let l = RayTracer::new(&scene).layered_visibility_image(
+        &scene.view,
+        &cam,
+        48,
+        36,
+        scene.ao_radius,
+        64,
+        Falloff::Reference,
+        0.25 * scene.ao_radius,
+    );
+    let s = l.shares(&vec![true; l.truth.len()]);
+    assert!(s[0] > 0.9, "inside corner: shares {s:?}");
+}

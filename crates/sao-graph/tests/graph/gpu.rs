@@ -4,7 +4,7 @@
 //! lighting darker at the box/plane contact than in the open, timings, and
 //! that the graph's slots really share textures.
 
-mod common;
+use crate::common;
 
 use common::{camera, gpu, read_bytes, read_floats};
 use glam::DVec3;

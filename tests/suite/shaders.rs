@@ -29,6 +29,23 @@ fn every_sao_shader_validates() {
         validate(&name, &format!("{common}\n{src}"));
         passes += 1;
     }
+    // The generated variants: multisampled inputs and the second layer.
+    for ms in [false, true] {
+        validate(
+            "linear_depth (ms)",
+            &format!("{common}\n{}", sao::sao_core::shaders::linear_depth(ms)),
+        );
+        validate(
+            "sample_ao",
+            &format!("{common}\n{}", sao::sao_core::shaders::sample_ao(ms)),
+        );
+        let two = sao::sao_core::shaders::sample_ao_two_layers(ms);
+        assert!(
+            two.contains("@binding(5)")
+                && !sao::sao_core::shaders::sample_ao(ms).contains("@binding(5)")
+        );
+        validate("sample_ao (two layers)", &format!("{common}\n{two}"));
+    }
     assert_eq!(
         passes, 7,
         "one WGSL file per pass: linear depth, mip pyramid, sampling, temporal, blur, upsample, output"
