@@ -76,9 +76,18 @@ struct Args {
     #[arg(long, value_delimiter = ',')]
     thicknesses: Option<Vec<f32>>,
     /// With --calibrate: separations Δ (units of r) of the second depth layer
-    /// for the layer ceilings, instead of the preset's.
+    /// for the layer ceilings and the two-layer grid, instead of the preset's.
     #[arg(long, value_delimiter = ',')]
     layer_separations: Option<Vec<f32>>,
+    /// With --calibrate: the two-layer grid's intensities instead of the preset's.
+    #[arg(long, value_delimiter = ',')]
+    two_layer_intensities: Option<Vec<f32>>,
+    /// With --calibrate: the two-layer grid's contrasts instead of the preset's.
+    #[arg(long, value_delimiter = ',')]
+    two_layer_contrasts: Option<Vec<f32>>,
+    /// With --calibrate: no two-layer grid.
+    #[arg(long)]
+    one_layer: bool,
     /// cargo bench passes --bench; ignored.
     #[arg(long, hide = true)]
     bench: bool,
@@ -130,7 +139,21 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             if v.iter().any(|d| !(d.is_finite() && *d > 0.0)) {
                 return Err("--layer-separations: each must be finite and > 0".into());
             }
+            if let Some(g) = &mut config.two_layer {
+                g.separations = v.clone();
+            }
             config.layer_separations = v;
+        }
+        if let Some(g) = &mut config.two_layer {
+            if let Some(v) = args.two_layer_intensities {
+                g.intensities = v;
+            }
+            if let Some(v) = args.two_layer_contrasts {
+                g.contrasts = v;
+            }
+        }
+        if args.one_layer {
+            config.two_layer = None;
         }
         config.images = Some(args.out.join("images"));
         let report = calibrate::run(&gpu, config, |line| eprintln!("{line}"));

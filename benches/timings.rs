@@ -4,7 +4,10 @@
 //! `cargo bench --bench timings -- [--width 1920 --height 1080 --runs 15 --warmup 3 --radius 1.5 --samples 11 --resolution half --bent-normals]`
 //!
 //! `--ladder` instead times the whole node at every rung of `sao::LADDER`
-//! (the budget controller's candidates).
+//! (the budget controller's candidates). `--second-layer` instead times the
+//! one-layer and the two-layer node side by side, round-robin in the same
+//! run (each pass in its own submission), and the depth peel that renders
+//! the second layer (the engine's cost), with both nodes' bytes a pixel.
 
 use clap::Parser;
 use sao::{Resolution, SaoPass, SaoSettings};
@@ -37,6 +40,10 @@ struct Args {
     /// Time every rung of the budget ladder instead (whole node, wall clock).
     #[arg(long)]
     ladder: bool,
+    /// Time the one-layer and the two-layer node (and the depth peel) side
+    /// by side instead.
+    #[arg(long)]
+    second_layer: bool,
     /// Temporal accumulation with this cap on frames (off when absent).
     #[arg(long)]
     temporal: Option<u32>,
@@ -119,6 +126,140 @@ fn ladder(gpu: &Gpu, run: &mut SceneRun, args: &Args) -> Result<(), Box<dyn std:
     Ok(())
 }
 
+/// The one-layer and the two-layer node on the same depth, each pass alone,
+/// round-robin; the peel pass alone; bytes a pixel of each node.
+fn layers(
+    gpu: &Gpu,
+    args: &Args,
+    settings: &SaoSettings,
+) -> Result<(), Box<dyn std::error::Error>> {
+    let scene = sao_scene::procedural::courtyard();
+    let (w, h) = (args.width, args.height);
+    let mut one = SceneRun::of_scene(gpu, &scene, w, h, false, false)?;
+    let mut two = SceneRun::of_scene(gpu, &scene, w, h, false, false)?;
+    two.set_second_layer(gpu, true);
+    one.render(gpu, settings, false)?;
+    two.render(gpu, settings, false)?;
+    let floor = CopyFloor::new(gpu, w, h);
+    let passes = two.node.passes();
+    let time_pass = |run: &SceneRun, pass: SaoPass| {
+        let mut encoder = gpu.device.create_command_encoder(&Default::default());
+        run.node.encode_pass(&mut encoder, pass);
+        time_submission(gpu, encoder)
+    };
+    let time_peel = || {
+        let (peel, target) = two.second.as_ref().expect("second layer on");
+        let mut encoder = gpu.device.create_command_encoder(&Default::default());
+        peel.encode(
+            &gpu.device,
+            &gpu.queue,
+            &mut encoder,
+            &two.gpu_scene,
+            &two.targets.depth,
+            target,
+            &two.view,
+            two.projection(),
+            settings.layer_separation_world(),
+            &[],
+        )
+        .expect("peel");
+        time_submission(gpu, encoder)
+    };
+    let time_prepass = || {
+        let mut encoder = gpu.device.create_command_encoder(&Default::default());
+        two.prepass.encode(
+            &gpu.queue,
+            &mut encoder,
+            &two.gpu_scene,
+            &two.targets,
+            &two.view,
+            two.projection(),
+            &[],
+        );
+        time_submission(gpu, encoder)
+    };
+    let mut rows: Vec<(SaoPass, Vec<f64>, Vec<f64>)> = passes
+        .iter()
+        .map(|&p| (p, Vec::new(), Vec::new()))
+        .collect();
+    let (mut whole1, mut whole2, mut peels, mut prepasses, mut floors) =
+        (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    for i in 0..args.warmup + args.runs {
+        let mut sample = Vec::new();
+        for &pass in &passes {
+            sample.push((time_pass(&one, pass), time_pass(&two, pass)));
+        }
+        let whole = |run: &SceneRun| {
+            let mut encoder = gpu.device.create_command_encoder(&Default::default());
+            run.node.encode(&mut encoder);
+            time_submission(gpu, encoder)
+        };
+        let (w1, w2) = (whole(&one), whole(&two));
+        let (peel, pre) = (time_peel(), time_prepass());
+        let (_, f) = floor.run(gpu);
+        if i < args.warmup {
+            continue;
+        }
+        for ((_, a, b), (x, y)) in rows.iter_mut().zip(sample) {
+            a.push(x);
+            b.push(y);
+        }
+        whole1.push(w1);
+        whole2.push(w2);
+        peels.push(peel);
+        prepasses.push(pre);
+        floors.push(f);
+    }
+    let m = |v: &[f64]| Stats::of(v).median;
+    println!("adapter: {}", gpu.describe());
+    println!(
+        "scene: courtyard, {w}x{h}, s = {}, r = {} m, {:?} resolution, separation {} r ({:?}), {} runs after {} warm-up, round-robin\n",
+        args.samples,
+        args.radius,
+        args.resolution,
+        settings.layer_separation,
+        settings.layer_combine,
+        args.runs,
+        args.warmup
+    );
+    println!("| pass | one layer: wall ms (median) | two layers | two / one |");
+    println!("|---|---|---|---|");
+    for (pass, a, b) in &rows {
+        println!(
+            "| {} | {:.2} | {:.2} | {:.2} |",
+            pass.label(),
+            m(a),
+            m(b),
+            m(b) / m(a)
+        );
+    }
+    println!(
+        "| **whole node, one submission** | {:.2} | {:.2} | {:.2} |",
+        m(&whole1),
+        m(&whole2),
+        m(&whole2) / m(&whole1)
+    );
+    println!(
+        "\nengine's cost: depth prepass {:.2} ms, depth peel (second layer) {:.2} ms = {:.2}x the prepass; copy floor (R32Float) {:.2} ms",
+        m(&prepasses),
+        m(&peels),
+        m(&peels) / m(&prepasses),
+        m(&floors)
+    );
+    let px = f64::from(w) * f64::from(h);
+    println!(
+        "node GPU memory: one layer {:.1} bytes a pixel, two layers {:.1} (plus the engine's second depth target, {} bytes a pixel)",
+        one.node.allocated_bytes() as f64 / px,
+        two.node.allocated_bytes() as f64 / px,
+        two.targets
+            .depth
+            .format()
+            .block_copy_size(Some(wgpu::TextureAspect::DepthOnly))
+            .unwrap_or(4)
+    );
+    Ok(())
+}
+
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args = Args::parse();
     let gpu = Gpu::new()?;
@@ -152,6 +293,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         temporal: args.temporal,
         ..Default::default()
     };
+    if args.second_layer {
+        return layers(&gpu, &args, &settings);
+    }
     run.render(&gpu, &settings, false)?; // prepass once; the node re-runs on the same depth
     let floor = CopyFloor::new(&gpu, w, h);
 

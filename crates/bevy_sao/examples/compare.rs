@@ -20,6 +20,12 @@
 //!   timestamps do not time passes): in each round every configuration is
 //!   timed and then the frame without AO, so its cost is a paired
 //!   difference; the median over rounds is reported.
+//! - **Two depth layers**: Bevy 0.19 has no second prepass layer, so the
+//!   two-layer rows (and a one-layer row to pair them with) run the wgpu
+//!   node (`sao::SaoNode`, the same WGSL) on the same triangles and camera,
+//!   through sao-scene's prepass and depth peel; their AO ms is the wall
+//!   time of the node (and, with two layers, the peel) in one submission,
+//!   median over the rounds.
 
 #[path = "../tests/common/mod.rs"]
 mod common;
@@ -51,6 +57,10 @@ enum Config {
     Off,
     Bevy(Level),
     Sao(SaoQuality),
+    /// The wgpu node at the default settings, one or two depth layers.
+    Node {
+        two_layers: bool,
+    },
 }
 
 impl Config {
@@ -69,6 +79,8 @@ impl Config {
                 }
             ),
             Config::Sao(q) => format!("SAO {q:?}"),
+            Config::Node { two_layers: false } => "SAO Medium, wgpu node, one layer".into(),
+            Config::Node { two_layers: true } => "SAO Medium, wgpu node, two layers".into(),
         }
     }
 }
@@ -289,7 +301,8 @@ fn configure(app: &mut App, camera: Entity, config: Config) {
     let mut e = app.world_mut().entity_mut(camera);
     e.remove::<(Sao, ScreenSpaceAmbientOcclusion)>();
     match config {
-        Config::Off => {}
+        // The wgpu node runs outside the app.
+        Config::Off | Config::Node { .. } => {}
         Config::Bevy(quality_level) => {
             e.insert(ScreenSpaceAmbientOcclusion {
                 quality_level,
@@ -433,6 +446,8 @@ fn main() {
                 )
             })
             .collect();
+        let mut measured = measured;
+        measured.extend(wgpu_node_rows(&scene, camera, w, h, a.rounds));
         for (config, median, cost, ao) in measured {
             let open: Vec<bool> = mask
                 .iter()
@@ -477,6 +492,67 @@ fn main() {
         Ok(()) => println!("wrote {}", a.out.join("compare.png").display()),
         Err(e) => eprintln!("no plot: {e}"),
     }
+}
+
+/// The wgpu node (default settings at Bevy's radius) with one and with two
+/// depth layers on `scene` through `camera`: (config, frame ms, AO ms,
+/// visibility). AO ms: the node (and the peel) in one submission, wall
+/// clock, median over `rounds`.
+fn wgpu_node_rows(
+    scene: &Scene,
+    camera: SaoCamera,
+    w: u32,
+    h: u32,
+    rounds: usize,
+) -> Vec<(Config, f64, f64, Vec<f32>)> {
+    let gpu = sao_bench::Gpu::expect();
+    let settings = sao_core::SaoSettings {
+        radius: BEVY_RADIUS,
+        ..Default::default()
+    };
+    [false, true]
+        .into_iter()
+        .map(|two_layers| {
+            let mut run = sao_bench::scenes::SceneRun::new(
+                &gpu,
+                scene,
+                scene.view,
+                camera,
+                wgpu::TextureFormat::Depth32Float,
+                false,
+                w,
+                h,
+                false,
+            )
+            .expect("wgpu node");
+            run.set_second_layer(&gpu, two_layers);
+            run.render(&gpu, &settings, false).expect("render");
+            let times: Vec<f64> = (0..rounds.max(1))
+                .map(|_| {
+                    let mut encoder = gpu.device.create_command_encoder(&Default::default());
+                    if let Some((peel, target)) = &run.second {
+                        peel.encode(
+                            &gpu.device,
+                            &gpu.queue,
+                            &mut encoder,
+                            &run.gpu_scene,
+                            &run.targets.depth,
+                            target,
+                            &run.view,
+                            run.projection(),
+                            settings.layer_separation_world(),
+                            &[],
+                        )
+                        .expect("peel");
+                    }
+                    run.node.encode(&mut encoder);
+                    sao_bench::timer::time_submission(&gpu, encoder)
+                })
+                .collect();
+            let ms = Stats::of(&times).median;
+            (Config::Node { two_layers }, ms, ms, run.visibility(&gpu))
+        })
+        .collect()
 }
 
 fn table(rows: &[Row], a: &Args, adapter: &str) -> String {

@@ -71,6 +71,19 @@
 //! - The first frames after a camera gets [`Sao`], while the pipelines
 //!   compile, have no occlusion (visibility 1), never garbage.
 //!
+//! # A second depth layer (not here)
+//! The wgpu node can also read a second depth layer (`sao::SaoInputs::second_layer`,
+//! the surfaces the first layer hides). Bevy 0.19's prepass writes one depth
+//! texture per view, so this node does not. It would take: a render-graph
+//! node after the prepass that draws the view's opaque phase again into a
+//! second depth attachment (cleared to the far value, two-sided), with a
+//! prepass-pipeline specialisation whose fragment shader reads the first
+//! layer's depth and discards fragments nearer than it plus
+//! `SaoSettings::layer_separation_world`; then the second layer through the
+//! same linear-depth and pyramid passes into a second pyramid, and the
+//! sampling pass built from `sao_core::shaders::sample_ao_two_layers` with
+//! `TWO_LAYERS` on and that pyramid at binding 5.
+//!
 //! # Moving to Bevy 0.20
 //! It needs rustc 1.97. What would change: the `bevy` version here; the
 //! wgpu version it brings (sao-core has no wgpu, so nothing in it); and

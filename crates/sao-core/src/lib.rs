@@ -25,8 +25,8 @@ pub use budget::{
 };
 pub use camera::{CameraConstants, DepthConvention, Projection, SaoCamera};
 pub use settings::{
-    AUTHORS, CALIBRATED, CALIBRATED_HORIZON, Calibration, Estimator, LayerCombine, Quality,
-    Resolution, SaoSettings, spiral_turns_for,
+    AUTHORS, CALIBRATED, CALIBRATED_HORIZON, CALIBRATED_TWO_LAYER, Calibration, Estimator,
+    LayerCombine, Quality, Resolution, SaoSettings, TwoLayerCalibration, spiral_turns_for,
 };
 
 /// A settings field, budget or camera out of its documented range. `sao`

@@ -197,10 +197,12 @@ pub struct SaoSettings {
     /// the engine's peel pass keeps, per pixel, the nearest surface whose
     /// view depth is at least `Δ` behind the first layer's (get it in world
     /// units from [`Self::layer_separation_world`]). Only used when a second
-    /// layer is given. Default 0.25; finite, 0.01..=10.
+    /// layer is given. Default 0.25 (calibrated, [`CALIBRATED_TWO_LAYER`]);
+    /// finite, 0.01..=10.
     pub layer_separation: f32,
     /// How each tap combines its first- and second-layer terms. Only used
-    /// when a second layer is given. Default [`LayerCombine::Sum`].
+    /// when a second layer is given. Default [`LayerCombine::Sum`]
+    /// (calibrated, [`CALIBRATED_TWO_LAYER`]).
     pub layer_combine: LayerCombine,
 }
 
@@ -267,6 +269,46 @@ impl Calibration {
     }
 }
 
+/// The constants fitted for the node with a second depth layer: a
+/// [`Calibration`] plus the combine rule and the separation.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TwoLayerCalibration {
+    /// Estimator, intensity, contrast, thickness.
+    pub constants: Calibration,
+    /// How each tap combines its two layers' terms.
+    pub combine: LayerCombine,
+    /// The second layer's separation Δ, units of r.
+    pub separation: f32,
+}
+
+impl TwoLayerCalibration {
+    /// `settings` with these constants, combine rule and separation
+    /// (everything else kept).
+    pub fn apply(self, settings: SaoSettings) -> SaoSettings {
+        SaoSettings {
+            layer_combine: self.combine,
+            layer_separation: self.separation,
+            ..self.constants.apply(settings)
+        }
+    }
+}
+
+/// The two-layer calibration: the reference estimator, `σ = 0.25`, `k = 1.25`,
+/// infinitely thick, the two terms summed, `Δ = 0.25 r`: what
+/// [`SaoSettings::default`] uses when a second layer is given. Fitted by
+/// `cargo bench --bench sweep -- --calibrate` with a two-layer grid (2026-12-21,
+/// llvmpipe; docs/calibration/two_layers/calibration.md): over the sum and max
+/// rules, Δ in {0.1, 0.25, 0.5} r, σ in 0.1..=0.6 and k in {0.85, 1, 1.25,
+/// 1.5}, the lowest mean RMSE against the truth on the same training scenes
+/// as [`CALIBRATED`]: 0.0286 (one layer: 0.0311); held out 0.0751 (one layer:
+/// 0.0908; the medical body 0.110 against 0.167). The same σ and k as one
+/// layer, so a node with and without a second layer needs no other settings.
+pub const CALIBRATED_TWO_LAYER: TwoLayerCalibration = TwoLayerCalibration {
+    constants: CALIBRATED,
+    combine: LayerCombine::Sum,
+    separation: 0.25,
+};
+
 /// The original authors' constants (`σ = 1`, `k = 1`, infinitely thick):
 /// their look, about twice too dark in creases against the ray-traced truth.
 pub const AUTHORS: Calibration = Calibration {
@@ -327,8 +369,8 @@ impl SaoSettings {
             bent_normals: false,
             thickness: constants.thickness,
             temporal: None,
-            layer_separation: 0.25,
-            layer_combine: LayerCombine::Sum,
+            layer_separation: CALIBRATED_TWO_LAYER.separation,
+            layer_combine: CALIBRATED_TWO_LAYER.combine,
         }
     }
 

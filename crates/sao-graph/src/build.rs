@@ -54,6 +54,11 @@ pub struct EffectsConfig {
     pub sao_reads_normals: bool,
     /// The prepass's depth convention at build (the prepass follows the frame's camera).
     pub depth: DepthConvention,
+    /// Feed SAO a second depth layer, which the prepass then renders with a
+    /// depth peel at the SAO settings' separation: SAO also sees surfaces the
+    /// first layer hides, at the cost of the peel and the second layer's
+    /// linear depth, pyramid and taps.
+    pub second_layer: bool,
 }
 
 impl EffectsConfig {
@@ -65,6 +70,7 @@ impl EffectsConfig {
             timestamps: false,
             sao_reads_normals: false,
             depth: DepthConvention::ReversedZ,
+            second_layer: false,
         }
     }
 
@@ -118,7 +124,8 @@ pub fn build(
         },
         config.sao_reads_normals,
         bent || config.view == FinalView::BentNormals,
-    )?;
+    )?
+    .with_second_layer(config.second_layer);
     let nodes: Vec<Box<dyn Node>> = vec![
         Box::new(DepthPrepass::new(device, config.depth)),
         Box::new(sao),

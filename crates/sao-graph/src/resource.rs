@@ -7,6 +7,11 @@ pub mod names {
     pub const DEPTH: &str = "depth";
     /// View-space normals (Rgba16Float: xyz, w = 1 on geometry, 0 on sky).
     pub const NORMALS: &str = "normals";
+    /// The second depth layer (Depth32Float, same convention as `depth`):
+    /// per pixel the nearest surface at least the SAO settings' separation
+    /// behind the first, the far value where there is none. Rendered by the
+    /// prepass's depth peel only when a node that runs reads it.
+    pub const SECOND_DEPTH: &str = "second_depth";
     /// SAO visibility (Rg32Float, `.r` = A), owned by the SAO node.
     pub const AO: &str = "ao";
     /// SAO bent normals (Rgba16Float, view space), owned by the SAO node.

@@ -4,10 +4,11 @@
 //!
 //! Each hemisphere ray of the truth ([`RayTracer::visibility_at`]) that hits
 //! is classified by its first hit H, projected into the image: H is in the
-//! **first** layer when its view depth is within Δ/2 of the first surface the
-//! camera sees at H's pixel (or nearer), in the **second** layer when within
-//! Δ/2 of the second layer there (the nearest surface at least Δ behind the
-//! first, in view depth: what a depth-peel pass with separation Δ stores),
+//! **first** layer when its view depth is within [`MATCH_RADII`] r of the
+//! first surface the camera sees at H's pixel (or nearer), in the **second**
+//! layer when within as much of the second layer there (the nearest surface
+//! at least Δ behind the first, in view depth: what a depth-peel pass with
+//! separation Δ stores),
 //! **hidden** when it is on screen but in neither (a third or deeper
 //! surface, or one inside the Δ gap), and **off screen** when it projects
 //! outside the image or outside the near and far planes. The same rays, seeds
@@ -18,6 +19,14 @@ use glam::{DVec3, Vec3};
 use rayon::prelude::*;
 use sao::{Projection, SaoCamera};
 use sao_scene::View;
+
+/// How close (in units of the radius r, view depth) a hit must lie to a
+/// layer's surface at its pixel to count as held by that layer: a hit on the
+/// surface itself can differ from the depth at the pixel's centre by the
+/// surface's slope over part of a pixel, and an estimator that reconstructs
+/// the point there is off by as much. The same for every Δ, so the
+/// one-layer ceiling does not depend on Δ.
+pub const MATCH_RADII: f32 = 0.1;
 
 /// Where a ray's first hit lies, as the camera sees it (see the module docs).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -66,9 +75,9 @@ pub struct DepthLayers {
 }
 
 impl DepthLayers {
-    /// The class of a point at view depth `depth` that projects to pixel `i`.
-    fn classify(&self, i: usize, depth: f64) -> LayerClass {
-        let tol = 0.5 * f64::from(self.delta);
+    /// The class of a point at view depth `depth` that projects to pixel
+    /// `i`, matched within `tol` (world units).
+    fn classify(&self, i: usize, depth: f64, tol: f64) -> LayerClass {
         match (self.first[i], self.second[i]) {
             (Some(d1), _) if depth <= d1 + tol => LayerClass::First,
             (Some(_), Some(d2)) if (depth - d2).abs() <= tol => LayerClass::Second,
@@ -266,6 +275,7 @@ impl RayTracer {
             height,
         };
         let k = layers.len();
+        let tol = f64::from(MATCH_RADII * radius);
         let hits = self.primary_hits(view, camera, width, height);
         let per_pixel: Vec<(f32, Vec<[f32; 4]>)> = hits
             .par_iter()
@@ -281,7 +291,7 @@ impl RayTracer {
                         for (l, s) in layers.iter().zip(&mut split) {
                             let class = match projected {
                                 None => LayerClass::OffScreen,
-                                Some((j, depth)) => l.classify(j, depth),
+                                Some((j, depth)) => l.classify(j, depth, tol),
                             };
                             s[class as usize] += f64::from(w);
                         }

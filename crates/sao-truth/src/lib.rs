@@ -15,7 +15,7 @@
 mod layers;
 pub mod metrics;
 
-pub use layers::{DepthLayers, LayerClass, LayeredVisibility};
+pub use layers::{DepthLayers, LayerClass, LayeredVisibility, MATCH_RADII};
 
 use glam::{DVec3, Vec3, Vec3A};
 use obvhs::cwbvh::CwBvh;

@@ -67,10 +67,10 @@ pub use node::{DeviceLossFlag, SaoNode};
 /// WGSL sources), also usable without wgpu.
 pub use sao_core;
 pub use sao_core::{
-    AUTHORS, BudgetRung, CALIBRATED, CALIBRATED_HORIZON, Calibration, DepthConvention, Estimator,
-    LADDER, LayerCombine, MIN_STILL_SAMPLES, NormalEncoding, PRIOR_MS_PER_MEGAPIXEL, PriorCosts,
-    Projection, Quality, Resolution, SaoBudget, SaoCamera, SaoPass, SaoSettings, SaoTimings,
-    SettingsError, spiral_turns_for,
+    AUTHORS, BudgetRung, CALIBRATED, CALIBRATED_HORIZON, CALIBRATED_TWO_LAYER, Calibration,
+    DepthConvention, Estimator, LADDER, LayerCombine, MIN_STILL_SAMPLES, NormalEncoding,
+    PRIOR_MS_PER_MEGAPIXEL, PriorCosts, Projection, Quality, Resolution, SaoBudget, SaoCamera,
+    SaoPass, SaoSettings, SaoTimings, SettingsError, TwoLayerCalibration, spiral_turns_for,
 };
 pub use timing::GpuTimer;
 

@@ -31,6 +31,8 @@ pub struct ViewOptions {
     pub mip: u32,
     /// Feed the prepass's normals to the node instead of reconstructing them.
     pub prepass_normals: bool,
+    /// Render a second depth layer (depth peel) and feed it to the node.
+    pub second_layer: bool,
     /// Render resolution relative to the view's size in pixels (0.25..=1);
     /// the app starts at 1, or [`CPU_RENDER_SCALE`] on a CPU adapter.
     pub render_scale: f32,
@@ -45,6 +47,7 @@ impl Default for ViewOptions {
             split: 0.5,
             mip: 2,
             prepass_normals: false,
+            second_layer: true,
             render_scale: 1.0,
             continuous: false,
         }
@@ -127,6 +130,9 @@ pub struct ViewerApp {
     node_directives: (Vec<String>, Vec<String>),
     /// Whether the SAO node ran in the last rendered frame.
     sao_ran: bool,
+    /// The last frame's wall ms without (`[0]`) and with (`[1]`) the second
+    /// depth layer, for the settings panel's cost line.
+    pub(crate) layer_ms: [Option<f64>; 2],
     dolly: f64,
     raise: f64,
 }
@@ -198,6 +204,7 @@ impl ViewerApp {
             auto: None,
             node_directives: Default::default(),
             sao_ran: false,
+            layer_ms: [None; 2],
             dolly: 1.0,
             raise: 0.0,
         };
@@ -226,6 +233,7 @@ impl ViewerApp {
             self.options.render_scale = scale.clamp(0.25, 1.0);
         }
         self.settings.resolution = cli.resolution()?;
+        self.options.second_layer = cli.second_layer()?;
         if let Some(ms) = cli.budget_ms {
             self.set_budget(Some(ms))?;
         }
@@ -600,6 +608,7 @@ impl ViewerApp {
             split: self.options.split,
             mip: self.options.mip,
             prepass_normals: self.options.prepass_normals,
+            second_layer: self.options.second_layer,
             depth_range: depth_range(&self.scene, &key.view),
             effects: &self.effects.current,
             ao_method: key.ao_method,
@@ -609,6 +618,9 @@ impl ViewerApp {
                 self.render_error = None;
                 self.timings.push(&stats, interval);
                 self.sao_ran = stats.sao_ran;
+                if stats.sao_ran && !stats.reallocated {
+                    self.layer_ms[usize::from(self.options.second_layer)] = Some(stats.wall_ms);
+                }
                 feed_budget(&mut self.budget, self.render_size, &stats, size);
                 if stats.reallocated || !self.shown {
                     let view = renderer.color_view().expect("rendered");

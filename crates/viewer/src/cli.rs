@@ -69,9 +69,23 @@ pub struct Cli {
     /// resolution and sample count from measured times.
     #[arg(long)]
     pub budget_ms: Option<f64>,
+    /// Render a second depth layer (depth peel) for SAO: on (the default) or off.
+    #[arg(long, default_value = "on")]
+    pub second_layer: String,
 }
 
 impl Cli {
+    /// `--second-layer`: on or off.
+    pub fn second_layer(&self) -> Result<bool, String> {
+        match self.second_layer.as_str() {
+            "on" => Ok(true),
+            "off" => Ok(false),
+            other => Err(format!(
+                "--second-layer: unknown value {other:?} (on or off)"
+            )),
+        }
+    }
+
     /// The overrides named by `--effects`.
     pub fn effects_override(&self) -> Result<sao_scene::effects::EffectsOverride, String> {
         sao_scene::effects::EffectsOverride::parse(&self.effects, "--effects")

@@ -13,6 +13,7 @@ use sao::{SaoInputs, SaoNode, SaoSettings, SaoTimings};
 use sao_graph::GraphError;
 use sao_scene::Effects;
 use sao_scene::gpu::{GpuScene, GpuSceneError, VERTEX_AO_FORMAT, VertexAoError};
+use sao_scene::peel::Peel;
 use sao_scene::prepass::{Prepass, PrepassTargets};
 use sao_scene::{Scene, View};
 use std::time::Instant;
@@ -94,6 +95,9 @@ pub struct FrameParams<'a> {
     pub mip: u32,
     /// Feed the prepass's normals to the node (else it reconstructs them).
     pub prepass_normals: bool,
+    /// Render a second depth layer with the depth peel and feed it to the
+    /// node (it then also sees surfaces the first layer hides).
+    pub second_layer: bool,
     /// Distances shown white and black by the depth views, world units.
     pub depth_range: (f32, f32),
     /// What [`ViewMode::SceneEffects`] renders.
@@ -166,6 +170,8 @@ struct Targets {
     /// Interpolated per-vertex accessibility; allocated on the first frame
     /// that draws vertex AO.
     vertex_ao: Option<wgpu::Texture>,
+    /// The second depth layer; allocated on the first frame that asks for it.
+    second: Option<wgpu::Texture>,
 }
 
 /// The viewer's GPU pipeline for one scene.
@@ -177,6 +183,8 @@ pub struct Renderer {
     /// 1x1 stand-in bound where no accessibility target exists (never read then).
     no_vertex_ao: wgpu::TextureView,
     mask_prepass: Prepass,
+    /// The depth peel behind `prepass`, built on first use.
+    peel: Option<Peel>,
     node: SaoNode,
     pipeline: wgpu::ComputePipeline,
     uniform: wgpu::Buffer,
@@ -244,6 +252,7 @@ impl Renderer {
             vertex_ao_prepass: None,
             no_vertex_ao,
             mask_prepass: Prepass::new(device, DEPTH_FORMAT, false, true),
+            peel: None,
             node,
             pipeline,
             uniform,
@@ -341,6 +350,15 @@ impl Renderer {
                 t.vertex_ao = prepass.vertex_ao_target(device, width, height);
             }
         }
+        if params.second_layer && params.mode != ViewMode::SceneEffects {
+            let peel = self
+                .peel
+                .get_or_insert_with(|| Peel::new(device, &self.prepass));
+            let t = self.targets.as_mut().expect("allocated above");
+            if t.second.is_none() {
+                t.second = Some(peel.target(device, width, height));
+            }
+        }
         let t = self.targets.as_ref().expect("allocated above");
         let camera = Self::camera(&params.view);
         if params.mode == ViewMode::SceneEffects {
@@ -377,7 +395,7 @@ impl Renderer {
                     encoding: NormalEncoding::Signed,
                     space: sao::NormalSpace::View,
                 }),
-            second_layer: None,
+            second_layer: t.second.as_ref().filter(|_| params.second_layer),
         };
         // The camera's transform, for temporal accumulation's reprojection.
         self.node.set_world_to_view(params.view.view_matrix());
@@ -412,6 +430,21 @@ impl Renderer {
                 projection,
                 params.visible,
             ),
+        }
+        if let (true, Some(peel), Some(second)) = (params.second_layer, &self.peel, &t.second) {
+            // Built for this prepass's targets: the checks cannot fail.
+            let _ = peel.encode(
+                device,
+                queue,
+                &mut encoder,
+                &self.gpu_scene,
+                &t.main.depth,
+                second,
+                &params.view,
+                projection,
+                params.settings.layer_separation_world(),
+                params.visible,
+            );
         }
         let mask: Vec<bool> = params
             .visible
@@ -496,6 +529,7 @@ impl Renderer {
             color,
             color_view,
             vertex_ao: None,
+            second: None,
         }
     }
 

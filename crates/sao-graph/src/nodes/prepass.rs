@@ -1,12 +1,15 @@
 //! Depth prepass: writes `depth` (Depth32Float; kept even when unread, it is
 //! the pass's depth attachment) and, when a node that runs reads them,
-//! `normals` (view-space, Rgba16Float) in the same geometry pass.
-//! sao-scene's [`Prepass`] records it; the graph only provides the targets.
+//! `normals` (view-space, Rgba16Float) in the same geometry pass, and
+//! `second_depth` (the second depth layer) in a depth peel after it.
+//! sao-scene's [`Prepass`] and [`Peel`] record them; the graph only provides
+//! the targets.
 
-use crate::names::{DEPTH, NORMALS};
+use crate::names::{DEPTH, NORMALS, SECOND_DEPTH};
 use crate::{EncodeContext, Node, NodeIo, PrepareContext, TextureDesc};
 use sao::DepthConvention;
 use sao_scene::gpu::NORMAL_FORMAT;
+use sao_scene::peel::Peel;
 use sao_scene::prepass::{Prepass, PrepassTargets};
 
 const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
@@ -21,6 +24,10 @@ pub struct DepthPrepass {
     /// [depth only, depth + normals].
     passes: [Prepass; 2],
     normals_live: bool,
+    /// The depth peel, built the first time a frame reads `second_depth`
+    /// (and again when the convention changes).
+    peel: Option<Peel>,
+    second_live: bool,
 }
 
 fn build(device: &wgpu::Device, convention: DepthConvention) -> [Prepass; 2] {
@@ -35,7 +42,14 @@ impl DepthPrepass {
             convention,
             passes: build(device, convention),
             normals_live: false,
+            peel: None,
+            second_live: false,
         }
+    }
+
+    /// Whether the last prepared frame renders the second depth layer.
+    pub fn writes_second_layer(&self) -> bool {
+        self.second_live
     }
 
     /// Whether the last prepared frame writes normals.
@@ -53,14 +67,20 @@ impl Node for DepthPrepass {
         NodeIo::default()
             .write_kept(DEPTH, TextureDesc::full(DEPTH_FORMAT, TARGET_USAGE))
             .write(NORMALS, TextureDesc::full(NORMAL_FORMAT, TARGET_USAGE))
+            .write(SECOND_DEPTH, TextureDesc::full(DEPTH_FORMAT, TARGET_USAGE))
     }
 
     fn prepare(&mut self, cx: &PrepareContext<'_>) -> Result<(), crate::GraphError> {
         if cx.frame.camera.depth != self.convention {
             self.convention = cx.frame.camera.depth;
             self.passes = build(cx.device, self.convention);
+            self.peel = None;
         }
         self.normals_live = cx.is_live(NORMALS);
+        self.second_live = cx.is_live(SECOND_DEPTH);
+        if self.second_live && self.peel.is_none() {
+            self.peel = Some(Peel::new(cx.device, &self.passes[0]));
+        }
         Ok(())
     }
 
@@ -91,5 +111,25 @@ impl Node for DepthPrepass {
                 frame.visible,
             )
         });
+        let second = res.texture(SECOND_DEPTH).filter(|_| self.second_live);
+        if let (Some(peel), Some(second)) = (&self.peel, second) {
+            let device = cx.device;
+            cx.bracketed(encoder, "depth peel (second layer)", |e| {
+                // The graph allocates both targets as this peel expects
+                // (Depth32Float, one sample, the frame's size): no error.
+                let _ = peel.encode(
+                    device,
+                    queue,
+                    e,
+                    frame.scene,
+                    depth,
+                    second,
+                    &frame.view,
+                    projection,
+                    frame.sao.layer_separation_world(),
+                    frame.visible,
+                );
+            });
+        }
     }
 }

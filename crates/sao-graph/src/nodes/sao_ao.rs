@@ -1,9 +1,9 @@
-//! SAO: reads `depth` (and `normals` when configured), writes `ao` and, when
+//! SAO: reads `depth` (and `normals`, `second_depth` when configured), writes `ao` and, when
 //! declared and read by a node that runs, `bent_normals`. Wraps
 //! [`sao::SaoNode`] unchanged: `prepare` validates and (re)allocates, `encode`
 //! records its passes, and its textures are handed to the graph as they are.
 
-use crate::names::{AO, BENT_NORMALS, DEPTH, NORMALS};
+use crate::names::{AO, BENT_NORMALS, DEPTH, NORMALS, SECOND_DEPTH};
 use crate::{EncodeContext, GraphError, Node, NodeIo, PrepareContext, Resource};
 use sao::{NormalEncoding, NormalInput, SaoDescriptor, SaoInputs, SaoNode};
 
@@ -11,6 +11,7 @@ use sao::{NormalEncoding, NormalInput, SaoDescriptor, SaoInputs, SaoNode};
 pub struct SaoEffect {
     node: SaoNode,
     read_normals: bool,
+    read_second: bool,
     declare_bent: bool,
     bent_live: bool,
 }
@@ -31,9 +32,17 @@ impl SaoEffect {
                 source,
             })?,
             read_normals,
+            read_second: false,
             declare_bent,
             bent_live: false,
         })
+    }
+
+    /// The same node reading the second depth layer (`second_depth`, which
+    /// the prepass then peels) when `on`.
+    pub fn with_second_layer(mut self, on: bool) -> Self {
+        self.read_second = on;
+        self
     }
 
     /// The wrapped node (for its debug textures and state).
@@ -56,6 +65,7 @@ impl Node for SaoEffect {
         let io = NodeIo::default()
             .read(DEPTH)
             .read_if(self.read_normals, NORMALS)
+            .read_if(self.read_second, SECOND_DEPTH)
             .write_owned(AO);
         if self.declare_bent {
             io.write_owned(BENT_NORMALS)
@@ -92,7 +102,11 @@ impl Node for SaoEffect {
                 &SaoInputs {
                     depth,
                     normals,
-                    second_layer: None,
+                    second_layer: if self.read_second {
+                        Some(res.texture(SECOND_DEPTH).ok_or(missing(SECOND_DEPTH))?)
+                    } else {
+                        None
+                    },
                 },
                 &cx.frame.camera,
                 &settings,

@@ -26,10 +26,20 @@ struct Rendered {
 }
 
 fn render(scene_name: &str, effects: Effects, view: FinalView) -> Rendered {
+    render_layers(scene_name, effects, view, false)
+}
+
+fn render_layers(
+    scene_name: &str,
+    effects: Effects,
+    view: FinalView,
+    second_layer: bool,
+) -> Rendered {
     let g = gpu();
     let scene = sao_scene::procedural::by_name(scene_name).unwrap();
     let config = EffectsConfig {
         view,
+        second_layer,
         ..EffectsConfig::new(effects).timestamps_if_supported(&g.device)
     };
     let mut graph = build(&g.device, &g.queue, &config).unwrap();
@@ -287,4 +297,61 @@ fn non_overlapping_transients_get_the_same_texture() {
         graph.prepare(&g.device, &g.queue, &FrameInputs { width: 0, ..frame }),
         Err(sao_graph::GraphError::InvalidSize { .. })
     ));
+}
+
+#[test]
+fn the_second_layer_is_peeled_only_when_sao_reads_it() {
+    let scene = sao_scene::procedural::by_name("slab_over_sphere").unwrap();
+    let effects = Effects {
+        environment: None,
+        ..Effects::for_procedural("box_on_plane", &scene)
+    };
+    let labels = |r: &Rendered| -> Vec<String> {
+        r.graph.recorded().iter().map(|p| p.pass.clone()).collect()
+    };
+    let one = render_layers("slab_over_sphere", effects, FinalView::Ao, false);
+    let two = render_layers("slab_over_sphere", effects, FinalView::Ao, true);
+    assert!(
+        !labels(&one).iter().any(|l| l.contains("peel")),
+        "{:?}",
+        labels(&one)
+    );
+    assert!(
+        labels(&two).iter().any(|l| l.contains("depth peel")),
+        "{:?}",
+        labels(&two)
+    );
+    assert!(
+        one.graph
+            .resource(sao_graph::names::SECOND_DEPTH)
+            .is_none_or(|r| r.texture.is_none())
+    );
+    let g = gpu();
+    let ao = |r: &Rendered| -> Vec<f32> {
+        read_floats(g, texture(r, AO))
+            .chunks_exact(2)
+            .map(|c| c[0])
+            .collect()
+    };
+    let (a, b) = (ao(&one), ao(&two));
+    let darker = a.iter().zip(&b).filter(|(x, y)| **y < **x - 0.01).count();
+    assert!(
+        darker > 20,
+        "the slab's hidden underside shades more with two layers: {darker} px"
+    );
+    // Without AO in the effects and a shaded view, SAO is culled: no peel.
+    let none = render_layers(
+        "slab_over_sphere",
+        Effects {
+            ao: None,
+            ..effects
+        },
+        FinalView::Shaded,
+        true,
+    );
+    assert!(
+        !labels(&none).iter().any(|l| l.contains("peel")),
+        "{:?}",
+        labels(&none)
+    );
 }

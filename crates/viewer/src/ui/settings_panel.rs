@@ -50,6 +50,15 @@ fn view_options(app: &mut ViewerApp, ui: &mut egui::Ui) {
     }
     ui.checkbox(&mut o.prepass_normals, "Normals from the prepass")
         .on_hover_text("Feed the prepass's view-space normals to the node; off: the node reconstructs them from depth (the paper's setting)");
+    let cost = match app.layer_ms {
+        [Some(without), Some(with)] => format!(" (frame {with:.0} ms, without {without:.0} ms)"),
+        [_, Some(with)] => format!(" (frame {with:.0} ms)"),
+        [Some(without), None] => format!(" (frame without: {without:.0} ms)"),
+        [None, None] => String::new(),
+    };
+    let o = &mut app.options;
+    ui.checkbox(&mut o.second_layer, format!("Second depth layer{cost}"))
+        .on_hover_text("Render the surfaces behind the visible ones (a depth peel at the SAO separation) and let SAO count them: organs inside organs, the far side of objects. Costs a second geometry pass and a second set of taps; the frame times with and without are the last measured");
     ui.add(egui::Slider::new(&mut o.render_scale, 0.25..=1.0).text("render scale"))
         .on_hover_text("Render resolution relative to the view's size in pixels; lower is faster on software adapters");
 }
@@ -456,6 +465,24 @@ fn sao_settings(app: &mut ViewerApp, ui: &mut egui::Ui) {
     {
         s.temporal = temporal.then_some(32);
     }
+    let two_layers = app.options.second_layer;
+    ui.add_enabled_ui(two_layers, |ui| {
+        slider(
+            ui,
+            &mut s.layer_separation,
+            0.01..=2.0,
+            "layer separation (r)",
+            "The second depth layer holds the nearest surface at least this far (in units of r) behind the first",
+            true,
+        );
+        ui.horizontal(|ui| {
+            ui.label("layers combine");
+            ui.selectable_value(&mut s.layer_combine, sao::LayerCombine::Sum, "sum")
+                .on_hover_text("Each tap adds its visible and its hidden occluder");
+            ui.selectable_value(&mut s.layer_combine, sao::LayerCombine::Max, "max")
+                .on_hover_text("Each tap counts the larger of the two");
+        });
+    });
     ui.checkbox(&mut s.blur, "bilateral blur")
         .on_hover_text("Run the two reconstruction passes");
     ui.add_enabled_ui(s.blur, |ui| {
