@@ -851,7 +851,7 @@ pub fn ceilings_markdown(r: &CalibrationReport) -> String {
     };
     let _ = writeln!(
         md,
-        "\n## What one depth layer can ever reach\n\nThe same truth with each ray's occlusion counted only when its first hit lies in the first depth layer at the hit's own pixel (within {} r of its view depth: the ceiling of any estimator that reads one depth buffer), or in the first two layers (the second: the nearest surface at least Δ behind the first in view depth, what a depth peel with separation Δ stores). Shares: of the truth's occlusion over geometry pixels, where the occluder lies: first layer / second / hidden deeper / off screen. RMSE (bias) against the full truth; the fitted column is the node with the fitted constants.\n",
+        "\n## What one depth layer can ever reach\n\nThe same truth with each ray's occlusion counted only when its first hit lies in the first depth layer at the hit's own pixel (within {} r of its view depth, or the layer's depth step to the next pixel where that is larger: the ceiling of any estimator that reads one depth buffer), or in the first two layers (the second: the nearest surface at least Δ behind the first in view depth, what a depth peel with separation Δ stores). Shares: of the truth's occlusion over geometry pixels, where the occluder lies: first layer / second / hidden deeper / off screen. RMSE (bias) against the full truth; the fitted column is the node with the fitted constants.\n",
         sao_truth::MATCH_RADII
     );
     let _ = writeln!(

@@ -131,29 +131,7 @@ impl Builder {
 
     /// A UV sphere with smooth normals.
     fn sphere(&mut self, centre: Vec3, radius: f32, rings: u32, segments: u32) {
-        let start = self.obj.positions.len() as u32;
-        for r in 0..=rings {
-            let theta = std::f32::consts::PI * r as f32 / rings as f32;
-            for s in 0..=segments {
-                let phi = std::f32::consts::TAU * s as f32 / segments as f32;
-                let n = Vec3::new(
-                    theta.sin() * phi.cos(),
-                    theta.cos(),
-                    -theta.sin() * phi.sin(),
-                );
-                self.vertex(centre + n * radius, n);
-            }
-        }
-        let row = segments + 1;
-        for r in 0..rings {
-            for s in 0..segments {
-                let a = start + r * row + s;
-                let b = a + row;
-                self.obj
-                    .indices
-                    .extend_from_slice(&[a, b, b + 1, a, b + 1, a + 1]);
-            }
-        }
+        self.sphere_zone(centre, radius, 0.0, std::f32::consts::PI, rings, segments);
     }
 
     /// The part of a UV sphere with polar angle theta in [theta0, theta1]

@@ -4,11 +4,12 @@
 //!
 //! Each hemisphere ray of the truth ([`RayTracer::visibility_at`]) that hits
 //! is classified by its first hit H, projected into the image: H is in the
-//! **first** layer when its view depth is within [`MATCH_RADII`] r of the
-//! first surface the camera sees at H's pixel (or nearer), in the **second**
-//! layer when within as much of the second layer there (the nearest surface
+//! **first** layer when its view depth is within a tolerance of the first
+//! surface the camera sees at H's pixel (or nearer), in the **second** layer
+//! when within the tolerance of the second layer there (the nearest surface
 //! at least Δ behind the first, in view depth: what a depth-peel pass with
-//! separation Δ stores),
+//! separation Δ stores); the tolerance is [`MATCH_RADII`] r or the layer's
+//! depth step to the next pixel, whichever is larger,
 //! **hidden** when it is on screen but in neither (a third or deeper
 //! surface, or one inside the Δ gap), and **off screen** when it projects
 //! outside the image or outside the near and far planes. The same rays, seeds
@@ -21,11 +22,13 @@ use sao::{Projection, SaoCamera};
 use sao_scene::View;
 
 /// How close (in units of the radius r, view depth) a hit must lie to a
-/// layer's surface at its pixel to count as held by that layer: a hit on the
-/// surface itself can differ from the depth at the pixel's centre by the
-/// surface's slope over part of a pixel, and an estimator that reconstructs
-/// the point there is off by as much. The same for every Δ, so the
-/// one-layer ceiling does not depend on Δ.
+/// layer's surface at its pixel to count as held by that layer, at least:
+/// where the surface's depth changes by more than this from one pixel to the
+/// next, the tolerance is that step (a hit on the surface itself can differ
+/// from the depth at the pixel's centre by its slope over part of a pixel).
+/// The step is taken on the side with the smaller change, per axis, so a
+/// silhouette does not widen it. Independent of Δ, so the one-layer ceiling
+/// does not depend on Δ.
 pub const MATCH_RADII: f32 = 0.1;
 
 /// Where a ray's first hit lies, as the camera sees it (see the module docs).
@@ -72,15 +75,45 @@ pub struct DepthLayers {
     /// Per pixel, the second layer's view depth; `None` where nothing lies Δ
     /// or more behind the first (within the far plane), and for sky.
     pub second: Vec<Option<f64>>,
+    /// Per pixel, each layer's depth step to its neighbours (the smaller
+    /// side's, per axis, the larger of the two axes; 0 without neighbours).
+    steps: [Vec<f64>; 2],
+}
+
+/// Per pixel of a layer, its depth step to the next pixel: per axis the
+/// smaller of the two sides' changes (a silhouette has one smooth side),
+/// then the larger axis.
+fn depth_steps(layer: &[Option<f64>], width: u32, height: u32) -> Vec<f64> {
+    let (w, h) = (width as i64, height as i64);
+    let at = |x: i64, y: i64| -> Option<f64> {
+        (x >= 0 && y >= 0 && x < w && y < h)
+            .then(|| layer[(y * w + x) as usize])
+            .flatten()
+    };
+    (0..h)
+        .flat_map(|y| (0..w).map(move |x| (x, y)))
+        .map(|(x, y)| {
+            let Some(d) = at(x, y) else { return 0.0 };
+            let axis = |a: Option<f64>, b: Option<f64>| {
+                let da = a.map_or(f64::INFINITY, |v| (v - d).abs());
+                let db = b.map_or(f64::INFINITY, |v| (v - d).abs());
+                let m = da.min(db);
+                if m.is_finite() { m } else { 0.0 }
+            };
+            axis(at(x - 1, y), at(x + 1, y)).max(axis(at(x, y - 1), at(x, y + 1)))
+        })
+        .collect()
 }
 
 impl DepthLayers {
     /// The class of a point at view depth `depth` that projects to pixel
-    /// `i`, matched within `tol` (world units).
+    /// `i`, matched within `tol` (world units) or the layer's depth step there.
     fn classify(&self, i: usize, depth: f64, tol: f64) -> LayerClass {
         match (self.first[i], self.second[i]) {
-            (Some(d1), _) if depth <= d1 + tol => LayerClass::First,
-            (Some(_), Some(d2)) if (depth - d2).abs() <= tol => LayerClass::Second,
+            (Some(d1), _) if depth <= d1 + tol.max(self.steps[0][i]) => LayerClass::First,
+            (Some(_), Some(d2)) if (depth - d2).abs() <= tol.max(self.steps[1][i]) => {
+                LayerClass::Second
+            }
             _ => LayerClass::Hidden,
         }
     }
@@ -199,7 +232,7 @@ impl RayTracer {
             0.0
         };
         let primary = self.primary(view, camera, width, height);
-        let (first, second) = primary
+        let (first, second): (Vec<Option<f64>>, Vec<Option<f64>>) = primary
             .par_iter()
             .map(|p| match p {
                 None => (None, None),
@@ -216,12 +249,17 @@ impl RayTracer {
                 }
             })
             .unzip();
+        let steps = [
+            depth_steps(&first, width, height),
+            depth_steps(&second, width, height),
+        ];
         DepthLayers {
             width,
             height,
             delta,
             first,
             second,
+            steps,
         }
     }
 

@@ -74,6 +74,23 @@ struct FrameKey {
 /// machine. The view options' slider and `--render-scale` change it.
 pub const CPU_RENDER_SCALE: f32 = 0.5;
 
+/// Above this many triangles a scene starts without the second depth layer on
+/// a CPU adapter: the depth peel redraws every triangle with a fragment-shader
+/// discard, which lavapipe cannot depth-test early. Measured with the dev build
+/// under Xvfb (`sao-viewer [SCENE] --bench --frames 30 --second-layer off|on`,
+/// render scale 0.5, 2-core Intel Xeon): the courtyard (6,252 triangles)
+/// renders in 50.2 ms without and 67.8 ms with it, the medical body (1,021,248
+/// triangles) in 224.0 and 399.6 ms. Everywhere else it starts on: on the body
+/// it takes the RMSE against the truth from 0.167 to 0.110, which no tap count
+/// reaches with one layer.
+pub const CPU_SECOND_LAYER_MAX_TRIANGLES: usize = 250_000;
+
+/// Whether a scene starts with the second depth layer: always on a GPU, and on
+/// a CPU adapter up to [`CPU_SECOND_LAYER_MAX_TRIANGLES`].
+pub fn second_layer_by_default(cpu_adapter: bool, triangles: usize) -> bool {
+    !cpu_adapter || triangles <= CPU_SECOND_LAYER_MAX_TRIANGLES
+}
+
 /// A `--screenshot` / `--bench` run: render continuously, then report and exit.
 pub(crate) struct AutoRun {
     pub frames: u32,
@@ -133,6 +150,10 @@ pub struct ViewerApp {
     /// The last frame's wall ms without (`[0]`) and with (`[1]`) the second
     /// depth layer, for the settings panel's cost line.
     pub(crate) layer_ms: [Option<f64>; 2],
+    /// The adapter is a CPU (lavapipe): large scenes start without the second layer.
+    cpu_adapter: bool,
+    /// `--second-layer on|off`; `None` (auto): [`second_layer_by_default`].
+    second_layer_choice: Option<bool>,
     dolly: f64,
     raise: f64,
 }
@@ -205,6 +226,8 @@ impl ViewerApp {
             node_directives: Default::default(),
             sao_ran: false,
             layer_ms: [None; 2],
+            cpu_adapter: info.device_type == wgpu::DeviceType::Cpu,
+            second_layer_choice: None,
             dolly: 1.0,
             raise: 0.0,
         };
@@ -233,7 +256,10 @@ impl ViewerApp {
             self.options.render_scale = scale.clamp(0.25, 1.0);
         }
         self.settings.resolution = cli.resolution()?;
-        self.options.second_layer = cli.second_layer()?;
+        self.second_layer_choice = cli.second_layer()?;
+        self.options.second_layer = self.second_layer_choice.unwrap_or_else(|| {
+            second_layer_by_default(self.cpu_adapter, self.scene.triangle_count())
+        });
         if let Some(ms) = cli.budget_ms {
             self.set_budget(Some(ms))?;
         }
@@ -426,6 +452,10 @@ impl ViewerApp {
         self.camera.distance *= self.dolly;
         self.camera.target.y += self.raise;
         self.settings.radius = effects.current.ao.map_or(scene.ao_radius, |ao| ao.radius);
+        self.options.second_layer = self
+            .second_layer_choice
+            .unwrap_or_else(|| second_layer_by_default(self.cpu_adapter, scene.triangle_count()));
+        self.layer_ms = [None; 2];
         self.effects = effects;
         self.scene = scene;
         self.scene_generation += 1;
@@ -765,4 +795,22 @@ fn feed_budget(
         Some(t) => b.observe(t),
         None => b.observe_total_ms(stats.wall_ms),
     };
+}
+
+#[cfg(test)]
+mod second_layer_tests {
+    use super::*;
+
+    #[test]
+    fn the_second_layer_starts_on_except_for_large_scenes_on_a_cpu() {
+        assert!(second_layer_by_default(false, 10_000_000));
+        assert!(second_layer_by_default(
+            true,
+            CPU_SECOND_LAYER_MAX_TRIANGLES
+        ));
+        assert!(!second_layer_by_default(
+            true,
+            CPU_SECOND_LAYER_MAX_TRIANGLES + 1
+        ));
+    }
 }

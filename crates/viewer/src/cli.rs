@@ -69,19 +69,22 @@ pub struct Cli {
     /// resolution and sample count from measured times.
     #[arg(long)]
     pub budget_ms: Option<f64>,
-    /// Render a second depth layer (depth peel) for SAO: on (the default) or off.
-    #[arg(long, default_value = "on")]
+    /// Render a second depth layer (depth peel) for SAO: auto (the default:
+    /// on, except for scenes over `CPU_SECOND_LAYER_MAX_TRIANGLES` on a CPU
+    /// adapter), on or off.
+    #[arg(long, default_value = "auto")]
     pub second_layer: String,
 }
 
 impl Cli {
-    /// `--second-layer`: on or off.
-    pub fn second_layer(&self) -> Result<bool, String> {
+    /// `--second-layer`: `Some(on)`, or `None` for auto.
+    pub fn second_layer(&self) -> Result<Option<bool>, String> {
         match self.second_layer.as_str() {
-            "on" => Ok(true),
-            "off" => Ok(false),
+            "auto" => Ok(None),
+            "on" => Ok(Some(true)),
+            "off" => Ok(Some(false)),
             other => Err(format!(
-                "--second-layer: unknown value {other:?} (on or off)"
+                "--second-layer: unknown value {other:?} (auto, on or off)"
             )),
         }
     }

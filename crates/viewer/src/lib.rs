@@ -23,7 +23,10 @@ mod timings;
 mod ui;
 mod vertex_ao;
 
-pub use app::{CPU_RENDER_SCALE, ViewOptions, ViewerApp};
+pub use app::{
+    CPU_RENDER_SCALE, CPU_SECOND_LAYER_MAX_TRIANGLES, ViewOptions, ViewerApp,
+    second_layer_by_default,
+};
 pub use blit::ViewBlit;
 pub use camera::{CameraController, CameraMode};
 pub use cli::Cli;
