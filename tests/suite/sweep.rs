@@ -218,7 +218,32 @@ fn a_tiny_sweep_is_complete_finite_and_keeps_going_past_bad_cases() {
         serde_json::from_str(&std::fs::read_to_string(dir.join("sweep.json")).unwrap()).unwrap();
     // (Floats may print differently on the way back; the structure may not.)
     assert_eq!(back["cases"].as_array().map(Vec::len), Some(cases.len()));
-    assert_eq!(back["scenes"], json["scenes"]);
+    // serde_json's default float parsing may miss the last bit: numbers
+    // within 1e-12 relative, the rest exactly.
+    fn same(a: &Value, b: &Value) -> bool {
+        match (a, b) {
+            (Value::Number(x), Value::Number(y)) => {
+                let (x, y) = (
+                    x.as_f64().unwrap_or(f64::NAN),
+                    y.as_f64().unwrap_or(f64::NAN),
+                );
+                x == y || (x - y).abs() <= 1e-12 * x.abs().max(y.abs())
+            }
+            (Value::Array(x), Value::Array(y)) => {
+                x.len() == y.len() && x.iter().zip(y).all(|(a, b)| same(a, b))
+            }
+            (Value::Object(x), Value::Object(y)) => {
+                x.len() == y.len() && x.iter().all(|(k, v)| y.get(k).is_some_and(|w| same(v, w)))
+            }
+            _ => a == b,
+        }
+    }
+    assert!(
+        same(&back["scenes"], &json["scenes"]),
+        "{} against {}",
+        back["scenes"],
+        json["scenes"]
+    );
     let flags = |v: &Value| -> Vec<Value> {
         let m = v["vertex_ao"][0]["measurements"].as_array().cloned();
         m.unwrap_or_default()

@@ -899,7 +899,7 @@ pub fn two_layer_markdown(r: &CalibrationReport) -> String {
     let Some(l) = k.layers else { return md };
     let _ = writeln!(
         md,
-        "\n## Two depth layers\n\n**Two-layer fit**: over {:?} combine rules, separations Δ in {:?} r, the one-layer σ and k grids (reference estimator, infinitely thick), the lowest mean training RMSE: {:?}, Δ = {} r, σ = {}, k = {}: training {:.4}, held out {:.4} (one layer: {:.4}, {:.4}). Converged: the same estimator with {}x{} stratified taps at mip 0, no noise, no blur. Ceilings at the fit's Δ.\n",
+        "\n## Two depth layers\n\n**Two-layer fit**: over {:?} combine rules, separations Δ in {:?} r, σ in {:?} and k in {:?} (reference estimator, infinitely thick), the lowest mean training RMSE: {:?}, Δ = {} r, σ = {}, k = {}: training {:.4}, held out {:.4} (one layer: {:.4}, {:.4}). Converged: the same estimator with {}x{} stratified taps at mip 0, no noise, no blur. Ceilings at the fit's Δ.\n",
         r.config
             .two_layer
             .as_ref()
@@ -909,6 +909,16 @@ pub fn two_layer_markdown(r: &CalibrationReport) -> String {
             .two_layer
             .as_ref()
             .map(|g| g.separations.clone())
+            .unwrap_or_default(),
+        r.config
+            .two_layer
+            .as_ref()
+            .map(|g| g.intensities.clone())
+            .unwrap_or_default(),
+        r.config
+            .two_layer
+            .as_ref()
+            .map(|g| g.contrasts.clone())
             .unwrap_or_default(),
         l.combine,
         l.separation,

@@ -70,25 +70,33 @@ fn markdown(report: &Report, plots: &[Result<std::path::PathBuf, String>]) -> St
     let _ = writeln!(md, "## Scenes\n");
     let _ = writeln!(
         md,
-        "| scene | triangles | radius | median depth | covered | converged estimator vs truth: RMSE | its bias |"
+        "| scene | triangles | radius | median depth | covered | converged estimator vs truth: RMSE | its bias | one-layer ceiling: RMSE (bias) | two-layer ceiling (Δ: the default separation) | occlusion from first / second / hidden / off screen |"
     );
-    let _ = writeln!(md, "|---|---|---|---|---|---|---|");
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|");
     for s in &report.scenes {
         match &s.error {
             Some(e) => {
-                let _ = writeln!(md, "| {} | failed: {e} | | | | | |", s.name);
+                let _ = writeln!(md, "| {} | failed: {e} | | | | | | | | |", s.name);
             }
             None => {
                 let _ = writeln!(
                     md,
-                    "| {} | {} | {} | {:.2} | {:.1}% | {:.4} | {:+.4} |",
+                    "| {} | {} | {} | {:.2} | {:.1}% | {:.4} | {:+.4} | {:.4} ({:+.4}) | {:.4} ({:+.4}) | {:.0}% / {:.0}% / {:.0}% / {:.0}% |",
                     short(&s.name),
                     s.triangles,
                     s.radius,
                     s.median_depth,
                     100.0 * s.coverage,
                     s.reference_gap_rmse,
-                    s.reference_gap_bias
+                    s.reference_gap_bias,
+                    s.one_layer_ceiling[0],
+                    s.one_layer_ceiling[1],
+                    s.two_layer_ceiling[0],
+                    s.two_layer_ceiling[1],
+                    100.0 * s.occlusion_shares[0],
+                    100.0 * s.occlusion_shares[1],
+                    100.0 * s.occlusion_shares[2],
+                    100.0 * s.occlusion_shares[3]
                 );
             }
         }

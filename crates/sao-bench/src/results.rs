@@ -123,6 +123,16 @@ pub struct SceneInfo {
     pub reference_gap_bias: f64,
     /// Fraction of the accuracy frame covered by geometry.
     pub coverage: f64,
+    /// (RMSE, bias) against the truth of the truth restricted to occluders in
+    /// the first depth layer: what any one-layer estimator can reach
+    /// ([`sao_truth::LayeredVisibility`]).
+    pub one_layer_ceiling: [f64; 2],
+    /// The same for the first two layers (separation: the default
+    /// `layer_separation`, 0.25 r).
+    pub two_layer_ceiling: [f64; 2],
+    /// Share of the truth's occlusion (geometry pixels) whose occluder is in
+    /// the first layer, the second, hidden deeper, off screen.
+    pub occlusion_shares: [f64; 4],
     /// Why it could not be used.
     pub error: Option<String>,
 }

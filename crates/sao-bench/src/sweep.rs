@@ -26,6 +26,10 @@ use std::sync::Arc;
 struct Reference {
     screen: Vec<f32>,
     traced: Vec<f32>,
+    /// The truth restricted to occluders in the first depth layer, and in
+    /// the first two (separation: the default settings'), and each class's
+    /// share of the occlusion over geometry pixels.
+    ceilings: (Vec<f32>, Vec<f32>, [f64; 4]),
     geometry: Vec<bool>,
     edges: Vec<bool>,
 }
@@ -263,13 +267,19 @@ impl<'a> Sweep<'a> {
                     .map(|(_, r)| {
                         let e = errors(&r.screen, &r.traced, &r.geometry);
                         let covered = r.geometry.iter().filter(|&&g| g).count();
+                        let one = errors(&r.ceilings.0, &r.traced, &r.geometry);
+                        let two = errors(&r.ceilings.1, &r.traced, &r.geometry);
                         (
                             e.rmse,
                             e.bias,
                             covered as f64 / r.geometry.len().max(1) as f64,
+                            [one.rmse, one.bias, two.rmse, two.bias],
+                            r.ceilings.2,
                         )
                     });
-                let (gap, gap_bias, coverage) = gap.unwrap_or((f64::NAN, f64::NAN, f64::NAN));
+                let nan4 = [f64::NAN; 4];
+                let (gap, gap_bias, coverage, ceilings, shares) =
+                    gap.unwrap_or((f64::NAN, f64::NAN, f64::NAN, nan4, nan4));
                 SceneInfo {
                     name: name.into(),
                     triangles: scene.triangle_count(),
@@ -278,6 +288,9 @@ impl<'a> Sweep<'a> {
                     reference_gap_rmse: gap,
                     reference_gap_bias: gap_bias,
                     coverage,
+                    one_layer_ceiling: [ceilings[0], ceilings[1]],
+                    two_layer_ceiling: [ceilings[2], ceilings[3]],
+                    occlusion_shares: shares,
                     error: None,
                 }
             }
@@ -289,6 +302,9 @@ impl<'a> Sweep<'a> {
                 reference_gap_rmse: f64::NAN,
                 reference_gap_bias: f64::NAN,
                 coverage: f64::NAN,
+                one_layer_ceiling: [f64::NAN; 2],
+                two_layer_ceiling: [f64::NAN; 2],
+                occlusion_shares: [f64::NAN; 4],
                 error: Some(e.clone()),
             },
         }
@@ -483,7 +499,7 @@ impl<'a> Sweep<'a> {
             ..Default::default()
         };
         let screen = converged_parallel(&camera, &settings, &z, w, h, self.config.reference_steps);
-        let traced = RayTracer::new(scene).visibility_image(
+        let layered = RayTracer::new(scene).layered_visibility_image(
             &scene.view,
             &camera,
             w,
@@ -491,6 +507,7 @@ impl<'a> Sweep<'a> {
             radius,
             self.config.rays,
             Falloff::of(settings.estimator),
+            settings.layer_separation_world(),
         );
         let sky = |v: f32| sao_cpu::is_sky(f64::from(v));
         if (w, h) == self.config.accuracy_size && !self.median_depth.contains_key(name) {
@@ -506,9 +523,15 @@ impl<'a> Sweep<'a> {
         }
         let geometry = sao_cpu::geometry_mask(&z);
         let edges = edge_band(&z, w, h);
+        let ceilings = (
+            layered.first_layer_ceiling(),
+            layered.two_layer_ceiling(),
+            layered.shares(&geometry),
+        );
         let reference = Reference {
             screen,
-            traced,
+            traced: layered.truth,
+            ceilings,
             geometry,
             edges,
         };

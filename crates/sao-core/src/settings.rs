@@ -37,11 +37,15 @@ pub enum Estimator {
 /// first layer holds at the tap and that of the point the second layer holds
 /// behind it (the same pixel, the nearest surface at least
 /// [`SaoSettings::layer_separation`] behind). Without a second layer both
-/// rules give the one-layer result exactly.
+/// rules give the one-layer result exactly. The sum estimators
+/// ([`Estimator::Reference`], [`Estimator::Paper`]) use it;
+/// [`Estimator::Horizon`] always takes, per step, the higher of the two
+/// layers' horizons.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Hash)]
 pub enum LayerCombine {
     /// The larger of the two terms: a tap counts its nearer or its hidden
-    /// occluder, never both (never darker than either layer alone).
+    /// occluder, never both (never lighter than either layer alone, never
+    /// darker than [`LayerCombine::Sum`]).
     Max,
     /// Their sum (default): both occluders count, as the truth's rays see a
     /// hidden surface that the first layer's point does not block.
@@ -200,7 +204,8 @@ pub struct SaoSettings {
     /// layer is given. Default 0.25 (calibrated, [`CALIBRATED_TWO_LAYER`]);
     /// finite, 0.01..=10.
     pub layer_separation: f32,
-    /// How each tap combines its first- and second-layer terms. Only used
+    /// How each tap combines its first- and second-layer terms (the sum
+    /// estimators; the horizon estimator takes the higher horizon). Only used
     /// when a second layer is given. Default [`LayerCombine::Sum`]
     /// (calibrated, [`CALIBRATED_TWO_LAYER`]).
     pub layer_combine: LayerCombine,

@@ -61,7 +61,6 @@ pub enum SaoError {
     /// every later `prepare` fails with this. Create a new device and node.
     #[error("the device was lost: {0}")]
     DeviceLost(String),
-    /// The normal texture's size differs from the depth texture's.
     /// The second depth layer differs from the first in size, format or
     /// sample count: `what` names the property, `depth` and `second` give
     /// each texture's value.
@@ -74,6 +73,7 @@ pub enum SaoError {
         /// The second layer's value.
         second: String,
     },
+    /// The normal texture's size differs from the depth texture's.
     #[error("normal texture is {normal:?}, depth is {depth:?}: they must match")]
     SizeMismatch {
         /// Depth size (width, height).

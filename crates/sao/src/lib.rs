@@ -136,8 +136,10 @@ pub struct SaoInputs<'a> {
     /// 0) and depth convention as `depth`, `TEXTURE_BINDING`. Each tap then
     /// also counts the hidden surface behind it
     /// ([`SaoSettings::layer_combine`]), which the first layer alone cannot
-    /// see (organs inside organs, the underside of a floating slab). `None`
-    /// (the default): the one-layer node, no extra target or pass. An engine
+    /// see (organs inside organs, the underside of a floating slab). `None`:
+    /// the one-layer node, no extra target or pass. Not the depth texture
+    /// itself: with [`crate::LayerCombine::Sum`] every occluder would count
+    /// twice. An engine
     /// renders it with a peel pass: its opaque geometry again, two-sided,
     /// into a second depth target, discarding every fragment whose view
     /// depth is less than the first layer's (read at the same pixel) plus Δ;

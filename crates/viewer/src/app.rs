@@ -148,8 +148,10 @@ pub struct ViewerApp {
     /// Whether the SAO node ran in the last rendered frame.
     sao_ran: bool,
     /// The last frame's wall ms without (`[0]`) and with (`[1]`) the second
-    /// depth layer, for the settings panel's cost line.
+    /// depth layer, for the settings panel's cost line, in the view mode
+    /// `layer_ms_mode` (a mode change starts them afresh).
     pub(crate) layer_ms: [Option<f64>; 2],
+    layer_ms_mode: ViewMode,
     /// The adapter is a CPU (lavapipe): large scenes start without the second layer.
     cpu_adapter: bool,
     /// `--second-layer on|off`; `None` (auto): [`second_layer_by_default`].
@@ -226,6 +228,7 @@ impl ViewerApp {
             node_directives: Default::default(),
             sao_ran: false,
             layer_ms: [None; 2],
+            layer_ms_mode: ViewMode::WithAo,
             cpu_adapter: info.device_type == wgpu::DeviceType::Cpu,
             second_layer_choice: None,
             dolly: 1.0,
@@ -648,6 +651,10 @@ impl ViewerApp {
                 self.render_error = None;
                 self.timings.push(&stats, interval);
                 self.sao_ran = stats.sao_ran;
+                if self.layer_ms_mode != self.options.mode {
+                    self.layer_ms = [None; 2];
+                    self.layer_ms_mode = self.options.mode;
+                }
                 if stats.sao_ran && !stats.reallocated {
                     self.layer_ms[usize::from(self.options.second_layer)] = Some(stats.wall_ms);
                 }

@@ -101,9 +101,13 @@ impl EffectsRenderer {
         camera: sao::SaoCamera,
         visible: &[bool],
         settings: sao::SaoSettings,
+        second_layer: bool,
         out: &wgpu::Texture,
     ) -> Result<GraphFrame, GraphError> {
-        let config = EffectsConfig::new(*effects).timestamps_if_supported(device);
+        let config = EffectsConfig {
+            second_layer,
+            ..EffectsConfig::new(*effects).timestamps_if_supported(device)
+        };
         if slot.as_ref().is_none_or(|r| r.config != config) {
             *slot = Some(Self {
                 graph: sao_graph::build(device, queue, &config)?,

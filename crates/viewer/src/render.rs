@@ -372,6 +372,7 @@ impl Renderer {
                 camera,
                 params.visible,
                 *params.settings,
+                params.second_layer,
                 &t.color,
             )
             .map_err(RenderError::Graph)?;
@@ -431,9 +432,25 @@ impl Renderer {
                 params.visible,
             ),
         }
-        if let (true, Some(peel), Some(second)) = (params.second_layer, &self.peel, &t.second) {
+        let method = if draws_vertex_ao {
+            method
+        } else {
+            AoMethod::Sao
+        };
+        // The node runs only when the view shows SAO or its depth pyramid.
+        let runs_sao = match params.mode {
+            ViewMode::WithAo | ViewMode::AoOnly | ViewMode::Split => method != AoMethod::Vertex,
+            ViewMode::WithoutAo => false,
+            // (SceneEffects never gets here: the graph rendered it above.)
+            ViewMode::LinearDepth | ViewMode::Normals | ViewMode::Mip | ViewMode::SceneEffects => {
+                true
+            }
+        };
+        if let (true, true, Some(peel), Some(second)) =
+            (runs_sao, params.second_layer, &self.peel, &t.second)
+        {
             // Built for this prepass's targets: the checks cannot fail.
-            let _ = peel.encode(
+            let peeled = peel.encode(
                 device,
                 queue,
                 &mut encoder,
@@ -445,6 +462,7 @@ impl Renderer {
                 params.settings.layer_separation_world(),
                 params.visible,
             );
+            debug_assert!(peeled.is_ok(), "depth peel: {peeled:?}");
         }
         let mask: Vec<bool> = params
             .visible
@@ -464,20 +482,6 @@ impl Renderer {
                 &mask,
             );
         }
-        let method = if draws_vertex_ao {
-            method
-        } else {
-            AoMethod::Sao
-        };
-        // The node runs only when the view shows SAO or its depth pyramid.
-        let runs_sao = match params.mode {
-            ViewMode::WithAo | ViewMode::AoOnly | ViewMode::Split => method != AoMethod::Vertex,
-            ViewMode::WithoutAo => false,
-            // (SceneEffects never gets here: the graph rendered it above.)
-            ViewMode::LinearDepth | ViewMode::Normals | ViewMode::Mip | ViewMode::SceneEffects => {
-                true
-            }
-        };
         if runs_sao {
             self.node.encode(&mut encoder);
         }
