@@ -226,12 +226,23 @@ impl RayTracer {
         height: u32,
         delta: f32,
     ) -> DepthLayers {
+        let primary = self.primary(view, camera, width, height);
+        self.layers_of(&primary, width, height, delta)
+    }
+
+    /// [`Self::depth_layers`] from already traced primary rays.
+    fn layers_of(
+        &self,
+        primary: &[Option<crate::Primary>],
+        width: u32,
+        height: u32,
+        delta: f32,
+    ) -> DepthLayers {
         let delta = if delta.is_finite() {
             delta.max(0.0)
         } else {
             0.0
         };
-        let primary = self.primary(view, camera, width, height);
         let (first, second): (Vec<Option<f64>>, Vec<Option<f64>>) = primary
             .par_iter()
             .map(|p| match p {
@@ -299,9 +310,11 @@ impl RayTracer {
         falloff: Falloff,
         deltas: &[f32],
     ) -> Vec<LayeredVisibility> {
+        // The primary rays once, for every separation's layers and the truth.
+        let primary = self.primary(view, camera, width, height);
         let layers: Vec<DepthLayers> = deltas
             .iter()
-            .map(|&d| self.depth_layers(view, camera, width, height, d))
+            .map(|&d| self.layers_of(&primary, width, height, d))
             .collect();
         let projector = Projector {
             world_to_view: view.view_matrix(),
@@ -314,13 +327,16 @@ impl RayTracer {
         };
         let k = layers.len();
         let tol = f64::from(MATCH_RADII * radius);
-        let hits = self.primary_hits(view, camera, width, height);
-        let per_pixel: Vec<(f32, Vec<[f32; 4]>)> = hits
+        let per_pixel: Vec<(f32, Vec<[f32; 4]>)> = primary
             .par_iter()
             .enumerate()
             .map(|(i, hit)| match hit {
                 None => (1.0, vec![[0.0; 4]; k]),
-                Some((p, n, _)) => {
+                Some(crate::Primary {
+                    point: p,
+                    normal: n,
+                    ..
+                }) => {
                     let mut total = 0.0f64;
                     let mut split = vec![[0.0f64; 4]; k];
                     let count = self.hemisphere(*p, *n, radius, rays, falloff, i as u64, |h, w| {
