@@ -461,3 +461,36 @@ fn two_layers_come_closer_to_the_truth_on_the_hard_cases() {
     eprintln!("{report:#?}");
     assert!(failures.is_empty(), "{failures:#?}");
 }
+
+#[test]
+fn the_peel_refuses_bad_targets_and_separations_with_typed_errors() {
+    use sao_scene::peel::PeelError;
+    let g = gpu();
+    let scene = sao_scene::procedural::box_on_plane();
+    let r = scene_run(&scene, 32, 24, true);
+    let (peel, target) = r.second.as_ref().expect("second layer on");
+    let small = peel.target(&g.device, 16, 24);
+    let mut encoder = g.device.create_command_encoder(&Default::default());
+    let mut run = |second: &wgpu::Texture, sep: f32| {
+        peel.encode(
+            &g.device,
+            &g.queue,
+            &mut encoder,
+            &r.gpu_scene,
+            &r.targets.depth,
+            second,
+            &r.view,
+            r.projection(),
+            sep,
+            &[],
+        )
+    };
+    for sep in [f32::NAN, -1.0, f32::INFINITY] {
+        assert!(
+            matches!(run(target, sep), Err(PeelError::Separation(_))),
+            "{sep}"
+        );
+    }
+    assert!(matches!(run(&small, 0.1), Err(PeelError::Texture(_))));
+    assert!(run(target, 0.1).is_ok());
+}
