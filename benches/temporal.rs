@@ -227,7 +227,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let e24 = single.iter().find(|x| x.0 == 24).map_or(f64::NAN, |x| x.1);
     writeln!(
         md,
-        "\nIssue 19's still-view target: 8 frames at s = 3 give RMSE {e8:.4} against {e24:.4} for one frame of s = 24 (difference {:+.4}; target within 0.005), at {:.2}x its per-frame cost (target <= 0.4x).",
+        "\nStill-view target: 8 frames at s = 3 give RMSE {e8:.4} against {e24:.4} for one frame of s = 24 (difference {:+.4}; target within 0.005), at {:.2}x its per-frame cost (target <= 0.4x).",
         e8 - e24,
         s3 / s24
     )?;

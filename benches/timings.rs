@@ -14,7 +14,7 @@ use sao::{Resolution, SaoPass, SaoSettings};
 use sao_bench::Gpu;
 use sao_bench::scenes::SceneRun;
 use sao_bench::stats::Stats;
-use sao_bench::timer::{CopyFloor, time_submission};
+use sao_bench::timer::{CopyFloor, finished_timings, time_submission, timestamps_agree};
 
 #[derive(Parser)]
 struct Args {
@@ -49,7 +49,7 @@ struct Args {
     temporal: Option<u32>,
     /// The node's output format: rg32float (default), r16float or r8unorm.
     #[arg(long, default_value = "rg32float", value_parser = parse_output)]
-    output: sao::SaoOutput,
+    output: sao::SaoOutputFormat,
     /// Also write the figures as JSON here (for scripts/gpu-bench.sh).
     #[arg(long)]
     json: Option<std::path::PathBuf>,
@@ -67,16 +67,20 @@ fn parse_resolution(s: &str) -> Result<Resolution, String> {
     }
 }
 
-fn parse_output(s: &str) -> Result<sao::SaoOutput, String> {
+fn parse_output(s: &str) -> Result<sao::SaoOutputFormat, String> {
     match s {
-        "rg32float" => Ok(sao::SaoOutput::Rg32Float),
-        "r16float" => Ok(sao::SaoOutput::R16Float),
-        "r8unorm" => Ok(sao::SaoOutput::R8Unorm),
+        "rg32float" => Ok(sao::SaoOutputFormat::Rg32Float),
+        "r16float" => Ok(sao::SaoOutputFormat::R16Float),
+        "r8unorm" => Ok(sao::SaoOutputFormat::R8Unorm),
         _ => Err(format!(
             "unknown output {s:?} (rg32float, r16float or r8unorm)"
         )),
     }
 }
+
+/// A pass's samples: own-submission wall ms, own-submission timestamp ms,
+/// timestamp ms in the whole node's submission.
+type PassSamples = (SaoPass, Vec<f64>, Vec<f64>, Vec<f64>);
 
 /// Whole-node wall ms (median) of every ladder rung, next to the floor.
 fn ladder(gpu: &Gpu, run: &mut SceneRun, args: &Args) -> Result<(), Box<dyn std::error::Error>> {
@@ -272,16 +276,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
     let scene = sao_scene::procedural::courtyard();
     let (w, h) = (args.width, args.height);
-    let mut run = SceneRun::of_scene(&gpu, &scene, w, h, false, true)?;
-    if args.output != sao::SaoOutput::Rg32Float {
-        run.node = sao::SaoNode::new(
-            &gpu.device,
-            &sao::SaoDescriptor {
-                timestamps: true,
-                output: args.output,
-            },
-        )?;
-    }
+    let desc = sao::SaoDescriptor {
+        timestamps: true,
+        output: args.output,
+        ..Default::default()
+    };
+    let mut run = SceneRun::of_scene_with(&gpu, &scene, w, h, false, &desc)?;
     if args.ladder {
         return ladder(&gpu, &mut run, &args);
     }
@@ -299,34 +299,31 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     run.render(&gpu, &settings, false)?; // prepass once; the node re-runs on the same depth
     let floor = CopyFloor::new(&gpu, w, h);
 
-    // Mode 1: the whole node in one submission (how an engine runs it).
-    // Mode 2: each pass in its own submission, timed by wall clock and timestamp
-    // (lavapipe's timestamps are only trustworthy around a lone pass).
+    // Mode 1: the whole node in one submission (how an engine runs it), its
+    // per-pass timestamps. Mode 2: each pass in its own submission, timed by
+    // wall clock and timestamp (where an adapter's timestamps do not time its
+    // passes, as on Mesa 22.3.6's lavapipe, the lone pass's wall time is
+    // the figure to trust). Mode 1's timestamps are used where they agree
+    // with mode 1's wall clock (`timestamps_agree`).
     let passes = run.node.passes();
-    let mut per_pass: Vec<(SaoPass, Vec<f64>, Vec<f64>)> = passes
+    let mut per_pass: Vec<PassSamples> = passes
         .iter()
-        .map(|&p| (p, Vec::new(), Vec::new()))
+        .map(|&p| (p, Vec::new(), Vec::new(), Vec::new()))
         .collect();
-    let (mut totals, mut walls, mut floors, mut floor_walls) =
-        (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    let (mut totals, mut walls, mut floors, mut floor_walls, mut empties) =
+        (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
     for i in 0..args.warmup + args.runs {
         let mut encoder = gpu.device.create_command_encoder(&Default::default());
         run.node.encode(&mut encoder);
         let wall = time_submission(&gpu, encoder);
-        let t = run
-            .node
-            .read_timings(&gpu.device)?
-            .expect("timestamps enabled");
+        let t = finished_timings(&gpu, &run.node)?.expect("timestamps enabled");
         let mut alone = Vec::new();
         for &pass in &passes {
             let mut encoder = gpu.device.create_command_encoder(&Default::default());
             run.node.encode_pass(&mut encoder, pass);
             run.node.resolve_timestamps(&mut encoder);
             let pass_wall = time_submission(&gpu, encoder);
-            let ts = run
-                .node
-                .read_timings(&gpu.device)?
-                .expect("timestamps enabled");
+            let ts = finished_timings(&gpu, &run.node)?.expect("timestamps enabled");
             let ms = ts
                 .passes
                 .iter()
@@ -335,13 +332,21 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             alone.push((pass_wall, ms));
         }
         let (f_gpu, f_wall) = floor.run(&gpu);
+        let empty = time_submission(&gpu, gpu.device.create_command_encoder(&Default::default()));
         if i < args.warmup {
             continue;
         }
-        for ((_, w, g), (pw, pg)) in per_pass.iter_mut().zip(alone) {
+        for ((pass, w, g, whole), (pw, pg)) in per_pass.iter_mut().zip(alone) {
             w.push(pw);
             g.push(pg);
+            whole.push(
+                t.passes
+                    .iter()
+                    .find(|(p, _)| p == pass)
+                    .map_or(f64::NAN, |x| x.1),
+            );
         }
+        empties.push(empty);
         totals.push(t.total_ms());
         walls.push(wall);
         floors.push(f_gpu);
@@ -361,47 +366,78 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         args.runs,
         args.warmup
     );
-    println!(
-        "| pass | wall ms, own submission: median (min..max) | GPU timestamp ms | x floor (medians) | x floor (minima) |"
-    );
-    println!("|---|---|---|---|---|");
     let floor_wall = Stats::of(&floor_walls);
-    let row = |name: &str, w: Stats, g: Option<Stats>| {
-        let g = g.map_or_else(String::new, |g| format!("{:.2}", g.median));
+    let floor_stamp = Stats::of(&floors);
+    let (t, wl) = (Stats::of(&totals).median, Stats::of(&walls).median);
+    let empty = Stats::of(&empties).median;
+    let agree = timestamps_agree(t, wl, empty);
+    // The x-floor columns use the timestamps where they time the passes,
+    // else each pass's own submission's wall clock.
+    println!(
+        "| pass | GPU timestamp ms, whole node in one submission (median) | wall ms, own submission: median (min..max) | GPU timestamp ms, own submission | x floor (medians) | x floor (minima) |"
+    );
+    println!("|---|---|---|---|---|---|");
+    let row = |name: &str, whole: Option<Stats>, w: Stats, g: Option<Stats>, floor_like: bool| {
+        let fmt = |s: Option<Stats>| s.map_or_else(String::new, |s| format!("{:.2}", s.median));
+        let (x_med, x_min) = match (agree, whole) {
+            (true, Some(ts)) if !floor_like => {
+                (ts.median / floor_stamp.median, ts.min / floor_stamp.min)
+            }
+            (true, _) if floor_like => (1.0, 1.0),
+            _ => (w.median / floor_wall.median, w.min / floor_wall.min),
+        };
         println!(
-            "| {name} | {:.2} ({:.2}..{:.2}) | {g} | {:.2} | {:.2} |",
+            "| {name} | {} | {:.2} ({:.2}..{:.2}) | {} | {x_med:.2} | {x_min:.2} |",
+            fmt(whole),
             w.median,
             w.min,
             w.max,
-            w.median / floor_wall.median,
-            w.min / floor_wall.min
+            fmt(g),
         )
     };
-    let mut sum = Stats {
+    let add = |a: Stats, b: Stats| Stats {
+        median: a.median + b.median,
+        min: a.min + b.min,
+        max: a.max + b.max,
+    };
+    let zero = Stats {
         median: 0.0,
         min: 0.0,
         max: 0.0,
     };
-    for (pass, w, g) in &per_pass {
-        let s = Stats::of(w);
-        row(pass.label(), s, Some(Stats::of(g)));
-        sum = Stats {
-            median: sum.median + s.median,
-            min: sum.min + s.min,
-            max: sum.max + s.max,
-        };
+    let (mut sum, mut sum_whole) = (zero, zero);
+    for (pass, w, g, whole) in &per_pass {
+        let (s, ws) = (Stats::of(w), Stats::of(whole));
+        row(pass.label(), Some(ws), s, Some(Stats::of(g)), false);
+        sum = add(sum, s);
+        sum_whole = add(sum_whole, ws);
     }
-    row("**sum of passes**", sum, None);
+    row("**sum of passes**", Some(sum_whole), sum, None, false);
     row(
         "copy floor (R32Float)",
+        Some(floor_stamp),
         floor_wall,
-        Some(Stats::of(&floors)),
+        Some(floor_stamp),
+        true,
     );
-    let (t, wl) = (Stats::of(&totals).median, Stats::of(&walls).median);
     println!(
-        "\nwhole node in one submission: wall {wl:.2} ms = {:.2}x the floor; its timestamps sum to {t:.2} ms ({:.0}% of wall)",
+        "\nwhole node in one submission: wall {wl:.2} ms = {:.2}x the floor's wall; its per-pass timestamps sum to {t:.2} ms = {:.0}% of the wall ({:.0}% of the wall less an empty submission's {empty:.2} ms)",
         wl / floor_wall.median,
-        100.0 * t / wl
+        100.0 * t / wl,
+        100.0 * t / (wl - empty).max(1e-9),
+    );
+    println!(
+        "timestamps {}: the x-floor columns use {}",
+        if agree {
+            "agree with the wall clock (within 20%)"
+        } else {
+            "disagree with the wall clock (they do not time this adapter's passes)"
+        },
+        if agree {
+            "the whole-node submission's timestamps over the floor's timestamp"
+        } else {
+            "each pass's own-submission wall time over the floor's wall time"
+        }
     );
     let bytes = run.node.allocated_bytes();
     let per_pixel = bytes as f64 / (f64::from(w) * f64::from(h));
@@ -411,11 +447,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     if let Some(path) = &args.json {
         let passes: Vec<serde_json::Value> = per_pass
             .iter()
-            .map(|(pass, w, g)| {
+            .map(|(pass, w, g, whole)| {
                 serde_json::json!({
                     "pass": pass.label(),
                     "wall_ms": Stats::of(w).median,
                     "timestamp_ms": Stats::of(g).median,
+                    "timestamp_ms_one_submission": Stats::of(whole).median,
                     "x_floor": Stats::of(w).median / floor_wall.median,
                 })
             })
@@ -433,6 +470,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             "floor_timestamp_ms": Stats::of(&floors).median,
             "node_wall_ms": wl,
             "node_timestamp_ms": t,
+            "empty_submission_ms": empty,
+            "timestamps_agree": agree,
             "node_x_floor": wl / floor_wall.median,
             "node_bytes": bytes,
             "bytes_per_pixel": per_pixel,

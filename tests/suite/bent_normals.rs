@@ -1,4 +1,4 @@
-//! Bent normals (issue 6): the mean unoccluded direction the sampling pass
+//! Bent normals: the mean unoccluded direction the sampling pass
 //! can write beside visibility. Checked against geometry, not recorded output.
 
 use crate::common;

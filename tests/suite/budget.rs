@@ -1,4 +1,4 @@
-//! The time-budget controller (issue 8) against a fake GPU whose pass costs
+//! The time-budget controller against a fake GPU whose pass costs
 //! follow a model other than the controller's own, with frame-to-frame noise.
 
 use sao::{LADDER, Resolution, SaoBudget, SaoPass, SaoSettings, SaoTimings, SettingsError};
@@ -61,7 +61,10 @@ impl FakeGpu {
                 (p, ms * (1.0 + 0.08 * wobble))
             })
             .collect();
-        SaoTimings { passes }
+        SaoTimings {
+            passes,
+            ..Default::default()
+        }
     }
 }
 
@@ -170,6 +173,7 @@ fn bad_budgets_are_typed_errors_and_tiny_ones_give_the_cheapest_rung() {
     // Garbage measurements are ignored, not trusted.
     let t = SaoTimings {
         passes: vec![(SaoPass::Sampling, f64::NAN), (SaoPass::LinearDepth, -3.0)],
+        ..Default::default()
     };
     for _ in 0..10 {
         tiny.observe(&t);

@@ -161,9 +161,13 @@ fn a_file_that_panics_the_gltf_parser_gives_an_error() {
             &include_bytes!("../data/gltf_reader_panic.glb")[..],
         ),
     ] {
+        // The loader checks both before the crate sees them: typed errors,
+        // not caught panics.
         match sao_scene::load_gltf_slice(bytes, name) {
-            Err(e @ SceneError::ParserPanic { .. }) => assert!(e.to_string().contains(name), "{e}"),
-            other => panic!("{name}: expected ParserPanic, got {other:?}"),
+            Err(SceneError::ParserPanic { .. }) | Ok(_) => {
+                panic!("{name}: expected a typed error")
+            }
+            Err(e) => assert!(e.to_string().contains(name), "{e}"),
         }
     }
 }
@@ -356,5 +360,48 @@ fn every_shared_scene_loads_within_the_default_caps() {
             vertices * 8 <= limits.max_vertices && indices * 8 <= limits.max_indices,
             "{rel}"
         );
+    }
+}
+
+/// The fuzz targets' committed seeds (`fuzz/seeds/`, written by
+/// `fuzz/seeds/generate.py` without this crate): every valid seed loads
+/// with the triangles it was written with, the two files that panic gltf
+/// 1.4.1's own readers are typed errors, and every seed goes through its
+/// fuzz body without a panic.
+#[test]
+fn the_fuzz_corpus_seeds_load_as_written() {
+    let corpus = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("fuzz/seeds");
+    let mut seen = 0;
+    for entry in std::fs::read_dir(corpus.join("gltf_scene")).expect("fuzz/seeds/gltf_scene") {
+        let path = entry.expect("entry").path();
+        let name = path.file_name().unwrap().to_string_lossy().to_string();
+        let bytes = std::fs::read(&path).expect("seed");
+        fuzz_bodies::gltf_slice(&bytes);
+        let result = sao_scene::load_gltf_slice(&bytes, &name);
+        if name.starts_with("gltf_") {
+            assert!(
+                matches!(&result, Err(e) if !matches!(e, SceneError::ParserPanic { .. })),
+                "{name}: {:?}",
+                result.as_ref().map(|s| s.triangle_count())
+            );
+        } else {
+            let scene = result.unwrap_or_else(|e| panic!("{name}: {e}"));
+            let want = if name.starts_with("triangle") || name.starts_with("strided") {
+                1
+            } else if name.starts_with("forest") {
+                4 // one triangle on each of the 4 nodes
+            } else {
+                2
+            };
+            assert_eq!(scene.triangle_count(), want, "{name}");
+        }
+        seen += 1;
+    }
+    assert_eq!(seen, 18, "gltf_scene seeds");
+    for entry in std::fs::read_dir(corpus.join("gltf_dir")).expect("fuzz/seeds/gltf_dir") {
+        fuzz_bodies::gltf_dir(&std::fs::read(entry.expect("entry").path()).expect("seed"));
+    }
+    for entry in std::fs::read_dir(corpus.join("settings")).expect("fuzz/seeds/settings") {
+        fuzz_bodies::settings(&std::fs::read(entry.expect("entry").path()).expect("seed"));
     }
 }

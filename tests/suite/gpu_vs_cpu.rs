@@ -279,3 +279,81 @@ fn every_pass_matches_the_cpu_reference() {
     println!("{}", report.join("\n"));
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
+
+/// The deinterleaved sampling pattern (`SamplingPattern::Deinterleaved`)
+/// against the CPU reference with the same rotations, before the blur, at a
+/// size whose quads do not split evenly into layers (odd quad counts, a
+/// partial last workgroup), with the sum and horizon estimators: the same
+/// tolerances as the hashed pass. The reference with the hashed rotations
+/// must not match (the pattern really changes the rotations), and every
+/// pixel is written (a quad the layer mapping lost would keep the fresh
+/// target's 0).
+#[test]
+fn deinterleaved_sampling_matches_the_cpu_reference() {
+    use sao::SamplingPattern;
+    use sao_bench::scenes::SceneRun;
+    let (w, h) = (70, 46); // 35 x 23 quads: odd both ways
+    let gpu = common::gpu();
+    let mut failures = Vec::new();
+    for (scene_name, estimator) in [
+        ("courtyard", Estimator::Reference),
+        ("box_on_plane", Estimator::Reference),
+        ("inside_corner", Estimator::Horizon),
+    ] {
+        let scene = sao_scene::procedural::by_name(scene_name).unwrap();
+        let settings = SaoSettings {
+            radius: scene.ao_radius,
+            blur: false,
+            estimator,
+            ..Default::default()
+        };
+        let desc = sao::SaoDescriptor {
+            sampling: SamplingPattern::Deinterleaved,
+            ..Default::default()
+        };
+        let mut run = SceneRun::of_scene_with(gpu, &scene, w, h, false, &desc).expect("scene");
+        run.render(gpu, &settings, false).expect("render");
+        let levels: Vec<Image> = (0..run.node.mip_levels())
+            .map(|m| {
+                image(
+                    (w >> m).max(1),
+                    (h >> m).max(1),
+                    &gpu.read_f32(run.node.linear_depth(), m, 1),
+                )
+            })
+            .collect();
+        let ao: Vec<f64> = gpu
+            .read_f32(run.node.output_texture(), 0, 2)
+            .chunks_exact(2)
+            .map(|c| f64::from(c[0]))
+            .collect();
+        let frame = Frame::new(&run.camera, w, h);
+        let (cpu, _) = sao_cpu::sample_layers(
+            &frame,
+            &settings,
+            &levels,
+            None,
+            None,
+            SamplingPattern::Deinterleaved,
+        );
+        let (hashed, _) = sao_cpu::sample(&frame, &settings, &levels, None);
+        let (max_err, over) = compare(&cpu.data, &ao, 1e-3);
+        let (_, over_hashed) = compare(&hashed.data, &ao, 1e-3);
+        let n = ao.len();
+        println!(
+            "{scene_name} ({estimator:?}): deinterleaved max {max_err:.2e}, {over}/{n} over 1e-3; against the hashed reference {over_hashed}/{n} over 1e-3"
+        );
+        if over * 100 > n || max_err > 2.0 / f64::from(settings.samples) {
+            failures.push(format!(
+                "{scene_name}: max {max_err:e}, {over} px over 1e-3"
+            ));
+        }
+        // Open ground is 1 under any rotation: 1% of the pixels must differ.
+        if over_hashed * 100 < n {
+            failures.push(format!(
+                "{scene_name}: only {over_hashed}/{n} px differ from the hashed rotations"
+            ));
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}

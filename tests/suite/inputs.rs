@@ -1,4 +1,4 @@
-//! Inputs an engine hands over as they are (issue 15): multisampled depth
+//! Inputs an engine hands over as they are: multisampled depth
 //! and normals, read at sample 0, agree with a single-sampled prepass of
 //! the same scene; world-space normals (as Bevy's normal prepass writes
 //! them, Rgb10a2Unorm with n * 0.5 + 0.5) agree with the same normals in
@@ -11,7 +11,7 @@ use crate::common;
 use common::gpu;
 use sao::{
     NormalEncoding, NormalInput, NormalSpace, Resolution, SaoDescriptor, SaoError, SaoInputs,
-    SaoOutput, SaoPass, SaoSettings,
+    SaoOutputFormat, SaoPass, SaoSettings,
 };
 use sao_bench::scenes::SceneRun;
 use sao_scene::prepass::Prepass;
@@ -264,8 +264,8 @@ fn compact_outputs_hold_the_visibility_to_their_rounding() {
         let reference = plain.visibility(g);
         let keep = plain.geometry(gpu());
         for (output, bound, bytes) in [
-            (SaoOutput::R16Float, 4.9e-4f32, 2u64),
-            (SaoOutput::R8Unorm, 0.5 / 255.0 + 1e-6, 1),
+            (SaoOutputFormat::R16Float, 4.9e-4f32, 2u64),
+            (SaoOutputFormat::R8Unorm, 0.5 / 255.0 + 1e-6, 1),
         ] {
             let mut r = run(1, false);
             r.node = sao::SaoNode::new(
@@ -288,7 +288,7 @@ fn compact_outputs_hold_the_visibility_to_their_rounding() {
                 bytes * u64::from(W * H)
             );
             let out: Vec<f32> = match output {
-                SaoOutput::R16Float => g.read_f16(t, 0, 1),
+                SaoOutputFormat::R16Float => g.read_f16(t, 0, 1),
                 _ => g
                     .read_texture(t, 0, 1)
                     .iter()

@@ -10,6 +10,7 @@ mod budget;
 mod calibration;
 #[path = "../common/mod.rs"]
 mod common;
+mod deinterleaved;
 /// The fuzz targets' bodies and helpers (`fuzz/src/lib.rs`: triangle files,
 /// the folder with a secret outside it), compiled and run here too.
 #[path = "../../fuzz/src/lib.rs"]
@@ -22,11 +23,13 @@ mod invariants;
 mod ladder;
 mod layout;
 mod properties;
+mod ray_query;
 mod resolution;
 mod robustness;
 mod shaders;
 mod sweep;
 mod temporal;
+mod timings;
 mod truth;
 mod two_layers;
 mod validation;

@@ -1,4 +1,4 @@
-//! Half- and quarter-resolution AO (issue 8): the joint bilateral upsample
+//! Half- and quarter-resolution AO: the joint bilateral upsample
 //! against the full-resolution result of the same node, on box_on_plane.
 
 use crate::common;

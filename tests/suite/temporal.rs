@@ -61,10 +61,10 @@ fn off_allocates_nothing_and_records_no_pass() {
     let mut on = run(None);
     let b = frame(&mut on, &settings(5, Some(8)));
     assert!(on.node.passes().contains(&SaoPass::Temporal));
-    // Two Rgba32Float histories at the working size.
+    // Two Rg32Uint histories (8 bytes a texel) at the working size.
     assert_eq!(
         on.node.allocated_bytes() - off.node.allocated_bytes(),
-        2 * 16 * u64::from(W * H)
+        2 * 8 * u64::from(W * H)
     );
     // The first accumulated frame is the plain estimator (the same taps; the
     // 2x2 smoothing then acts on obscurance rather than visibility, which

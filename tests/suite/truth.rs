@@ -75,6 +75,31 @@ fn ssim_and_flip_rank_images_by_how_different_they_are() {
         s(&inverse),
         f(&inverse)
     );
+    // Masked: all pixels selected is the unmasked score; selecting only the
+    // left half (window-aligned at x = 32) of an image whose right half is
+    // inverted scores the left half alone (identical: 1), selecting the
+    // right half scores it as low as the inverse; no pixel selected is NaN.
+    assert!((ssim(&large, &a, w, h, &vec![true; a.len()]).unwrap() - s(&large)).abs() < 1e-9);
+    let half: Vec<f32> = (0..w * h)
+        .map(|i| {
+            let v = a[i as usize];
+            if i % w < 32 { v } else { 1.0 - v }
+        })
+        .collect();
+    let left: Vec<bool> = (0..w * h).map(|i| i % w < 32).collect();
+    let right: Vec<bool> = left.iter().map(|l| !l).collect();
+    assert!((ssim(&half, &a, w, h, &left).unwrap() - 1.0).abs() < 1e-9);
+    assert!(ssim(&half, &a, w, h, &right).unwrap() < 0.5);
+    assert!(
+        ssim(&half, &a, w, h, &vec![false; a.len()])
+            .unwrap()
+            .is_nan()
+    );
+    assert_eq!(
+        ssim(&a, &a, w, h, &[true; 3]),
+        None,
+        "a mask of another size"
+    );
     // Sizes that do not match the data are refused, not a panic.
     assert_eq!(ssim(&a, &a, w + 1, h, &[]), None);
     assert_eq!(flip_mean(&a, &a[1..], w, h, &[]), None);

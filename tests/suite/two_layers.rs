@@ -262,7 +262,14 @@ fn compare_with_cpu(name: &str, scene: &sao_scene::Scene, s: &SaoSettings) -> (u
         "{name}: the peel found surfaces behind the first layer"
     );
     let frame = sao_cpu::Frame::new(&r.camera, w, h);
-    let (cpu, _) = sao_cpu::sample_layers(&frame, s, &first, Some(&second), None);
+    let (cpu, _) = sao_cpu::sample_layers(
+        &frame,
+        s,
+        &first,
+        Some(&second),
+        None,
+        sao::SamplingPattern::Hashed,
+    );
     let gpu_v = r.visibility(g);
     let diffs: Vec<f64> = cpu
         .data

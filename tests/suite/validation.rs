@@ -221,3 +221,25 @@ fn spiral_table_matches_the_reference_entries() {
         assert_eq!(sao::spiral_turns_for(s), tau, "s = {s}");
     }
 }
+
+/// The harness's scene run (what the render example builds) refuses a bad
+/// size with the node's typed error before it creates any texture (a
+/// texture of side 0 or beyond the device's limit is a wgpu validation
+/// error, which the test device turns into a panic).
+#[test]
+fn a_scene_run_of_a_bad_size_is_the_nodes_typed_error() {
+    let g = crate::common::gpu();
+    let scene = sao_scene::procedural::box_on_plane();
+    let max = g.device.limits().max_texture_dimension_2d;
+    for (w, h) in [(0, 64), (64, 0), (max + 1, 64), (64, u32::MAX)] {
+        match sao_bench::scenes::SceneRun::of_scene(g, &scene, w, h, false, false) {
+            Err(sao_bench::scenes::RunError::Sao(sao::SaoError::InvalidSize {
+                width,
+                height,
+                max: m,
+            })) => assert_eq!((width, height, m), (w, h, max)),
+            Err(e) => panic!("{w}x{h}: another error: {e}"),
+            Ok(_) => panic!("{w}x{h}: accepted"),
+        }
+    }
+}

@@ -1,6 +1,7 @@
 //! Bevy's SSAO against SAO (`bevy_sao`) in one process and one run: the
 //! same geometry and camera rendered by Bevy with its SSAO at Low / Medium /
-//! High / Ultra and with `Sao` at its four presets, each against the
+//! High / Ultra and with `Sao` at its four presets, cheaper custom settings,
+//! half and quarter resolution and temporal accumulation, each against the
 //! ray-traced truth (`sao-truth`) of the same camera, with and without the
 //! reference falloff; sky masked out.
 //!
@@ -43,7 +44,7 @@ use bevy::prelude::*;
 use bevy::render::render_resource::*;
 use bevy::render::renderer::{RenderAdapterInfo, RenderContext, RenderDevice, ViewQuery};
 use bevy::render::{GpuResourceAppExt, RenderApp};
-use bevy_sao::{Estimator, Sao, SaoQuality, SaoSettings};
+use bevy_sao::{Estimator, Resolution, Sao, SaoQuality, SaoSettings};
 use sao_bench::stats::Stats;
 use sao_core::{DepthConvention, SaoCamera};
 use sao_scene::{Scene, View};
@@ -57,6 +58,9 @@ enum Config {
     Off,
     Bevy(Level),
     Sao(SaoQuality),
+    /// A preset at a reduced resolution and / or with temporal
+    /// accumulation (frames accumulated: the 6 frames since the switch).
+    SaoWith(SaoQuality, Resolution, Option<u32>),
     /// The wgpu node at the default settings, one or two depth layers.
     Node {
         two_layers: bool,
@@ -79,6 +83,14 @@ impl Config {
                 }
             ),
             Config::Sao(q) => format!("SAO {q:?}"),
+            Config::SaoWith(q, r, t) => format!(
+                "SAO {q:?}{}{}",
+                match r {
+                    Resolution::Full => String::new(),
+                    r => format!(", {r:?} resolution"),
+                },
+                t.map_or(String::new(), |n| format!(", temporal {n}"))
+            ),
             Config::Node { two_layers: false } => "SAO Medium, wgpu node, one layer".into(),
             Config::Node { two_layers: true } => "SAO Medium, wgpu node, two layers".into(),
         }
@@ -112,40 +124,40 @@ fn configs() -> Vec<Config> {
             estimator: Estimator::Horizon,
             ..SaoSettings::preset(sao_core::Quality::High)
         })),
+        Config::SaoWith(SaoQuality::Medium, Resolution::Half, None),
+        Config::SaoWith(SaoQuality::High, Resolution::Half, None),
+        Config::SaoWith(SaoQuality::Medium, Resolution::Quarter, None),
+        Config::SaoWith(SaoQuality::Medium, Resolution::Full, Some(8)),
+        Config::SaoWith(SaoQuality::Medium, Resolution::Half, Some(8)),
     ]
 }
 
+/// Bevy's SSAO against SAO against the ray-traced truth.
+#[derive(clap::Parser)]
 struct Args {
+    /// Where the table and plot go.
+    #[arg(long, default_value = "docs/bevy")]
     out: PathBuf,
+    /// Image width in pixels (1..=8192).
+    #[arg(long, default_value_t = 320, value_parser = clap::value_parser!(u32).range(1..=8192))]
     width: u32,
+    /// Image height in pixels (1..=8192).
+    #[arg(long, default_value_t = 180, value_parser = clap::value_parser!(u32).range(1..=8192))]
     height: u32,
+    /// Truth rays per pixel.
+    #[arg(long, default_value_t = 256, value_parser = clap::value_parser!(u32).range(1..))]
     rays: u32,
-    rounds: usize,
+    /// Timed rounds per configuration.
+    #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u64).range(1..))]
+    rounds: u64,
+    /// Procedural scene names or glTF files (default: box_on_plane,
+    /// courtyard, and the medical body and Sponza's curtains from
+    /// SAO_SCENES).
     scenes: Vec<String>,
 }
 
 fn args() -> Args {
-    let mut a = Args {
-        out: PathBuf::from("docs/bevy"),
-        width: 320,
-        height: 180,
-        rays: 256,
-        rounds: 5,
-        scenes: Vec::new(),
-    };
-    let mut it = std::env::args().skip(1);
-    while let Some(arg) = it.next() {
-        let mut value = |name: &str| it.next().unwrap_or_else(|| panic!("{name} needs a value"));
-        match arg.as_str() {
-            "--out" => a.out = value("--out").into(),
-            "--width" => a.width = value("--width").parse().expect("--width: a number"),
-            "--height" => a.height = value("--height").parse().expect("--height: a number"),
-            "--rays" => a.rays = value("--rays").parse().expect("--rays: a number"),
-            "--rounds" => a.rounds = value("--rounds").parse().expect("--rounds: a number"),
-            s if s.starts_with("--") => panic!("unknown option {s}"),
-            s => a.scenes.push(s.to_string()),
-        }
-    }
+    let mut a = <Args as clap::Parser>::parse();
     if a.scenes.is_empty() {
         a.scenes = vec!["box_on_plane".into(), "courtyard".into()];
         match std::env::var("SAO_SCENES") {
@@ -316,6 +328,15 @@ fn configure(app: &mut App, camera: Entity, config: Config) {
                 ..default()
             });
         }
+        Config::SaoWith(quality, resolution, temporal) => {
+            e.insert(Sao {
+                quality,
+                radius: BEVY_RADIUS,
+                resolution,
+                temporal,
+                ..default()
+            });
+        }
     }
 }
 
@@ -447,7 +468,7 @@ fn main() {
             })
             .collect();
         let mut measured = measured;
-        measured.extend(wgpu_node_rows(&scene, camera, w, h, a.rounds));
+        measured.extend(wgpu_node_rows(&scene, camera, w, h, a.rounds as usize));
         for (config, median, cost, ao) in measured {
             let open: Vec<bool> = mask
                 .iter()

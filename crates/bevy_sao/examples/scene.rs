@@ -1,7 +1,9 @@
 //! A box, a sphere and a row of pillars on a ground plane under a sky-like
 //! ambient light and a sun, with an orbiting camera. Space cycles the
 //! ambient occlusion between SAO (`bevy_sao`), Bevy's own SSAO and none;
-//! 1 / 2 / 3 / 4 pick SAO's preset; the text at the top says what is on.
+//! 1 / 2 / 3 / 4 pick SAO's preset, H cycles its resolution (full, half,
+//! quarter), T toggles temporal accumulation (8 frames); the text at the top
+//! says what is on.
 //!
 //! `cargo run --release -p bevy_sao --example scene --features window`
 //! (the window feature keeps winit and the UI out of the crate's tests).
@@ -10,7 +12,7 @@ use bevy::core_pipeline::tonemapping::Tonemapping;
 use bevy::pbr::ScreenSpaceAmbientOcclusion;
 use bevy::prelude::*;
 use bevy::render::view::Msaa;
-use bevy_sao::{Sao, SaoPlugin, SaoQuality};
+use bevy_sao::{Resolution, Sao, SaoPlugin, SaoQuality};
 
 #[derive(Clone, Copy, PartialEq, Debug)]
 enum Mode {
@@ -23,6 +25,8 @@ enum Mode {
 struct State {
     mode: Mode,
     quality: SaoQuality,
+    resolution: Resolution,
+    temporal: Option<u32>,
 }
 
 #[derive(Component)]
@@ -34,6 +38,8 @@ fn main() {
         .insert_resource(State {
             mode: Mode::Sao,
             quality: SaoQuality::Medium,
+            resolution: Resolution::Full,
+            temporal: None,
         })
         .add_systems(Startup, setup)
         .add_systems(Update, (input, orbit, apply).chain())
@@ -111,6 +117,19 @@ fn input(keys: Res<ButtonInput<KeyCode>>, mut state: ResMut<State>) {
             Mode::Off => Mode::Sao,
         };
     }
+    if keys.just_pressed(KeyCode::KeyH) {
+        state.resolution = match state.resolution {
+            Resolution::Full => Resolution::Half,
+            Resolution::Half => Resolution::Quarter,
+            Resolution::Quarter => Resolution::Full,
+        };
+    }
+    if keys.just_pressed(KeyCode::KeyT) {
+        state.temporal = match state.temporal {
+            None => Some(8),
+            Some(_) => None,
+        };
+    }
     for (key, quality) in [
         (KeyCode::Digit1, SaoQuality::Low),
         (KeyCode::Digit2, SaoQuality::Medium),
@@ -153,6 +172,8 @@ fn apply(
                 e.insert(Sao {
                     quality: state.quality,
                     radius: 0.6,
+                    resolution: state.resolution,
+                    temporal: state.temporal,
                     ..default()
                 });
             }
@@ -164,8 +185,13 @@ fn apply(
     }
     let text = match state.mode {
         Mode::Sao => format!(
-            "SAO (bevy_sao), {:?}, r = 0.6 m. Space: next mode, 1-4: preset",
-            state.quality
+            "SAO (bevy_sao), {:?}, r = 0.6 m, {:?} resolution, temporal {}. \
+             Space: next mode, 1-4: preset, H: resolution, T: temporal",
+            state.quality,
+            state.resolution,
+            state
+                .temporal
+                .map_or("off".to_string(), |n| format!("{n} frames")),
         ),
         Mode::BevySsao => "Bevy SSAO (High). Space: next mode".to_string(),
         Mode::Off => "No ambient occlusion. Space: next mode".to_string(),

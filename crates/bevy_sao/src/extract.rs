@@ -1,49 +1,28 @@
 //! Extraction: reads each main-world camera with [`Sao`] (its settings,
-//! projection, MSAA, prepasses) and writes the render-world view's
-//! [`ExtractedSao`], plus Bevy's `ScreenSpaceAmbientOcclusion` where
+//! projection, transform, size, MSAA, prepasses), packs its uniform block
+//! (once a frame) and writes the render-world view's [`ExtractedSao`], plus Bevy's `ScreenSpaceAmbientOcclusion` where
 //! `StandardMaterial` can be given our result (single-sampled cameras).
 //! Removes both from views that lost [`Sao`] or went inactive. Warns once
 //! per camera about what it cannot do.
 
 use bevy::camera::{Camera, Camera3d, Projection};
-use bevy::core_pipeline::prepass::{DepthPrepass, NormalPrepass};
-use bevy::ecs::entity::{Entity, EntityHashSet};
+use bevy::core_pipeline::prepass::{DepthPrepass, MotionVectorPrepass, NormalPrepass};
+use bevy::ecs::entity::EntityHashSet;
 use bevy::ecs::prelude::*;
-use bevy::log::warn;
+use bevy::math::UVec2;
 use bevy::pbr::{ScreenSpaceAmbientOcclusion, ScreenSpaceAmbientOcclusionResources};
 use bevy::render::Extract;
 use bevy::render::sync_world::{MainEntity, RenderEntity};
 use bevy::render::view::Msaa;
-use sao_core::{DepthConvention, Resolution, SaoCamera, SaoSettings};
+use bevy::transform::components::GlobalTransform;
+use sao_core::{DepthConvention, SaoCamera, SaoSettings};
 
 use crate::Sao;
-use crate::prepare::{SaoOutput, SaoViewResources, params};
-
-/// What the passes need from a camera, on its render-world view.
-#[derive(Component, Clone, Debug)]
-pub(crate) struct ExtractedSao {
-    /// Validated, with the fields this node does not run turned off.
-    pub settings: SaoSettings,
-    pub camera: SaoCamera,
-    /// Read the normal prepass.
-    pub normals: bool,
-    /// Our render-world `ScreenSpaceAmbientOcclusion` feeds StandardMaterial.
-    pub feeds_pbr: bool,
-}
-
-/// Cameras already warned about, per reason, so each says it once.
-#[derive(Resource, Default)]
-pub(crate) struct Warned(Vec<(Entity, &'static str)>);
-
-impl Warned {
-    /// Logs `message` the first time `(camera, reason)` is seen.
-    pub fn once(&mut self, camera: Entity, reason: &'static str, message: impl FnOnce() -> String) {
-        if !self.0.contains(&(camera, reason)) {
-            self.0.push((camera, reason));
-            warn!("bevy_sao, camera {camera}: {}", message());
-        }
-    }
-}
+use crate::temporal;
+use crate::uniforms::pack;
+use crate::view::{
+    DerivedSizes, ExtractedSao, SaoHistory, SaoOutput, SaoViewResources, ViewportRect, Warned,
+};
 
 /// The SAO camera for a Bevy projection: perspective is reversed-Z with an
 /// infinite far plane (`perspective_infinite_reverse_rh`), orthographic is
@@ -72,47 +51,26 @@ pub(crate) fn sao_camera(projection: &Projection) -> Result<SaoCamera, String> {
     Ok(camera)
 }
 
-/// `sao.settings()` validated, with temporal accumulation, reduced
-/// resolution and bent normals turned off (with a reason when any was on).
-pub(crate) fn node_settings(sao: &Sao) -> Result<(SaoSettings, Option<String>), String> {
-    let asked = sao.settings();
-    asked
+/// `sao.settings()` validated.
+pub(crate) fn node_settings(sao: &Sao) -> Result<SaoSettings, String> {
+    let settings = sao.settings();
+    settings
         .validate()
         .map_err(|e| format!("{e} (no AO on this camera)"))?;
-    let settings = SaoSettings {
-        temporal: None,
-        resolution: Resolution::Full,
-        bent_normals: false,
-        ..asked
-    };
-    let dropped = (settings != asked).then(|| {
-        format!(
-            "temporal accumulation, half / quarter resolution and bent normals are not run \
-             by the Bevy node; running at full resolution without them (asked: temporal \
-             {:?}, resolution {:?}, bent normals {})",
-            asked.temporal, asked.resolution, asked.bent_normals
-        )
-    });
-    Ok((settings, dropped))
+    Ok(settings)
 }
-
-/// Whether Bevy's SSAO plugin runs on this device (it bails out below 5
-/// storage textures per shader stage, and then no view may carry
-/// `ScreenSpaceAmbientOcclusion`: the PBR layout would expect a texture
-/// nobody binds).
-#[derive(Resource, Clone, Copy)]
-pub(crate) struct BevySsaoAvailable(pub bool);
 
 type SaoCameraQuery<'w, 's> = Query<
     'w,
     's,
     (
         (Entity, RenderEntity, &'static Camera, &'static Sao),
-        (&'static Projection, &'static Msaa),
+        (&'static Projection, &'static Msaa, &'static GlobalTransform),
         (
             Has<ScreenSpaceAmbientOcclusion>,
             Has<DepthPrepass>,
             Has<NormalPrepass>,
+            Has<MotionVectorPrepass>,
         ),
     ),
     With<Camera3d>,
@@ -127,12 +85,15 @@ pub(crate) fn extract_sao(
     cameras: Extract<SaoCameraQuery>,
     bevy_ssao: Extract<BevySsaoQuery>,
     extracted: Query<(Entity, &MainEntity), With<ExtractedSao>>,
-    available: Res<BevySsaoAvailable>,
+    mut histories: Query<&mut SaoHistory>,
     mut warned: ResMut<Warned>,
 ) {
     let mut live = EntityHashSet::default();
-    for ((main, render, camera, sao), (projection, msaa), (has_bevy_ssao, depth, normal)) in
-        &cameras
+    for (
+        (main, render, camera, sao),
+        (projection, msaa, transform),
+        (has_bevy_ssao, depth, normal, motion_prepass),
+    ) in &cameras
     {
         if !camera.is_active {
             continue;
@@ -150,40 +111,96 @@ pub(crate) fn extract_sao(
             });
             continue;
         }
-        let (target, viewport) = (
+        // No size yet (the target is not ready): nothing to run this frame.
+        let (Some(target), Some(rect)) = (
             camera.physical_target_size(),
-            camera.physical_viewport_size(),
-        );
-        if target != viewport {
+            camera.physical_viewport_rect(),
+        ) else {
+            continue;
+        };
+        let viewport = rect.size();
+        if viewport.x == 0 || viewport.y == 0 {
+            continue;
+        }
+        let crop = (rect.min != UVec2::ZERO || viewport != target).then_some(ViewportRect {
+            origin: rect.min.to_array(),
+            size: viewport.to_array(),
+        });
+        if crop.is_some() && (rect.max.x > target.x || rect.max.y > target.y) {
             warned.once(main, "viewport", || {
                 format!(
-                    "a viewport ({viewport:?}) smaller than its target ({target:?}) is not \
-                     supported (no AO on this camera)"
+                    "the viewport ({rect:?}) reaches outside its target ({target}): no AO on                      this camera"
+                )
+            });
+            continue;
+        }
+        if crop.is_some() && *msaa != Msaa::Off {
+            warned.once(main, "viewport msaa", || {
+                format!(
+                    "a viewport smaller than its target with Msaa::{msaa:?} is not supported                      (no AO on this camera): put Msaa::Off on it"
                 )
             });
             continue;
         }
         let found = sao_camera(projection).and_then(|cam| Ok((cam, node_settings(sao)?)));
-        let (sao_cam, (settings, dropped)) = match found {
+        let (sao_cam, settings) = match found {
             Ok(v) => v,
             Err(reason) => {
                 warned.once(main, "invalid", || reason);
                 continue;
             }
         };
-        if let Some(reason) = dropped {
-            warned.once(main, "unsupported", || reason);
-        }
         let normals = sao.use_normal_prepass && normal;
-        if let Some(size) = target
-            && let Err(reason) = params(&settings, &sao_cam, (size.x, size.y), normals)
-        {
-            warned.once(main, "constants", || reason.into());
-            continue;
-        }
+        let size = (viewport.x, viewport.y);
+        let mut derived = match pack(&settings, &sao_cam, size, normals, transform.to_matrix()) {
+            Ok(d) => d,
+            Err(reason) => {
+                warned.once(main, "constants", || reason.into());
+                continue;
+            }
+        };
+        let temporal = match settings.temporal {
+            Some(cap) => {
+                let world_to_view = transform.to_matrix().as_dmat4().inverse();
+                let mut fresh = None;
+                let history = match histories.get_mut(render) {
+                    Ok(h) => h.into_inner(),
+                    Err(_) => fresh.insert(SaoHistory::default()),
+                };
+                temporal::plan(
+                    history,
+                    &mut derived.params,
+                    &settings,
+                    &sao_cam,
+                    size,
+                    cap,
+                    world_to_view,
+                );
+                let planned = (history.frames, history.parity);
+                if motion_prepass && crop.is_none() {
+                    // Bevy's motion vectors are uv now - uv before: the
+                    // shader's previous uv = uv - motion * this.
+                    derived.params.motion_scale = [1.0, 1.0];
+                }
+                if let Some(h) = fresh {
+                    commands.entity(render).insert(h);
+                }
+                if !derived.params.is_finite() {
+                    warned.once(main, "constants", || {
+                        "the camera's motion gives a non-finite reprojection (no AO)".into()
+                    });
+                    continue;
+                }
+                Some(planned)
+            }
+            None => {
+                commands.entity(render).remove::<SaoHistory>();
+                None
+            }
+        };
         // Bevy builds bind groups for every view with its SSAO component,
         // reading both prepass textures (and unwrapping them).
-        let feeds_pbr = *msaa == Msaa::Off && normal && available.0;
+        let feeds_pbr = *msaa == Msaa::Off && normal;
         if *msaa != Msaa::Off {
             warned.once(main, "msaa", || {
                 format!(
@@ -194,18 +211,31 @@ pub(crate) fn extract_sao(
             });
         } else if !feeds_pbr {
             warned.once(main, "feed", || {
-                "StandardMaterial gets no AO from Sao on this camera: it has no NormalPrepass, \
-                 or Bevy's SSAO is unavailable on this device (SaoOutput holds the result)"
+                "StandardMaterial gets no AO from Sao on this camera: it has no NormalPrepass \
+                 (removed after Sao inserted it), which Bevy's SSAO resources need (SaoOutput \
+                 holds the result)"
                     .into()
             });
         }
         live.insert(render);
         let mut view = commands.entity(render);
         view.insert(ExtractedSao {
+            sizes: DerivedSizes {
+                size,
+                max_mip: derived.max_mip,
+                level: derived.level,
+                work: derived.work,
+                blur: settings.blur,
+                bent: settings.bent_normals,
+            },
+            motion_vectors: temporal.is_some() && motion_prepass && crop.is_none(),
+            temporal,
+            params: derived.params,
             settings,
-            camera: sao_cam,
             normals,
             feeds_pbr,
+            target: (target.x, target.y),
+            crop,
         });
         if feeds_pbr {
             view.insert(ScreenSpaceAmbientOcclusion::default());
@@ -224,7 +254,7 @@ pub(crate) fn extract_sao(
             continue;
         }
         let mut view = commands.entity(render);
-        view.remove::<(ExtractedSao, SaoViewResources, SaoOutput)>();
+        view.remove::<(ExtractedSao, SaoViewResources, SaoOutput, SaoHistory)>();
         let bevy_keeps = bevy_ssao
             .get(main.id())
             .is_ok_and(|(camera, msaa)| camera.is_active && *msaa == Msaa::Off);

@@ -2,8 +2,11 @@
 //! prepass and the main pass. Reads the view's prepass depth (and normals)
 //! and [`SaoViewResources`]; writes the z pyramid, the visibility pair and
 //! the output texture, in the order of the wgpu node: linear depth, mip
-//! pyramid, sampling, blur H, blur V, output. While a pipeline is still
-//! compiling, the output is cleared to 1 (no occlusion) instead.
+//! pyramid, sampling (at the working level), temporal accumulation (with a
+//! history), blur H, blur V (working level), upsample (reduced levels
+//! only), output; for a viewport smaller than its target, crop first and
+//! place instead of output. While a pipeline is still compiling, the output
+//! is cleared to 1 (no occlusion) instead.
 
 use bevy::color::LinearRgba;
 use bevy::core_pipeline::prepass::ViewPrepassTextures;
@@ -12,8 +15,11 @@ use bevy::render::diagnostic::RecordDiagnostics;
 use bevy::render::render_resource::*;
 use bevy::render::renderer::{RenderContext, ViewQuery};
 
+use std::sync::atomic::Ordering;
+
 use crate::pipelines::SaoPipelines;
-use crate::prepare::SaoViewResources;
+use crate::view::{ExtractedSao, SaoHistory, SaoViewResources};
+use crate::viewport;
 
 /// Workgroup side of every compute pass (`@workgroup_size(8, 8)`).
 const GROUP: u32 = 8;
@@ -43,12 +49,17 @@ fn dispatch(
 }
 
 pub(crate) fn sao(
-    view: ViewQuery<(&SaoViewResources, &ViewPrepassTextures)>,
+    view: ViewQuery<(
+        &SaoViewResources,
+        &ExtractedSao,
+        &ViewPrepassTextures,
+        Option<&SaoHistory>,
+    )>,
     pipelines: Res<SaoPipelines>,
     cache: Res<PipelineCache>,
     mut ctx: RenderContext,
 ) {
-    let (res, prepass) = view.into_inner();
+    let (res, sao, prepass, history) = view.into_inner();
     let output_view = &res.output.default_view;
     let Some(depth) = prepass.depth.as_ref() else {
         clear_output(&mut ctx, output_view);
@@ -62,6 +73,7 @@ pub(crate) fn sao(
         .map(|n| &n.texture);
     let ms_depth = depth_texture.sample_count() > 1;
     let ms_normals = normal.is_some_and(|n| n.texture.sample_count() > 1);
+    let d = &res.sizes;
     let p = &res.pipelines;
     let get = |id| cache.get_compute_pipeline(id);
     let (Some(linear_depth), Some(mip), Some(sample_ao), Some(blur_h), Some(blur_v), Some(output)) = (
@@ -75,16 +87,55 @@ pub(crate) fn sao(
         clear_output(&mut ctx, output_view);
         return;
     };
+    // The optional passes: upsample (reduced level), temporal (a history).
+    let upsample = match d.level > 0 {
+        true => match get(p.upsample) {
+            Some(u) => Some(u),
+            None => {
+                clear_output(&mut ctx, output_view);
+                return;
+            }
+        },
+        false => None,
+    };
+    // With temporal on, sampling hands over linear obscurance for the
+    // temporal pass to map: no history (or pipeline) yet means no frame.
+    let temporal = match (sao.temporal, history) {
+        (None, _) => None,
+        (Some((frames, parity)), history) => {
+            let textures = history.and_then(|h| Some((h, &h.textures.as_ref()?.1)));
+            match (get(p.temporal), textures) {
+                (Some(t), Some((h, textures))) => Some((t, frames, parity, h, textures)),
+                _ => {
+                    clear_output(&mut ctx, output_view);
+                    return;
+                }
+            }
+        }
+    };
     // No normals when the camera lost its normal prepass: the variant was
     // compiled with the buffer, so bind the stand-in only when asked for none.
     if res.pipelines.normals && normal.is_none() {
         clear_output(&mut ctx, output_view);
         return;
     }
+    // A viewport smaller than its target: crop and place, or nothing yet.
+    let viewport = match &res.crop {
+        None => None,
+        Some(crop) => {
+            let get = |id| cache.get_render_pipeline(id);
+            match (get(pipelines.viewport.crop), get(pipelines.viewport.place)) {
+                (Some(c), Some(p)) => Some((crop, c, p)),
+                _ => {
+                    clear_output(&mut ctx, output_view);
+                    return;
+                }
+            }
+        }
+    };
 
     let device = ctx.render_device().clone();
     let uniform = res.uniform.as_entire_binding();
-    let d = &res.derived;
     let pyramid_levels: Vec<TextureView> = (0..=d.max_mip)
         .map(|m| level_view(&res.pyramid.texture, m))
         .collect();
@@ -95,7 +146,9 @@ pub(crate) fn sao(
         &layout(&pipelines.linear_depth_layout[usize::from(ms_depth)]),
         &BindGroupEntries::sequential((
             uniform.clone(),
-            &depth.texture.default_view,
+            viewport.map_or(&depth.texture.default_view, |(c, _, _)| {
+                &c.depth.default_view
+            }),
             &pyramid_levels[0],
         )),
     );
@@ -110,17 +163,58 @@ pub(crate) fn sao(
         })
         .collect();
     let normal_view = normal.map_or(&pipelines.unused_normals, |n| &n.default_view);
+    // The crop copies whichever normals the sampling pass would read.
+    let sampled_normals = viewport.map_or(normal_view, |(c, _, _)| &c.normals.default_view);
+    // Bent normals: the working pair (or the stand-ins), as the visibility's.
+    let bent_read = |i: usize| {
+        res.bent
+            .as_ref()
+            .map_or(&pipelines.unused_bent_src, |(w, _)| &w[i].default_view)
+    };
+    let bent_write = |i: usize| {
+        res.bent
+            .as_ref()
+            .map_or(&pipelines.unused_bent_dst, |(w, _)| &w[i].default_view)
+    };
+    // Bevy's motion vectors (Rg16Float, uv now - uv before), when used.
+    let motion = prepass
+        .motion_vectors
+        .as_ref()
+        .filter(|_| sao.motion_vectors)
+        .map(|m| &m.texture.default_view);
+    if sao.motion_vectors && motion.is_none() {
+        clear_output(&mut ctx, output_view);
+        return;
+    }
+    // With a history, sampling writes the raw result to the scratch target
+    // the temporal pass reads; the accumulated one goes to ao[0].
+    let raw = usize::from(temporal.is_some());
     let sample_group = device.create_bind_group(
         "sao sampling",
         &layout(&pipelines.sample_ao_layout[usize::from(ms_normals)]),
         &BindGroupEntries::sequential((
             uniform.clone(),
             &res.pyramid.default_view,
-            normal_view,
-            &res.ao[0].default_view,
-            &pipelines.unused_bent_dst,
+            sampled_normals,
+            &res.ao[raw].default_view,
+            bent_write(0),
         )),
     );
+    let temporal_group = temporal.map(|(_, _, parity, _, textures)| {
+        device.create_bind_group(
+            "sao temporal",
+            &layout(&pipelines.temporal_layout),
+            &BindGroupEntries::sequential((
+                uniform.clone(),
+                &res.ao[1].default_view,
+                &res.pyramid.default_view,
+                &textures[parity].1,
+                &res.ao[0].default_view,
+                &textures[1 - parity].1,
+                motion.unwrap_or(&pipelines.unused_bent_src),
+            )),
+        )
+    });
     let blur_group = |from: usize, to: usize| {
         device.create_bind_group(
             "sao bilateral blur",
@@ -129,16 +223,33 @@ pub(crate) fn sao(
                 uniform.clone(),
                 &res.ao[from].default_view,
                 &res.ao[to].default_view,
-                &pipelines.unused_bent_src,
-                &pipelines.unused_bent_dst,
+                bent_read(from),
+                bent_write(to),
             )),
         )
     };
     let blur_groups = d.blur.then(|| [blur_group(0, 1), blur_group(1, 0)]);
+    let upsample_group = upsample.and(res.ao_full.as_ref()).map(|full| {
+        let bent_full = res.bent.as_ref().and_then(|(_, f)| f.as_ref());
+        device.create_bind_group(
+            "sao upsample",
+            &layout(&pipelines.upsample_layout),
+            &BindGroupEntries::sequential((
+                uniform.clone(),
+                &res.pyramid.default_view,
+                &res.ao[0].default_view,
+                bent_read(0),
+                &full.default_view,
+                bent_full.map_or(&pipelines.unused_bent_dst, |b| &b.default_view),
+            )),
+        )
+    });
+    // The final (visibility, key) at the viewport's size.
+    let result = res.ao_full.as_ref().unwrap_or(&res.ao[0]);
     let output_group = device.create_bind_group(
         "sao output",
         &layout(&pipelines.output_layout),
-        &BindGroupEntries::single(&res.ao[0].default_view),
+        &BindGroupEntries::single(&result.default_view),
     );
 
     let diagnostics = ctx.diagnostic_recorder();
@@ -146,6 +257,18 @@ pub(crate) fn sao(
     let span = diagnostics.time_span(ctx.command_encoder(), "sao");
     let encoder = ctx.command_encoder();
     encoder.push_debug_group("sao");
+    if let Some((crop, pipeline, _)) = viewport {
+        viewport::encode_crop(
+            encoder,
+            &device,
+            pipeline,
+            &layout(&pipelines.viewport.crop_layout),
+            &crop.rect_buffer,
+            &depth.texture.default_view,
+            normal_view,
+            (&crop.depth.default_view, &crop.normals.default_view),
+        );
+    }
     {
         let mut pass = encoder.begin_compute_pass(&ComputePassDescriptor {
             label: Some("sao"),
@@ -155,15 +278,32 @@ pub(crate) fn sao(
         for (m, group) in mip_groups.iter().enumerate() {
             dispatch(&mut pass, mip, group, level_size(d.size, m as u32 + 1));
         }
-        // One sampling invocation per 2x2 quad.
-        let quads = (d.size.0.div_ceil(2), d.size.1.div_ceil(2));
+        // One sampling invocation per 2x2 quad of the working level.
+        let quads = (d.work.0.div_ceil(2), d.work.1.div_ceil(2));
         dispatch(&mut pass, sample_ao, &sample_group, quads);
+        if let (Some((pipeline, ..)), Some(group)) = (temporal, &temporal_group) {
+            dispatch(&mut pass, pipeline, group, d.work);
+        }
         if let Some([h, v]) = &blur_groups {
-            dispatch(&mut pass, blur_h, h, d.size);
-            dispatch(&mut pass, blur_v, v, d.size);
+            dispatch(&mut pass, blur_h, h, d.work);
+            dispatch(&mut pass, blur_v, v, d.work);
+        }
+        if let (Some(pipeline), Some(group)) = (upsample, &upsample_group) {
+            dispatch(&mut pass, pipeline, group, d.size);
         }
     }
-    {
+    if let Some((crop, _, pipeline)) = viewport {
+        viewport::encode_place(
+            encoder,
+            &device,
+            pipeline,
+            &layout(&pipelines.viewport.place_layout),
+            &crop.rect_buffer,
+            crop.rect,
+            &result.default_view,
+            output_view,
+        );
+    } else {
         let mut pass = encoder.begin_render_pass(&RenderPassDescriptor {
             label: Some("sao output"),
             color_attachments: &cleared_to_one(output_view),
@@ -175,6 +315,10 @@ pub(crate) fn sao(
     }
     encoder.pop_debug_group();
     span.end(ctx.command_encoder());
+    // This frame's history is written (extraction resets it otherwise).
+    if let Some((_, frames, _, history, _)) = temporal {
+        history.written.store(frames, Ordering::Release);
+    }
 }
 
 /// The output as the one colour attachment of a pass, cleared to 1 first.

@@ -21,6 +21,14 @@ use bevy::shader::Shader;
 use sao_core::uniforms::{GpuParams, MAX_BLUR_RADIUS};
 use sao_core::{Estimator, shaders};
 
+use crate::viewport::{self, ViewportPipelines};
+
+/// Temporal accumulation's history: (mean obscurance with the frame count
+/// in its low bits, camera-space z) as f32 bits, as the wgpu node's.
+pub(crate) const HISTORY_FORMAT: TextureFormat = TextureFormat::Rg32Uint;
+/// Bent normals: view-space unit vector, `.w` 1 on geometry.
+pub(crate) const BENT_FORMAT: TextureFormat = TextureFormat::Rgba16Float;
+
 /// Which estimator variant of the sampling pass: the `ESTIMATOR` and
 /// `HORIZON` overrides together.
 pub(crate) fn estimator_code(e: Estimator) -> u8 {
@@ -32,8 +40,8 @@ pub(crate) fn estimator_code(e: Estimator) -> u8 {
 }
 
 /// The sampling pass's variant: (normal buffer, multisampled normals,
-/// estimator code).
-type AoVariant = (bool, bool, u8);
+/// estimator code, bent normals).
+type AoVariant = (bool, bool, u8, bool);
 
 /// One shader asset per pass variant.
 #[derive(Resource, Clone)]
@@ -41,9 +49,14 @@ pub(crate) struct SaoShaders {
     linear_depth: [Handle<Shader>; 2],
     mip_pyramid: Handle<Shader>,
     sample_ao: HashMap<AoVariant, Handle<Shader>>,
-    /// (axis, radius).
-    blur: HashMap<(u32, u32), Handle<Shader>>,
+    /// (axis, radius, bent normals).
+    blur: HashMap<(u32, u32, bool), Handle<Shader>>,
+    /// Without and with bent normals.
+    upsample: [Handle<Shader>; 2],
+    /// Camera reprojection, and Bevy's motion vectors.
+    temporal: [Handle<Shader>; 2],
     output: Handle<Shader>,
+    viewport: Handle<Shader>,
 }
 
 impl SaoShaders {
@@ -71,47 +84,70 @@ impl SaoShaders {
         for normals in [false, true] {
             for ms in [false, true] {
                 for estimator in [Estimator::Paper, Estimator::Reference, Estimator::Horizon] {
-                    let code = estimator_code(estimator);
-                    let handle = add(
-                        format!(
-                            "sample_ao_n{}_ms{}_e{code}",
-                            u8::from(normals),
-                            u8::from(ms)
-                        ),
-                        shaders::with_common(&shaders::sample_ao(ms)),
-                        &[
-                            ("USE_NORMAL_BUFFER", f64::from(u8::from(normals))),
-                            ("ESTIMATOR", f64::from(u8::from(code == 1))),
-                            ("HORIZON", f64::from(u8::from(code == 2))),
-                            ("BENT_NORMALS", 0.0),
-                        ],
-                    );
-                    sample_ao.insert((normals, ms, code), handle);
+                    for bent in [false, true] {
+                        let code = estimator_code(estimator);
+                        let handle = add(
+                            format!(
+                                "sample_ao_n{}_ms{}_e{code}_b{}",
+                                u8::from(normals),
+                                u8::from(ms),
+                                u8::from(bent)
+                            ),
+                            shaders::with_common(&shaders::sample_ao(ms)),
+                            &[
+                                ("USE_NORMAL_BUFFER", f64::from(u8::from(normals))),
+                                ("ESTIMATOR", f64::from(u8::from(code == 1))),
+                                ("HORIZON", f64::from(u8::from(code == 2))),
+                                ("BENT_NORMALS", f64::from(u8::from(bent))),
+                            ],
+                        );
+                        sample_ao.insert((normals, ms, code, bent), handle);
+                    }
                 }
             }
         }
         let mut blur = HashMap::new();
         for axis in 0..2u32 {
             for radius in 1..=MAX_BLUR_RADIUS {
-                let handle = add(
-                    format!("bilateral_blur_a{axis}_r{radius}"),
-                    shaders::with_common(shaders::BILATERAL_BLUR),
-                    &[
-                        ("AXIS", f64::from(axis)),
-                        ("BLUR_RADIUS", f64::from(radius)),
-                        ("BENT_NORMALS", 0.0),
-                    ],
-                );
-                blur.insert((axis, radius), handle);
+                for bent in [false, true] {
+                    let handle = add(
+                        format!("bilateral_blur_a{axis}_r{radius}_b{}", u8::from(bent)),
+                        shaders::with_common(shaders::BILATERAL_BLUR),
+                        &[
+                            ("AXIS", f64::from(axis)),
+                            ("BLUR_RADIUS", f64::from(radius)),
+                            ("BENT_NORMALS", f64::from(u8::from(bent))),
+                        ],
+                    );
+                    blur.insert((axis, radius, bent), handle);
+                }
             }
         }
+        let upsample = [false, true].map(|bent| {
+            add(
+                format!("upsample_b{}", u8::from(bent)),
+                shaders::with_common(shaders::UPSAMPLE),
+                &[("BENT_NORMALS", f64::from(u8::from(bent)))],
+            )
+        });
+        let temporal = [false, true].map(|motion| {
+            add(
+                format!("temporal_m{}", u8::from(motion)),
+                shaders::with_common(shaders::TEMPORAL),
+                &[("MOTION_VECTORS", f64::from(u8::from(motion)))],
+            )
+        });
         let output = add("output".into(), shaders::OUTPUT.to_string(), &[]);
+        let viewport = viewport::add_shader(&mut assets);
         Self {
             linear_depth,
             mip_pyramid,
             sample_ao,
             blur,
+            upsample,
+            temporal,
             output,
+            viewport,
         }
     }
 }
@@ -122,10 +158,14 @@ pub(crate) enum Key {
     /// Multisampled depth input.
     LinearDepth(bool),
     MipPyramid,
-    /// (normal buffer, multisampled normals, estimator).
-    SampleAo(bool, bool, u8),
-    /// (axis, radius).
-    Blur(u32, u32),
+    /// (normal buffer, multisampled normals, estimator, bent normals).
+    SampleAo(bool, bool, u8, bool),
+    /// (axis, radius, bent normals).
+    Blur(u32, u32, bool),
+    /// Bent normals.
+    Upsample(bool),
+    /// Motion vectors.
+    Temporal(bool),
 }
 
 /// The visibility texture's format: what Bevy's SSAO texture uses on this
@@ -151,12 +191,17 @@ pub(crate) struct SaoPipelines {
     /// Single-sampled and multisampled normals.
     pub sample_ao_layout: [BindGroupLayoutDescriptor; 2],
     pub blur_layout: BindGroupLayoutDescriptor,
+    pub upsample_layout: BindGroupLayoutDescriptor,
+    pub temporal_layout: BindGroupLayoutDescriptor,
     pub output_layout: BindGroupLayoutDescriptor,
     pub output_format: TextureFormat,
     pub output_pipeline: CachedRenderPipelineId,
+    /// Crop and place, for viewports smaller than their target.
+    pub viewport: ViewportPipelines,
     /// Bound where the sampling pass has no normal buffer.
     pub unused_normals: TextureView,
-    /// Bound to the bent-normal slots (never written: BENT_NORMALS is off).
+    /// Bound to the bent-normal slots of variants without bent normals and
+    /// to the temporal pass's motion slot (never read or written there).
     pub unused_bent_src: TextureView,
     pub unused_bent_dst: TextureView,
     compute: HashMap<Key, CachedComputePipelineId>,
@@ -251,6 +296,35 @@ impl FromWorld for SaoPipelines {
                 ),
             ),
         );
+        let upsample_layout = BindGroupLayoutDescriptor::new(
+            "sao upsample",
+            &BindGroupLayoutEntries::sequential(
+                c,
+                (
+                    uniform,
+                    texture_2d(float),
+                    texture_2d(float),
+                    texture_2d(float),
+                    write(TextureFormat::Rg32Float),
+                    write(TextureFormat::Rgba16Float),
+                ),
+            ),
+        );
+        let temporal_layout = BindGroupLayoutDescriptor::new(
+            "sao temporal",
+            &BindGroupLayoutEntries::sequential(
+                c,
+                (
+                    uniform,
+                    texture_2d(float),
+                    texture_2d(float),
+                    texture_2d(TextureSampleType::Uint),
+                    write(TextureFormat::Rg32Float),
+                    write(HISTORY_FORMAT),
+                    texture_2d(float),
+                ),
+            ),
+        );
         let output_layout = BindGroupLayoutDescriptor::new(
             "sao output",
             &BindGroupLayoutEntries::single(ShaderStages::FRAGMENT, texture_2d(float)),
@@ -266,6 +340,11 @@ impl FromWorld for SaoPipelines {
             device,
             "sao unused bent output",
             TextureUsages::STORAGE_BINDING,
+        );
+        let viewport = ViewportPipelines::new(
+            world.resource::<PipelineCache>(),
+            &shaders.viewport,
+            output_format,
         );
         let output_pipeline =
             world
@@ -296,9 +375,12 @@ impl FromWorld for SaoPipelines {
             mip_layout,
             sample_ao_layout,
             blur_layout,
+            upsample_layout,
+            temporal_layout,
             output_layout,
             output_format,
             output_pipeline,
+            viewport,
             unused_normals,
             unused_bent_src,
             unused_bent_dst,
@@ -324,15 +406,25 @@ impl SaoPipelines {
                 &self.mip_layout,
                 &self.shaders.mip_pyramid,
             ),
-            Key::SampleAo(normals, ms, estimator) => (
+            Key::SampleAo(normals, ms, estimator, bent) => (
                 "sao sampling",
                 &self.sample_ao_layout[usize::from(ms)],
-                &self.shaders.sample_ao[&(normals, ms, estimator)],
+                &self.shaders.sample_ao[&(normals, ms, estimator, bent)],
             ),
-            Key::Blur(axis, radius) => (
+            Key::Blur(axis, radius, bent) => (
                 "sao bilateral blur",
                 &self.blur_layout,
-                &self.shaders.blur[&(axis, radius.clamp(1, MAX_BLUR_RADIUS))],
+                &self.shaders.blur[&(axis, radius.clamp(1, MAX_BLUR_RADIUS), bent)],
+            ),
+            Key::Upsample(bent) => (
+                "sao upsample",
+                &self.upsample_layout,
+                &self.shaders.upsample[usize::from(bent)],
+            ),
+            Key::Temporal(motion) => (
+                "sao temporal",
+                &self.temporal_layout,
+                &self.shaders.temporal[usize::from(motion)],
             ),
         };
         let id = cache.queue_compute_pipeline(ComputePipelineDescriptor {

@@ -1,74 +1,25 @@
-//! Per-view preparation. Reads each view's [`ExtractedSao`], camera size and
-//! transform; writes its uniform block (packed by `sao-core`), takes its
+//! Per-view preparation. Reads each view's [`ExtractedSao`] and camera size;
+//! uploads its uniform block (packed in extraction), takes its
 //! textures from Bevy's texture cache ([`SaoViewResources`], [`SaoOutput`]),
 //! queues the pipelines it needs, then puts our visibility texture where
 //! Bevy's PBR reads its SSAO result and keeps Bevy's SSAO passes from
 //! running on the view.
 
 use bevy::ecs::prelude::*;
-use bevy::math::{DMat3, DMat4};
-use bevy::pbr::{ScreenSpaceAmbientOcclusionResources, SsaoBindGroups};
+use bevy::pbr::{
+    ScreenSpaceAmbientOcclusion, ScreenSpaceAmbientOcclusionResources, SsaoBindGroups,
+};
 use bevy::render::camera::ExtractedCamera;
 use bevy::render::render_resource::*;
 use bevy::render::renderer::{RenderDevice, RenderQueue};
 use bevy::render::texture::{CachedTexture, TextureCache};
-use bevy::render::view::ExtractedView;
-use sao_core::uniforms::{Derived, derive};
-use sao_core::{CameraConstants, DepthPrecision, NormalEncoding, SaoCamera, SaoSettings};
 
-use crate::extract::{ExtractedSao, Warned};
-use crate::pipelines::{Key, SaoPipelines, estimator_code};
-
-/// What SAO computed for a render-world view this frame, written by the
-/// passes in [`crate::SaoSystems`] (order your own `Core3d` systems after
-/// it to read them). Both textures have the render target's size and usage
-/// texture binding, storage binding and copy source.
-#[derive(Component, Clone)]
-pub struct SaoOutput {
-    /// Visibility in [0, 1] in `.r` (1: unoccluded, and sky): `R16Float`, or
-    /// `R32Float` where R16Float is not a storage format (the format of
-    /// Bevy's SSAO texture; also a render attachment). On single-sampled
-    /// cameras it is the texture `StandardMaterial` reads; with MSAA, bind it
-    /// in your own shaders (`textureLoad`).
-    pub visibility: CachedTexture,
-    /// Camera-space z (negative, world units; sky is -1e30) as `R32Float`:
-    /// level 0 is full resolution, the higher levels are SAO's
-    /// rotated-grid point-sampled pyramid.
-    pub linear_depth: CachedTexture,
-}
-
-/// A view's uniform buffer, textures and pipelines for this frame.
-#[derive(Component)]
-pub(crate) struct SaoViewResources {
-    pub uniform: Buffer,
-    /// The z pyramid (R32Float, camera-space z), all levels.
-    pub pyramid: CachedTexture,
-    /// (visibility, blur key) ping-pong pair, Rg32Float.
-    pub ao: [CachedTexture; 2],
-    pub output: CachedTexture,
-    pub derived: DerivedSizes,
-    pub pipelines: ViewPipelines,
-}
-
-/// The pass sizes of [`Derived`] this node uses.
-#[derive(Clone, Copy, Debug)]
-pub(crate) struct DerivedSizes {
-    pub size: (u32, u32),
-    pub max_mip: u32,
-    pub blur: bool,
-}
-
-#[derive(Clone, Copy, Debug)]
-pub(crate) struct ViewPipelines {
-    /// Single-sampled and multisampled depth.
-    pub linear_depth: [CachedComputePipelineId; 2],
-    pub mip: CachedComputePipelineId,
-    /// Single-sampled and multisampled normals.
-    pub sample_ao: [CachedComputePipelineId; 2],
-    pub blur: [CachedComputePipelineId; 2],
-    /// The sampling variant reads the normal prepass.
-    pub normals: bool,
-}
+use crate::pipelines::{BENT_FORMAT, HISTORY_FORMAT, Key, SaoPipelines, estimator_code};
+use crate::view::{
+    CropResources, ExtractedSao, SaoHistory, SaoOutput, SaoViewResources, ViewPipelines,
+    ViewportRect, Warned,
+};
+use crate::viewport::{CROP_DEPTH_FORMAT, CROP_NORMAL_FORMAT};
 
 fn cached(
     cache: &mut TextureCache,
@@ -98,104 +49,41 @@ fn cached(
     )
 }
 
-/// The uniform block for `settings` and `camera` at `size`, without the
-/// view transform, or why there is none.
-pub(crate) fn params(
-    settings: &SaoSettings,
-    camera: &SaoCamera,
-    size: (u32, u32),
-    normals: bool,
-) -> Result<Derived, &'static str> {
-    let cam = CameraConstants::new(camera, size.0, size.1);
-    let derived = derive(
-        settings,
-        &cam,
-        camera.near,
-        size.0,
-        size.1,
-        if normals {
-            NormalEncoding::Unorm
-        } else {
-            NormalEncoding::Signed
-        },
-        DepthPrecision::Float32,
-    );
-    if derived.params.is_finite() {
-        Ok(derived)
-    } else {
-        Err("this camera, size and radius give constants outside f32's range (no AO)")
-    }
-}
+/// The views with SAO this frame: camera, extracted data, last frame's
+/// resources and the temporal history.
+type ViewsToPrepare<'a> = (
+    Entity,
+    &'a ExtractedCamera,
+    &'a ExtractedSao,
+    Option<&'a SaoViewResources>,
+    Option<&'a mut SaoHistory>,
+);
 
-/// The uniform block for one view: [`params`] with the normal prepass's
-/// world-to-view transform.
-pub(crate) fn view_params(
-    sao: &ExtractedSao,
-    view: &ExtractedView,
-    size: (u32, u32),
-) -> Result<Derived, &'static str> {
-    let mut derived = params(&sao.settings, &sao.camera, size, sao.normals)?;
-    if sao.normals {
-        // Bevy's normal prepass is world space: to view space with the
-        // inverse transpose of the world-to-view rotation.
-        let world_to_view = view.world_from_view.to_matrix().as_dmat4().inverse();
-        let m = DMat3::from_mat4(world_to_view).inverse().transpose();
-        derived.params.normal_to_view = DMat4::from_mat3(m).to_cols_array().map(|x| x as f32);
-        if !derived.params.is_finite() {
-            return Err("the camera's transform is not invertible (no AO)");
-        }
-    }
-    Ok(derived)
-}
-
-#[allow(clippy::too_many_arguments)]
 pub(crate) fn prepare_sao(
     mut commands: Commands,
-    views: Query<(
-        Entity,
-        &ExtractedCamera,
-        &ExtractedView,
-        &ExtractedSao,
-        Option<&SaoViewResources>,
-    )>,
+    mut views: Query<ViewsToPrepare>,
     device: Res<RenderDevice>,
     queue: Res<RenderQueue>,
     cache: Res<PipelineCache>,
     mut pipelines: ResMut<SaoPipelines>,
     mut textures: ResMut<TextureCache>,
-    mut warned: ResMut<Warned>,
 ) {
-    for (entity, camera, view, sao, previous) in &views {
+    for (entity, camera, sao, previous, history) in &mut views {
         let (Some(target), Some(viewport)) =
             (camera.physical_target_size, camera.physical_viewport_size)
         else {
             continue;
         };
-        if target != viewport || target.x == 0 || target.y == 0 {
-            warned.once(entity, "viewport", || {
-                format!(
-                    "a viewport ({viewport}) smaller than its target ({target}) is not \
-                     supported (no AO on this camera)"
-                )
-            });
+        let size = (viewport.x, viewport.y);
+        if sao.sizes.size != size || sao.target != (target.x, target.y) {
+            // Extraction packed the block for another size: not this frame's.
             commands
                 .entity(entity)
                 .remove::<(SaoViewResources, SaoOutput)>();
             continue;
         }
-        let size = (target.x, target.y);
         let normals = sao.normals;
-        let derived = match view_params(sao, view, size) {
-            Ok(d) => d,
-            Err(reason) => {
-                warned.once(entity, "constants", || reason.into());
-                commands
-                    .entity(entity)
-                    .remove::<(SaoViewResources, SaoOutput)>();
-                continue;
-            }
-        };
-        let bytes = bytemuck::bytes_of(&derived.params);
+        let bytes = bytemuck::bytes_of(&sao.params);
         let uniform = match previous {
             Some(p) => p.uniform.clone(),
             None => device.create_buffer(&BufferDescriptor {
@@ -213,30 +101,125 @@ pub(crate) fn prepare_sao(
             &device,
             "sao z pyramid",
             size,
-            derived.max_mip + 1,
+            sao.sizes.max_mip + 1,
             TextureFormat::R32Float,
             storage | TextureUsages::COPY_SRC,
         );
-        let ao = ["sao visibility a", "sao visibility b"].map(|label| {
-            cached(
-                &mut textures,
-                &device,
-                label,
-                size,
-                1,
-                TextureFormat::Rg32Float,
-                storage | TextureUsages::COPY_SRC,
+        let d = sao.sizes;
+        let mut chain = |name: &'static [&'static str; 3], format| {
+            let work = [name[0], name[1]].map(|label| {
+                cached(
+                    &mut textures,
+                    &device,
+                    label,
+                    d.work,
+                    1,
+                    format,
+                    storage | TextureUsages::COPY_SRC,
+                )
+            });
+            let full = (d.level > 0).then(|| {
+                cached(
+                    &mut textures,
+                    &device,
+                    name[2],
+                    size,
+                    1,
+                    format,
+                    storage | TextureUsages::COPY_SRC,
+                )
+            });
+            (work, full)
+        };
+        let (ao, ao_full) = chain(
+            &[
+                "sao visibility a",
+                "sao visibility b",
+                "sao visibility full",
+            ],
+            TextureFormat::Rg32Float,
+        );
+        let bent = d.bent.then(|| {
+            chain(
+                &[
+                    "sao bent normals a",
+                    "sao bent normals b",
+                    "sao bent normals full",
+                ],
+                BENT_FORMAT,
             )
         });
+        if let Some(mut history) = history {
+            // Owned, not from the texture cache (which may hand them to
+            // another camera); a new size reallocates (extraction reset it).
+            if history.textures.as_ref().is_none_or(|(s, _)| *s != d.work) {
+                let texture = |label| {
+                    let t = device.create_texture(&TextureDescriptor {
+                        label: Some(label),
+                        size: Extent3d {
+                            width: d.work.0,
+                            height: d.work.1,
+                            depth_or_array_layers: 1,
+                        },
+                        mip_level_count: 1,
+                        sample_count: 1,
+                        dimension: TextureDimension::D2,
+                        format: HISTORY_FORMAT,
+                        usage: storage,
+                        view_formats: &[],
+                    });
+                    let v = t.create_view(&TextureViewDescriptor::default());
+                    (t, v)
+                };
+                history.textures =
+                    Some((d.work, [texture("sao history a"), texture("sao history b")]));
+            }
+        }
+        // Target-sized: PBR reads it at framebuffer coordinates.
         let output = cached(
             &mut textures,
             &device,
             "sao output",
-            size,
+            sao.target,
             1,
             pipelines.output_format,
             storage | TextureUsages::RENDER_ATTACHMENT | TextureUsages::COPY_SRC,
         );
+        let crop = sao.crop.map(|rect| {
+            let rect_buffer = match previous.and_then(|p| p.crop.as_ref()) {
+                Some(c) => c.rect_buffer.clone(),
+                None => device.create_buffer(&BufferDescriptor {
+                    label: Some("sao viewport rect"),
+                    size: std::mem::size_of::<ViewportRect>() as u64,
+                    usage: BufferUsages::UNIFORM | BufferUsages::COPY_DST,
+                    mapped_at_creation: false,
+                }),
+            };
+            queue.write_buffer(&rect_buffer, 0, bytemuck::bytes_of(&rect));
+            let attachment = TextureUsages::RENDER_ATTACHMENT | TextureUsages::TEXTURE_BINDING;
+            CropResources {
+                rect_buffer,
+                rect,
+                depth: cached(
+                    &mut textures,
+                    &device,
+                    "sao viewport depth",
+                    size,
+                    1,
+                    CROP_DEPTH_FORMAT,
+                    attachment,
+                ),
+                normals: cached(
+                    &mut textures,
+                    &device,
+                    "sao viewport normals",
+                    size,
+                    1,
+                    CROP_NORMAL_FORMAT,
+                    attachment,
+                ),
+            }
+        });
         // The node picks the single- or multisampled variants from the
         // prepass textures (not allocated yet here); both are queued.
         let s = &sao.settings;
@@ -245,30 +228,73 @@ pub(crate) fn prepare_sao(
         let view_pipelines = ViewPipelines {
             linear_depth: [false, true].map(|ms| id(Key::LinearDepth(ms))),
             mip: id(Key::MipPyramid),
-            sample_ao: [false, true]
-                .map(|ms| id(Key::SampleAo(normals, ms, estimator_code(s.estimator)))),
-            blur: [id(Key::Blur(0, radius)), id(Key::Blur(1, radius))],
+            sample_ao: [false, true].map(|ms| {
+                id(Key::SampleAo(
+                    normals,
+                    ms,
+                    estimator_code(s.estimator),
+                    d.bent,
+                ))
+            }),
+            blur: [
+                id(Key::Blur(0, radius, d.bent)),
+                id(Key::Blur(1, radius, d.bent)),
+            ],
+            upsample: id(Key::Upsample(d.bent)),
+            temporal: id(Key::Temporal(sao.motion_vectors)),
             normals,
         };
         let pyramid_out = pyramid.clone();
+        let bent_out = bent
+            .as_ref()
+            .map(|(work, full)| full.clone().unwrap_or_else(|| work[0].clone()));
         commands.entity(entity).insert((
             SaoViewResources {
                 uniform,
                 pyramid,
                 ao,
+                ao_full,
+                bent,
                 output: output.clone(),
-                derived: DerivedSizes {
-                    size,
-                    max_mip: derived.max_mip,
-                    blur: s.blur,
-                },
+                crop,
+                sizes: sao.sizes,
                 pipelines: view_pipelines,
             },
             SaoOutput {
                 visibility: output,
                 linear_depth: pyramid_out,
+                bent_normals: bent_out,
+                temporal_frames: sao.temporal.map_or(0, |(frames, _)| frames),
+                motion_vectors: sao.motion_vectors,
             },
         ));
+    }
+}
+
+/// Keeps Bevy's SSAO preparation off our views: its pipeline, texture and
+/// uniform systems (`RenderSystems::Prepare` and `PrepareResources`) run on
+/// every view with `ScreenSpaceAmbientOcclusion`, and PBR needs that
+/// component only in `RenderSystems::PrepareAssets` (its pipeline key) and
+/// the resources component in `PrepareBindGroups` (the texture we put in
+/// it). So once a view holds Bevy's resources (made on its first frame), the
+/// component extraction gave it is taken off again between the two
+/// (`RenderSystems::PhaseSort`) every frame.
+/// Views with Bevy's SSAO component and the resources it prepared.
+type HoldsBevySsao = (
+    With<ScreenSpaceAmbientOcclusion>,
+    With<ScreenSpaceAmbientOcclusionResources>,
+);
+
+pub(crate) fn withhold_bevy_ssao(
+    mut commands: Commands,
+    views: Query<(Entity, &ExtractedSao), HoldsBevySsao>,
+) {
+    for (entity, sao) in &views {
+        if sao.feeds_pbr {
+            commands
+                .entity(entity)
+                .remove::<ScreenSpaceAmbientOcclusion>();
+        }
     }
 }
 

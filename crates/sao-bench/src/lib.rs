@@ -5,6 +5,7 @@
 //! paths of every module and fails on a circle):
 //! - [`config`], [`stats`], [`scenes`], [`timer`], [`images`], [`converged`]: depend on no
 //!   other module here;
+//! - [`frames`]: frames back to back, timed by timestamps (reads [`scenes`]);
 //! - [`results`]: what was measured, its labels and frontier (reads
 //!   [`config`]);
 //! - [`sweep`], [`vertex_ao`], [`calibrate`]: run cases and return results;
@@ -15,6 +16,7 @@
 pub mod calibrate;
 pub mod config;
 pub mod converged;
+pub mod frames;
 pub mod images;
 pub mod plots;
 pub mod report;

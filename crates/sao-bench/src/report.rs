@@ -222,7 +222,7 @@ fn checks(md: &mut String, report: &Report) {
     }
     for c in ok(report, "reduced") {
         let t = c.timing.as_ref().expect("timed");
-        // Issue 8 sets targets for half resolution only.
+        // The targets are set for half resolution only.
         let (x_target, rmse_target) = if c.case.resolution == sao::Resolution::Half {
             (" (target <= 4x on lavapipe)", " (target <= 0.03)")
         } else {

@@ -102,6 +102,44 @@ impl SceneRun {
         height: u32,
         timestamps: bool,
     ) -> Result<Self, RunError> {
+        let desc = SaoDescriptor {
+            timestamps,
+            ..Default::default()
+        };
+        Self::new_with(
+            gpu,
+            scene,
+            view,
+            camera,
+            depth_format,
+            with_normals,
+            width,
+            height,
+            &desc,
+        )
+    }
+
+    /// [`Self::new`] with the node built from `desc` (its output format,
+    /// sampling pattern, timestamps).
+    #[allow(clippy::too_many_arguments)]
+    pub fn new_with(
+        gpu: &Gpu,
+        scene: &Scene,
+        view: View,
+        camera: SaoCamera,
+        depth_format: wgpu::TextureFormat,
+        with_normals: bool,
+        width: u32,
+        height: u32,
+        desc: &SaoDescriptor,
+    ) -> Result<Self, RunError> {
+        // The prepass targets are created before the node sees the size:
+        // refuse a bad one here with the node's own error (a texture of side
+        // 0 or beyond the device's limit would be a wgpu validation error).
+        let max = gpu.device.limits().max_texture_dimension_2d;
+        if width == 0 || height == 0 || width > max || height > max {
+            return Err(sao::SaoError::InvalidSize { width, height, max }.into());
+        }
         let prepass = Prepass::new(
             &gpu.device,
             depth_format,
@@ -109,13 +147,7 @@ impl SceneRun {
             camera.depth == DepthConvention::ReversedZ,
         );
         let targets = prepass.targets(&gpu.device, width, height);
-        let node = SaoNode::new(
-            &gpu.device,
-            &SaoDescriptor {
-                timestamps,
-                ..Default::default()
-            },
-        )?;
+        let node = SaoNode::new(&gpu.device, desc)?;
         Ok(Self {
             gpu_scene: GpuScene::new(&gpu.device, scene)?,
             prepass,
@@ -154,9 +186,25 @@ impl SceneRun {
         with_normals: bool,
         timestamps: bool,
     ) -> Result<Self, RunError> {
+        let desc = SaoDescriptor {
+            timestamps,
+            ..Default::default()
+        };
+        Self::of_scene_with(gpu, scene, width, height, with_normals, &desc)
+    }
+
+    /// [`Self::of_scene`] with the node built from `desc`.
+    pub fn of_scene_with(
+        gpu: &Gpu,
+        scene: &Scene,
+        width: u32,
+        height: u32,
+        with_normals: bool,
+        desc: &SaoDescriptor,
+    ) -> Result<Self, RunError> {
         let camera = Self::camera_for(&scene.view, DepthConvention::ReversedZ);
         let format = wgpu::TextureFormat::Depth32Float;
-        Self::new(
+        Self::new_with(
             gpu,
             scene,
             scene.view,
@@ -165,7 +213,7 @@ impl SceneRun {
             with_normals,
             width,
             height,
-            timestamps,
+            desc,
         )
     }
 

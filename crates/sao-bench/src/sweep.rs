@@ -557,7 +557,9 @@ impl<'a> Sweep<'a> {
             (Vec::new(), Vec::new(), Vec::new(), Vec::new());
         let mut per_pass: Vec<Vec<f64>> = vec![Vec::new(); passes.len()];
         let mut stamped: Vec<Vec<f64>> = vec![Vec::new(); passes.len()];
-        let read = |node: &sao::SaoNode| node.read_timings(&gpu.device).map_err(|e| e.to_string());
+        let read = |node: &sao::SaoNode| {
+            crate::timer::finished_timings(gpu, node).map_err(|e| e.to_string())
+        };
         for i in 0..self.config.warmup + self.config.runs {
             let mut encoder = gpu.device.create_command_encoder(&Default::default());
             node.encode(&mut encoder);
@@ -597,8 +599,7 @@ impl<'a> Sweep<'a> {
         let stamp = Stats::of(&stamps).median;
         if self.trusted.is_none() {
             let empty = Stats::of(&empties).median;
-            let busy = (wall.median - empty).max(1e-9);
-            let agree = timestamps && (stamp - busy).abs() <= 0.2 * busy;
+            let agree = timestamps && crate::timer::timestamps_agree(stamp, wall.median, empty);
             self.check = TimestampCheck {
                 wall_ms: wall.median,
                 timestamp_ms: stamp,

@@ -91,8 +91,9 @@ impl CopyFloor {
         let period = gpu.queue.get_timestamp_period();
         let gpu_ms = self
             .timer
-            .read(&gpu.device, period, 1)
-            .expect("timestamp readback")[0];
+            .read_blocking(&gpu.device, period)
+            .expect("timestamp readback")
+            .map_or(f64::NAN, |(_, ms)| ms[0]);
         (gpu_ms, wall)
     }
 }
@@ -105,4 +106,33 @@ pub fn time_submission(gpu: &Gpu, encoder: wgpu::CommandEncoder) -> f64 {
         .poll(wgpu::PollType::wait_indefinitely())
         .expect("poll");
     start.elapsed().as_secs_f64() * 1e3
+}
+
+/// Whether an adapter's timestamps time its passes: the node's timestamps
+/// (summed over its passes, one submission) within 20% of that submission's
+/// wall time less an empty submission's (the submit and wait overhead).
+/// Medians in ms. Mesa 25's lavapipe agrees; Mesa 22.3.6's does not (its
+/// timestamps sum to about 1% of the wall time).
+pub fn timestamps_agree(timestamp_ms: f64, wall_ms: f64, empty_submission_ms: f64) -> bool {
+    let busy = (wall_ms - empty_submission_ms).max(1e-9);
+    timestamp_ms.is_finite() && (timestamp_ms - busy).abs() <= 0.2 * busy
+}
+
+/// The node's timings of the submission just waited for (by
+/// [`time_submission`]): `SaoNode::read_timings` never waits, so this polls
+/// the (idle) device until the frame's readback has landed. `Ok(None)`
+/// without timestamps.
+pub fn finished_timings(
+    gpu: &Gpu,
+    node: &sao::SaoNode,
+) -> Result<Option<sao::SaoTimings>, sao::SaoError> {
+    for _ in 0..8 {
+        if let Some(t) = node.read_timings(&gpu.device)? {
+            return Ok(Some(t));
+        }
+        gpu.device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .map_err(|e| sao::SaoError::Readback(e.to_string()))?;
+    }
+    Ok(None)
 }

@@ -17,9 +17,17 @@ override BENT_NORMALS: bool = false;
 // it, and combines the two terms (sum or max, P.layer_sum).
 override TWO_LAYERS: bool = false;
 
+// Deinterleaved sampling (Bavoil 2014): each texel's spiral rotation comes
+// from its place in a 4x4 block, not from a hash, and invocations are
+// grouped by that place, so the lanes of a workgroup share one rotation and
+// each tap reads neighbouring texels of one level (see `quad_of`).
+override DEINTERLEAVED: bool = false;
+
 // Tau is the number of spiral turns; the rotation phi is the reference's pixel
 // hash, taken mod 2^16 so the angle is exact in f32. 10 / (2 pi):
 const PHI_TURNS_PER_HASH: f32 = 1.5915494;
+// Deinterleaved: sixteenths of a turn.
+const BLOCK_ROTATIONS: f32 = 16.0;
 const TWO_PI: f32 = 6.2831853;
 // 0: the paper's estimator, 1: the reference's falloff estimator.
 override ESTIMATOR: u32 = 1u;
@@ -49,6 +57,22 @@ fn second_layer_z(t: vec2<i32>, m: i32) -> f32 {
 
 fn level() -> u32 {
     return u32(P.level);
+}
+
+// The spiral's rotation at working texel t, in turns (plus the temporal
+// frame's). Hashed: the reference's pixel hash. Deinterleaved: 4 k + l
+// sixteenths, k the texel's place in its 2x2 quad and l its quad's layer
+// (place in the 2x2 block of quads), so a quad's four texels, which the 2x2
+// smoothing averages, are a quarter turn apart and the four layers a
+// sixteenth: each 4x4 block holds the 16 rotations once.
+fn rotation_turns(t: vec2<i32>) -> f32 {
+    if (DEINTERLEAVED) {
+        let k = (t.x & 1) + 2 * (t.y & 1);
+        let l = ((t.x >> 1u) & 1) + 2 * ((t.y >> 1u) & 1);
+        return fract(f32(4 * k + l) / BLOCK_ROTATIONS + P.temporal_rotation);
+    }
+    let hash = u32((3 * t.x) ^ (t.y + t.x * t.y)) & 0xffffu;
+    return fract(f32(hash) * PHI_TURNS_PER_HASH + P.temporal_rotation);
 }
 
 // Camera-space position of working texel t (its source pixel's centre) at depth z.
@@ -209,8 +233,7 @@ fn horizon(t: vec2<i32>, c0: vec2<i32>, c: vec3<f32>, n: vec3<f32>, r_px: f32, b
     let inv_t = P.inv_thickness;
     let s = P.samples;
     let slices = (s + 2 * HORIZON_STEPS - 1) / (2 * HORIZON_STEPS);
-    let hash = u32((3 * t.x) ^ (t.y + t.x * t.y)) & 0xffffu;
-    let rot = fract(f32(hash) * PHI_TURNS_PER_HASH + P.temporal_rotation);
+    let rot = rotation_turns(t);
     let jitter = fract(rot * 7.0 + 0.5);
     var occluded = 0.0;
     var bent = vec3<f32>(0.0);
@@ -311,10 +334,9 @@ fn occlusion(t: vec2<i32>, z: f32) -> Occlusion {
     if (r_px <= MIN_DISK_PX) {
         return Occlusion(finish(0.0, 0.0), n);
     }
-    let hash = u32((3 * t.x) ^ (t.y + t.x * t.y)) & 0xffffu;
     // Temporal accumulation turns the spiral and shifts its radii every
     // frame (both 0 without it).
-    let phi = TWO_PI * fract(f32(hash) * PHI_TURNS_PER_HASH + P.temporal_rotation);
+    let phi = TWO_PI * rotation_turns(t);
     let rot = vec2<f32>(cos(phi), sin(phi));
     let size = image_size();
     let inv_r = P.inv_radius;
@@ -394,14 +416,35 @@ fn pair(a: f32, za: f32, b: f32, zb: f32, thr: f32) -> f32 {
     return select(a, 0.5 * (a + b), !is_sky(za) && !is_sky(zb) && abs(zb - za) < thr);
 }
 
+// The quad invocation gid works on. Deinterleaved, the quads are split into
+// four layers (every other quad in x and y) laid side by side: the dispatch
+// is two layers wide and two high, its quadrant picks the layer and the
+// place in it the quad, so neighbouring invocations take every other quad of
+// one layer, and texel k of each has the same rotation. (-1, -1) past the
+// last layer.
+fn quad_of(gid: vec2<u32>) -> vec2<i32> {
+    let g = vec2<i32>(gid);
+    if (DEINTERLEAVED) {
+        let quads = (work_size() + 1) / 2;
+        let half = (quads + 1) / 2;
+        let layer = g / max(half, vec2<i32>(1));
+        if (any(layer > vec2<i32>(1))) {
+            return vec2<i32>(-1);
+        }
+        return 2 * (g - layer * half) + layer;
+    }
+    return g;
+}
+
 // One invocation per aligned 2x2 quad of working texels (texel k of the
 // quad at q0 + (k & 1, k >> 1)), so the quad smoothing is an exchange between
 // its own values: no workgroup memory, no barrier.
 @compute @workgroup_size(8, 8)
 fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let size = work_size();
-    let q0 = vec2<i32>(gid.xy) * 2;
-    if (any(q0 >= size)) {
+    let quad = quad_of(gid.xy);
+    let q0 = quad * 2;
+    if (any(quad < vec2<i32>(0)) || any(q0 >= size)) {
         return;
     }
     var z: array<f32, 4>;

@@ -14,8 +14,12 @@
 //
 // The sampling pass hands over the linear obscurance o (see `finish` in
 // common.wgsl); the mean of o is accumulated and mapped to visibility here.
-// History (Rgba32Float): x = mean obscurance, y = blur key, z = frame count
-// n, w = camera-space z of the point it describes.
+// History (Rg32Uint, 8 bytes a texel): x = the mean obscurance's f32 bits,
+// rounded to 14 mantissa bits, with the frame count n in the 9 lowest bits
+// (n <= N <= 256; relative precision 2^-14, 6e-5, far below one frame's
+// contribution 1 / N), y = the f32 bits of the camera-space z of the point
+// it describes. Unsigned texels keep every bit as written (a float format
+// could flush the small values the count makes of a zero mean).
 //
 // With MOTION_VECTORS the previous pixel comes from the engine's per-pixel
 // motion instead (previous uv = uv - motion.xy * motion_scale), so moving
@@ -25,12 +29,24 @@
 
 @group(0) @binding(1) var raw: texture_2d<f32>;
 @group(0) @binding(2) var z_pyramid: texture_2d<f32>;
-@group(0) @binding(3) var history: texture_2d<f32>;
+@group(0) @binding(3) var history: texture_2d<u32>;
 @group(0) @binding(4) var ao_out: texture_storage_2d<rg32float, write>;
-@group(0) @binding(5) var history_out: texture_storage_2d<rgba32float, write>;
+@group(0) @binding(5) var history_out: texture_storage_2d<rg32uint, write>;
 @group(0) @binding(6) var motion: texture_2d<f32>;
 
 override MOTION_VECTORS: bool = false;
+
+// The low bits of a history texel's x that hold the frame count.
+const COUNT_MASK: u32 = 0x1ffu;
+// The largest mean obscurance stored (its rounding cannot reach infinity).
+const MAX_MEAN: f32 = 1.0e30;
+
+// A history texel: mean obscurance a (>= 0), frame count n in [0, 256],
+// camera-space z.
+fn pack_history(a: f32, n: f32, z: f32) -> vec4<u32> {
+    let bits = (bitcast<u32>(clamp(a, 0.0, MAX_MEAN)) + 0x100u) & ~COUNT_MASK;
+    return vec4<u32>(bits | (u32(n) & COUNT_MASK), bitcast<u32>(z), 0u, 0u);
+}
 
 fn level() -> u32 {
     return u32(P.level);
@@ -53,7 +69,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let z = textureLoad(z_pyramid, t, i32(level())).x;
     if (is_sky(z)) {
         textureStore(ao_out, t, vec4<f32>(1.0, current.y, 0.0, 0.0));
-        textureStore(history_out, t, vec4<f32>(0.0, current.y, 0.0, z));
+        textureStore(history_out, t, pack_history(0.0, 0.0, z));
         return;
     }
     let source = source_pixel(t, level());
@@ -77,13 +93,16 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     // Branch-free: the history texel is always read (clamped) and dropped
     // by select where it does not describe this point.
     let inside = all(h_texel >= vec2<i32>(0)) && all(h_texel < size) && prev.z < 0.0;
-    let h = textureLoad(history, clamp(h_texel, vec2<i32>(0), size - 1), 0);
+    let h = textureLoad(history, clamp(h_texel, vec2<i32>(0), size - 1), 0).xy;
+    let h_mean = bitcast<f32>(h.x & ~COUNT_MASK);
+    let h_count = f32(h.x & COUNT_MASK);
+    let h_z = bitcast<f32>(h.y);
     let tolerance = P.reject_rel * abs(prev.z) + P.reject_abs;
-    let same_surface = inside && P.temporal_reset < 0.5 && !is_sky(h.w)
-        && abs(h.w - prev.z) <= tolerance && h.z >= 1.0;
-    let n = select(1.0, min(h.z + 1.0, P.temporal_cap), same_surface);
-    let a = select(current.x, h.x + (current.x - h.x) / n, same_surface);
+    let same_surface = inside && P.temporal_reset < 0.5 && !is_sky(h_z)
+        && abs(h_z - prev.z) <= tolerance && h_count >= 1.0;
+    let n = select(1.0, min(h_count + 1.0, P.temporal_cap), same_surface);
+    let a = select(current.x, h_mean + (current.x - h_mean) / n, same_surface);
     let visibility = faded(max(0.0, 1.0 - a), disk_fade(z));
     textureStore(ao_out, t, vec4<f32>(visibility, current.y, 0.0, 0.0));
-    textureStore(history_out, t, vec4<f32>(a, current.y, n, z));
+    textureStore(history_out, t, pack_history(a, n, z));
 }

@@ -1,23 +1,13 @@
-//! The engine-independent half of [`sao`](https://docs.rs/sao): everything
-//! about Scalable Ambient Obscurance (McGuire, Mara, Luebke, HPG 2012) that
-//! does not touch a GPU API, so the wgpu node and other hosts (an engine on
-//! another wgpu version, such as Bevy) share one copy of every formula and
-//! shader:
-//! - [`SaoSettings`] and their validation, the presets and calibrated
-//!   constants;
-//! - [`SaoCamera`] and [`CameraConstants`], the projection constants in f64;
-//! - [`uniforms`]: the uniform block's layout ([`uniforms::GpuParams`],
-//!   checked against the WGSL by a test) and its packing
-//!   ([`uniforms::derive`]), the spiral tap table, the blur weights;
-//! - [`SaoBudget`], the time-budget controller and its cost model;
-//! - [`shaders`]: the WGSL sources of every pass.
-//!
-//! Users of the wgpu node name these through `sao`, which re-exports them.
+#![doc = include_str!("../README.md")]
 
 mod budget;
 mod camera;
 mod settings;
+/// The glam version of this crate's matrices (`SaoCamera`, [`temporal`]),
+/// for hosts that use another one.
+pub use glam;
 pub mod shaders;
+pub mod temporal;
 pub mod uniforms;
 
 pub use budget::{
@@ -28,6 +18,25 @@ pub use settings::{
     AUTHORS, CALIBRATED, CALIBRATED_HORIZON, CALIBRATED_TWO_LAYER, Calibration, Estimator,
     LayerCombine, Quality, Resolution, SaoSettings, TwoLayerCalibration, spiral_turns_for,
 };
+
+/// How the sampling pass rotates each pixel's spiral of taps and assigns
+/// pixels to GPU invocations. Both estimate the same integral; they differ
+/// in which pixels share a rotation, so in memory access and in the
+/// pattern of the residual noise.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum SamplingPattern {
+    /// The reference's per-pixel hash rotates each pixel's spiral; lanes
+    /// take neighbouring pixels, whose taps scatter over the image.
+    #[default]
+    Hashed,
+    /// Deinterleaved sampling (Bavoil 2014): the rotation comes from the
+    /// pixel's place in a 4x4 block (16 rotations, a 2x2 quad's four a
+    /// quarter turn apart), and invocations are grouped so the lanes of a
+    /// workgroup share one rotation: each tap reads neighbouring texels of
+    /// one pyramid level. A cache-locality layout for GPUs; on llvmpipe it
+    /// is no faster (the repository's docs/cost.md).
+    Deinterleaved,
+}
 
 /// A settings field, budget or camera out of its documented range. `sao`
 /// turns it into the same-named variant of its `SaoError`.
@@ -125,9 +134,12 @@ impl SaoPass {
     }
 }
 
-/// GPU time of each pass recorded in the last frame.
-#[derive(Clone, Debug, PartialEq)]
+/// GPU time of each pass of one frame.
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct SaoTimings {
+    /// Which frame: the node's count of recorded frames with timestamps,
+    /// from 0 (`sao::SaoNode::read_timings` returns the latest finished).
+    pub frame: u64,
     /// (pass, milliseconds), in recording order.
     pub passes: Vec<(SaoPass, f64)>,
 }

@@ -5,7 +5,9 @@
 //! point the second layer holds at the same pixel and combines the two terms
 //! by [`SaoSettings::layer_combine`].
 
-use sao::{DepthConvention, Estimator, LayerCombine, Projection, SaoCamera, SaoSettings};
+use sao::{
+    DepthConvention, Estimator, LayerCombine, Projection, SamplingPattern, SaoCamera, SaoSettings,
+};
 
 /// Camera-space z written for sky pixels (the GPU's sentinel).
 pub const SKY_Z: f64 = -1.0e30;
@@ -289,6 +291,21 @@ pub fn normal_from_depth(frame: &Frame, z: &Image, x: i64, y: i64) -> [f64; 3] {
     normalize(cross(step(0, 1), step(1, 0)), eye)
 }
 
+/// The spiral rotation of working texel (x, y) under `pattern`, in turns:
+/// [`rotation_turns`] when hashed; deinterleaved, 4 k + l sixteenths, k the
+/// texel's place in its 2x2 quad and l its quad's place in the 2x2 block of
+/// quads (`sample_ao.wgsl`'s `rotation_turns`).
+pub fn pattern_rotation_turns(pattern: SamplingPattern, x: i64, y: i64) -> f64 {
+    match pattern {
+        SamplingPattern::Hashed => rotation_turns(x, y),
+        SamplingPattern::Deinterleaved => {
+            let k = (x & 1) + 2 * (y & 1);
+            let l = ((x >> 1) & 1) + 2 * ((y >> 1) & 1);
+            (4 * k + l) as f64 / 16.0
+        }
+    }
+}
+
 /// The per-pixel spiral rotation, in turns: the reference's hash mod 2^16,
 /// times 10 / (2 pi), fractional part, in f32 as the GPU computes it.
 pub fn rotation_turns(x: i64, y: i64) -> f64 {
@@ -446,6 +463,7 @@ impl PixelTaps {
         second: Option<&[Image]>,
         x: i64,
         y: i64,
+        rot: f64,
         slices: u32,
         steps: u32,
     ) -> f64 {
@@ -455,7 +473,6 @@ impl PixelTaps {
         } else {
             [0.0, 0.0, 1.0]
         };
-        let rot = rotation_turns(x, y);
         let jitter = (rot * 7.0 + 0.5).fract();
         let n = self.normal;
         let bias = self.bias + self.precision;
@@ -593,10 +610,21 @@ pub fn visibility(
     x: i64,
     y: i64,
 ) -> f64 {
-    visibility_layers(frame, s, levels, None, normal, from_depth, x, y)
+    visibility_layers(
+        frame,
+        s,
+        levels,
+        None,
+        normal,
+        from_depth,
+        x,
+        y,
+        SamplingPattern::Hashed,
+    )
 }
 
-/// [`visibility`] with an optional second layer's pyramid (same sizes).
+/// [`visibility`] with an optional second layer's pyramid (same sizes) and
+/// the spiral rotated by `pattern`'s rotation.
 #[allow(clippy::too_many_arguments)]
 pub fn visibility_layers(
     frame: &Frame,
@@ -607,16 +635,28 @@ pub fn visibility_layers(
     from_depth: bool,
     x: i64,
     y: i64,
+    pattern: SamplingPattern,
 ) -> f64 {
     let Some(taps) = PixelTaps::at(frame, s, levels[0].at(x, y), normal, from_depth, x, y) else {
         return 1.0;
     };
+    let rot = pattern_rotation_turns(pattern, x, y);
     if s.estimator == Estimator::Horizon {
         let slices = s.samples.div_ceil(2 * HORIZON_STEPS);
-        return taps.finish(taps.horizon(frame, s, levels, second, x, y, slices, HORIZON_STEPS));
+        return taps.finish(taps.horizon(
+            frame,
+            s,
+            levels,
+            second,
+            x,
+            y,
+            rot,
+            slices,
+            HORIZON_STEPS,
+        ));
     }
     let r_px = taps.r_px;
-    let phi = std::f64::consts::TAU * rotation_turns(x, y);
+    let phi = std::f64::consts::TAU * rot;
     let turns = f64::from(s.turns());
     let n_taps = f64::from(s.samples);
     let mut sum = 0.0;
@@ -672,7 +712,17 @@ pub fn converged_visibility_layers(
         // pyramid of one level is what the tap reads).
         let levels = std::slice::from_ref(z0);
         let second = second.map(std::slice::from_ref);
-        let o = taps.horizon(frame, s, levels, second, x, y, angle_steps, alpha_steps);
+        let o = taps.horizon(
+            frame,
+            s,
+            levels,
+            second,
+            x,
+            y,
+            rotation_turns(x, y),
+            angle_steps,
+            alpha_steps,
+        );
         return taps.finish(o);
     }
     let r_px = taps.r_px;
@@ -723,16 +773,18 @@ pub fn sample(
     levels: &[Image],
     normals: Option<&[[f64; 3]]>,
 ) -> (Image, Image) {
-    sample_layers(frame, s, levels, None, normals)
+    sample_layers(frame, s, levels, None, normals, SamplingPattern::Hashed)
 }
 
-/// [`sample`] with an optional second layer's pyramid (same sizes as `levels`).
+/// [`sample`] with an optional second layer's pyramid (same sizes as
+/// `levels`) and each pixel's spiral rotated by `pattern`.
 pub fn sample_layers(
     frame: &Frame,
     s: &SaoSettings,
     levels: &[Image],
     second: Option<&[Image]>,
     normals: Option<&[[f64; 3]]>,
+    pattern: SamplingPattern,
 ) -> (Image, Image) {
     let z = &levels[0];
     let (w, h) = (frame.width, frame.height);
@@ -744,7 +796,17 @@ pub fn sample_layers(
             Some(ns) => ns[(y * i64::from(w) + x) as usize],
             None => normal_from_depth(frame, z, x, y),
         };
-        visibility_layers(frame, s, levels, second, n, normals.is_none(), x, y)
+        visibility_layers(
+            frame,
+            s,
+            levels,
+            second,
+            n,
+            normals.is_none(),
+            x,
+            y,
+            pattern,
+        )
     });
     // 2x2 smoothing: pairs (x, x^1) then (y, y^1) where depth differs by less
     // than 0.02 m per 1.5 m of radius and neither pixel is sky.
@@ -844,7 +906,14 @@ pub fn run_layers(
     let max_mip = frame.max_mip(s);
     let levels = pyramid(linear_depth(&frame, raw_depth), max_mip);
     let second = raw_second.map(|d| pyramid(linear_depth(&frame, d), max_mip));
-    let (raw, key) = sample_layers(&frame, s, &levels, second.as_deref(), None);
+    let (raw, key) = sample_layers(
+        &frame,
+        s,
+        &levels,
+        second.as_deref(),
+        None,
+        SamplingPattern::Hashed,
+    );
     let visibility = if s.blur {
         blur(s, &blur(s, &raw, &key, 0), &key, 1)
     } else {

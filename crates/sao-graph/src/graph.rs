@@ -29,6 +29,9 @@ pub struct Graph {
     prepared: bool,
     timer: Option<GpuTimer>,
     recorded: Vec<RecordedPass>,
+    /// The passes of the frames whose timestamps may still be read
+    /// (graph timer's frame number, passes), newest last.
+    timed_frames: Vec<(u64, Vec<RecordedPass>)>,
 }
 
 impl Graph {
@@ -56,6 +59,7 @@ impl Graph {
             prepared: false,
             timer: options.timestamps.then(|| GpuTimer::new(device, queue)),
             recorded: Vec::new(),
+            timed_frames: Vec::new(),
         })
     }
 
@@ -221,8 +225,11 @@ impl Graph {
             };
             node.encode(encoder, &mut cx);
         }
-        if let Some(t) = &self.timer {
-            t.resolve(encoder);
+        if let Some(timer) = &self.timer
+            && let Some(frame) = timer.resolve(encoder)
+        {
+            self.timed_frames.retain(|(f, _)| timer.holds(*f));
+            self.timed_frames.push((frame, self.recorded.clone()));
         }
     }
 
@@ -241,25 +248,35 @@ impl Graph {
         self.resources.get(name)
     }
 
-    /// Blocks until the last submitted frame is done and returns the GPU time
-    /// of every recorded pass that was timed: the graph's own passes (when
-    /// built with timestamps) and those of nodes that time themselves, in
-    /// recording order. `Ok(None)` when nothing was timed.
+    /// Never waits: the GPU time of every timed pass of the latest frame the
+    /// GPU has finished (a frame or two behind the last submitted one): the
+    /// graph's own passes (when built with timestamps) and those of nodes
+    /// that time themselves, in recording order. `Ok(None)` while no timed
+    /// frame has finished, and when nothing is timed. Call after
+    /// submitting; to read a given frame, wait for the GPU first
+    /// (`device.poll`).
     pub fn read_timings(
         &self,
         device: &wgpu::Device,
     ) -> Result<Option<Vec<PassTiming>>, GraphError> {
-        let own = match &self.timer {
-            Some(t) => t.read(device)?,
-            None => Vec::new(),
-        };
-        let mut out = Vec::new();
+        // Every self-timing node is read each call, so its ring keeps moving.
         let mut node_times = std::collections::HashMap::new();
         for &i in &self.plan.order {
             let node = &self.nodes[i];
             node_times.insert(node.name(), node.own_timings(device)?);
         }
-        for p in &self.recorded {
+        let (own, recorded) = match &self.timer {
+            Some(t) => match t.read(device)? {
+                Some((frame, ms)) => match self.timed_frames.iter().find(|(f, _)| *f == frame) {
+                    Some((_, passes)) => (ms, passes.as_slice()),
+                    None => return Ok(None),
+                },
+                None => return Ok(None),
+            },
+            None => (Vec::new(), self.recorded.as_slice()),
+        };
+        let mut out = Vec::new();
+        for p in recorded {
             let ms = match p.query {
                 Some(q) => own.get(q as usize).copied(),
                 None => node_times

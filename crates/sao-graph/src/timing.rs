@@ -1,5 +1,6 @@
 //! GPU timestamps around the graph's own passes: one query pair per pass,
-//! resolved at the end of [`crate::Graph::encode`] and read back on request.
+//! resolved at the end of [`crate::Graph::encode`] and read back without
+//! waiting (the latest finished frame).
 //! The SAO node times its own passes ([`sao::SaoNode::read_timings`]).
 
 use crate::GraphError;
@@ -58,15 +59,23 @@ impl GpuTimer {
         self.timer.mark(encoder, pair, end);
     }
 
-    pub fn resolve(&self, encoder: &mut wgpu::CommandEncoder) {
-        self.timer.resolve(encoder, self.used);
+    /// This frame's number, or None when nothing was timed or the ring of
+    /// unread frames is full (see [`sao::GpuTimer::resolve`]).
+    pub fn resolve(&self, encoder: &mut wgpu::CommandEncoder) -> Option<u64> {
+        self.timer.resolve(encoder, self.used)
     }
 
-    /// Blocks until the last submitted frame's timestamps are readable;
-    /// milliseconds per query pair, in pair order.
-    pub fn read(&self, device: &wgpu::Device) -> Result<Vec<f64>, GraphError> {
+    /// Whether `frame` may still be returned by [`Self::read`] (see
+    /// [`sao::GpuTimer::holds`]).
+    pub fn holds(&self, frame: u64) -> bool {
+        self.timer.holds(frame)
+    }
+
+    /// Never waits: the latest finished frame's number and milliseconds
+    /// per query pair, in pair order (see [`sao::GpuTimer::try_read`]).
+    pub fn read(&self, device: &wgpu::Device) -> Result<Option<(u64, Vec<f64>)>, GraphError> {
         self.timer
-            .read(device, self.period_ns, self.used)
+            .try_read(device, self.period_ns)
             .map_err(|e| match e {
                 sao::SaoError::Readback(why) => GraphError::Readback(why),
                 other => GraphError::Readback(other.to_string()),

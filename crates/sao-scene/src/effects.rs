@@ -24,11 +24,44 @@
 //! An empty file, or `none = true` alone, asks for no effect. Unknown
 //! effects, unknown fields and bad values are [`EffectsError`]s naming the
 //! effect, the field and the file; nothing here panics on input.
+//!
+//! Files are opened once each (see [`Effects::for_file`]): the sidecar must
+//! be a regular file, not a symbolic link, and at most
+//! [`SIDECAR_MAX_BYTES`]; errors never quote the file (a syntax error gives
+//! the line and column, and a name or value written in the file is quoted
+//! only up to [`QUOTE_MAX_CHARS`] characters, control characters escaped).
 //! [`EffectsOverride`] (parsed from a `--effects` flag) changes any of it.
 
 use crate::Scene;
+use crate::fsopen::{self, Links};
 use serde_json::{Map, Value};
 use std::path::{Path, PathBuf};
+
+/// The largest sidecar file read (1 MiB; a declaration is a few lines).
+pub const SIDECAR_MAX_BYTES: u64 = 1 << 20;
+
+/// The most characters of a name or value from a file that an error quotes.
+pub const QUOTE_MAX_CHARS: usize = 40;
+
+/// At most [`QUOTE_MAX_CHARS`] characters of `s`, control characters escaped.
+fn quote(s: &str) -> String {
+    let mut out: String = s
+        .chars()
+        .take(QUOTE_MAX_CHARS)
+        .flat_map(|c| {
+            let escaped: Vec<char> = if c.is_control() {
+                c.escape_debug().collect()
+            } else {
+                vec![c]
+            };
+            escaped
+        })
+        .collect();
+    if s.chars().nth(QUOTE_MAX_CHARS).is_some() {
+        out.push('…');
+    }
+    out
+}
 
 /// The effects a scene calls for. `Effects::default()` is none at all.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
@@ -89,13 +122,24 @@ impl Environment {
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum EffectsError {
-    /// The sidecar or glTF file could not be read.
+    /// The sidecar or glTF file could not be read (missing, a symbolic
+    /// link, not a regular file, ...).
     #[error("cannot read effects from {path}: {source}")]
     Read {
         /// The file.
         path: PathBuf,
         /// Why.
         source: std::io::Error,
+    },
+    /// The file is larger than the effects reader accepts.
+    #[error("cannot read effects from {path}: {bytes} bytes exceed the limit of {limit}")]
+    TooLarge {
+        /// The file.
+        path: PathBuf,
+        /// Its size.
+        bytes: u64,
+        /// The cap ([`SIDECAR_MAX_BYTES`] for a sidecar).
+        limit: u64,
     },
     /// The text is not valid TOML / JSON / glTF.
     #[error("{origin}: cannot parse effects: {message}")]
@@ -217,66 +261,140 @@ impl Effects {
         scene_path.with_file_name(format!("{stem}.effects.toml"))
     }
 
-    /// The effects of a scene file: its sidecar if there is one, else its
-    /// glTF extras, else [`Self::default_for`]`(scene)`.
+    /// The effects of a scene file (or folder): its sidecar if there is
+    /// one, else a glTF's extras, else [`Self::default_for`]`(scene)`.
+    ///
+    /// The sidecar is opened once, by its name beside the scene (so inside
+    /// the scene's folder), without following a symbolic link and without
+    /// blocking; it must be a regular file of at most [`SIDECAR_MAX_BYTES`].
+    /// Only a sidecar that does not exist falls through to the extras; a
+    /// link, a FIFO or a device there is an [`EffectsError::Read`].
     pub fn for_file(scene_path: &Path, scene: &Scene) -> Result<Self> {
         let sidecar = Self::sidecar_path(scene_path);
-        if sidecar.is_file() {
-            return Self::from_toml_file(&sidecar);
+        match fsopen::open_regular(&sidecar, Links::Refuse) {
+            Ok(opened) => Self::from_opened_toml(&sidecar, opened),
+            // Only a glTF has extras; a folder or an STL, OBJ or PLY file has none.
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound && !is_gltf(scene_path) => {
+                Ok(Self::default_for(scene))
+            }
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+                Ok(Self::from_gltf_file(scene_path)?.unwrap_or_else(|| Self::default_for(scene)))
+            }
+            Err(source) => Err(EffectsError::Read {
+                path: sidecar,
+                source,
+            }),
         }
-        Ok(Self::from_gltf_file(scene_path)?.unwrap_or_else(|| Self::default_for(scene)))
     }
 
-    /// Reads a TOML declaration from `path`.
+    /// Reads a TOML declaration from `path`, opened as [`Self::for_file`]
+    /// opens a sidecar (once, no link, a regular file, size-capped).
     pub fn from_toml_file(path: &Path) -> Result<Self> {
-        let text = std::fs::read_to_string(path).map_err(|source| EffectsError::Read {
-            path: path.to_path_buf(),
-            source,
-        })?;
-        Self::from_toml_str(&text, &path.display().to_string())
+        let opened =
+            fsopen::open_regular(path, Links::Refuse).map_err(|source| EffectsError::Read {
+                path: path.to_path_buf(),
+                source,
+            })?;
+        Self::from_opened_toml(path, opened)
     }
 
-    /// Parses a TOML declaration; `origin` names it in errors.
+    fn from_opened_toml(path: &Path, opened: fsopen::Opened) -> Result<Self> {
+        let bytes = read_capped(path, opened, SIDECAR_MAX_BYTES)?;
+        let origin = path.display().to_string();
+        let text = String::from_utf8(bytes).map_err(|e| EffectsError::Syntax {
+            origin: origin.clone(),
+            message: format!("not UTF-8 (at byte {})", e.utf8_error().valid_up_to()),
+        })?;
+        Self::from_toml_str(&text, &origin)
+    }
+
+    /// Parses a TOML declaration; `origin` names it in errors. A syntax
+    /// error gives the line and column, not the text there.
     pub fn from_toml_str(text: &str, origin: &str) -> Result<Self> {
-        let value: Value = toml::from_str(text).map_err(|e| EffectsError::Syntax {
-            origin: origin.to_string(),
-            message: e.to_string(),
+        let value: Value = toml::from_str(text).map_err(|e| {
+            let at = e.span().map_or_else(String::new, |span| {
+                let before = &text.as_bytes()[..span.start.min(text.len())];
+                let line = before.iter().filter(|&&b| b == b'\n').count() + 1;
+                let column = before.iter().rev().take_while(|&&b| b != b'\n').count() + 1;
+                format!("line {line}, column {column}: ")
+            });
+            EffectsError::Syntax {
+                origin: origin.to_string(),
+                message: format!("{at}{}", quote_message(e.message())),
+            }
         })?;
         Self::from_json(&value, origin)
     }
 
     /// The `"sao_effects"` object of a glTF file's default-scene extras (else
     /// the first scene's, else the asset's); `Ok(None)` when it has none.
+    /// The file (the scene the caller named) is opened once, without
+    /// blocking, must be a regular file, and only its JSON is read (a GLB's
+    /// JSON chunk, at most the loader's default byte cap).
     pub fn from_gltf_file(path: &Path) -> Result<Option<Self>> {
-        let bytes = std::fs::read(path).map_err(|source| EffectsError::Read {
+        let read = |source| EffectsError::Read {
             path: path.to_path_buf(),
             source,
-        })?;
+        };
+        let opened = fsopen::open_regular(path, Links::Follow).map_err(read)?;
+        let cap = crate::LoadLimits::default().max_bytes;
+        let size = opened.meta.len();
+        let mut file = opened.file;
+        use std::io::Read;
+        let mut head = Vec::with_capacity(20);
+        (&mut file).take(20).read_to_end(&mut head).map_err(read)?;
+        let rest = if crate::glb::is_glb(&head) && head.len() == 20 {
+            // Header (12 bytes) and the first chunk's header: read just its data.
+            u64::from(u32::from_le_bytes([head[12], head[13], head[14], head[15]]))
+        } else {
+            size.saturating_sub(head.len() as u64)
+        };
+        if rest > cap {
+            return Err(EffectsError::TooLarge {
+                path: path.to_path_buf(),
+                bytes: rest,
+                limit: cap,
+            });
+        }
+        let mut bytes = head;
+        file.take(rest).read_to_end(&mut bytes).map_err(read)?;
         Self::from_gltf_slice(&bytes, &path.display().to_string())
     }
 
-    /// [`Self::from_gltf_file`] on bytes already read (.gltf JSON or .glb).
+    /// [`Self::from_gltf_file`] on bytes already read (.gltf JSON or .glb;
+    /// a GLB may end after its JSON chunk). Only the JSON is parsed (as
+    /// JSON, not by the gltf crate: no glTF validation, and nothing that
+    /// can panic).
     pub fn from_gltf_slice(bytes: &[u8], origin: &str) -> Result<Option<Self>> {
         let syntax = |message: String| EffectsError::Syntax {
             origin: origin.to_string(),
             message,
         };
-        // The gltf crate panics on some malformed files; report, never abort.
-        let parsed = std::panic::catch_unwind(|| gltf::Gltf::from_slice_without_validation(bytes))
-            .map_err(|_| syntax("the glTF parser failed on malformed data".into()))?
-            .map_err(|e| syntax(e.to_string()))?;
-        let root = parsed.document.as_json();
-        let scene = root
-            .scene
-            .and_then(|i| root.scenes.get(i.value()))
-            .or(root.scenes.first());
+        let json = if crate::glb::is_glb(bytes) {
+            crate::glb::json_chunk(bytes).map_err(|e| syntax(format!("malformed GLB: {e}")))?
+        } else {
+            bytes
+        };
+        let root: Value = serde_json::from_slice(json).map_err(|e| {
+            syntax(format!(
+                "line {}, column {}: not glTF JSON ({:?})",
+                e.line(),
+                e.column(),
+                e.classify()
+            ))
+        })?;
+        let scenes = root.get("scenes").and_then(Value::as_array);
+        let scene = scenes.and_then(|all| {
+            root.get("scene")
+                .and_then(Value::as_u64)
+                .and_then(|i| all.get(usize::try_from(i).ok()?))
+                .or(all.first())
+        });
         let candidates = [
-            scene.and_then(|s| s.extras.as_ref()),
-            root.asset.extras.as_ref(),
+            scene.and_then(|s| s.get("extras")),
+            root.get("asset").and_then(|a| a.get("extras")),
         ];
-        for raw in candidates.into_iter().flatten() {
-            let extras: Value =
-                serde_json::from_str(raw.get()).map_err(|e| syntax(e.to_string()))?;
+        for extras in candidates.into_iter().flatten() {
             if let Some(decl) = extras.get(EXTRAS_KEY) {
                 return Self::from_json(decl, origin).map(Some);
             }
@@ -291,7 +409,7 @@ impl Effects {
             origin: origin.to_string(),
             effect: "sao_effects",
             field: "",
-            value: value.to_string(),
+            value: quote(&value.to_string()),
             valid: "a table of effects",
         })?;
         let mut effects = Self::none();
@@ -305,7 +423,7 @@ impl Effects {
                             origin: origin.to_string(),
                             effect: "none",
                             field: "",
-                            value: v.to_string(),
+                            value: quote(&v.to_string()),
                             valid: "`true`, and the only key",
                         });
                     }
@@ -313,7 +431,7 @@ impl Effects {
                 other => {
                     return Err(EffectsError::UnknownEffect {
                         origin: origin.to_string(),
-                        effect: other.to_string(),
+                        effect: quote(other),
                     });
                 }
             }
@@ -432,6 +550,39 @@ impl EffectsOverride {
 }
 
 const EXTRAS_KEY: &str = "sao_effects";
+
+/// A parser's message, cut to a line (toml's messages may carry the value
+/// they choke on).
+fn quote_message(m: &str) -> String {
+    let first = m.lines().next().unwrap_or("");
+    let mut out: String = first.chars().take(120).collect();
+    if first.chars().nth(120).is_some() {
+        out.push('…');
+    }
+    out
+}
+
+/// Reads at most `cap` bytes of an opened file, refusing a larger one (by
+/// its `fstat` size, and again by what was read, for a file that grows).
+fn read_capped(path: &Path, opened: fsopen::Opened, cap: u64) -> Result<Vec<u8>> {
+    let bytes = opened.meta.len();
+    let too_large = |bytes| EffectsError::TooLarge {
+        path: path.to_path_buf(),
+        bytes,
+        limit: cap,
+    };
+    if bytes > cap {
+        return Err(too_large(bytes));
+    }
+    let data = fsopen::read_at_most(opened, cap + 1).map_err(|source| EffectsError::Read {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    if data.len() as u64 > cap {
+        return Err(too_large(data.len() as u64));
+    }
+    Ok(data)
+}
 const RADIUS_VALID: &str = "a finite number > 0 (world units)";
 const INTENSITY_VALID: &str = "a finite number in 0..=100";
 
@@ -467,14 +618,14 @@ fn table<'a>(
         origin: origin.to_string(),
         effect,
         field: "",
-        value: v.to_string(),
+        value: quote(&v.to_string()),
         valid: "a table of fields",
     })?;
     if let Some(unknown) = t.keys().find(|k| !fields.contains(&k.as_str())) {
         return Err(EffectsError::UnknownField {
             origin: origin.to_string(),
             effect,
-            field: unknown.clone(),
+            field: quote(unknown),
         });
     }
     Ok(t)
@@ -496,7 +647,7 @@ fn number(
         origin: origin.to_string(),
         effect,
         field,
-        value: v.to_string(),
+        value: quote(&v.to_string()),
         valid,
     };
     let x = v.as_f64().ok_or_else(bad)? as f32;
@@ -524,7 +675,7 @@ fn parse_ao(v: &Value, origin: &str) -> Result<AoEffect> {
                 origin: origin.to_string(),
                 effect: "ao",
                 field: "bent_normals",
-                value: other.to_string(),
+                value: quote(&other.to_string()),
                 valid: "true or false",
             });
         }
@@ -541,7 +692,7 @@ fn parse_environment(v: &Value, origin: &str) -> Result<EnvironmentEffect> {
         Some(Value::String(name)) => {
             Environment::from_name(name).ok_or_else(|| EffectsError::UnknownEnvironment {
                 origin: origin.to_string(),
-                name: name.clone(),
+                name: quote(name),
             })?
         }
         other => {
@@ -549,7 +700,7 @@ fn parse_environment(v: &Value, origin: &str) -> Result<EnvironmentEffect> {
                 origin: origin.to_string(),
                 effect: "environment",
                 field: "name",
-                value: other.map_or("(missing)".into(), Value::to_string),
+                value: other.map_or("(missing)".into(), |v| quote(&v.to_string())),
                 valid: "a string naming an environment (sky, studio)",
             });
         }
@@ -567,4 +718,14 @@ fn parse_environment(v: &Value, origin: &str) -> Result<EnvironmentEffect> {
         environment,
         intensity,
     })
+}
+
+/// Whether `path` names a glTF file (`.gltf` / `.glb`) rather than a folder
+/// or another mesh format.
+fn is_gltf(path: &Path) -> bool {
+    !path.is_dir()
+        && path
+            .extension()
+            .and_then(|e| e.to_str())
+            .is_some_and(|e| e.eq_ignore_ascii_case("gltf") || e.eq_ignore_ascii_case("glb"))
 }

@@ -1,9 +1,17 @@
 //! glTF 2.0 to [`Scene`]: every node becomes an object (its name and parent
 //! kept for per-node toggles), meshes flattened to world space.
 
-use crate::{Object, Scene, SceneError, vertex_normals};
+use crate::accessor::{self, Buffers, Problem, QUANTIZATION, Vec3Use};
+use crate::fsopen::{self, Links};
+use crate::{Object, Scene, SceneError, glb, vertex_normals};
 use glam::{Mat3, Mat4, Vec3};
+use gltf::mesh::Mode;
+use std::borrow::Cow;
 use std::path::Path;
+
+/// The AO radius range the `sao` node accepts (`SaoSettings::validate`:
+/// 1e-15..=1e15 world units); a scene's suggested radius is clamped into it.
+const AO_RADIUS_RANGE: (f64, f64) = (1e-15, 1e15);
 
 /// Caps on what one file may make the loader allocate, checked before
 /// anything is allocated (a file's declared sizes are read first). The
@@ -11,8 +19,11 @@ use std::path::Path;
 /// body, is a 22 MB file) with a wide margin; raise them for bigger scenes.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct LoadLimits {
-    /// Bytes of the file itself plus every buffer it declares (embedded,
-    /// `data:` or external). Default 1 GiB.
+    /// Bytes of the file itself plus every byte allocated for its buffers:
+    /// a `data:` URI's decoded bytes (its bound is checked before decoding)
+    /// and an external file's declared `byteLength` (checked before it is
+    /// opened). The GLB BIN chunk is borrowed from the file's bytes, not
+    /// copied, and adds nothing. Default 1 GiB.
     pub max_bytes: u64,
     /// Vertices after flattening the node tree (a mesh used by n nodes counts
     /// n times). Default 16 Mi (16,777,216): 384 MiB of positions and normals.
@@ -40,28 +51,34 @@ pub fn load_gltf(path: impl AsRef<Path>) -> Result<Scene, SceneError> {
 
 /// [`load_gltf`] with explicit caps.
 ///
+/// The file is opened once (non-blocking, so a FIFO cannot stall the load),
+/// and its type (a regular file) and size are taken from the open handle.
+/// A link in the path given here is followed: the caller chose it.
+///
 /// External buffer URIs are resolved confined to the folder holding `path`:
-/// a relative reference (percent-decoded) whose normalised path stays inside
-/// the folder, or a `file:` URI inside it; after symbolic links are resolved
-/// the file must still be inside the folder and be a regular file (no device,
-/// pipe or directory). Absolute paths, `..` escapes, other schemes and
-/// anything else are [`SceneError::Uri`]; `data:` URIs (base64) are decoded
-/// in memory.
+/// a relative reference (percent-decoded) whose lexically normalised path
+/// stays inside the folder, or a `file:` URI naming a path inside it. No
+/// symbolic link is followed beneath the folder (neither the file nor a
+/// folder on its way may be one), the file is opened once and must be a
+/// regular file (no device, pipe or folder). Absolute paths, `..` escapes,
+/// other schemes and anything else are [`SceneError::Uri`]; `data:` URIs
+/// (base64) are decoded in memory.
+///
+/// Accessors are checked before they are read (see [`SceneError::BadAccessor`]),
+/// quantised positions and normals (`KHR_mesh_quantization`) are
+/// dequantised, triangle strips and fans become triangle lists, and points
+/// and lines (no surface to occlude) are left out. A file without `scenes`
+/// loads its parentless nodes.
 pub fn load_gltf_with(path: impl AsRef<Path>, limits: &LoadLimits) -> Result<Scene, SceneError> {
     let path = path.as_ref();
     let io = |source: std::io::Error| SceneError::Gltf {
         path: path.to_path_buf(),
         source: gltf::Error::Io(source),
     };
-    let meta = std::fs::metadata(path).map_err(io)?;
-    if !meta.is_file() {
-        return Err(io(std::io::Error::new(
-            std::io::ErrorKind::InvalidInput,
-            "not a regular file",
-        )));
-    }
-    check_cap(path, "file bytes", meta.len(), limits.max_bytes)?;
-    let bytes = read_at_most(path, meta.len(), limits.max_bytes).map_err(io)?;
+    let opened = fsopen::open_regular(path, Links::Follow).map_err(io)?;
+    let len = opened.meta.len();
+    check_cap(path, "file bytes", len, limits.max_bytes)?;
+    let bytes = fsopen::read_at_most(opened, len).map_err(io)?;
     let folder = path.parent().map_or_else(
         || Path::new("."),
         |p| {
@@ -100,17 +117,89 @@ fn load(
     folder: Option<&Path>,
     limits: &LoadLimits,
 ) -> Result<Scene, SceneError> {
-    guard(path, || {
-        let gltf = gltf::Gltf::from_slice(bytes).map_err(|source| SceneError::Gltf {
+    let (json, bin) = if glb::is_glb(bytes) {
+        let split = glb::split(bytes).map_err(|reason| SceneError::BadGlb {
             path: path.to_path_buf(),
-            source,
+            reason,
         })?;
-        let buffers = read_buffers(path, &gltf, folder, limits, bytes.len() as u64)?;
-        build(path, &gltf.document, &buffers, limits)
-    })?
+        (split.json, split.bin)
+    } else {
+        (bytes, None)
+    };
+    let doc = parse(path, json)?;
+    let quantization = doc.extensions_used().any(|e| e == QUANTIZATION);
+    let buffers = read_buffers(path, &doc, bin, folder, limits, bytes.len() as u64)?;
+    build(path, &doc, &buffers, limits, quantization)
 }
 
-fn check_cap(path: &Path, what: &'static str, value: u64, limit: u64) -> Result<(), SceneError> {
+/// Extensions a file may require that change nothing about its geometry
+/// (materials, textures, lights, metadata): the loader reads geometry only.
+fn ignorable(extension: &str) -> bool {
+    const PREFIXES: [&str; 4] = ["KHR_materials_", "KHR_texture_", "EXT_texture_", "KHR_xmp"];
+    const NAMES: [&str; 5] = [
+        "KHR_lights_punctual",
+        "MSFT_texture_dds",
+        "KHR_technique_webgl",
+        "KHR_techniques_webgl",
+        "EXT_lights_image_based",
+    ];
+    PREFIXES.iter().any(|p| extension.starts_with(p)) || NAMES.contains(&extension)
+}
+
+/// The JSON to a validated document. The gltf crate's deserialiser and
+/// validator run under a panic guard as a second line only: what its
+/// validation is known to index unchecked (each primitive's `POSITION`
+/// accessor) is checked here first.
+fn parse(path: &Path, json: &[u8]) -> Result<gltf::Document, SceneError> {
+    let gltf_error = |source| SceneError::Gltf {
+        path: path.to_path_buf(),
+        source,
+    };
+    let mut root: gltf::json::Root = guard(path, || gltf::json::deserialize::from_slice(json))?
+        .map_err(|e| gltf_error(gltf::Error::Deserialize(e)))?;
+    // Required extensions: ours to judge (gltf-json knows none that store
+    // geometry, and would refuse KHR_mesh_quantization).
+    for extension in &root.extensions_required {
+        if extension != QUANTIZATION && !ignorable(extension) {
+            return Err(SceneError::UnsupportedExtension {
+                path: path.to_path_buf(),
+                extension: extension.chars().take(200).collect(),
+            });
+        }
+    }
+    root.extensions_required.clear();
+    let accessors = root.accessors.len();
+    for (m, mesh) in root.meshes.iter().enumerate() {
+        for (p, prim) in mesh.primitives.iter().enumerate() {
+            let position = gltf::json::validation::Checked::Valid(gltf::Semantic::Positions);
+            if prim
+                .attributes
+                .get(&position)
+                .is_some_and(|a| a.value() >= accessors)
+            {
+                let at = gltf::json::Path::new()
+                    .field("meshes")
+                    .index(m)
+                    .field("primitives")
+                    .index(p)
+                    .field("attributes")
+                    .key("POSITION");
+                return Err(gltf_error(gltf::Error::Validation(vec![(
+                    at,
+                    gltf::json::validation::Error::IndexOutOfBounds,
+                )])));
+            }
+        }
+    }
+    guard(path, || gltf::Document::from_json(root))?.map_err(gltf_error)
+}
+
+pub(crate) fn check_cap(
+    path: &Path,
+    what: &'static str,
+    value: u64,
+    limit: u64,
+) -> Result<(), SceneError> {
     if value > limit {
         return Err(SceneError::TooLarge {
             path: path.to_path_buf(),
@@ -122,57 +211,65 @@ fn check_cap(path: &Path, what: &'static str, value: u64, limit: u64) -> Result<
     Ok(())
 }
 
-/// Reads at most `len` bytes (and never more than `cap`): a file that grows
-/// while it is read cannot make us allocate more than its checked size.
-fn read_at_most(path: &Path, len: u64, cap: u64) -> std::io::Result<Vec<u8>> {
-    use std::io::Read;
-    let n = len.min(cap);
-    let mut out = Vec::with_capacity(usize::try_from(n).unwrap_or(0));
-    std::fs::File::open(path)?.take(n).read_to_end(&mut out)?;
-    Ok(out)
-}
-
-/// Every buffer's bytes, in document order, each checked against its
-/// declared length and the byte cap before it is read or decoded.
-fn read_buffers(
+/// Every buffer's bytes, in document order (`None` for a buffer with no
+/// data: an accessor reading one is refused, naming it). Buffer 0 without a
+/// `uri` borrows the GLB BIN chunk; a later buffer without one has no data
+/// (the specification gives the BIN chunk to the first buffer only). Each
+/// allocation is counted against the byte cap before it is made.
+fn read_buffers<'a>(
     path: &Path,
-    gltf: &gltf::Gltf,
+    doc: &gltf::Document,
+    bin: Option<&'a [u8]>,
     folder: Option<&Path>,
     limits: &LoadLimits,
     file_bytes: u64,
-) -> Result<Vec<Vec<u8>>, SceneError> {
+) -> Result<Vec<Option<Cow<'a, [u8]>>>, SceneError> {
     let mut total = file_bytes;
     let mut out = Vec::new();
-    for buffer in gltf.buffers() {
+    for buffer in doc.buffers() {
         let length = buffer.length() as u64;
-        total = total.saturating_add(length);
-        check_cap(path, "buffer bytes", total, limits.max_bytes)?;
+        let short = |have: usize| SceneError::BadBuffer {
+            path: path.to_path_buf(),
+            buffer: buffer.index(),
+            reason: format!("{have} bytes where {length} are declared"),
+        };
         let uri_error = |uri: &str, reason: String| SceneError::Uri {
             path: path.to_path_buf(),
             uri: uri.chars().take(200).collect(),
             reason,
         };
         let data = match buffer.source() {
-            gltf::buffer::Source::Bin => gltf
-                .blob
-                .as_deref()
-                .ok_or_else(|| uri_error("(GLB binary chunk)", "the file has no BIN chunk".into()))?
-                .to_vec(),
+            gltf::buffer::Source::Bin if buffer.index() != 0 => None,
+            gltf::buffer::Source::Bin => match bin {
+                None => None,
+                Some(b) => {
+                    let n = usize::try_from(length)
+                        .ok()
+                        .filter(|&n| n <= b.len())
+                        .ok_or_else(|| short(b.len()))?;
+                    Some(Cow::Borrowed(&b[..n]))
+                }
+            },
             gltf::buffer::Source::Uri(uri) => {
                 if let Some(rest) = strip_scheme(uri, "data") {
                     let (_, payload) = rest.split_once(";base64,").ok_or_else(|| {
                         uri_error(uri, "only base64 data: URIs are supported".into())
                     })?;
                     // Decoded size is at most 3/4 of the text: check it first.
-                    let decoded = payload.len() as u64 / 4 * 3 + 3;
+                    let bound = payload.len() as u64 / 4 * 3 + 3;
                     check_cap(
                         path,
                         "buffer bytes",
-                        total - length + decoded,
+                        total.saturating_add(bound),
                         limits.max_bytes,
                     )?;
-                    base64::decode(payload.trim_end())
-                        .map_err(|e| uri_error(uri, format!("bad base64: {e}")))?
+                    let data = base64::decode(payload.trim_end())
+                        .map_err(|e| uri_error(uri, format!("bad base64: {e}")))?;
+                    if (data.len() as u64) < length {
+                        return Err(short(data.len()));
+                    }
+                    total += data.len() as u64;
+                    Some(Cow::Owned(data))
                 } else {
                     let folder = folder.ok_or_else(|| {
                         uri_error(
@@ -180,30 +277,27 @@ fn read_buffers(
                             "a scene loaded from memory cannot reference files".into(),
                         )
                     })?;
-                    let file = confined(folder, uri).map_err(|reason| uri_error(uri, reason))?;
-                    let meta =
-                        std::fs::metadata(&file).map_err(|e| uri_error(uri, e.to_string()))?;
-                    if meta.len() < length {
+                    total = total.saturating_add(length);
+                    check_cap(path, "buffer bytes", total, limits.max_bytes)?;
+                    let opened = confined(folder, uri).map_err(|reason| uri_error(uri, reason))?;
+                    if opened.meta.len() < length {
                         return Err(uri_error(
                             uri,
                             format!(
                                 "the file has {} bytes, the buffer declares {length}",
-                                meta.len()
+                                opened.meta.len()
                             ),
                         ));
                     }
-                    read_at_most(&file, length, length)
-                        .map_err(|e| uri_error(uri, e.to_string()))?
+                    let data = fsopen::read_at_most(opened, length)
+                        .map_err(|e| uri_error(uri, e.to_string()))?;
+                    if (data.len() as u64) < length {
+                        return Err(short(data.len()));
+                    }
+                    Some(Cow::Owned(data))
                 }
             }
         };
-        if (data.len() as u64) < length {
-            return Err(SceneError::BadMesh {
-                path: path.to_path_buf(),
-                mesh: format!("buffer {}", buffer.index()),
-                reason: format!("{} bytes where {length} are declared", data.len()),
-            });
-        }
         out.push(data);
     }
     Ok(out)
@@ -216,9 +310,9 @@ fn strip_scheme<'a>(uri: &'a str, scheme: &str) -> Option<&'a str> {
         .then(|| &uri[scheme.len() + 1..])
 }
 
-/// Resolves an external buffer URI inside `folder`, or says why it may not be
-/// read. See [`load_gltf_with`] for the rules.
-fn confined(folder: &Path, uri: &str) -> Result<std::path::PathBuf, String> {
+/// Opens an external buffer's file inside `folder`, or says why it may not
+/// be read. See [`load_gltf_with`] for the rules.
+fn confined(folder: &Path, uri: &str) -> Result<fsopen::Opened, String> {
     let root = folder
         .canonicalize()
         .map_err(|e| format!("cannot resolve the scene's folder: {e}"))?;
@@ -230,8 +324,8 @@ fn confined(folder: &Path, uri: &str) -> Result<std::path::PathBuf, String> {
         if !abs.is_absolute() {
             return Err("a file: URI must hold an absolute path with no host".into());
         }
-        let canonical = abs.canonicalize().map_err(|e| e.to_string())?;
-        let inside = canonical
+        // Lexically inside the (resolved) folder: no link is resolved here.
+        let inside = abs
             .strip_prefix(&root)
             .map_err(|_| "a file: URI outside the scene's folder".to_string())?;
         inside.to_string_lossy().into_owned()
@@ -260,20 +354,7 @@ fn confined(folder: &Path, uri: &str) -> Result<std::path::PathBuf, String> {
             p => parts.push(p),
         }
     }
-    if parts.is_empty() {
-        return Err("names no file".into());
-    }
-    let joined = parts.iter().fold(root.clone(), |acc, p| acc.join(p));
-    // Symbolic links resolved: still inside, and a regular file.
-    let canonical = joined.canonicalize().map_err(|e| e.to_string())?;
-    if !canonical.starts_with(&root) {
-        return Err("resolves (through a link) outside the scene's folder".into());
-    }
-    let meta = std::fs::metadata(&canonical).map_err(|e| e.to_string())?;
-    if !meta.is_file() {
-        return Err("not a regular file (a device, pipe or folder)".into());
-    }
-    Ok(canonical)
+    fsopen::open_beneath(&root, &parts)
 }
 
 /// Percent-decoding of a URI path; NUL bytes and invalid UTF-8 are refused.
@@ -285,35 +366,57 @@ fn percent_decode(s: &str) -> Result<String, String> {
     Ok(decoded.into_owned())
 }
 
-/// Runs a load, turning a panic into an error: the gltf crate (1.4.1) panics
-/// on some malformed files, both while validating (an index out of bounds in
-/// gltf-json) and while reading accessors (`unreachable!` in its mesh reader);
-/// both were found by the `gltf_scene` fuzz target.
+/// Runs one call into the gltf crate's parser, turning a panic into an
+/// error. A second line only (see [`parse`]); it wraps nothing of ours.
 fn guard<T>(path: &Path, parse: impl FnOnce() -> T) -> Result<T, SceneError> {
+    catch_panic(parse).map_err(|message| SceneError::ParserPanic {
+        path: path.to_path_buf(),
+        message,
+    })
+}
+
+/// Runs `parse`, turning a panic into its message ("unknown panic" when
+/// it carries no text).
+pub(crate) fn catch_panic<T>(parse: impl FnOnce() -> T) -> Result<T, String> {
     std::panic::catch_unwind(std::panic::AssertUnwindSafe(parse)).map_err(|panic| {
-        let message = panic
+        panic
             .downcast_ref::<&str>()
             .map(|s| s.to_string())
             .or_else(|| panic.downcast_ref::<String>().cloned())
-            .unwrap_or_else(|| "unknown panic".into());
-        SceneError::ParserPanic {
-            path: path.to_path_buf(),
-            message,
-        }
+            .unwrap_or_else(|| "unknown panic".into())
     })
 }
 
 fn build(
     path: &Path,
     doc: &gltf::Document,
-    buffers: &[Vec<u8>],
+    buffers: &Buffers,
     limits: &LoadLimits,
+    quantization: bool,
 ) -> Result<Scene, SceneError> {
     let mut objects = Vec::new();
     let mut totals = (0u64, 0u64);
     let roots: Vec<gltf::Node> = match doc.default_scene().or_else(|| doc.scenes().next()) {
         Some(s) => s.nodes().collect(),
-        None => doc.nodes().collect(),
+        None => {
+            // No scenes: every node that is nobody's child is a root.
+            let mut is_child = vec![false; doc.nodes().len()];
+            for node in doc.nodes() {
+                for child in node.children() {
+                    if let Some(c) = is_child.get_mut(child.index()) {
+                        *c = true;
+                    }
+                }
+            }
+            if !is_child.is_empty() && is_child.iter().all(|c| *c) {
+                return Err(SceneError::BadHierarchy {
+                    path: path.to_path_buf(),
+                    reason: "every node is another node's child (a cycle), so none is a root"
+                        .into(),
+                });
+            }
+            doc.nodes().filter(|n| !is_child[n.index()]).collect()
+        }
     };
     let mut stack: Vec<(gltf::Node, Mat4, Option<usize>)> = roots
         .into_iter()
@@ -339,14 +442,20 @@ fn build(
         let world = parent_tf * Mat4::from_cols_array_2d(&node.transform().matrix());
         let name = node
             .name()
-            .map_or_else(|| format!("node {}", node.index()), str::to_string);
+            .map_or_else(|| format!("node {}", node.index()), crate::readable_name);
         let mut obj = Object {
             name,
             parent,
             ..Default::default()
         };
         if let Some(mesh) = node.mesh() {
-            append_mesh(path, &mesh, world, buffers, limits, &mut totals, &mut obj)?;
+            let ctx = MeshCtx {
+                path,
+                buffers,
+                limits,
+                quantization,
+            };
+            ctx.append(&mesh, world, &mut totals, &mut obj)?;
         }
         let me = objects.len();
         objects.push(obj);
@@ -354,10 +463,21 @@ fn build(
             stack.push((child, world, Some(me)));
         }
     }
+    finish(path, "gltf", objects)
+}
+
+/// The scene of `objects`, named after `path`'s stem (`fallback` without
+/// one), with its framing view and suggested AO radius; no triangles is
+/// [`SceneError::NoGeometry`].
+pub(crate) fn finish(
+    path: &Path,
+    fallback: &str,
+    objects: Vec<Object>,
+) -> Result<Scene, SceneError> {
     let mut scene = Scene {
         name: path
             .file_stem()
-            .map_or_else(|| "gltf".into(), |s| s.to_string_lossy().into_owned()),
+            .map_or_else(|| fallback.into(), |s| s.to_string_lossy().into_owned()),
         objects,
         ..Default::default()
     };
@@ -367,75 +487,263 @@ fn build(
         });
     }
     scene.view = scene.framing_view();
-    let (lo, hi) = scene.bounds().unwrap_or_default();
-    scene.ao_radius = ((hi - lo).length() * 0.04).max(1e-6);
+    scene.ao_radius = suggested_radius(&scene);
     Ok(scene)
 }
 
-fn append_mesh(
-    path: &Path,
-    mesh: &gltf::Mesh,
-    world: Mat4,
-    buffers: &[Vec<u8>],
-    limits: &LoadLimits,
-    totals: &mut (u64, u64),
-    obj: &mut Object,
-) -> Result<(), SceneError> {
-    let normal_tf = Mat3::from_mat4(world).inverse().transpose();
-    let bad = |reason: String| SceneError::BadMesh {
-        path: path.to_path_buf(),
-        mesh: mesh.name().unwrap_or(&obj.name).to_string(),
-        reason,
-    };
-    for prim in mesh.primitives() {
-        if prim.mode() != gltf::mesh::Mode::Triangles {
-            continue;
+/// 4% of the bounding box's diagonal, computed in f64 (an f32 diagonal
+/// overflows for boxes beyond about 1e19) and clamped into the range the
+/// AO node accepts.
+fn suggested_radius(scene: &Scene) -> f32 {
+    let (lo, hi) = scene.bounds().unwrap_or_default();
+    let diagonal = (hi.as_dvec3() - lo.as_dvec3()).length();
+    let (min, max) = AO_RADIUS_RANGE;
+    let r = diagonal * 0.04;
+    (if r.is_finite() {
+        r.clamp(min, max)
+    } else {
+        max
+    }) as f32
+}
+
+struct MeshCtx<'p, 'b, 'd> {
+    path: &'p Path,
+    buffers: &'b Buffers<'d>,
+    limits: &'p LoadLimits,
+    quantization: bool,
+}
+
+impl MeshCtx<'_, '_, '_> {
+    fn append(
+        &self,
+        mesh: &gltf::Mesh,
+        world: Mat4,
+        totals: &mut (u64, u64),
+        obj: &mut Object,
+    ) -> Result<(), SceneError> {
+        let path = self.path;
+        let limits = self.limits;
+        let mesh_name = mesh.name().unwrap_or(&obj.name).to_string();
+        let accessor_error =
+            |acc: &gltf::Accessor, role: &'static str, problem: Problem| match problem {
+                Problem::Bad(reason) => SceneError::BadAccessor {
+                    path: path.to_path_buf(),
+                    mesh: mesh_name.clone(),
+                    accessor: acc.index(),
+                    role,
+                    reason,
+                },
+                Problem::Undeclared(what) => SceneError::UndeclaredExtension {
+                    path: path.to_path_buf(),
+                    mesh: mesh_name.clone(),
+                    accessor: acc.index(),
+                    role,
+                    what,
+                    extension: QUANTIZATION,
+                },
+            };
+        // A per-vertex attribute holds one `what` per position.
+        let check_count = |acc: &gltf::Accessor, role, what: &str, positions: usize| {
+            if acc.count() == positions {
+                return Ok(());
+            }
+            Err(accessor_error(
+                acc,
+                role,
+                Problem::Bad(format!("{} {what} for {positions} positions", acc.count())),
+            ))
+        };
+        let normal_tf = Mat3::from_mat4(world).inverse().transpose();
+        let mut first = obj.positions.is_empty() && obj.colors.is_empty();
+        for prim in mesh.primitives() {
+            let mode = prim.mode();
+            // Points and lines have no surface to occlude or be occluded.
+            if !matches!(
+                mode,
+                Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan
+            ) {
+                continue;
+            }
+            // gltf-json's validation refuses a primitive without POSITION.
+            let Some(position_accessor) = prim.get(&gltf::Semantic::Positions) else {
+                continue;
+            };
+            // Counts come from the accessors: checked before anything is read.
+            let vertices = position_accessor.count() as u64;
+            let listed = prim.indices().map_or(vertices, |a| a.count() as u64);
+            let triangles = match mode {
+                Mode::Triangles => listed / 3,
+                _ => listed.saturating_sub(2),
+            };
+            totals.0 = totals.0.saturating_add(vertices);
+            totals.1 = totals.1.saturating_add(triangles * 3);
+            check_cap(path, "vertices", totals.0, limits.max_vertices)?;
+            check_cap(path, "indices", totals.1, limits.max_indices)?;
+            check_cap(
+                path,
+                "vertices of one object",
+                obj.positions.len() as u64 + vertices,
+                u64::from(u32::MAX),
+            )?;
+            let positions = accessor::vec3(
+                &position_accessor,
+                self.buffers,
+                Vec3Use::Position,
+                self.quantization,
+            )
+            .map_err(|p| accessor_error(&position_accessor, "POSITION", p))?;
+            let positions: Vec<Vec3> = positions
+                .into_iter()
+                .map(|p| world.transform_point3(Vec3::from(p)))
+                .collect();
+            if positions.iter().any(|p| !p.is_finite()) {
+                return Err(SceneError::BadMesh {
+                    path: path.to_path_buf(),
+                    mesh: mesh_name.clone(),
+                    reason: "non-finite vertex position".into(),
+                });
+            }
+            let listed: Vec<u32> = match prim.indices() {
+                Some(acc) => {
+                    let indices = accessor::indices(&acc, self.buffers)
+                        .map_err(|p| accessor_error(&acc, "indices", p))?;
+                    if let Some(&i) = indices.iter().find(|&&i| i as usize >= positions.len()) {
+                        return Err(SceneError::IndexOutOfRange {
+                            path: path.to_path_buf(),
+                            mesh: mesh_name.clone(),
+                            accessor: acc.index(),
+                            index: i,
+                            vertices: positions.len(),
+                        });
+                    }
+                    indices
+                }
+                None => (0..positions.len() as u32).collect(),
+            };
+            let indices = triangle_list(mode, listed);
+            let normals: Vec<Vec3> = match prim.get(&gltf::Semantic::Normals) {
+                Some(acc) => {
+                    check_count(&acc, "NORMAL", "normals", positions.len())?;
+                    accessor::vec3(&acc, self.buffers, Vec3Use::Normal, self.quantization)
+                        .map_err(|p| accessor_error(&acc, "NORMAL", p))?
+                        .into_iter()
+                        .map(|v| {
+                            (normal_tf * Vec3::from(v))
+                                .try_normalize()
+                                .unwrap_or(Vec3::Y)
+                        })
+                        .collect()
+                }
+                None => vertex_normals(&positions, &indices),
+            };
+            let factor = prim
+                .material()
+                .index()
+                .map(|_| prim.material().pbr_metallic_roughness().base_color_factor())
+                .map(|c| {
+                    c.map(|v| {
+                        if v.is_finite() {
+                            v.clamp(0.0, 1.0)
+                        } else {
+                            1.0
+                        }
+                    })
+                });
+            let vertex_colors = match prim.get(&gltf::Semantic::Colors(0)) {
+                Some(acc) => {
+                    check_count(&acc, "COLOR_0", "colours", positions.len())?;
+                    Some(
+                        accessor::colors(&acc, self.buffers)
+                            .map_err(|p| accessor_error(&acc, "COLOR_0", p))?,
+                    )
+                }
+                None => None,
+            };
+            add_colors(obj, positions.len(), factor, vertex_colors, first);
+            first = false;
+            let base = obj.positions.len() as u32;
+            obj.positions.extend(positions);
+            obj.normals.extend(normals);
+            obj.indices.extend(indices.iter().map(|i| i + base));
         }
-        let Some(position_accessor) = prim.get(&gltf::Semantic::Positions) else {
-            continue;
-        };
-        // Counts come from the accessors: checked before anything is read.
-        let vertices = position_accessor.count() as u64;
-        let indices = prim.indices().map_or(vertices, |a| a.count() as u64);
-        totals.0 = totals.0.saturating_add(vertices);
-        totals.1 = totals.1.saturating_add(indices);
-        check_cap(path, "vertices", totals.0, limits.max_vertices)?;
-        check_cap(path, "indices", totals.1, limits.max_indices)?;
-        let reader = prim.reader(|b| buffers.get(b.index()).map(|d| &d[..]));
-        let Some(positions) = reader.read_positions() else {
-            continue;
-        };
-        let positions: Vec<Vec3> = positions
-            .map(|p| world.transform_point3(Vec3::from(p)))
-            .collect();
-        if positions.iter().any(|p| !p.is_finite()) {
-            return Err(bad("non-finite vertex position".into()));
+        if !obj.colors.is_empty() {
+            let n = obj.colors.len() as f64;
+            let sum = obj.colors.iter().fold([0.0f64; 4], |mut s, c| {
+                for (a, b) in s.iter_mut().zip(c) {
+                    *a += f64::from(*b);
+                }
+                s
+            });
+            obj.color = Some(sum.map(|v| (v / n) as f32));
         }
-        let indices: Vec<u32> = match reader.read_indices() {
-            Some(i) => i.into_u32().collect(),
-            None => (0..positions.len() as u32).collect(),
-        };
-        if let Some(&i) = indices.iter().find(|&&i| i as usize >= positions.len()) {
-            return Err(bad(format!(
-                "index {i} out of range ({} vertices)",
-                positions.len()
-            )));
-        }
-        let indices = &indices[..indices.len() / 3 * 3];
-        let normals: Vec<Vec3> = match reader.read_normals() {
-            Some(n) if n.len() == positions.len() => n
-                .map(|v| {
-                    (normal_tf * Vec3::from(v))
-                        .try_normalize()
-                        .unwrap_or(Vec3::Y)
-                })
-                .collect(),
-            _ => vertex_normals(&positions, indices),
-        };
-        let base = obj.positions.len() as u32;
-        obj.positions.extend(positions);
-        obj.normals.extend(normals);
-        obj.indices.extend(indices.iter().map(|i| i + base));
+        Ok(())
     }
-    Ok(())
+}
+
+/// Records the colours of a primitive of `added` vertices about to be
+/// appended to `obj`: its material's base colour `factor` (`None`: no
+/// material) times its `COLOR_0` values, if any. An object stays one colour
+/// ([`Object::color`], no per-vertex array) while every primitive so far
+/// has the same factor and uniform vertex colours; otherwise every vertex
+/// gets its colour in [`Object::colors`]. `first`: no primitive before it.
+fn add_colors(
+    obj: &mut Object,
+    added: usize,
+    factor: Option<[f32; 4]>,
+    vertex: Option<Vec<[f32; 4]>>,
+    first: bool,
+) {
+    // Uniform vertex colours fold into the factor.
+    let (factor, vertex) = match vertex {
+        Some(v) if v.windows(2).all(|w| w[0] == w[1]) => {
+            let c = v.first().copied().unwrap_or([1.0; 4]);
+            let f = factor.unwrap_or([1.0; 4]);
+            (Some(std::array::from_fn(|k| f[k] * c[k])), None)
+        }
+        other => (factor, other),
+    };
+    if vertex.is_none() && obj.colors.is_empty() && (first || obj.color == factor) {
+        obj.color = factor;
+        return;
+    }
+    if obj.colors.is_empty() {
+        let before = obj.positions.len();
+        let fill = obj.vertex_color(0);
+        obj.colors = vec![fill; before];
+    }
+    match vertex {
+        Some(v) => {
+            let f = factor.unwrap_or([1.0; 4]);
+            obj.colors
+                .extend(v.iter().map(|c| std::array::from_fn(|k| f[k] * c[k])));
+        }
+        None => {
+            let probe = Object {
+                color: factor,
+                ..Default::default()
+            };
+            let c = probe.vertex_color(0);
+            obj.colors.extend(std::iter::repeat_n(c, added));
+        }
+    }
+}
+
+/// A primitive's index list (already range-checked) as a triangle list:
+/// a list loses a trailing partial triangle; a strip's triangle i is
+/// (i, i+1+i%2, i+2-i%2) and a fan's (i+1, i+2, 0), as the specification
+/// defines them.
+fn triangle_list(mode: Mode, listed: Vec<u32>) -> Vec<u32> {
+    match mode {
+        Mode::TriangleStrip => (0..listed.len().saturating_sub(2))
+            .flat_map(|i| [listed[i], listed[i + 1 + i % 2], listed[i + 2 - i % 2]])
+            .collect(),
+        Mode::TriangleFan => (0..listed.len().saturating_sub(2))
+            .flat_map(|i| [listed[i + 1], listed[i + 2], listed[0]])
+            .collect(),
+        _ => {
+            let mut l = listed;
+            l.truncate(l.len() / 3 * 3);
+            l
+        }
+    }
 }

@@ -16,6 +16,20 @@ pub const NORMAL_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
 /// vertex AO.
 pub const VERTEX_AO_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R16Float;
 
+/// Albedo written by a prepass built with
+/// [`crate::prepass::Prepass::with_surface`]: each vertex's colour
+/// ([`crate::Object::vertex_color`]) interpolated, gamma-encoded (`c^(1/2.2)`)
+/// in rgb, alpha as given; transparent black on sky.
+pub const ALBEDO_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
+
+/// Object index written by a prepass built with
+/// [`crate::prepass::Prepass::with_surface`]: the index in `Scene::objects`
+/// plus one, 0 on sky.
+pub const OBJECT_ID_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Uint;
+
+/// Bytes of one per-vertex colour (gamma-encoded RGBA8, [`ALBEDO_FORMAT`]'s encoding).
+pub(crate) const COLOR_STRIDE: u64 = 4;
+
 /// Bytes of one per-vertex AO attribute (`[bent normal xyz, accessibility]`, f32).
 pub(crate) const VERTEX_AO_STRIDE: u64 = 16;
 
@@ -101,6 +115,11 @@ pub struct GpuScene {
     pub origin: glam::DVec3,
     pub(crate) vertices: wgpu::Buffer,
     pub(crate) indices: wgpu::Buffer,
+    /// Gamma-encoded RGBA8 colour per vertex (what the surface prepass reads).
+    pub(crate) colors: wgpu::Buffer,
+    /// The object index of each vertex (u32; what the surface prepass
+    /// writes as the object id), so objects drawn one after another share a draw.
+    pub(crate) object_ids: wgpu::Buffer,
     /// Index range of each object, in `Scene::objects` order.
     pub ranges: Vec<std::ops::Range<u32>>,
     /// Vertices of each object in the vertex buffer.
@@ -141,6 +160,8 @@ impl GpuScene {
             }
         }
         let mut vertices = Vec::with_capacity(vertex_total as usize);
+        let mut colors: Vec<[u8; 4]> = Vec::with_capacity(vertex_total as usize);
+        let mut object_ids: Vec<u32> = Vec::with_capacity(vertex_total as usize);
         let mut indices = Vec::new();
         let mut ranges = Vec::new();
         let mut vertex_counts = Vec::new();
@@ -151,7 +172,10 @@ impl GpuScene {
                 p: p.to_array(),
                 n: n.to_array(),
             }));
-            vertex_counts.push(vertices.len() - base as usize);
+            let added = vertices.len() - base as usize;
+            colors.extend((0..added).map(|i| encode_color(o.vertex_color(i))));
+            object_ids.extend(std::iter::repeat_n(ranges.len() as u32, added));
+            vertex_counts.push(added);
             indices.extend(o.indices.iter().map(|i| i + base));
             ranges.push(start..indices.len() as u32);
         }
@@ -165,6 +189,9 @@ impl GpuScene {
         if indices.is_empty() {
             indices.extend([0, 0, 0]);
         }
+        // The dummy vertex of an empty scene.
+        colors.resize(vertices.len(), encode_color([0.8, 0.8, 0.8, 1.0]));
+        object_ids.resize(vertices.len(), 0);
         let init = |label, contents, usage| {
             device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                 label: Some(label),
@@ -183,6 +210,16 @@ impl GpuScene {
                 "scene indices",
                 bytemuck::cast_slice(&indices),
                 wgpu::BufferUsages::INDEX,
+            ),
+            colors: init(
+                "scene colours",
+                bytemuck::cast_slice(&colors),
+                wgpu::BufferUsages::VERTEX,
+            ),
+            object_ids: init(
+                "scene object ids",
+                bytemuck::cast_slice(&object_ids),
+                wgpu::BufferUsages::VERTEX,
             ),
             ranges,
             vertex_counts,
@@ -236,6 +273,29 @@ impl GpuScene {
         Ok(())
     }
 
+    /// The index ranges to draw for the objects whose `visible` flag is set
+    /// (all where `visible` is shorter): consecutive drawn objects merged
+    /// into one range, empty ones skipped, so a scene of many small objects
+    /// costs few draws.
+    pub fn visible_runs(&self, visible: &[bool]) -> Vec<std::ops::Range<u32>> {
+        let mut runs: Vec<std::ops::Range<u32>> = Vec::new();
+        for (i, range) in self.ranges.iter().enumerate() {
+            if range.is_empty() || !visible.get(i).copied().unwrap_or(true) {
+                continue;
+            }
+            match runs.last_mut() {
+                Some(last) if last.end == range.start => last.end = range.end,
+                _ => runs.push(range.clone()),
+            }
+        }
+        runs
+    }
+
+    /// Number of objects (index ranges), as in `Scene::objects`.
+    pub fn object_count(&self) -> usize {
+        self.ranges.len()
+    }
+
     /// Drops the per-vertex AO buffer.
     pub fn clear_vertex_ao(&mut self) {
         self.vertex_ao = None;
@@ -251,4 +311,17 @@ impl GpuScene {
     pub fn vertex_counts(&self) -> &[usize] {
         &self.vertex_counts
     }
+}
+
+/// Linear RGBA in `[0, 1]` to [`ALBEDO_FORMAT`]'s encoding (rgb `c^(1/2.2)`,
+/// alpha linear), rounded; a NaN channel becomes 0.
+fn encode_color(c: [f32; 4]) -> [u8; 4] {
+    // `as u8` saturates, and maps NaN to 0.
+    let q = |v: f32| (v.clamp(0.0, 1.0) * 255.0).round() as u8;
+    [
+        q(c[0].max(0.0).powf(1.0 / 2.2)),
+        q(c[1].max(0.0).powf(1.0 / 2.2)),
+        q(c[2].max(0.0).powf(1.0 / 2.2)),
+        q(c[3]),
+    ]
 }

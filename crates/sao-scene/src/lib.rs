@@ -5,16 +5,26 @@
 //! a second depth layer behind it ([`peel`]), and a shading composite
 //! ([`gpu`]).
 
+mod accessor;
+pub mod clip;
 pub mod effects;
+mod fsopen;
+mod glb;
 mod gltf_load;
 pub mod gpu;
+mod mesh_load;
+pub mod oit;
 pub mod peel;
+mod pipeline;
 pub mod prepass;
 pub mod procedural;
 pub mod shade;
 
 pub use effects::{Effects, EffectsError};
 pub use gltf_load::{LoadLimits, load_gltf, load_gltf_slice, load_gltf_slice_with, load_gltf_with};
+pub use mesh_load::{
+    MAX_FOLDER_FILES, MeshFormat, load_mesh_file, load_mesh_folder, load_scene, load_scene_with,
+};
 
 use glam::{DMat4, DVec3, Vec3};
 use std::path::PathBuf;
@@ -32,6 +42,67 @@ pub struct Object {
     pub normals: Vec<Vec3>,
     /// Triangle list indices into `positions`.
     pub indices: Vec<u32>,
+    /// Per-vertex colour, linear RGBA in `[0, 1]`, one per position: the
+    /// material's base colour factor times the vertex's `COLOR_0`. Empty
+    /// when the whole object has one colour ([`Object::color`]).
+    pub colors: Vec<[f32; 4]>,
+    /// The object's colour, linear RGBA in `[0, 1]`: its material's base
+    /// colour factor, or the mean of [`Object::colors`] when those vary.
+    /// `None`: no material, drawn in the default grey [`DEFAULT_ALBEDO`].
+    pub color: Option<[f32; 4]>,
+}
+
+/// The albedo (linear, all three channels) of an object without a colour.
+pub const DEFAULT_ALBEDO: f32 = 0.8;
+
+impl Object {
+    /// The linear RGBA colour vertex `i` is drawn with: its entry in
+    /// [`Object::colors`], else [`Object::color`], else [`DEFAULT_ALBEDO`]
+    /// grey (opaque).
+    pub fn vertex_color(&self, i: usize) -> [f32; 4] {
+        self.colors.get(i).copied().or(self.color).unwrap_or([
+            DEFAULT_ALBEDO,
+            DEFAULT_ALBEDO,
+            DEFAULT_ALBEDO,
+            1.0,
+        ])
+    }
+}
+
+/// A name as people read it: FBX exporters' `FBXASC###` escapes (a decimal
+/// byte value, e.g. `FBXASC032` for a space) decoded. An escape whose value
+/// is not printable ASCII (32..=126), or a malformed one, stays as written.
+///
+/// ```
+/// assert_eq!(sao_scene::readable_name("leftFBXASC032lung"), "left lung");
+/// assert_eq!(sao_scene::readable_name("FBXASC999x"), "FBXASC999x");
+/// ```
+pub fn readable_name(name: &str) -> String {
+    const TAG: &str = "FBXASC";
+    let mut out = String::with_capacity(name.len());
+    let mut rest = name;
+    while let Some(at) = rest.find(TAG) {
+        out.push_str(&rest[..at]);
+        let after = &rest[at + TAG.len()..];
+        let digits = after
+            .get(..3)
+            .filter(|d| d.bytes().all(|b| b.is_ascii_digit()));
+        match digits
+            .and_then(|d| d.parse::<u8>().ok())
+            .filter(|b| (32..=126).contains(b))
+        {
+            Some(b) => {
+                out.push(char::from(b));
+                rest = &after[3..];
+            }
+            None => {
+                out.push_str(TAG);
+                rest = after;
+            }
+        }
+    }
+    out.push_str(rest);
+    out
 }
 
 /// A static scene: objects plus the view a user should see first.
@@ -104,8 +175,11 @@ pub enum SceneError {
         /// Why.
         source: gltf::Error,
     },
-    /// The gltf crate panicked on this file (it does on some malformed files);
-    /// caught and reported instead of taking the program down.
+    /// The gltf crate panicked while parsing or validating this file's JSON.
+    /// A second line of defence only: the loader checks what the crate is
+    /// known to index unchecked before calling it, and never hands the crate's
+    /// accessor readers anything (it reads accessors itself); with
+    /// `panic = "abort"` this is never reached, the process ends instead.
     #[error("cannot load glTF {path}: the parser failed on malformed data ({message})")]
     ParserPanic {
         /// The file.
@@ -119,7 +193,7 @@ pub enum SceneError {
         /// The file.
         path: PathBuf,
     },
-    /// A mesh holds NaN or infinite positions, or indices out of range.
+    /// A mesh holds NaN or infinite positions (after its node's transform).
     #[error("{path}: mesh `{mesh}` is malformed: {reason}")]
     BadMesh {
         /// The file.
@@ -155,12 +229,134 @@ pub enum SceneError {
     TooLarge {
         /// The scene file.
         path: PathBuf,
-        /// What was counted: "file bytes", "buffer bytes", "vertices" or "indices".
+        /// What was counted: "file bytes", "buffer bytes", "vertices",
+        /// "indices", "vertices of one object" (over u32 indexing), or
+        /// "mesh files" (in one folder, [`MAX_FOLDER_FILES`]).
         what: &'static str,
         /// How many the file declares (so far, when counting over meshes).
         value: u64,
         /// The cap.
         limit: u64,
+    },
+    /// A GLB file's container is malformed: its header or a chunk declares
+    /// more bytes than the file holds, or the chunks are out of order.
+    #[error("{path}: malformed GLB container: {reason}")]
+    BadGlb {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong.
+        reason: String,
+    },
+    /// A buffer holds fewer bytes than it declares (a short BIN chunk or
+    /// `data:` URI).
+    #[error("{path}: buffer {buffer} is malformed: {reason}")]
+    BadBuffer {
+        /// The file.
+        path: PathBuf,
+        /// The buffer's index.
+        buffer: usize,
+        /// What is wrong.
+        reason: String,
+    },
+    /// An accessor a mesh uses cannot be read as what it is used for: wrong
+    /// type or component type, a count, offset or stride that leaves its
+    /// buffer view, a view that leaves its buffer, a buffer with no data, a
+    /// bad sparse substitution, or a count that disagrees with the
+    /// primitive's positions. Nothing is read from it.
+    #[error("{path}: mesh `{mesh}`: accessor {accessor} ({role}) cannot be read: {reason}")]
+    BadAccessor {
+        /// The file.
+        path: PathBuf,
+        /// The mesh (or node) name.
+        mesh: String,
+        /// The accessor's index.
+        accessor: usize,
+        /// What the mesh uses it for: "POSITION", "NORMAL", "COLOR_0", "indices".
+        role: &'static str,
+        /// What is wrong.
+        reason: String,
+    },
+    /// An index names no vertex of its primitive.
+    #[error(
+        "{path}: mesh `{mesh}`: accessor {accessor} (indices) holds index {index}, but the primitive has {vertices} vertices"
+    )]
+    IndexOutOfRange {
+        /// The file.
+        path: PathBuf,
+        /// The mesh (or node) name.
+        mesh: String,
+        /// The index accessor.
+        accessor: usize,
+        /// The first index out of range.
+        index: u32,
+        /// The primitive's vertex count.
+        vertices: usize,
+    },
+    /// An accessor uses a component type that only a glTF extension allows
+    /// (`KHR_mesh_quantization`), and the file does not declare it in
+    /// `extensionsUsed`.
+    #[error(
+        "{path}: mesh `{mesh}`: accessor {accessor} ({role}) is {what}, allowed only under {extension}, which the file does not declare"
+    )]
+    UndeclaredExtension {
+        /// The file.
+        path: PathBuf,
+        /// The mesh (or node) name.
+        mesh: String,
+        /// The accessor's index.
+        accessor: usize,
+        /// What the mesh uses it for.
+        role: &'static str,
+        /// The accessor's component type and normalisation, e.g. "i16 (normalized)".
+        what: String,
+        /// The extension that would allow it.
+        extension: &'static str,
+    },
+    /// The file requires (`extensionsRequired`) a glTF extension that changes
+    /// how geometry is stored and that this loader does not implement
+    /// (Draco, meshopt, GPU instancing, or one it does not know).
+    #[error("{path}: requires glTF extension `{extension}`, which this loader does not support")]
+    UnsupportedExtension {
+        /// The file.
+        path: PathBuf,
+        /// The extension's name as written (first 200 characters).
+        extension: String,
+    },
+    /// A path [`load_scene`] has no loader for (not a folder, `.gltf`,
+    /// `.glb`, `.stl`, `.obj` or `.ply`).
+    #[error("{path}: not a scene this loader reads (a folder, .gltf, .glb, .stl, .obj or .ply)")]
+    UnknownFormat {
+        /// The path.
+        path: PathBuf,
+    },
+    /// A file (or folder) could not be opened or read: missing, not a
+    /// regular file, unreadable.
+    #[error("cannot read {path}: {source}")]
+    Io {
+        /// The file or folder.
+        path: PathBuf,
+        /// Why.
+        source: std::io::Error,
+    },
+    /// A file of a scene folder may not be read: it is a symbolic link, not
+    /// a regular file, or changed while it was opened.
+    #[error("{path} refused: {reason}")]
+    Refused {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        reason: String,
+    },
+    /// An STL, OBJ or PLY file is malformed: its parser failed (or
+    /// panicked), it lacks what a mesh needs, or an index names no vertex.
+    #[error("cannot load {format} {path}: {reason}")]
+    BadMeshFile {
+        /// The file.
+        path: PathBuf,
+        /// "STL", "OBJ" or "PLY".
+        format: &'static str,
+        /// What is wrong.
+        reason: String,
     },
     /// No procedural scene has that name.
     #[error("unknown procedural scene `{0}` (known: {known})", known = procedural::NAMES.join(", "))]

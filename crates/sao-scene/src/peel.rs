@@ -11,7 +11,9 @@
 //! than the first layer plus Δ discarded.
 
 use crate::View;
+use crate::clip::ClipPlanes;
 use crate::gpu::GpuScene;
+use crate::pipeline;
 use crate::prepass::Prepass;
 use glam::DMat4;
 
@@ -39,6 +41,7 @@ pub struct Peel {
     /// Samples per pixel of both layers.
     pub samples: u32,
     reversed_z: bool,
+    clip_planes: ClipPlanes,
 }
 
 impl Peel {
@@ -55,25 +58,11 @@ impl Peel {
             label: Some("depth peel"),
             source: wgpu::ShaderSource::Wgsl(source.into()),
         });
-        let uniform = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("depth peel frame"),
-            size: 160,
-            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
+        let uniform = pipeline::uniform_buffer(device, "depth peel frame", 224);
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("depth peel"),
             entries: &[
-                wgpu::BindGroupLayoutEntry {
-                    binding: 0,
-                    visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
-                    ty: wgpu::BindingType::Buffer {
-                        ty: wgpu::BufferBindingType::Uniform,
-                        has_dynamic_offset: false,
-                        min_binding_size: None,
-                    },
-                    count: None,
-                },
+                pipeline::uniform_entry(0),
                 wgpu::BindGroupLayoutEntry {
                     binding: 1,
                     visibility: wgpu::ShaderStages::FRAGMENT,
@@ -86,54 +75,22 @@ impl Peel {
                 },
             ],
         });
-        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("depth peel"),
-            bind_group_layouts: &[Some(&layout)],
-            immediate_size: 0,
-        });
+        let pipeline_layout = pipeline::pipeline_layout(device, "depth peel", &layout);
         let reversed_z = prepass.reversed_z();
-        let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("depth peel"),
-            layout: Some(&pipeline_layout),
-            vertex: wgpu::VertexState {
-                module: &module,
-                entry_point: Some("vs"),
-                compilation_options: Default::default(),
-                buffers: &[Some(wgpu::VertexBufferLayout {
-                    array_stride: 24,
-                    step_mode: wgpu::VertexStepMode::Vertex,
-                    attributes: &wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3],
-                })],
-            },
-            fragment: Some(wgpu::FragmentState {
-                module: &module,
-                entry_point: Some("fs"),
-                compilation_options: Default::default(),
-                targets: &[],
-            }),
-            // Two-sided: the back faces of closed shells are the hidden layer.
-            primitive: wgpu::PrimitiveState {
-                cull_mode: None,
-                ..Default::default()
-            },
-            depth_stencil: Some(wgpu::DepthStencilState {
-                format: prepass.depth_format,
-                depth_write_enabled: Some(true),
-                depth_compare: Some(if reversed_z {
-                    wgpu::CompareFunction::Greater
-                } else {
-                    wgpu::CompareFunction::Less
-                }),
-                stencil: Default::default(),
-                bias: Default::default(),
-            }),
-            multisample: wgpu::MultisampleState {
-                count: prepass.samples,
-                ..Default::default()
-            },
-            multiview_mask: None,
-            cache: None,
-        });
+        // Two-sided: the back faces of closed shells are the hidden layer.
+        let pipeline = pipeline::ScenePipeline {
+            label: "depth peel",
+            layout: &pipeline_layout,
+            module: &module,
+            vs: "vs",
+            fs: Some("fs"),
+            constants: &[],
+            buffers: &[Some(pipeline::POSITION_NORMAL)],
+            targets: &[],
+            depth: pipeline::depth_test(prepass.depth_format, true, reversed_z),
+            samples: prepass.samples,
+        }
+        .create(device);
         Self {
             pipeline,
             layout,
@@ -141,28 +98,27 @@ impl Peel {
             depth_format: prepass.depth_format,
             samples: prepass.samples,
             reversed_z,
+            clip_planes: ClipPlanes::default(),
         }
+    }
+
+    /// The planes the following encodes clip by (world space): a fragment
+    /// outside one is not part of the second layer (as the prepass leaves
+    /// it out of the first).
+    pub fn set_clip_planes(&mut self, planes: &ClipPlanes) {
+        self.clip_planes = planes.clone();
     }
 
     /// A second-layer target of `width` x `height`: the first layer's
     /// format and sample count, `RENDER_ATTACHMENT | TEXTURE_BINDING | COPY_SRC`.
     pub fn target(&self, device: &wgpu::Device, width: u32, height: u32) -> wgpu::Texture {
-        device.create_texture(&wgpu::TextureDescriptor {
-            label: Some("second depth layer"),
-            size: wgpu::Extent3d {
-                width,
-                height,
-                depth_or_array_layers: 1,
-            },
-            mip_level_count: 1,
-            sample_count: self.samples,
-            dimension: wgpu::TextureDimension::D2,
-            format: self.depth_format,
-            usage: wgpu::TextureUsages::RENDER_ATTACHMENT
-                | wgpu::TextureUsages::TEXTURE_BINDING
-                | wgpu::TextureUsages::COPY_SRC,
-            view_formats: &[],
-        })
+        pipeline::render_target(
+            device,
+            "second depth layer",
+            self.depth_format,
+            (width, height),
+            self.samples,
+        )
     }
 
     /// Uploads the matrices and Δ (`separation`, world units of view depth)
@@ -216,9 +172,6 @@ impl Peel {
                 "the first layer needs TEXTURE_BINDING, the second RENDER_ATTACHMENT".into(),
             ));
         }
-        // Model-view in f64 (the origin's translation cancels the eye's), cast last.
-        let v = view.view_matrix() * DMat4::from_translation(scene.origin);
-        let vp = projection * v;
         let rows = [
             projection.z_axis.z,
             projection.w_axis.z,
@@ -226,62 +179,40 @@ impl Peel {
             projection.w_axis.w,
         ];
         let clear = if self.reversed_z { 0.0 } else { 1.0 };
-        let mut data = [0.0f32; 40];
-        data[..16].copy_from_slice(&vp.as_mat4().to_cols_array());
-        data[16..32].copy_from_slice(&v.as_mat4().to_cols_array());
+        let mut data = [0.0f32; 56];
+        data[..32].copy_from_slice(&pipeline::matrices(scene, view, projection));
         for (slot, r) in data[32..36].iter_mut().zip(rows) {
             *slot = r as f32;
         }
         data[36] = separation;
         data[37] = clear;
+        data[40..].copy_from_slice(&self.clip_planes.uniform(scene.origin, view.view_matrix()));
         queue.write_buffer(&self.uniform, 0, bytemuck::cast_slice(&data));
         let first_view = first.create_view(&wgpu::TextureViewDescriptor {
             aspect: wgpu::TextureAspect::DepthOnly,
             ..Default::default()
         });
-        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("depth peel"),
-            layout: &self.layout,
-            entries: &[
-                wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: self.uniform.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 1,
-                    resource: wgpu::BindingResource::TextureView(&first_view),
-                },
+        let bind_group = pipeline::bind_group(
+            device,
+            "depth peel",
+            &self.layout,
+            &[
+                self.uniform.as_entire_binding(),
+                wgpu::BindingResource::TextureView(&first_view),
             ],
-        });
+        );
         let second_view = second.create_view(&Default::default());
-        let has_stencil = self.depth_format.has_stencil_aspect();
-        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-            label: Some("depth peel"),
-            color_attachments: &[],
-            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                view: &second_view,
-                depth_ops: Some(wgpu::Operations {
-                    load: wgpu::LoadOp::Clear(clear),
-                    store: wgpu::StoreOp::Store,
-                }),
-                stencil_ops: has_stencil.then_some(wgpu::Operations {
-                    load: wgpu::LoadOp::Clear(0),
-                    store: wgpu::StoreOp::Store,
-                }),
-            }),
-            timestamp_writes: None,
-            occlusion_query_set: None,
-            multiview_mask: None,
-        });
+        let mut pass = pipeline::begin_pass(
+            encoder,
+            "depth peel",
+            &[],
+            &second_view,
+            self.depth_format,
+            Some(clear),
+        );
         pass.set_pipeline(&self.pipeline);
         pass.set_bind_group(0, &bind_group, &[]);
-        pass.set_vertex_buffer(0, scene.vertices.slice(..));
-        pass.set_index_buffer(scene.indices.slice(..), wgpu::IndexFormat::Uint32);
-        for (i, range) in scene.ranges.iter().enumerate() {
-            if !range.is_empty() && visible.get(i).copied().unwrap_or(true) {
-                pass.draw_indexed(range.clone(), 0, 0..1);
-            }
-        }
+        pipeline::draw(&mut pass, scene, visible);
         Ok(())
     }
 }

@@ -12,25 +12,34 @@ struct Peel {
     // x: Delta (world units of view depth), y: the first layer's clear
     // value (sky), zw unused.
     peel: vec4<f32>,
+    // Clipping planes in view space (xyz . p + w >= 0 is kept), the count in clip_count.x.
+    clip: array<vec4<f32>, 3>,
+    clip_count: vec4<f32>,
 }
 @group(0) @binding(0) var<uniform> F: Peel;
 @group(0) @binding(1) var first_layer: texture_depth_2d;
 
 struct VsOut {
     @builtin(position) clip: vec4<f32>,
-    @location(0) view_z: f32,
+    @location(0) view_pos: vec3<f32>,
 }
 
 @vertex
 fn vs(@location(0) p: vec3<f32>, @location(1) n: vec3<f32>) -> VsOut {
     var out: VsOut;
     out.clip = F.view_proj * vec4<f32>(p, 1.0);
-    out.view_z = (F.view * vec4<f32>(p, 1.0)).z;
+    out.view_pos = (F.view * vec4<f32>(p, 1.0)).xyz;
     return out;
 }
 
 @fragment
 fn fs(in: VsOut) {
+    let planes = min(u32(max(F.clip_count.x, 0.0)), 3u);
+    for (var i = 0u; i < planes; i++) {
+        if (dot(F.clip[i].xyz, in.view_pos) + F.clip[i].w < 0.0) {
+            discard;
+        }
+    }
     let dims = vec2<i32>(textureDimensions(first_layer));
     let px = clamp(vec2<i32>(in.clip.xy), vec2<i32>(0), dims - 1);
     let s = textureLoad(first_layer, px, 0);
@@ -45,7 +54,7 @@ fn fs(in: VsOut) {
         discard;
     }
     let first_depth = -(r.y - s * r.w) / den;
-    if (-in.view_z < first_depth + F.peel.x) {
+    if (-in.view_pos.z < first_depth + F.peel.x) {
         discard;
     }
 }

@@ -9,6 +9,15 @@ use glam::Vec3;
 /// source, as `shade.wgsl` and the viewer's display pass do.
 pub const SHADING_WGSL: &str = include_str!("shading.wgsl");
 
+/// A shader module of `source` with [`SHADING_WGSL`] prepended, so that
+/// `source` can call the shading formula.
+pub fn shading_module(device: &wgpu::Device, label: &str, source: &str) -> wgpu::ShaderModule {
+    device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some(label),
+        source: wgpu::ShaderSource::Wgsl(format!("{SHADING_WGSL}\n{source}").into()),
+    })
+}
+
 /// What the shading composite shows.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ShadeMode {
@@ -29,12 +38,7 @@ pub struct Shader {
 impl Shader {
     /// Compiles the composite.
     pub fn new(device: &wgpu::Device) -> Self {
-        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("shade"),
-            source: wgpu::ShaderSource::Wgsl(
-                format!("{SHADING_WGSL}\n{}", include_str!("shade.wgsl")).into(),
-            ),
-        });
+        let module = shading_module(device, "shade", include_str!("shade.wgsl"));
         let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
             label: Some("shade"),
             layout: None,
@@ -73,28 +77,17 @@ impl Shader {
             bytemuck::cast_slice(&[s.x, s.y, s.z, mode as u32 as f32]),
         );
         let out_view = out.create_view(&Default::default());
-        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("shade"),
-            layout: &self.pipeline.get_bind_group_layout(0),
-            entries: &[
-                wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: self.uniform.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 1,
-                    resource: wgpu::BindingResource::TextureView(normals),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 2,
-                    resource: wgpu::BindingResource::TextureView(ao),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 3,
-                    resource: wgpu::BindingResource::TextureView(&out_view),
-                },
+        let bind_group = crate::pipeline::bind_group(
+            device,
+            "shade",
+            &self.pipeline.get_bind_group_layout(0),
+            &[
+                self.uniform.as_entire_binding(),
+                wgpu::BindingResource::TextureView(normals),
+                wgpu::BindingResource::TextureView(ao),
+                wgpu::BindingResource::TextureView(&out_view),
             ],
-        });
+        );
         let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
             label: Some("shade"),
             timestamp_writes: None,

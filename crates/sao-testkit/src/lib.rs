@@ -6,8 +6,15 @@
 /// What to tell someone whose machine has no adapter (GPU tests fail with
 /// it, never skip).
 pub const NO_ADAPTER_HELP: &str = "no wgpu adapter found. On a machine without a GPU install Mesa's \
-lavapipe (Vulkan on the CPU): `apt-get install -y libvulkan1 mesa-vulkan-drivers`, then run with \
-WGPU_BACKEND=vulkan";
+lavapipe (Vulkan on the CPU), Mesa 25 from Debian bookworm-backports: `sudo scripts/install-lavapipe.sh` \
+(or `apt-get install -y libvulkan1 mesa-vulkan-drivers`: the stock bookworm Mesa 22.3.6 runs the node \
+but has no real pass timestamps and no ray queries), then run with WGPU_BACKEND=vulkan";
+
+/// What to tell someone whose adapter has no ray queries (the ray-query test
+/// fails with it, never skips).
+pub const NO_RAY_QUERY_HELP: &str = "the adapter has no ray queries (wgpu's EXPERIMENTAL_RAY_QUERY). \
+Lavapipe has them from Mesa 25: on Debian bookworm run `sudo scripts/install-lavapipe.sh` (Mesa 25 from \
+bookworm-backports; the stock Mesa 22.3.6 lacks VK_KHR_ray_query), then run with WGPU_BACKEND=vulkan";
 
 /// IEEE binary16 bits to f32 (infinities stay infinite, NaN stays NaN).
 pub fn f16_to_f32(bits: u16) -> f32 {
@@ -73,6 +80,37 @@ pub fn read_texture(
         },
     );
     queue.submit([encoder.finish()]);
+    let mapped = map_blocking(device, &buffer)?;
+    let mut out = Vec::with_capacity((w * h * bytes_per_texel) as usize);
+    for y in 0..h {
+        let start = (y * row) as usize;
+        out.extend_from_slice(&mapped[start..start + (w * bytes_per_texel) as usize]);
+    }
+    Ok(out)
+}
+
+/// Copies the first `size` bytes of `buffer` (which needs `COPY_SRC`) to
+/// the CPU. Blocks until the copy is done; errors are returned as text.
+pub fn read_buffer(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    buffer: &wgpu::Buffer,
+    size: u64,
+) -> Result<Vec<u8>, String> {
+    let staging = device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("readback"),
+        size,
+        usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+        mapped_at_creation: false,
+    });
+    let mut encoder = device.create_command_encoder(&Default::default());
+    encoder.copy_buffer_to_buffer(buffer, 0, &staging, 0, size);
+    queue.submit([encoder.finish()]);
+    Ok(map_blocking(device, &staging)?.to_vec())
+}
+
+/// Maps a whole `MAP_READ` buffer, waiting for the GPU (blocking).
+fn map_blocking(device: &wgpu::Device, buffer: &wgpu::Buffer) -> Result<wgpu::BufferView, String> {
     let (tx, rx) = std::sync::mpsc::channel();
     buffer.slice(..).map_async(wgpu::MapMode::Read, move |r| {
         let _ = tx.send(r);
@@ -83,16 +121,10 @@ pub fn read_texture(
     rx.recv()
         .map_err(|e| e.to_string())?
         .map_err(|e| e.to_string())?;
-    let mapped = buffer
+    buffer
         .slice(..)
         .get_mapped_range()
-        .map_err(|e| e.to_string())?;
-    let mut out = Vec::with_capacity((w * h * bytes_per_texel) as usize);
-    for y in 0..h {
-        let start = (y * row) as usize;
-        out.extend_from_slice(&mapped[start..start + (w * bytes_per_texel) as usize]);
-    }
-    Ok(out)
+        .map_err(|e| e.to_string())
 }
 
 /// A headless device for tests, examples and benches.
@@ -113,19 +145,55 @@ impl Gpu {
     /// DEPTH32FLOAT_STENCIL8 when it has them and its largest 2D texture
     /// size. Errors say how to install lavapipe.
     pub fn new() -> Result<Self, String> {
+        Self::open(wgpu::Features::empty())
+    }
+
+    /// [`Gpu::new`] with wgpu's experimental ray queries
+    /// (`EXPERIMENTAL_RAY_QUERY`) and the adapter's acceleration-structure
+    /// limits; an adapter without them is an error naming the Mesa that has
+    /// them ([`NO_RAY_QUERY_HELP`]).
+    pub fn with_ray_query() -> Result<Self, String> {
+        Self::open(wgpu::Features::EXPERIMENTAL_RAY_QUERY)
+    }
+
+    fn open(required: wgpu::Features) -> Result<Self, String> {
+        let experimental = required.contains(wgpu::Features::EXPERIMENTAL_RAY_QUERY);
         let instance =
             wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
         let adapter =
             pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions::default()))
                 .map_err(|e| format!("{NO_ADAPTER_HELP} ({e})"))?;
         sao::SaoNode::check_support(&adapter).map_err(|e| e.to_string())?;
+        if !adapter.features().contains(required) {
+            let info = adapter.get_info();
+            return Err(format!(
+                "{NO_RAY_QUERY_HELP} (adapter: {}, {} {})",
+                info.name, info.driver, info.driver_info
+            ));
+        }
+        let limits = sao::SaoNode::required_limits().using_resolution(wgpu::Limits::default());
+        let limits = if experimental {
+            limits.using_acceleration_structure_values(adapter.limits())
+        } else {
+            limits
+        };
         let optional = wgpu::Features::TIMESTAMP_QUERY | wgpu::Features::DEPTH32FLOAT_STENCIL8;
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
             label: Some("sao headless"),
-            required_features: sao::SaoNode::required_features() | (adapter.features() & optional),
+            required_features: sao::SaoNode::required_features()
+                | required
+                | (adapter.features() & optional),
             required_limits: wgpu::Limits {
                 max_texture_dimension_2d: adapter.limits().max_texture_dimension_2d,
-                ..sao::SaoNode::required_limits().using_resolution(wgpu::Limits::default())
+                ..limits
+            },
+            experimental_features: if experimental {
+                // SAFETY: only the ray-query test asks for it; wgpu's
+                // experimental ray queries may have bugs, which that test
+                // exists to catch (it compares every hit with a CPU tracer).
+                unsafe { wgpu::ExperimentalFeatures::enabled() }
+            } else {
+                wgpu::ExperimentalFeatures::disabled()
             },
             ..Default::default()
         }))

@@ -51,6 +51,18 @@ impl Falloff {
     }
 }
 
+/// The closest intersection of a ray ([`RayTracer::closest_hit`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Hit {
+    /// Distance along the ray, in units of the direction's length.
+    pub t: f32,
+    /// Index of the triangle hit, counting every object's triangles in scene
+    /// order (object 0's index triples first, then object 1's, ...).
+    pub triangle: u32,
+    /// Unit face normal (winding order, not turned towards the ray).
+    pub normal: Vec3,
+}
+
 /// A BVH over a scene's triangles (positions relative to the scene origin).
 pub struct RayTracer {
     tris: Vec<Triangle>,
@@ -86,6 +98,13 @@ impl RayTracer {
 
     /// Closest hit along a ray (scene-local coordinates): (t, unit face normal).
     pub fn hit(&self, origin: Vec3, dir: Vec3, tmax: f32) -> Option<(f32, Vec3)> {
+        self.closest_hit(origin, dir, tmax).map(|h| (h.t, h.normal))
+    }
+
+    /// Closest hit along a ray from `origin` (scene-local coordinates) in
+    /// direction `dir` within `[0, tmax]`, both faces, or `None`. `t` is in
+    /// units of `dir`'s length.
+    pub fn closest_hit(&self, origin: Vec3, dir: Vec3, tmax: f32) -> Option<Hit> {
         if self.tris.is_empty() {
             return None;
         }
@@ -97,11 +116,31 @@ impl RayTracer {
             .bvh
             .ray_traverse(ray, &mut hit, |r, id| tris[idx[id] as usize].intersect(r))
         {
-            let n = Vec3::from(tris[idx[hit.primitive_id as usize] as usize].compute_normal());
-            Some((hit.t, n))
+            let triangle = idx[hit.primitive_id as usize];
+            let n = Vec3::from(tris[triangle as usize].compute_normal());
+            Some(Hit {
+                t: hit.t,
+                triangle,
+                normal: n,
+            })
         } else {
             None
         }
+    }
+
+    /// Distance along the ray to one triangle (`triangle` as in
+    /// [`Hit::triangle`]) within `[0, tmax]`, both faces, or `None` (also
+    /// for an index out of range). Tells a tie (two coincident triangles hit
+    /// at the same distance) from a wrong closest hit.
+    pub fn triangle_hit(&self, triangle: u32, origin: Vec3, dir: Vec3, tmax: f32) -> Option<f32> {
+        let tri = self.tris.get(triangle as usize)?;
+        let t = tri.intersect(&Ray::new(Vec3A::from(origin), Vec3A::from(dir), 0.0, tmax));
+        (t.is_finite() && (0.0..=tmax).contains(&t)).then_some(t)
+    }
+
+    /// Number of triangles traced (every object's, in scene order).
+    pub fn triangle_count(&self) -> usize {
+        self.tris.len()
     }
 
     /// Obscurance-based visibility at a surface point with normal `n`:

@@ -124,21 +124,23 @@ fn masked_mean(values: &[f32], mask: &[bool]) -> f64 {
     if n == 0 { f64::NAN } else { sum / n as f64 }
 }
 
-/// Structural similarity (8x8 windows, `image-compare`'s MSSIM) of two
-/// `width` x `height` visibility images quantised to 8 bits, averaged over
-/// the pixels `mask` selects (each pixel scores its window; all pixels if
-/// `mask` is empty): 1 = identical. `None` when the sizes do not match the data.
+/// Structural similarity (Wang et al. 2004, over non-overlapping 8x8
+/// windows, standard constants on 8-bit values) of two `width` x `height`
+/// visibility images quantised to 8 bits, averaged over the pixels `mask`
+/// selects (all pixels if `mask` is empty; each pixel scores its window, so
+/// a window counts by how many of its pixels are selected): 1 = identical.
+/// `None` when the sizes do not match the data; NaN when the mask selects
+/// nothing.
+///
+/// Written here rather than taken from `image-compare` (0.5): its MSSIM
+/// sums the window's (co)variances instead of averaging them, which is not
+/// SSIM's formula, and its per-pixel map is of a type it does not export,
+/// so a masked mean cannot be taken from it.
 pub fn ssim(a: &[f32], reference: &[f32], width: u32, height: u32, mask: &[bool]) -> Option<f64> {
     let img = |v: &[f32]| image::GrayImage::from_raw(width, height, to_grey8(v));
     let (a, b) = (img(a)?, img(reference)?);
     if mask.is_empty() {
-        return image_compare::gray_similarity_structure(
-            &image_compare::Algorithm::MSSIMSimple,
-            &a,
-            &b,
-        )
-        .ok()
-        .map(|s| s.score);
+        return Some(masked_ssim(&a, &b, &vec![true; a.len()]));
     }
     if mask.len() != a.len() {
         return None;
@@ -146,8 +148,8 @@ pub fn ssim(a: &[f32], reference: &[f32], width: u32, height: u32, mask: &[bool]
     Some(masked_ssim(&a, &b, mask))
 }
 
-/// SSIM over the same non-overlapping 8x8 windows as `image-compare`
-/// (standard constants on 8-bit values), each window weighted by how many
+/// SSIM over non-overlapping 8x8 windows (standard constants on 8-bit
+/// values), each window weighted by how many
 /// of its pixels `mask` selects; NaN if none is selected.
 fn masked_ssim(a: &image::GrayImage, b: &image::GrayImage, mask: &[bool]) -> f64 {
     const WINDOW: u32 = 8;

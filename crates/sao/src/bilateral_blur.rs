@@ -5,7 +5,7 @@
 //! bent normals with the same weights.
 
 use crate::gpu::{Slot, Variants};
-use crate::targets::Resources;
+use crate::targets::{AO_FORMAT, BENT_FORMAT, Resources};
 
 const SOURCE: &str = sao_core::shaders::BILATERAL_BLUR;
 const LABELS: [&str; 2] = ["sao blur horizontal", "sao blur vertical"];
@@ -37,9 +37,9 @@ impl Blur {
                 &[
                     Slot::Uniform,
                     Slot::Texture,
-                    Slot::Storage(wgpu::TextureFormat::Rg32Float),
+                    Slot::Storage(AO_FORMAT),
                     Slot::Texture,
-                    Slot::Storage(wgpu::TextureFormat::Rgba16Float),
+                    Slot::Storage(BENT_FORMAT),
                 ],
                 &constants(axis, radius),
                 &FLAGS,

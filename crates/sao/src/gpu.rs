@@ -4,7 +4,6 @@
 //! the error scopes `prepare` creates resources in.
 
 use crate::SaoError;
-use std::future::Future;
 
 /// What a binding slot holds. Binding indices follow the slice order.
 #[derive(Clone, Copy)]
@@ -19,6 +18,8 @@ pub(crate) enum Slot {
     Texture,
     /// A multisampled float texture (`texture_multisampled_2d<f32>`).
     TextureMultisampled,
+    /// An unsigned-integer texture read with `textureLoad` (`texture_2d<u32>`).
+    TextureUint,
     /// A write-only storage texture of this format.
     Storage(wgpu::TextureFormat),
 }
@@ -68,6 +69,11 @@ impl Kernel {
                     },
                     Slot::Texture => wgpu::BindingType::Texture {
                         sample_type: wgpu::TextureSampleType::Float { filterable: false },
+                        view_dimension: wgpu::TextureViewDimension::D2,
+                        multisampled: false,
+                    },
+                    Slot::TextureUint => wgpu::BindingType::Texture {
+                        sample_type: wgpu::TextureSampleType::Uint,
                         view_dimension: wgpu::TextureViewDimension::D2,
                         multisampled: false,
                     },
@@ -320,9 +326,8 @@ pub(crate) fn level_view(texture: &wgpu::Texture, level: u32) -> wgpu::TextureVi
 
 /// Runs `f` inside wgpu error scopes (validation, out of memory, internal)
 /// and returns its value, or the first error wgpu reported while it ran as a
-/// typed error. On native wgpu the scopes resolve at once; where a scope's
-/// result is not ready (not the case on any native backend) it counts as no
-/// error.
+/// typed error. Each scope's result is awaited (on native backends it is
+/// ready at once, so this never blocks there).
 pub(crate) fn captured<T>(device: &wgpu::Device, f: impl FnOnce() -> T) -> Result<T, SaoError> {
     use wgpu::ErrorFilter as F;
     let scopes = [F::Internal, F::OutOfMemory, F::Validation].map(|f| device.push_error_scope(f));
@@ -330,9 +335,7 @@ pub(crate) fn captured<T>(device: &wgpu::Device, f: impl FnOnce() -> T) -> Resul
     let mut first = None;
     // Innermost first: scopes are a stack.
     for scope in scopes.into_iter().rev() {
-        let mut pop = std::pin::pin!(scope.pop());
-        let mut cx = std::task::Context::from_waker(std::task::Waker::noop());
-        if let std::task::Poll::Ready(Some(e)) = pop.as_mut().poll(&mut cx) {
+        if let Some(e) = wait(scope.pop()) {
             first.get_or_insert(e);
         }
     }
@@ -340,5 +343,26 @@ pub(crate) fn captured<T>(device: &wgpu::Device, f: impl FnOnce() -> T) -> Resul
         None => Ok(value),
         Some(e @ wgpu::Error::OutOfMemory { .. }) => Err(SaoError::OutOfMemory(e.to_string())),
         Some(e) => Err(SaoError::Wgpu(e.to_string())),
+    }
+}
+
+/// Drives a future to completion on this thread, parking it while the
+/// future is pending (woken by its waker). For wgpu's error-scope futures,
+/// which native backends resolve at once.
+fn wait<F: Future>(future: F) -> F::Output {
+    struct Unpark(std::thread::Thread);
+    impl std::task::Wake for Unpark {
+        fn wake(self: std::sync::Arc<Self>) {
+            self.0.unpark();
+        }
+    }
+    let waker = std::task::Waker::from(std::sync::Arc::new(Unpark(std::thread::current())));
+    let mut cx = std::task::Context::from_waker(&waker);
+    let mut future = std::pin::pin!(future);
+    loop {
+        match future.as_mut().poll(&mut cx) {
+            std::task::Poll::Ready(v) => return v,
+            std::task::Poll::Pending => std::thread::park(),
+        }
     }
 }

@@ -1,8 +1,6 @@
-//! Scalable Ambient Obscurance (McGuire, Mara, Luebke, HPG 2012) as a wgpu node.
+#![doc = include_str!("../README.md")]
 //!
-//! From a depth buffer alone the node computes, per pixel, how much of the
-//! surrounding hemisphere is open: visibility A in [0, 1]. Its cost stays flat
-//! as the radius grows because distant taps read a mip pyramid of depth.
+//! # API
 //!
 //! Passes (each a module named after its WGSL file, all compute):
 //! 1. [`SaoPass::LinearDepth`]: hardware depth to camera-space z (mip 0).
@@ -22,21 +20,6 @@
 //! [`SaoNode::bent_normals`]; a second depth layer
 //! ([`SaoInputs::second_layer`]), whose hidden surfaces every tap also counts
 //! (the linear-depth and pyramid passes then build its pyramid too).
-//!
-//! ```no_run
-//! # fn frame(device: &wgpu::Device, queue: &wgpu::Queue, depth: &wgpu::Texture) -> Result<(), sao::SaoError> {
-//! use sao::{DepthConvention, SaoCamera, SaoDescriptor, SaoInputs, SaoNode, SaoSettings};
-//! let mut node = SaoNode::new(device, &SaoDescriptor::default())?; // once
-//! let camera = SaoCamera::perspective(1.0, 0.1, f64::INFINITY, DepthConvention::ReversedZ);
-//! let settings = SaoSettings { radius: 1.5, ..Default::default() };
-//! // every frame: prepare uploads / reallocates, encode only records
-//! node.prepare(device, queue, &SaoInputs { depth, normals: None, second_layer: None }, &camera, &settings)?;
-//! let mut encoder = device.create_command_encoder(&Default::default());
-//! node.encode(&mut encoder);
-//! queue.submit([encoder.finish()]);
-//! let visibility: &wgpu::TextureView = node.output(); // Rg32Float, .r = A
-//! # let _ = visibility; Ok(()) }
-//! ```
 //!
 //! Scaling down: [`SaoSettings::resolution`] runs sampling and the blur at
 //! half or quarter resolution with a depth-aware upsample; [`SaoBudget`]
@@ -69,10 +52,11 @@ pub use sao_core;
 pub use sao_core::{
     AUTHORS, BudgetRung, CALIBRATED, CALIBRATED_HORIZON, CALIBRATED_TWO_LAYER, Calibration,
     DepthConvention, Estimator, LADDER, LayerCombine, MIN_STILL_SAMPLES, NormalEncoding,
-    PRIOR_MS_PER_MEGAPIXEL, PriorCosts, Projection, Quality, Resolution, SaoBudget, SaoCamera,
-    SaoPass, SaoSettings, SaoTimings, SettingsError, TwoLayerCalibration, spiral_turns_for,
+    PRIOR_MS_PER_MEGAPIXEL, PriorCosts, Projection, Quality, Resolution, SamplingPattern,
+    SaoBudget, SaoCamera, SaoPass, SaoSettings, SaoTimings, SettingsError, TwoLayerCalibration,
+    spiral_turns_for,
 };
-pub use timing::GpuTimer;
+pub use timing::{GpuTimer, TIMER_FRAMES_IN_FLIGHT};
 
 /// Options fixed when the node is built.
 #[derive(Clone, Copy, Debug, Default)]
@@ -81,13 +65,30 @@ pub struct SaoDescriptor {
     /// [`SaoNode::read_timings`]). Needs `Features::TIMESTAMP_QUERY` on the
     /// device. Default false.
     pub timestamps: bool,
-    /// The format of [`SaoNode::output`]. Default [`SaoOutput::Rg32Float`].
-    pub output: SaoOutput,
+    /// The format of [`SaoNode::output`]. Default [`SaoOutputFormat::Rg32Float`].
+    pub output: SaoOutputFormat,
+    /// How the sampling pass rotates each pixel's spiral and maps pixels to
+    /// GPU lanes. Default [`SamplingPattern::Hashed`].
+    pub sampling: SamplingPattern,
+}
+
+/// The [`SamplingPattern`] to use on an adapter of this type:
+/// [`SamplingPattern::Hashed`] on every type until a measurement on that
+/// type says otherwise (on llvmpipe, `DeviceType::Cpu`, the deinterleaved
+/// layout is measured no faster; no GPU has measured it yet).
+pub fn sampling_pattern_for(device_type: wgpu::DeviceType) -> SamplingPattern {
+    match device_type {
+        wgpu::DeviceType::Cpu
+        | wgpu::DeviceType::DiscreteGpu
+        | wgpu::DeviceType::IntegratedGpu
+        | wgpu::DeviceType::VirtualGpu
+        | wgpu::DeviceType::Other => SamplingPattern::Hashed,
+    }
 }
 
 /// The format of the node's output texture.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
-pub enum SaoOutput {
+pub enum SaoOutputFormat {
     /// Visibility in `.r`, the blur's depth key in `.g`; not filterable
     /// (read with `textureLoad`). No extra pass, no extra memory.
     #[default]
@@ -102,7 +103,7 @@ pub enum SaoOutput {
     R8Unorm,
 }
 
-impl SaoOutput {
+impl SaoOutputFormat {
     /// The texture format of [`SaoNode::output`].
     pub fn format(self) -> wgpu::TextureFormat {
         match self {

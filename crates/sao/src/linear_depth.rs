@@ -6,7 +6,7 @@
 //! with nothing behind the first layer are sky there).
 
 use crate::gpu::{Kernel, Slot};
-use crate::targets::Resources;
+use crate::targets::{Resources, Z_FORMAT};
 
 /// The pass for single-sampled (`[0]`) and multisampled (`[1]`) depth: the
 /// same source with the input declared `texture_depth_multisampled_2d`,
@@ -34,11 +34,7 @@ impl LinearDepth {
                 device,
                 label,
                 &source,
-                &[
-                    Slot::Uniform,
-                    depth,
-                    Slot::Storage(wgpu::TextureFormat::R32Float),
-                ],
+                &[Slot::Uniform, depth, Slot::Storage(Z_FORMAT)],
                 &[],
             )
         }))

@@ -5,7 +5,7 @@
 //! the same source pixel.
 
 use crate::gpu::{Kernel, Slot};
-use crate::targets::Resources;
+use crate::targets::{Resources, Z_FORMAT};
 
 pub(crate) struct MipPyramid(Kernel);
 
@@ -18,11 +18,7 @@ impl MipPyramid {
             device,
             "sao mip pyramid",
             sao_core::shaders::MIP_PYRAMID,
-            &[
-                Slot::Uniform,
-                Slot::Texture,
-                Slot::Storage(wgpu::TextureFormat::R32Float),
-            ],
+            &[Slot::Uniform, Slot::Texture, Slot::Storage(Z_FORMAT)],
             &[],
         ))
     }

@@ -12,56 +12,14 @@ use crate::temporal::Temporal;
 use crate::timing::Timestamps;
 use crate::upsample::Upsample;
 use crate::{
-    NormalEncoding, NormalSpace, SaoCamera, SaoDescriptor, SaoError, SaoInputs, SaoOutput, SaoPass,
-    SaoSettings, SaoTimings, bilateral_blur, linear_depth, mip_pyramid, output, sample_ao,
+    NormalEncoding, NormalSpace, SaoCamera, SaoDescriptor, SaoError, SaoInputs, SaoOutputFormat,
+    SaoPass, SaoSettings, SaoTimings, bilateral_blur, linear_depth, mip_pyramid, output, sample_ao,
     temporal, upsample,
 };
 use glam::DMat4;
 use sao_core::CameraConstants;
+use sao_core::temporal::{camera_step, frame_offsets, history_key, is_cut, is_still};
 use sao_core::uniforms::{GpuParams, derive};
-
-/// A camera that moves more than this many radii between two frames, or
-/// turns by more than [`JUMP_ANGLE`], is a cut: temporal history is reset.
-const JUMP_RADII: f64 = 10.0;
-/// Radians; see [`JUMP_RADII`].
-const JUMP_ANGLE: f64 = 0.35;
-/// A camera that moves less than this many radii and turns less than
-/// [`STILL_ANGLE`] between two frames is still ([`SaoNode::still_frames`]).
-const STILL_RADII: f64 = 1e-4;
-/// Radians; see [`STILL_RADII`].
-const STILL_ANGLE: f64 = 1e-5;
-
-/// (distance in radii, angle in radians) of the camera motion `m` (current
-/// view space to the previous one's); NaN for a non-finite `m`.
-fn camera_step(m: DMat4, radius: f32) -> (f64, f64) {
-    let moved = m.w_axis.truncate().length() / f64::from(radius);
-    let cos = ((m.x_axis.x + m.y_axis.y + m.z_axis.z - 1.0) * 0.5).clamp(-1.0, 1.0);
-    (moved, cos.acos())
-}
-
-/// Whether a [`camera_step`] is small enough to count as standing still.
-fn is_still((distance, angle): (f64, f64)) -> bool {
-    distance <= STILL_RADII && angle <= STILL_ANGLE
-}
-
-/// The settings the temporal history depends on: a change of any other
-/// field (taps per frame, spiral turns, the blur, which runs after
-/// accumulation) keeps the history, so a still view may spread its taps
-/// over frames ([`crate::SaoBudget::settings_with_history`]). Every
-/// `samples` and turn count estimates the same integral over the disk, the
-/// per-frame rotation and radius shift making the mean over frames unbiased.
-fn history_key(s: &SaoSettings) -> SaoSettings {
-    let d = SaoSettings::default();
-    SaoSettings {
-        samples: d.samples,
-        spiral_turns: None,
-        blur: d.blur,
-        blur_radius: d.blur_radius,
-        blur_stride: d.blur_stride,
-        edge_sharpness: d.edge_sharpness,
-        ..*s
-    }
-}
 
 /// Temporal accumulation's state between frames.
 #[derive(Default)]
@@ -270,7 +228,7 @@ impl SaoNode {
         });
         let unused =
             |label| target(device, label, BENT_FORMAT, 1, 1, 1).create_view(&Default::default());
-        let compact = (desc.output != SaoOutput::Rg32Float).then(|| {
+        let compact = (desc.output != SaoOutputFormat::Rg32Float).then(|| {
             let format = desc.output.format();
             (format, output::Output::new(device, format))
         });
@@ -278,7 +236,7 @@ impl SaoNode {
             compact,
             linear: LinearDepth::new(device),
             mip: MipPyramid::new(device),
-            sample: SampleAo::new(device),
+            sample: SampleAo::new(device, desc.sampling),
             blur: Blur::new(device, SaoSettings::default().blur_radius),
             upsample: Upsample::new(device),
             uniform,
@@ -586,7 +544,7 @@ impl SaoNode {
             let t = &self.history;
             let motion = t.last_view.map(|last| last * view.inverse());
             let step = motion.map(|m| camera_step(m, settings.radius));
-            let jump = step.is_none_or(|(d, a)| !(d <= JUMP_RADII && a <= JUMP_ANGLE));
+            let jump = step.is_none_or(is_cut);
             let still = step.is_some_and(is_still);
             let changed = t
                 .last
@@ -594,7 +552,7 @@ impl SaoNode {
             let reset = t.reset || jump || changed || shape_changed;
             next_frames = if reset { 1 } else { t.frames + 1 };
             next_still = if reset || !still { 0 } else { t.still + 1 };
-            let (rotation, shift) = temporal::frame_offsets(next_frames - 1, settings.samples);
+            let (rotation, shift) = frame_offsets(next_frames - 1, settings.samples);
             derived.params.temporal_rotation = rotation as f32;
             derived.params.temporal_shift = shift as f32;
             derived.params.temporal_reset = if reset { 1.0 } else { 0.0 };
@@ -802,7 +760,7 @@ impl SaoNode {
     /// (no-op without timestamps). [`Self::encode`] calls it.
     pub fn resolve_timestamps(&self, encoder: &mut wgpu::CommandEncoder) {
         if let Some(ts) = &self.timestamps {
-            ts.resolve(encoder);
+            ts.resolve(encoder, self.passes());
         }
     }
 
@@ -869,14 +827,19 @@ impl SaoNode {
         self.targets.shape.work
     }
 
-    /// Blocks until the GPU has finished the last submitted `encode` and
-    /// returns each recorded pass's GPU time. `Ok(None)` when the node was
-    /// built without timestamps. Call after submitting.
+    /// Never waits: the GPU time of each pass of the latest frame the GPU
+    /// has finished (usually a frame or two behind the one just submitted;
+    /// [`SaoTimings::frame`] says which), or `Ok(None)` while none has
+    /// finished and when the node was built without timestamps. Call after
+    /// submitting the frame's encoder. Up to [`crate::TIMER_FRAMES_IN_FLIGHT`]
+    /// frames wait to be read; with more in flight, a frame's timings are
+    /// dropped rather than waited for. A benchmark that needs this very
+    /// frame's timings waits for the GPU itself (`device.poll`), then calls
+    /// this.
     pub fn read_timings(&self, device: &wgpu::Device) -> Result<Option<SaoTimings>, SaoError> {
         let Some(ts) = &self.timestamps else {
             return Ok(None);
         };
-        let passes = ts.read(device, self.timestamp_period, &self.passes())?;
-        Ok(Some(SaoTimings { passes }))
+        ts.read(device, self.timestamp_period)
     }
 }

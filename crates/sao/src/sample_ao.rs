@@ -7,8 +7,8 @@
 //! its bent-normal variants, the bent normals as Rgba16Float.
 
 use crate::gpu::{Slot, Variants, captured};
-use crate::targets::Resources;
-use crate::{Estimator, SaoError};
+use crate::targets::{AO_FORMAT, BENT_FORMAT, Resources};
+use crate::{Estimator, SamplingPattern, SaoError};
 
 const FLAGS: [&str; 4] = ["USE_NORMAL_BUFFER", "ESTIMATOR", "BENT_NORMALS", "HORIZON"];
 
@@ -33,6 +33,7 @@ const SINGLE: Kind = Kind {
 /// so a node that never sees them compiles only the one-layer set.
 pub(crate) struct SampleAo {
     sets: Vec<(Kind, Variants)>,
+    pattern: SamplingPattern,
 }
 
 /// The pass bound to one pyramid, normal input and output chain.
@@ -41,14 +42,16 @@ pub(crate) struct Bound {
     normals: bool,
     kind: Kind,
     bent: bool,
-    /// One invocation per 2x2 quad of the working size.
+    /// Invocations: one per 2x2 quad of the working size (deinterleaved:
+    /// rounded up to two whole layers each way).
     size: (u32, u32),
 }
 
 /// The variants of one [`Kind`]: with `multisampled_normals` the normal input
 /// is declared `texture_multisampled_2d<f32>` (read at sample 0); with
 /// `two_layers`, `TWO_LAYERS` is on. The rest is the same source.
-fn variants(device: &wgpu::Device, kind: Kind) -> Variants {
+fn variants(device: &wgpu::Device, kind: Kind, pattern: SamplingPattern) -> Variants {
+    let deinterleaved = f64::from(u8::from(pattern == SamplingPattern::Deinterleaved));
     let (label, normals) = match (kind.multisampled_normals, kind.two_layers) {
         (false, false) => ("sao sampling", Slot::Texture),
         (true, false) => (
@@ -65,8 +68,8 @@ fn variants(device: &wgpu::Device, kind: Kind) -> Variants {
         Slot::Uniform,
         Slot::Texture,
         normals,
-        Slot::Storage(wgpu::TextureFormat::Rg32Float),
-        Slot::Storage(wgpu::TextureFormat::Rgba16Float),
+        Slot::Storage(AO_FORMAT),
+        Slot::Storage(BENT_FORMAT),
         Slot::Texture,
     ];
     if kind.two_layers {
@@ -76,20 +79,28 @@ fn variants(device: &wgpu::Device, kind: Kind) -> Variants {
             label,
             &source,
             &slots,
-            &[("TWO_LAYERS", 1.0)],
+            &[("TWO_LAYERS", 1.0), ("DEINTERLEAVED", deinterleaved)],
             &FLAGS,
         )
     } else {
         // The one-layer source declares no binding 5.
         let source = sao_core::shaders::sample_ao(kind.multisampled_normals);
-        Variants::new(device, label, &source, &slots[..5], &[], &FLAGS)
+        Variants::new(
+            device,
+            label,
+            &source,
+            &slots[..5],
+            &[("DEINTERLEAVED", deinterleaved)],
+            &FLAGS,
+        )
     }
 }
 
 impl SampleAo {
-    pub fn new(device: &wgpu::Device) -> Self {
+    pub fn new(device: &wgpu::Device, pattern: SamplingPattern) -> Self {
         Self {
-            sets: vec![(SINGLE, variants(device, SINGLE))],
+            sets: vec![(SINGLE, variants(device, SINGLE, pattern))],
+            pattern,
         }
     }
 
@@ -106,7 +117,7 @@ impl SampleAo {
             two_layers,
         };
         if !self.sets.iter().any(|(k, _)| *k == kind) {
-            let set = captured(device, || variants(device, kind))?;
+            let set = captured(device, || variants(device, kind, self.pattern))?;
             self.sets.push((kind, set));
         }
         Ok(())
@@ -146,12 +157,18 @@ impl SampleAo {
         }
         let group = self.variants(kind).bind(r.device, &resources);
         let (w, h) = t.shape.work;
+        let quads = (w.div_ceil(2), h.div_ceil(2));
+        let size = match self.pattern {
+            SamplingPattern::Hashed => quads,
+            // Four layers of every other quad, two side by side each way.
+            SamplingPattern::Deinterleaved => (2 * quads.0.div_ceil(2), 2 * quads.1.div_ceil(2)),
+        };
         Bound {
             group,
             normals: normals.is_some(),
             kind,
             bent: t.shape.bent,
-            size: (w.div_ceil(2), h.div_ceil(2)),
+            size,
         }
     }
 

@@ -2,12 +2,17 @@
 //! layer's, only when one is given), the working pair of
 //! (visibility, key) textures at the working level, the full-resolution output
 //! when the working level is reduced, and the bent normals only when asked for.
+//! Every target's format is defined here; the passes bind them by these
+//! names (data flows targets -> passes -> node).
 
 use crate::gpu::{level_view, target, texture};
 
 pub(crate) const AO_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rg32Float;
 pub(crate) const Z_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Float;
 pub(crate) const BENT_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
+/// Temporal accumulation's history: (mean obscurance with the frame count
+/// in its low bits, camera-space z), as f32 bits (`temporal.wgsl`).
+pub(crate) const HISTORY_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rg32Uint;
 
 /// What the targets are sized for; a change reallocates them.
 #[derive(Clone, Copy, PartialEq, Eq, Debug)]
@@ -195,7 +200,7 @@ impl Targets {
                     Target::new(
                         device,
                         &format!("sao temporal history {i}"),
-                        crate::temporal::HISTORY_FORMAT,
+                        HISTORY_FORMAT,
                         shape.work,
                     )
                 })

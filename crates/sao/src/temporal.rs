@@ -1,15 +1,13 @@
 //! Pass 3b (`temporal.wgsl`), only with [`crate::SaoSettings::temporal`].
-//! Reads this frame's raw (visibility, key) Rg32Float, the z pyramid's
-//! working level and the previous frame's history (Rgba32Float: visibility,
-//! key, frame count, camera-space z) and, in its motion-vector variant, the
-//! engine's per-pixel motion (full resolution); writes the accumulated
-//! (visibility, key) Rg32Float the blur reads, and the next history.
+//! Reads this frame's raw (obscurance, key) Rg32Float, the z pyramid's
+//! working level and the previous frame's history (Rg32Uint: mean
+//! obscurance with the frame count in its low bits, camera-space z) and, in
+//! its motion-vector variant, the engine's per-pixel motion (full
+//! resolution); writes the accumulated (visibility, key) Rg32Float the blur
+//! reads, and the next history.
 
 use crate::gpu::{Slot, Variants};
-use crate::targets::Resources;
-
-/// The history's format: (visibility, key, frame count, camera-space z).
-pub(crate) const HISTORY_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Float;
+use crate::targets::{AO_FORMAT, HISTORY_FORMAT, Resources};
 
 /// The pass with and without motion vectors (`get(&[motion])`).
 pub(crate) struct Temporal(Variants);
@@ -32,8 +30,8 @@ impl Temporal {
                 Slot::Uniform,
                 Slot::Texture,
                 Slot::Texture,
-                Slot::Texture,
-                Slot::Storage(wgpu::TextureFormat::Rg32Float),
+                Slot::TextureUint,
+                Slot::Storage(AO_FORMAT),
                 Slot::Storage(HISTORY_FORMAT),
                 Slot::Texture,
             ],
@@ -76,22 +74,5 @@ impl Temporal {
         self.0
             .get(&[b.motion])
             .dispatch(pass, &b.groups[parity & 1], b.size.0, b.size.1);
-    }
-}
-
-/// The spiral's rotation (turns) and radius shift (in alpha units) for the
-/// `frame`-th accumulated frame: the R2 low-discrepancy sequence (Roberts
-/// 2018), so any run of consecutive frames covers rotations and radii evenly;
-/// frame 0 is the unrotated spiral.
-pub(crate) fn frame_offsets(frame: u64, samples: u32) -> (f64, f64) {
-    const A1: f64 = 0.754_877_666_246_692_8; // 1 / g, g the plastic number
-    const A2: f64 = 0.569_840_290_998_053_3; // 1 / g^2
-    let k = (frame % (1 << 24)) as f64;
-    let rotation = (k * A1).fract();
-    let shift = ((k * A2).fract() - 0.5) / f64::from(samples.max(1));
-    if frame == 0 {
-        (0.0, 0.0)
-    } else {
-        (rotation, shift)
     }
 }

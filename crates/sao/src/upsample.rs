@@ -5,7 +5,7 @@
 //! bilateral (depth-aware) upsample.
 
 use crate::gpu::{Slot, Variants};
-use crate::targets::Resources;
+use crate::targets::{AO_FORMAT, BENT_FORMAT, Resources};
 
 /// The pass with and without bent normals (`get(&[bent])`).
 pub(crate) struct Upsample(Variants);
@@ -28,8 +28,8 @@ impl Upsample {
                 Slot::Texture,
                 Slot::Texture,
                 Slot::Texture,
-                Slot::Storage(wgpu::TextureFormat::Rg32Float),
-                Slot::Storage(wgpu::TextureFormat::Rgba16Float),
+                Slot::Storage(AO_FORMAT),
+                Slot::Storage(BENT_FORMAT),
             ],
             &[],
             &["BENT_NORMALS"],

@@ -54,6 +54,69 @@ impl Default for ViewOptions {
     }
 }
 
+/// The axis a clipping plane is perpendicular to.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum ClipAxis {
+    /// Left-right (a sagittal cut for a standing body facing +z).
+    #[default]
+    X,
+    /// Up-down (axial).
+    Y,
+    /// Front-back (coronal).
+    Z,
+}
+
+/// One of the view's three clipping planes (axis presets).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ClipSetting {
+    /// Whether it cuts.
+    pub enabled: bool,
+    /// The axis it is perpendicular to.
+    pub axis: ClipAxis,
+    /// Where it lies along the axis: 0 at the scene's lower bound, 1 at its
+    /// upper (clamped to 0..=1).
+    pub at: f64,
+    /// Keep the lower side instead of the upper.
+    pub flip: bool,
+}
+
+impl ClipSetting {
+    /// The world-space plane `(n, d)` (kept where `n . x + d >= 0`) of the
+    /// scene `scene`, or `None` when off or the scene is empty.
+    pub fn plane(&self, scene: &Scene) -> Option<glam::DVec4> {
+        if !self.enabled {
+            return None;
+        }
+        let (lo, hi) = scene.bounds()?;
+        let k = self.axis as usize;
+        let t = if self.at.is_finite() {
+            self.at.clamp(0.0, 1.0)
+        } else {
+            0.5
+        };
+        let (lo, hi) = (
+            scene.origin[k] + f64::from(lo[k]),
+            scene.origin[k] + f64::from(hi[k]),
+        );
+        let at = lo + t * (hi - lo);
+        let sign = if self.flip { -1.0 } else { 1.0 };
+        let mut n = glam::DVec3::ZERO;
+        n[k] = sign;
+        Some(n.extend(-sign * at))
+    }
+}
+
+/// An offscreen screenshot's resolution and shading
+/// ([`ViewerApp::save_screenshot`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct ShotOptions {
+    /// Width in pixels (1..=8192, the device's texture limit); the height
+    /// follows the view's aspect. 0: the view's own size.
+    pub width: u32,
+    /// Shaded with AO (`true`) or without (`false`); `None`: the view's mode.
+    pub with_ao: Option<bool>,
+}
+
 /// Everything a rendered frame depends on: render again only when it changes.
 #[derive(Clone, Debug, PartialEq)]
 struct FrameKey {
@@ -62,6 +125,9 @@ struct FrameKey {
     settings: SaoSettings,
     drawn: Vec<bool>,
     ao_only: Vec<bool>,
+    tints: Vec<[f32; 4]>,
+    opacity: Vec<f32>,
+    clip: [ClipSetting; 3],
     options: ViewOptions,
     size: [u32; 2],
     effects: Effects,
@@ -139,12 +205,22 @@ pub struct ViewerApp {
     loading: Option<(PathBuf, Receiver<LoadResult>)>,
     pub(crate) browser: FileBrowser,
     pub(crate) screenshot_path: String,
+    /// The offscreen screenshot's options (the toolbar's width and AO box).
+    pub(crate) shot: ShotOptions,
+    /// The clipping planes.
+    pub(crate) clip: [ClipSetting; 3],
     last_key: Option<FrameKey>,
     last_frame_start: Option<Instant>,
     pub(crate) view_rect: Option<egui::Rect>,
     pub(crate) render_size: [u32; 2],
+    /// A node whose row the scene panel scrolls to on its next frame.
+    pub(crate) scroll_to_node: Option<usize>,
+    /// Rows the scene panel laid out in its last frame.
+    pub(crate) rows_laid_out: usize,
     auto: Option<AutoRun>,
     node_directives: (Vec<String>, Vec<String>),
+    /// `--opacity NAME=VALUE` directives.
+    opacity_directives: Vec<(String, f32)>,
     /// Whether the SAO node ran in the last rendered frame.
     sao_ran: bool,
     /// The last frame's wall ms without (`[0]`) and with (`[1]`) the second
@@ -220,12 +296,20 @@ impl ViewerApp {
             loading: None,
             browser: FileBrowser::default(),
             screenshot_path: "sao_viewer.png".into(),
+            shot: ShotOptions::default(),
+            clip: [ClipSetting {
+                at: 0.5,
+                ..Default::default()
+            }; 3],
             last_key: None,
             last_frame_start: None,
             view_rect: None,
             render_size: [0, 0],
+            scroll_to_node: None,
+            rows_laid_out: 0,
             auto: None,
             node_directives: Default::default(),
+            opacity_directives: Vec::new(),
             sao_ran: false,
             layer_ms: [None; 2],
             layer_ms_mode: ViewMode::WithAo,
@@ -243,8 +327,8 @@ impl ViewerApp {
     /// Applies the command line: initial view, split, per-node modes, and a
     /// `--screenshot`/`--bench` run.
     pub fn apply_cli(&mut self, cli: &crate::Cli) -> Result<(), String> {
-        self.options.mode = cli.view_mode()?;
-        self.ao_method_default = cli.ao_method().map_err(|e| e.to_string())?;
+        self.options.mode = cli.view;
+        self.ao_method_default = cli.ao_method;
         self.ao_method = self.ao_method_default;
         self.effects_cli = cli.effects_override()?;
         self.effects.current = self
@@ -258,8 +342,8 @@ impl ViewerApp {
         if let Some(scale) = cli.render_scale {
             self.options.render_scale = scale.clamp(0.25, 1.0);
         }
-        self.settings.resolution = cli.resolution()?;
-        self.second_layer_choice = cli.second_layer()?;
+        self.settings.resolution = cli.resolution();
+        self.second_layer_choice = cli.second_layer();
         self.options.second_layer = self.second_layer_choice.unwrap_or_else(|| {
             second_layer_by_default(self.cpu_adapter, self.scene.triangle_count())
         });
@@ -267,6 +351,20 @@ impl ViewerApp {
             self.set_budget(Some(ms))?;
         }
         self.node_directives = (cli.ao_only_nodes.clone(), cli.hide_nodes.clone());
+        self.opacity_directives.clone_from(&cli.opacities);
+        if cli.clips.len() > self.clip.len() {
+            return Err(format!(
+                "{} --clip planes, at most {}",
+                cli.clips.len(),
+                self.clip.len()
+            ));
+        }
+        for (slot, c) in self.clip.iter_mut().zip(&cli.clips) {
+            *slot = *c;
+        }
+        if let Some(w) = cli.screenshot_width {
+            self.shot.width = w;
+        }
         if !(cli.dolly.is_finite() && cli.dolly > 0.0) {
             return Err(format!("--dolly must be > 0 (got {})", cli.dolly));
         }
@@ -276,11 +374,8 @@ impl ViewerApp {
         self.camera.distance *= self.dolly;
         self.camera.target.y += self.raise;
         if cli.screenshot.is_some() || cli.bench {
-            let window = match cli.capture.as_str() {
-                "window" => true,
-                "view" => false,
-                other => return Err(format!("unknown --capture `{other}` (window or view)")),
-            };
+            let window =
+                cli.capture == crate::cli::Capture::Window && cli.screenshot_width.is_none();
             self.auto = Some(AutoRun {
                 frames: cli.frames.max(1),
                 path: cli.screenshot.clone(),
@@ -293,14 +388,15 @@ impl ViewerApp {
         Ok(())
     }
 
-    /// Starts loading a glTF in a background thread. On failure the error is
+    /// Starts loading a scene (a glTF, an STL, OBJ or PLY file, or a folder
+    /// of those: `sao_scene::load_scene`) in a background thread. On failure the error is
     /// shown and the current scene stays.
     pub fn load(&mut self, path: PathBuf) {
         let (tx, rx) = std::sync::mpsc::channel();
         let p = path.clone();
         let cli = self.effects_cli;
         std::thread::spawn(move || {
-            let loaded = sao_scene::load_gltf(&p)
+            let loaded = sao_scene::load_scene(&p)
                 .map_err(|e| e.to_string())
                 .map(|scene| {
                     let (effects, error) = SceneEffects::for_file(&p, &scene, &cli);
@@ -355,6 +451,59 @@ impl ViewerApp {
     /// Where the last frame's view was drawn, in points.
     pub fn view_rect(&self) -> Option<egui::Rect> {
         self.view_rect
+    }
+
+    /// Rows the scene panel laid out in its last frame (only those in
+    /// view: the list is virtualised).
+    pub fn rows_laid_out(&self) -> usize {
+        self.rows_laid_out
+    }
+
+    /// The node tree (read only).
+    pub fn nodes(&self) -> &NodeTree {
+        &self.nodes
+    }
+
+    /// Selects the node drawn at pixel (`x`, `y`) of the last rendered
+    /// frame (the prepass's object id, read back for that pixel), reveals
+    /// and scrolls to its row, and returns it; sky or a pixel outside the
+    /// frame clears the selection. A readback failure is shown in the status line.
+    pub fn pick(&mut self, x: u32, y: u32) -> Option<usize> {
+        let picked = match self
+            .renderer
+            .as_ref()?
+            .pick(&self.device, &self.queue, x, y)
+        {
+            Ok(p) => p,
+            Err(e) => {
+                self.notice = Some(format!("picking failed: {e}"));
+                return None;
+            }
+        };
+        self.nodes.select_only(picked);
+        if let Some(i) = picked {
+            self.nodes.set_search("");
+            self.nodes.reveal(i);
+            self.scroll_to_node = Some(i);
+            self.notice = Some(format!("picked {}", self.nodes.names[i]));
+        }
+        picked
+    }
+
+    /// Points the camera at the selected nodes (with their descendants),
+    /// from the current direction; nothing selected or no geometry: no change.
+    pub fn frame_selection(&mut self) {
+        let mut bounds: Option<(glam::Vec3, glam::Vec3)> = None;
+        for i in self.nodes.selection_subtrees() {
+            for &p in &self.scene.objects[i].positions {
+                bounds = Some(bounds.map_or((p, p), |(lo, hi)| (lo.min(p), hi.max(p))));
+            }
+        }
+        if let Some((lo, hi)) = bounds {
+            let o = self.scene.origin;
+            self.camera
+                .frame_bounds(o + lo.as_dvec3(), o + hi.as_dvec3());
+        }
     }
 
     /// Frames rendered so far.
@@ -531,7 +680,7 @@ impl ViewerApp {
         }
     }
 
-    /// `--ao-only-node` / `--hide-node` names that exist in this scene.
+    /// `--ao-only-node` / `--hide-node` / `--opacity` names that exist in this scene.
     fn apply_node_directives(&mut self) {
         let (ao_only, hidden) = &self.node_directives;
         for (names, mode) in [(ao_only, NodeMode::AoOnly), (hidden, NodeMode::Hidden)] {
@@ -539,6 +688,11 @@ impl ViewerApp {
                 if let Some(i) = self.nodes.find(name) {
                     self.nodes.set_mode_recursive(i, mode);
                 }
+            }
+        }
+        for (name, opacity) in &self.opacity_directives {
+            if let Some(i) = self.nodes.find(name) {
+                self.nodes.set_opacity(i, *opacity);
             }
         }
     }
@@ -604,13 +758,25 @@ impl ViewerApp {
         let Some(renderer) = self.renderer.as_mut() else {
             return false;
         };
-        let (drawn, ao_only) = self.nodes.effective();
+        let (drawn, ao_only) = self.nodes.effective_cached();
+        let (drawn, ao_only) = (drawn.to_vec(), ao_only.to_vec());
+        let clip_planes = sao_scene::clip::ClipPlanes::new(
+            &self
+                .clip
+                .iter()
+                .filter_map(|c| c.plane(&self.scene))
+                .collect::<Vec<_>>(),
+        )
+        .unwrap_or_default();
         let key = FrameKey {
             scene: self.scene_generation,
             view: self.camera.view(),
             settings,
             drawn,
             ao_only,
+            tints: self.nodes.tints(),
+            opacity: self.nodes.opacity.clone(),
+            clip: self.clip,
             options: self.options.clone(),
             size,
             effects: self.effects.current,
@@ -637,6 +803,9 @@ impl ViewerApp {
             settings: &key.settings,
             visible: &key.drawn,
             ao_only: &key.ao_only,
+            tints: &key.tints,
+            opacity: &key.opacity,
+            clip: &clip_planes,
             mode: self.options.mode,
             split: self.options.split,
             mip: self.options.mip,
@@ -679,6 +848,100 @@ impl ViewerApp {
         }
         self.last_key = Some(key);
         self.shown
+    }
+
+    /// The toolbar's PNG path (what **Save PNG** and **Save screenshot** write).
+    pub fn screenshot_path_mut(&mut self) -> &mut String {
+        &mut self.screenshot_path
+    }
+
+    /// The three clipping planes (axis presets).
+    pub fn clip_mut(&mut self) -> &mut [ClipSetting; 3] {
+        &mut self.clip
+    }
+
+    /// The enabled clipping planes in world space.
+    pub fn clip_planes(&self) -> sao_scene::clip::ClipPlanes {
+        let planes: Vec<glam::DVec4> = self
+            .clip
+            .iter()
+            .filter_map(|c| c.plane(&self.scene))
+            .collect();
+        // At most three axis planes of unit normals: always valid.
+        sao_scene::clip::ClipPlanes::new(&planes).unwrap_or_default()
+    }
+
+    /// The offscreen screenshot's options.
+    pub fn shot_options_mut(&mut self) -> &mut ShotOptions {
+        &mut self.shot
+    }
+
+    /// Renders the current view offscreen at `shot.width` pixels wide (the
+    /// height from the view's aspect; 0: the view's size), shaded with or
+    /// without AO as `shot.with_ao` says, and saves it as PNG; returns the
+    /// image's size. The view itself re-renders at its size on the next
+    /// frame. A width over the device's texture limit is an error naming it.
+    pub fn save_screenshot(
+        &mut self,
+        path: &std::path::Path,
+        shot: ShotOptions,
+    ) -> Result<[u32; 2], String> {
+        let [vw, vh] = self.render_size;
+        if vw == 0 || vh == 0 {
+            return Err("nothing rendered yet".into());
+        }
+        let limit = self.device.limits().max_texture_dimension_2d;
+        let (w, h) = if shot.width == 0 {
+            (vw, vh)
+        } else {
+            let h = (f64::from(shot.width) * f64::from(vh) / f64::from(vw)).round() as u32;
+            (shot.width, h.max(1))
+        };
+        if w > limit || h > limit {
+            return Err(format!(
+                "a {w}x{h} screenshot exceeds the device's {limit} pixel texture limit"
+            ));
+        }
+        let mode = match shot.with_ao {
+            Some(true) => ViewMode::WithAo,
+            Some(false) => ViewMode::WithoutAo,
+            None => self.options.mode,
+        };
+        let settings = self.frame_settings();
+        let ao_method = self.drawn_ao_method();
+        let (drawn, ao_only) = self.nodes.effective_cached();
+        let (drawn, ao_only) = (drawn.to_vec(), ao_only.to_vec());
+        let tints = self.nodes.tints();
+        let opacity = self.nodes.opacity.clone();
+        let clip_planes = self.clip_planes();
+        let view = self.camera.view();
+        let depth = depth_range(&self.scene, &view);
+        let renderer = self.renderer.as_mut().ok_or("no renderer")?;
+        let params = FrameParams {
+            view,
+            settings: &settings,
+            visible: &drawn,
+            ao_only: &ao_only,
+            tints: &tints,
+            opacity: &opacity,
+            clip: &clip_planes,
+            mode,
+            split: self.options.split,
+            mip: self.options.mip,
+            prepass_normals: self.options.prepass_normals,
+            second_layer: self.options.second_layer,
+            depth_range: depth,
+            effects: &self.effects.current,
+            ao_method,
+        };
+        renderer
+            .render(&self.device, &self.queue, w, h, &params)
+            .map_err(|e| e.to_string())?;
+        let img = renderer.read_color(&self.device, &self.queue)?;
+        // The view's targets are reallocated (and shown again) next frame.
+        self.last_key = None;
+        crate::screenshot::save_png(&img, path)?;
+        Ok([w, h])
     }
 
     /// Saves the current view (the render alone) as PNG.
@@ -749,7 +1012,11 @@ impl ViewerApp {
                     });
                 }
                 (Some(path), false) => {
-                    match self.save_view_png(&path) {
+                    let saved = match self.shot.width {
+                        0 => self.save_view_png(&path),
+                        _ => self.save_screenshot(&path, self.shot).map(|_| ()),
+                    };
+                    match saved {
                         Ok(()) => println!("wrote {}", path.display()),
                         Err(e) => eprintln!("{e}"),
                     }

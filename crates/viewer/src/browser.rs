@@ -1,5 +1,6 @@
-//! An in-app file browser for glTF files: a path box plus a listing of the
-//! current directory (folders and .gltf/.glb files). Written with egui
+//! An in-app file browser for scenes: a path box plus a listing of the
+//! current directory (folders and .gltf/.glb/.stl/.obj/.ply files); **Open
+//! folder** opens the listed folder's STL, OBJ and PLY files as one scene. Written with egui
 //! instead of a native dialog crate to keep GTK and portal stacks out of the
 //! build; drag and drop onto the window works too.
 
@@ -33,14 +34,16 @@ impl Default for FileBrowser {
     }
 }
 
-fn is_gltf(path: &Path) -> bool {
-    path.extension()
-        .and_then(|e| e.to_str())
-        .is_some_and(|e| e.eq_ignore_ascii_case("glb") || e.eq_ignore_ascii_case("gltf"))
+fn is_scene(path: &Path) -> bool {
+    sao_scene::MeshFormat::of(path).is_some()
+        || path
+            .extension()
+            .and_then(|e| e.to_str())
+            .is_some_and(|e| e.eq_ignore_ascii_case("glb") || e.eq_ignore_ascii_case("gltf"))
 }
 
 impl FileBrowser {
-    /// Lists `dir` (folders first, then glTF files, each sorted by name).
+    /// Lists `dir` (folders first, then scene files, each sorted by name).
     pub fn enter(&mut self, dir: PathBuf) {
         match std::fs::read_dir(&dir) {
             Ok(read) => {
@@ -49,7 +52,7 @@ impl FileBrowser {
                     .filter_map(|e| {
                         let is_dir = e.file_type().ok()?.is_dir();
                         let name = e.file_name().to_string_lossy().into_owned();
-                        (is_dir || is_gltf(Path::new(&name))).then_some((name, is_dir))
+                        (is_dir || is_scene(Path::new(&name))).then_some((name, is_dir))
                     })
                     .collect();
                 entries.sort_by(|a, b| b.1.cmp(&a.1).then(a.0.cmp(&b.0)));
@@ -65,7 +68,7 @@ impl FileBrowser {
     pub fn ui(&mut self, ctx: &egui::Context) -> Option<PathBuf> {
         let mut chosen = None;
         let mut open = self.open;
-        egui::Window::new("Open glTF")
+        egui::Window::new("Open scene")
             .open(&mut open)
             .default_width(420.0)
             .show(ctx, |ui| {
@@ -86,6 +89,15 @@ impl FileBrowser {
                         self.enter(parent.to_path_buf());
                     }
                     ui.monospace(self.dir.display().to_string());
+                    if ui
+                        .button("Open folder")
+                        .on_hover_text(
+                            "This folder's STL, OBJ and PLY files as one scene, one node per file",
+                        )
+                        .clicked()
+                    {
+                        chosen = Some(self.dir.clone());
+                    }
                 });
                 if let Some(e) = &self.listing_error {
                     ui.colored_label(ui.visuals().error_fg_color, e);

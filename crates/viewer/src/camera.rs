@@ -87,6 +87,19 @@ impl CameraController {
         self.set_view(&scene.framing_view());
     }
 
+    /// Looks at the box `lo`..`hi` (world space) from the current
+    /// direction, at the distance where its bounding sphere fills the
+    /// vertical field of view (10% margin). An empty or non-finite box
+    /// changes nothing.
+    pub fn frame_bounds(&mut self, lo: DVec3, hi: DVec3) {
+        if !(lo.is_finite() && hi.is_finite()) || lo.cmpgt(hi).any() {
+            return;
+        }
+        let radius = (0.5 * (hi - lo).length()).max(self.extent * 1e-4);
+        self.target = 0.5 * (lo + hi);
+        self.distance = 1.1 * radius / (0.5 * self.fov_y).sin().max(1e-3);
+    }
+
     /// Unit view direction.
     pub fn direction(&self) -> DVec3 {
         let (sy, cy) = self.yaw.sin_cos();

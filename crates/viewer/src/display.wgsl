@@ -21,7 +21,8 @@ struct Params {
     depth_range: vec2<f32>,
     // Visibility used by the AO views: AO_SAO, AO_VERTEX or AO_BOTH.
     ao_method: u32,
-    _pad: f32,
+    // 1 when the transparency targets hold see-through objects to composite.
+    has_oit: u32,
 }
 @group(0) @binding(0) var<uniform> P: Params;
 @group(0) @binding(1) var normals: texture_2d<f32>;
@@ -32,6 +33,14 @@ struct Params {
 @group(0) @binding(6) var out_color: texture_storage_2d<rgba8unorm, write>;
 // Per-vertex accessibility; a 1x1 stand-in when ao_method is AO_SAO.
 @group(0) @binding(7) var vertex_ao: texture_2d<f32>;
+// The prepass's albedo (vertex colours, gamma-encoded) and object id (index + 1, 0 on sky).
+@group(0) @binding(8) var albedo: texture_2d<f32>;
+@group(0) @binding(9) var object_id: texture_2d<u32>;
+// Per object: an override colour (linear rgb) where w is 1.
+@group(0) @binding(10) var<storage, read> tints: array<vec4<f32>>;
+// Weighted blended OIT (sao_scene::oit): the weighted sum and the revealage.
+@group(0) @binding(11) var oit_accum: texture_2d<f32>;
+@group(0) @binding(12) var oit_reveal: texture_2d<f32>;
 
 const AO_SAO: u32 = 0u;
 const AO_VERTEX: u32 = 1u;
@@ -69,6 +78,20 @@ fn visibility(p: vec2<i32>, sao: f32) -> f32 {
             return s;
         }
     }
+}
+
+// The linear albedo at `p`: the object's override colour, else its vertex colour.
+fn albedo_at(p: vec2<i32>) -> vec3<f32> {
+    let id = textureLoad(object_id, inside(p, textureDimensions(object_id)), 0).x;
+    let n = arrayLength(&tints);
+    if (id > 0u && id <= n) {
+        let t = tints[id - 1u];
+        if (t.w > 0.5) {
+            return clamp(t.xyz, vec3<f32>(0.0), vec3<f32>(1.0));
+        }
+    }
+    let a = clamp(textureLoad(albedo, inside(p, textureDimensions(albedo)), 0).xyz, vec3<f32>(0.0), vec3<f32>(1.0));
+    return pow(max(a, vec3<f32>(1e-6)), vec3<f32>(2.2));
 }
 
 fn cs_pos(p: vec2<i32>) -> vec3<f32> {
@@ -127,7 +150,16 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
             } else if (P.mode == 2u || ao_only_here) {
                 c = vec3<f32>(a);
             } else {
-                c = shade_lit(nw.xyz, P.sun.xyz, select(1.0, a, with_ao));
+                c = shade_lit_albedo(nw.xyz, P.sun.xyz, select(1.0, a, with_ao), albedo_at(p));
+            }
+            if (P.has_oit == 1u && P.mode != 2u) {
+                // Over the opaque frame: the weighted average colour of the
+                // see-through surfaces, covering 1 - revealage of it (not in
+                // the AO-only view: see-through objects are not in the AO).
+                let acc = textureLoad(oit_accum, inside(p, textureDimensions(oit_accum)), 0);
+                let reveal = clamp(textureLoad(oit_reveal, inside(p, textureDimensions(oit_reveal)), 0).x, 0.0, 1.0);
+                let mean = clamp(acc.rgb / max(acc.a, 1e-5), vec3<f32>(0.0), vec3<f32>(1.0));
+                c = c * reveal + mean * (1.0 - reveal);
             }
             if (P.mode == 3u && (u32(p.x) == P.split_x || u32(p.x) + 1u == P.split_x)) {
                 c = vec3<f32>(1.0, 0.85, 0.2);

@@ -24,18 +24,17 @@ mod ui;
 mod vertex_ao;
 
 pub use app::{
-    CPU_RENDER_SCALE, CPU_SECOND_LAYER_MAX_TRIANGLES, ViewOptions, ViewerApp,
-    second_layer_by_default,
+    CPU_RENDER_SCALE, CPU_SECOND_LAYER_MAX_TRIANGLES, ClipAxis, ClipSetting, ShotOptions,
+    ViewOptions, ViewerApp, second_layer_by_default,
 };
 pub use blit::ViewBlit;
 pub use camera::{CameraController, CameraMode};
-pub use cli::Cli;
+pub use cli::{Capture, Cli, ResolutionArg, SecondLayerArg};
 pub use effects::{GraphFrame, GraphPass, SceneEffects};
 pub use nodes::{NodeMode, NodeTree};
 pub use render::{FrameStats, RenderError, Renderer, ViewMode};
 pub use vertex_ao::{
-    AoMethod, ComputedVertexAo, ONE_PASS_ABOVE_VERTICES, UnknownAoMethod, VertexAoStatus,
-    settings_for,
+    AoMethod, ComputedVertexAo, ONE_PASS_ABOVE_VERTICES, VertexAoStatus, settings_for,
 };
 
 use eframe::{egui, egui_wgpu, wgpu};

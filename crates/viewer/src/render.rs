@@ -12,17 +12,21 @@ use sao::{DepthConvention, NormalEncoding, NormalInput, SaoCamera, SaoDescriptor
 use sao::{SaoInputs, SaoNode, SaoSettings, SaoTimings};
 use sao_graph::GraphError;
 use sao_scene::Effects;
+use sao_scene::clip::ClipPlanes;
 use sao_scene::gpu::{GpuScene, GpuSceneError, VERTEX_AO_FORMAT, VertexAoError};
+use sao_scene::oit::{Oit, OitFrame, OitTargets};
 use sao_scene::peel::Peel;
-use sao_scene::prepass::{Prepass, PrepassTargets};
+use sao_scene::prepass::{Prepass, PrepassOutputs, PrepassTargets, SurfaceError, SurfaceTargets};
 use sao_scene::{Scene, View};
 use std::time::Instant;
 
 const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 const COLOR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
+/// Direction to the sun in world space (the display and transparency passes).
+const SUN_WORLD: DVec3 = DVec3::new(0.4, 0.8, 0.3);
 
 /// What the view shows.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, clap::ValueEnum)]
 pub enum ViewMode {
     /// Sun plus ambient, ambient times SAO visibility.
     #[default]
@@ -34,6 +38,7 @@ pub enum ViewMode {
     /// Without AO left of the divider, with AO right of it.
     Split,
     /// Camera-space distance, log scale, near = white.
+    #[value(name = "depth")]
     LinearDepth,
     /// Normals the node would reconstruct from depth (xyz * 0.5 + 0.5).
     Normals,
@@ -41,6 +46,7 @@ pub enum ViewMode {
     Mip,
     /// The scene's declared effects (after overrides) through the
     /// `sao_graph` render graph: only the passes they need run.
+    #[value(name = "effects")]
     SceneEffects,
 }
 
@@ -102,6 +108,18 @@ pub struct FrameParams<'a> {
     pub depth_range: (f32, f32),
     /// What [`ViewMode::SceneEffects`] renders.
     pub effects: &'a Effects,
+    /// What to clip away (world space), in the prepass (so in SAO's depth),
+    /// the second layer and the transparency pass alike. The effects view
+    /// ignores it.
+    pub clip: &'a ClipPlanes,
+    /// Per object: opacity in `[0, 1]` (missing: 1). Below 1 the object is
+    /// left out of the prepass (so out of SAO's depth) and drawn see-through
+    /// over the shaded opaque frame (weighted blended OIT); 0 is hidden.
+    /// The effects view ignores it.
+    pub opacity: &'a [f32],
+    /// Per object: an override colour, linear RGB in xyz, used where w is 1
+    /// (w 0: the object's own vertex colours). Missing entries: own colours.
+    pub tints: &'a [[f32; 4]],
     /// Which visibility the shaded, AO-only and split views use. A vertex-AO
     /// method on a scene without vertex AO attached
     /// ([`Renderer::set_vertex_ao`]) draws SAO. The effects view ignores it.
@@ -135,6 +153,8 @@ pub enum RenderError {
     Graph(GraphError),
     /// The vertex-AO prepass refused its target.
     VertexAo(VertexAoError),
+    /// The surface prepass refused its targets.
+    Surface(SurfaceError),
     /// The scene does not fit the device's buffers.
     Scene(GpuSceneError),
 }
@@ -145,6 +165,7 @@ impl std::fmt::Display for RenderError {
             Self::Sao(e) => write!(f, "SAO: {e}"),
             Self::Graph(e) => write!(f, "effects graph: {e}"),
             Self::VertexAo(e) => write!(f, "vertex AO: {e}"),
+            Self::Surface(e) => write!(f, "prepass: {e}"),
             Self::Scene(e) => write!(f, "scene: {e}"),
         }
     }
@@ -160,6 +181,8 @@ impl From<SaoError> for RenderError {
 
 struct Targets {
     main: PrepassTargets,
+    /// Albedo and object id of the main prepass.
+    surface: SurfaceTargets,
     mask: PrepassTargets,
     color: wgpu::Texture,
     /// The view egui samples: plain Rgba8Unorm, so the gamma-encoded values
@@ -172,6 +195,8 @@ struct Targets {
     vertex_ao: Option<wgpu::Texture>,
     /// The second depth layer; allocated on the first frame that asks for it.
     second: Option<wgpu::Texture>,
+    /// The transparency targets; allocated on the first frame with a see-through object.
+    oit: Option<OitTargets>,
 }
 
 /// The viewer's GPU pipeline for one scene.
@@ -185,9 +210,17 @@ pub struct Renderer {
     mask_prepass: Prepass,
     /// The depth peel behind `prepass`, built on first use.
     peel: Option<Peel>,
+    /// The transparency pass, built on first use.
+    oit: Option<Oit>,
+    /// 1x1 stand-ins bound where no transparency targets exist (never read then).
+    no_oit: (wgpu::TextureView, wgpu::TextureView),
     node: SaoNode,
     pipeline: wgpu::ComputePipeline,
     uniform: wgpu::Buffer,
+    /// Per-object override colours (vec4 each), what the display pass reads.
+    tints: wgpu::Buffer,
+    /// What `tints` holds.
+    tints_written: Vec<[f32; 4]>,
     targets: Option<Targets>,
     node_builds: u32,
     effects: Option<EffectsRenderer>,
@@ -209,17 +242,11 @@ impl Renderer {
         // SaoError::DeviceLost from the next frame's prepare, shown in the
         // window; wgpu ignores every other call on a lost device.
         node.watch_device_loss(device);
-        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("viewer display"),
-            source: wgpu::ShaderSource::Wgsl(
-                format!(
-                    "{}\n{}",
-                    sao_scene::shade::SHADING_WGSL,
-                    include_str!("display.wgsl")
-                )
-                .into(),
-            ),
-        });
+        let module = sao_scene::shade::shading_module(
+            device,
+            "viewer display",
+            include_str!("display.wgsl"),
+        );
         let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
             label: Some("viewer display"),
             layout: None,
@@ -234,25 +261,39 @@ impl Renderer {
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        let no_vertex_ao = device
-            .create_texture(&wgpu::TextureDescriptor {
-                label: Some("no vertex AO"),
-                size: wgpu::Extent3d::default(),
-                mip_level_count: 1,
-                sample_count: 1,
-                dimension: wgpu::TextureDimension::D2,
-                format: VERTEX_AO_FORMAT,
-                usage: wgpu::TextureUsages::TEXTURE_BINDING,
-                view_formats: &[],
-            })
-            .create_view(&Default::default());
+        let no_vertex_ao = stand_in(device, "no vertex AO", VERTEX_AO_FORMAT);
+        let gpu_scene = GpuScene::new(device, scene).map_err(RenderError::Scene)?;
         Ok(Self {
-            gpu_scene: GpuScene::new(device, scene).map_err(RenderError::Scene)?,
-            prepass: Prepass::new(device, DEPTH_FORMAT, true, true),
+            tints: tint_buffer(device, gpu_scene.object_count()),
+            tints_written: vec![[0.0; 4]; gpu_scene.object_count()],
+            gpu_scene,
+            prepass: Prepass::with_outputs(
+                device,
+                DEPTH_FORMAT,
+                true,
+                PrepassOutputs {
+                    surface: true,
+                    clip: true,
+                    ..Default::default()
+                },
+            ),
             vertex_ao_prepass: None,
             no_vertex_ao,
-            mask_prepass: Prepass::new(device, DEPTH_FORMAT, false, true),
+            mask_prepass: Prepass::with_outputs(
+                device,
+                DEPTH_FORMAT,
+                true,
+                PrepassOutputs {
+                    clip: true,
+                    ..Default::default()
+                },
+            ),
             peel: None,
+            oit: None,
+            no_oit: (
+                stand_in(device, "stand-in", sao_scene::oit::ACCUM_FORMAT),
+                stand_in(device, "stand-in", sao_scene::oit::REVEAL_FORMAT),
+            ),
             node,
             pipeline,
             uniform,
@@ -279,6 +320,8 @@ impl Renderer {
     /// geometry stays.
     pub fn set_scene(&mut self, device: &wgpu::Device, scene: &Scene) -> Result<(), RenderError> {
         self.gpu_scene = GpuScene::new(device, scene).map_err(RenderError::Scene)?;
+        self.tints = tint_buffer(device, self.gpu_scene.object_count());
+        self.tints_written = vec![[0.0; 4]; self.gpu_scene.object_count()];
         Ok(())
     }
 
@@ -342,9 +385,19 @@ impl Renderer {
         };
         let draws_vertex_ao = method.needs_vertex_ao() && params.mode != ViewMode::SceneEffects;
         if draws_vertex_ao {
-            let prepass = self
-                .vertex_ao_prepass
-                .get_or_insert_with(|| Prepass::with_vertex_ao(device, DEPTH_FORMAT, true, true));
+            let prepass = self.vertex_ao_prepass.get_or_insert_with(|| {
+                Prepass::with_outputs(
+                    device,
+                    DEPTH_FORMAT,
+                    true,
+                    PrepassOutputs {
+                        surface: true,
+                        vertex_ao: true,
+                        clip: true,
+                        ..Default::default()
+                    },
+                )
+            });
             let t = self.targets.as_mut().expect("allocated above");
             if t.vertex_ao.is_none() {
                 t.vertex_ao = prepass.vertex_ao_target(device, width, height);
@@ -357,6 +410,37 @@ impl Renderer {
             let t = self.targets.as_mut().expect("allocated above");
             if t.second.is_none() {
                 t.second = Some(peel.target(device, width, height));
+            }
+        }
+        self.write_tints(queue, params.tints);
+        self.prepass.set_clip_planes(params.clip);
+        self.mask_prepass.set_clip_planes(params.clip);
+        if let Some(p) = &mut self.vertex_ao_prepass {
+            p.set_clip_planes(params.clip);
+        }
+        if let Some(p) = &mut self.peel {
+            p.set_clip_planes(params.clip);
+        }
+        // Opaque objects go through the prepass (and SAO); see-through ones
+        // (0 < opacity < 1) through the transparency pass only.
+        let opacity = |i: usize| {
+            let a = params.opacity.get(i).copied().unwrap_or(1.0);
+            if a.is_nan() { 0.0 } else { a }
+        };
+        let opaque: Vec<bool> = (0..params.visible.len())
+            .map(|i| params.visible[i] && opacity(i) >= 1.0)
+            .collect();
+        let see_through: Vec<bool> = (0..params.visible.len())
+            .map(|i| params.visible[i] && opacity(i) > 0.0 && opacity(i) < 1.0)
+            .collect();
+        let has_oit = params.mode != ViewMode::SceneEffects && see_through.iter().any(|&b| b);
+        if has_oit {
+            let oit = self
+                .oit
+                .get_or_insert_with(|| Oit::new(device, DEPTH_FORMAT, true));
+            let t = self.targets.as_mut().expect("allocated above");
+            if t.oit.is_none() {
+                t.oit = Some(oit.targets(device, width, height));
             }
         }
         let t = self.targets.as_ref().expect("allocated above");
@@ -405,33 +489,30 @@ impl Renderer {
 
         let projection = camera.projection_matrix(width, height);
         let mut encoder = device.create_command_encoder(&Default::default());
-        match (
+        let (prepass, vertex_ao) = match (
             draws_vertex_ao,
             &self.vertex_ao_prepass,
             t.vertex_ao.as_ref(),
         ) {
-            (true, Some(prepass), Some(target)) => prepass
-                .encode_with_vertex_ao(
-                    queue,
-                    &mut encoder,
-                    &self.gpu_scene,
-                    &t.main,
-                    target,
-                    &params.view,
-                    projection,
-                    params.visible,
-                )
-                .map_err(RenderError::VertexAo)?,
-            _ => self.prepass.encode(
+            (true, Some(prepass), Some(target)) => (prepass, Some(target)),
+            _ => (&self.prepass, None),
+        };
+        prepass
+            .encode_with_surface(
                 queue,
                 &mut encoder,
                 &self.gpu_scene,
                 &t.main,
+                &t.surface,
+                vertex_ao,
                 &params.view,
                 projection,
-                params.visible,
-            ),
-        }
+                &opaque,
+            )
+            .map_err(|e| match e {
+                SurfaceError::VertexAo(e) => RenderError::VertexAo(e),
+                e => RenderError::Surface(e),
+            })?;
         let method = if draws_vertex_ao {
             method
         } else {
@@ -460,12 +541,11 @@ impl Renderer {
                 &params.view,
                 projection,
                 params.settings.layer_separation_world(),
-                params.visible,
+                &opaque,
             );
             debug_assert!(peeled.is_ok(), "depth peel: {peeled:?}");
         }
-        let mask: Vec<bool> = params
-            .visible
+        let mask: Vec<bool> = opaque
             .iter()
             .zip(params.ao_only)
             .map(|(&v, &a)| v && a)
@@ -485,8 +565,32 @@ impl Renderer {
         if runs_sao {
             self.node.encode(&mut encoder);
         }
-        self.write_params(queue, params, width, height, has_mask, method);
-        self.encode_display(device, &mut encoder, has_mask, method);
+        if let (true, Some(oit), Some(targets)) = (has_oit, &self.oit, &t.oit) {
+            oit.encode(
+                device,
+                queue,
+                &mut encoder,
+                &self.gpu_scene,
+                &t.main.depth,
+                targets,
+                &OitFrame {
+                    view: &params.view,
+                    projection,
+                    sun_world: SUN_WORLD,
+                    drawn: &see_through,
+                    opacity: params.opacity,
+                    tints: params.tints,
+                    clip: params.clip,
+                },
+            );
+        }
+        let composite = Composite {
+            has_mask,
+            method,
+            has_oit,
+        };
+        self.write_params(queue, params, width, height, &composite);
+        self.encode_display(device, &mut encoder, &composite);
         queue.submit([encoder.finish()]);
         let passes = if runs_sao {
             self.node.read_timings(device)?
@@ -529,11 +633,16 @@ impl Renderer {
         });
         Targets {
             main: self.prepass.targets(device, width, height),
+            surface: self
+                .prepass
+                .surface_targets(device, width, height)
+                .expect("the main prepass writes the surface targets"),
             mask: self.mask_prepass.targets(device, width, height),
             color,
             color_view,
             vertex_ao: None,
             second: None,
+            oit: None,
         }
     }
 
@@ -543,12 +652,11 @@ impl Renderer {
         params: &FrameParams<'_>,
         width: u32,
         height: u32,
-        has_mask: bool,
-        method: AoMethod,
+        composite: &Composite,
     ) {
         let view_matrix = params.view.view_matrix();
         let sun = view_matrix
-            .transform_vector3(DVec3::new(0.4, 0.8, 0.3))
+            .transform_vector3(SUN_WORLD)
             .as_vec3()
             .normalize_or(Vec3::Z);
         let (w, h) = (f64::from(width), f64::from(height));
@@ -565,12 +673,13 @@ impl Renderer {
         data[8] = params.mode.code();
         data[9] = split_x;
         data[10] = mip;
-        data[11] = u32::from(has_mask);
+        data[11] = u32::from(composite.has_mask);
         let (near, far) = params.depth_range;
         let near = near.max(1e-6);
         data[12] = near.to_bits();
         data[13] = far.max(near * 1.001).to_bits();
-        data[14] = method.code();
+        data[14] = composite.method.code();
+        data[15] = u32::from(composite.has_oit);
         queue.write_buffer(&self.uniform, 0, bytemuck::cast_slice(&data));
     }
 
@@ -578,24 +687,30 @@ impl Renderer {
         &self,
         device: &wgpu::Device,
         encoder: &mut wgpu::CommandEncoder,
-        has_mask: bool,
-        method: AoMethod,
+        composite: &Composite,
     ) {
         let t = self.targets.as_ref().expect("allocated");
         let view = |tex: &wgpu::Texture| tex.create_view(&Default::default());
         let normals = view(t.main.normals.as_ref().expect("normal prepass"));
         let zpyr = self.node.linear_depth().create_view(&Default::default());
         let depth_all = view(&t.main.depth);
-        let depth_mask = view(if has_mask {
+        let depth_mask = view(if composite.has_mask {
             &t.mask.depth
         } else {
             &t.main.depth
         });
         let out = view(&t.color);
+        let albedo = view(&t.surface.albedo);
+        let object_id = view(&t.surface.object_id);
+        let oit_views = t
+            .oit
+            .as_ref()
+            .filter(|_| composite.has_oit)
+            .map(|o| (view(&o.accum), view(&o.reveal)));
         let vertex_ao = t
             .vertex_ao
             .as_ref()
-            .filter(|_| method.needs_vertex_ao())
+            .filter(|_| composite.method.needs_vertex_ao())
             .map(view);
         use wgpu::BindingResource as R;
         let resources = [
@@ -607,6 +722,11 @@ impl Renderer {
             R::TextureView(&depth_mask),
             R::TextureView(&out),
             R::TextureView(vertex_ao.as_ref().unwrap_or(&self.no_vertex_ao)),
+            R::TextureView(&albedo),
+            R::TextureView(&object_id),
+            self.tints.as_entire_binding(),
+            R::TextureView(oit_views.as_ref().map_or(&self.no_oit.0, |v| &v.0)),
+            R::TextureView(oit_views.as_ref().map_or(&self.no_oit.1, |v| &v.1)),
         ];
         let entries: Vec<wgpu::BindGroupEntry> = resources
             .into_iter()
@@ -630,6 +750,71 @@ impl Renderer {
         pass.dispatch_workgroups(t.color.width().div_ceil(8), t.color.height().div_ceil(8), 1);
     }
 
+    /// Uploads the per-object override colours where they changed.
+    fn write_tints(&mut self, queue: &wgpu::Queue, tints: &[[f32; 4]]) {
+        let n = self.tints_written.len();
+        let wanted = |i: usize| tints.get(i).copied().unwrap_or([0.0; 4]);
+        if (0..n).all(|i| self.tints_written[i] == wanted(i)) {
+            return;
+        }
+        self.tints_written = (0..n).map(wanted).collect();
+        if n > 0 {
+            queue.write_buffer(&self.tints, 0, bytemuck::cast_slice(&self.tints_written));
+        }
+    }
+
+    /// The object under pixel (`x`, `y`) of the last frame (its index in
+    /// `Scene::objects`), or `None` on sky or outside the image. Copies that
+    /// one texel of the prepass's object-id target to the CPU (blocking).
+    pub fn pick(
+        &self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        x: u32,
+        y: u32,
+    ) -> Result<Option<usize>, String> {
+        let t = self.targets.as_ref().ok_or("nothing rendered yet")?;
+        let id = &t.surface.object_id;
+        if x >= id.width() || y >= id.height() {
+            return Ok(None);
+        }
+        let texel = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("picked id"),
+            size: 4,
+            usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::COPY_SRC,
+            mapped_at_creation: false,
+        });
+        let mut encoder = device.create_command_encoder(&Default::default());
+        encoder.copy_texture_to_buffer(
+            wgpu::TexelCopyTextureInfo {
+                texture: id,
+                mip_level: 0,
+                origin: wgpu::Origin3d { x, y, z: 0 },
+                aspect: wgpu::TextureAspect::All,
+            },
+            wgpu::TexelCopyBufferInfo {
+                buffer: &texel,
+                layout: wgpu::TexelCopyBufferLayout {
+                    offset: 0,
+                    bytes_per_row: None,
+                    rows_per_image: None,
+                },
+            },
+            wgpu::Extent3d {
+                width: 1,
+                height: 1,
+                depth_or_array_layers: 1,
+            },
+        );
+        queue.submit([encoder.finish()]);
+        let bytes = sao_testkit::read_buffer(device, queue, &texel, 4)?;
+        let value = u32::from_le_bytes([bytes[0], bytes[1], bytes[2], bytes[3]]);
+        Ok(value
+            .checked_sub(1)
+            .map(|i| i as usize)
+            .filter(|&i| i < self.gpu_scene.object_count()))
+    }
+
     /// The last frame's gamma-encoded image (what egui shows), if any.
     pub fn color_view(&self) -> Option<&wgpu::TextureView> {
         self.targets.as_ref().map(|t| &t.color_view)
@@ -644,4 +829,41 @@ impl Renderer {
         let t = self.targets.as_ref().ok_or("nothing rendered yet")?;
         crate::screenshot::read_rgba8(device, queue, &t.color)
     }
+}
+
+/// The per-object override colour buffer (at least one entry: no empty bindings).
+fn tint_buffer(device: &wgpu::Device, objects: usize) -> wgpu::Buffer {
+    device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("viewer object colours"),
+        size: 16 * objects.max(1) as u64,
+        usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    })
+}
+
+/// What the display pass composites besides the view's own inputs.
+#[derive(Clone, Copy)]
+struct Composite {
+    /// Some objects are drawn as AO only (the mask depth holds them).
+    has_mask: bool,
+    /// The visibility the AO views use.
+    method: AoMethod,
+    /// The transparency targets hold see-through objects.
+    has_oit: bool,
+}
+
+/// A 1x1 texture of `format` to bind where a pass's target does not exist.
+fn stand_in(device: &wgpu::Device, label: &str, format: wgpu::TextureFormat) -> wgpu::TextureView {
+    device
+        .create_texture(&wgpu::TextureDescriptor {
+            label: Some(label),
+            size: wgpu::Extent3d::default(),
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format,
+            usage: wgpu::TextureUsages::TEXTURE_BINDING,
+            view_formats: &[],
+        })
+        .create_view(&Default::default())
 }

@@ -21,7 +21,7 @@ pub const ONE_PASS_ABOVE_VERTICES: usize = 100_000;
 const CACHED_SCENES: usize = 4;
 
 /// Which ambient occlusion the view multiplies into the ambient term.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
 pub enum AoMethod {
     /// Screen-space SAO (the node), every frame.
     #[default]
@@ -65,32 +65,6 @@ impl AoMethod {
             Self::Sao => 0,
             Self::Vertex => 1,
             Self::Both => 2,
-        }
-    }
-}
-
-/// An `--ao-method` value that names no method.
-#[derive(Clone, Debug, PartialEq, Eq)]
-pub struct UnknownAoMethod(pub String);
-
-impl std::fmt::Display for UnknownAoMethod {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "unknown --ao-method `{}` (sao, vertex or both)", self.0)
-    }
-}
-
-impl std::error::Error for UnknownAoMethod {}
-
-impl std::str::FromStr for AoMethod {
-    type Err = UnknownAoMethod;
-
-    /// `sao`, `vertex` or `both`.
-    fn from_str(s: &str) -> Result<Self, Self::Err> {
-        match s {
-            "sao" => Ok(Self::Sao),
-            "vertex" => Ok(Self::Vertex),
-            "both" => Ok(Self::Both),
-            other => Err(UnknownAoMethod(other.to_string())),
         }
     }
 }

@@ -8,11 +8,9 @@
 //! software rasterizers differ across CPUs.
 
 use eframe::{egui, egui_wgpu};
-use egui_kittest::kittest::Queryable;
+use egui_kittest::kittest::{NodeT, Queryable};
 use egui_kittest::{Harness, wgpu::WgpuTestRenderer};
-use sao_viewer::{
-    AoMethod, Cli, NodeMode, UnknownAoMethod, VertexAoStatus, ViewerApp, mean_abs_diff,
-};
+use sao_viewer::{AoMethod, Cli, NodeMode, VertexAoStatus, ViewMode, ViewerApp, mean_abs_diff};
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
@@ -37,7 +35,11 @@ fn render_state() -> egui_wgpu::RenderState {
 fn harness(scene: Option<PathBuf>) -> Harness<'static, ViewerApp> {
     let rs = render_state();
     let app = ViewerApp::new(&rs, scene);
+    // GPU timings reach the UI a frame or two after their frame (reading
+    // them never waits), so a change that shows timings (the budget panel)
+    // takes a few more frames to settle than egui's default 4.
     let mut h = Harness::builder()
+        .with_max_steps(8)
         .with_size(egui::vec2(900.0, 560.0))
         .renderer(WgpuTestRenderer::from_render_state(rs))
         .build_ui_state(|ui, app: &mut ViewerApp| app.ui(ui), app);
@@ -63,6 +65,10 @@ fn wait_loaded(h: &mut Harness<'static, ViewerApp>) {
             "scene load timed out"
         );
         std::thread::sleep(Duration::from_millis(20));
+        h.step();
+    }
+    // The list scrolls to the picked row (an animation of some frames).
+    for _ in 0..40 {
         h.step();
     }
     h.run();
@@ -208,7 +214,18 @@ fn hiding_an_organ_changes_the_picture() {
     assert_eq!(h.state().error(), None);
     assert_eq!(h.state().scene().name, "hra_vh_male_organs");
     let (a, rect) = view_picture(&mut h);
+    // Select it in the list, then hide the selection.
+    // (Its row lies at the list's bottom edge: scrolled into view first.)
+    h.get_by_label("VH_M_liver").scroll_to_me();
+    h.run();
     h.get_by_label("VH_M_liver").click();
+    h.run();
+    assert_eq!(
+        h.state().nodes().selection().len(),
+        1,
+        "the click selected it"
+    );
+    h.get_by_label("Hide").click();
     let (b, _) = view_picture(&mut h);
     let hidden = changed_fraction(&a, &b, rect);
     eprintln!("liver hidden: {hidden:.4} of the view changed");
@@ -217,7 +234,7 @@ fn hiding_an_organ_changes_the_picture() {
         "hiding the liver changed only {hidden:.4} of the view"
     );
     // Showing it again restores the picture.
-    h.get_by_label("VH_M_liver").click();
+    h.get_by_label("Show all").click();
     let (c, _) = view_picture(&mut h);
     let back = mean_abs_diff(&a, &c, rect).unwrap();
     assert!(
@@ -255,12 +272,13 @@ fn a_bad_file_shows_an_error_and_keeps_the_scene() {
         wait_loaded(&mut h);
         let err = h.state().error().unwrap_or_default().to_string();
         assert!(
-            err.contains("cannot load"),
+            err.contains(&path.display().to_string()) && err.contains("still showing courtyard"),
             "no load error for {}: {err:?}",
             path.display()
         );
         assert!(
-            h.query_by_label_contains("cannot load").is_some(),
+            h.query_by_label_contains("still showing courtyard")
+                .is_some(),
             "the error is not shown in the window"
         );
         assert_eq!(h.state().scene().name, "courtyard");
@@ -526,29 +544,96 @@ fn a_bad_mesh_reports_a_vertex_ao_error_in_the_window() {
 }
 
 #[test]
-fn an_unknown_ao_method_is_a_typed_error() {
+fn unknown_or_bad_command_line_values_are_typed_errors() {
     use clap::Parser;
-    let parse = |v: &str| Cli::try_parse_from(["sao-viewer", "--ao-method", v]).unwrap();
-    assert_eq!(
-        parse("ssao").ao_method(),
-        Err(UnknownAoMethod("ssao".into()))
+    let parse = |args: &[&str]| {
+        let mut all = vec!["sao-viewer"];
+        all.extend_from_slice(args);
+        Cli::try_parse_from(all)
+    };
+    // Opacity and clipping planes: parsed into their values or refused.
+    let ok = parse(&[
+        "--opacity",
+        "VH_M_colon=0.3",
+        "--clip",
+        "z:0.5:flip",
+        "--clip",
+        "X:0",
+    ])
+    .unwrap();
+    assert_eq!(ok.opacities, vec![("VH_M_colon".to_string(), 0.3)]);
+    assert_eq!(ok.clips.len(), 2);
+    assert!(
+        ok.clips[0].flip && ok.clips[0].axis == sao_viewer::ClipAxis::Z && ok.clips[0].at == 0.5
     );
-    assert_eq!(
-        Cli::try_parse_from(["sao-viewer"]).unwrap().ao_method(),
-        Ok(AoMethod::Sao)
-    );
+    for bad in [
+        ["--opacity", "liver"],
+        ["--opacity", "liver=2"],
+        ["--clip", "w:0.5"],
+        ["--clip", "z:1.5"],
+        ["--clip", "z:0.5:up"],
+        ["--clip", "z"],
+    ] {
+        assert!(parse(&bad).is_err(), "{bad:?} was accepted");
+    }
+    // Values clap knows: an unknown one is clap's InvalidValue, naming the
+    // valid ones; nothing reaches the viewer.
+    for (flag, bad, valid) in [
+        ("--ao-method", "ssao", "vertex"),
+        ("--ao-method", "Vertex", "both"),
+        ("--view", "wireframe", "split"),
+        ("--resolution", "eighth", "quarter"),
+        ("--second-layer", "maybe", "auto"),
+        ("--capture", "desktop", "view"),
+    ] {
+        // `--flag=value`: a bare "-3" would read as an unknown flag.
+        let e = parse(&[&format!("{flag}={bad}")])
+            .err()
+            .unwrap_or_else(|| panic!("{flag} {bad} parsed"));
+        assert_eq!(
+            e.kind(),
+            clap::error::ErrorKind::InvalidValue,
+            "{flag} {bad}"
+        );
+        assert!(e.to_string().contains(valid), "{e}");
+    }
+    for (flag, bad) in [
+        ("--width", "0"),
+        ("--height", "-3"),
+        ("--width", "NaN"),
+        ("--height", "1e9"),
+    ] {
+        // `--flag=value`: a bare "-3" would read as an unknown flag.
+        let e = parse(&[&format!("{flag}={bad}")])
+            .err()
+            .unwrap_or_else(|| panic!("{flag} {bad} parsed"));
+        assert_eq!(
+            e.kind(),
+            clap::error::ErrorKind::ValueValidation,
+            "{flag} {bad}"
+        );
+    }
+    assert_eq!(parse(&[]).unwrap().ao_method, AoMethod::Sao);
     for (name, method) in [
         ("sao", AoMethod::Sao),
         ("vertex", AoMethod::Vertex),
         ("both", AoMethod::Both),
     ] {
-        assert_eq!(parse(name).ao_method(), Ok(method));
+        assert_eq!(parse(&["--ao-method", name]).unwrap().ao_method, method);
     }
-    let mut h = harness(None);
-    let e = h.state_mut().apply_cli(&parse("Vertex")).unwrap_err();
-    assert!(e.contains("--ao-method `Vertex`"), "{e}");
+    assert_eq!(
+        parse(&["--view", "depth"]).unwrap().view,
+        ViewMode::LinearDepth
+    );
+    assert_eq!(
+        parse(&["--view", "effects"]).unwrap().view,
+        ViewMode::SceneEffects
+    );
     // A valid one is what every scene starts with.
-    h.state_mut().apply_cli(&parse("both")).unwrap();
+    let mut h = harness(None);
+    h.state_mut()
+        .apply_cli(&parse(&["--ao-method", "both"]).unwrap())
+        .unwrap();
     assert_eq!(h.state().ao_method(), AoMethod::Both);
     h.state_mut()
         .set_scene(sao_scene::procedural::box_on_plane());
@@ -560,7 +645,11 @@ fn a_lost_device_is_shown_not_a_crash() {
     let rs = render_state();
     let device = rs.device.clone();
     let app = ViewerApp::new(&rs, None);
+    // GPU timings reach the UI a frame or two after their frame (reading
+    // them never waits), so a change that shows timings (the budget panel)
+    // takes a few more frames to settle than egui's default 4.
     let mut h = Harness::builder()
+        .with_max_steps(8)
         .with_size(egui::vec2(900.0, 560.0))
         .renderer(WgpuTestRenderer::from_render_state(rs))
         .build_ui_state(|ui, app: &mut ViewerApp| app.ui(ui), app);
@@ -607,4 +696,721 @@ fn temporal_accumulation_converges_on_a_still_camera() {
     let (converged, _) = view_picture(&mut h);
     let d = mean_abs_diff(&one, &converged, rect).unwrap();
     assert!(d > 0.05, "accumulating changed the picture by only {d:.3}");
+}
+
+/// Pixels of `r` where `a` and `b` differ (more than 8 in a channel).
+fn changed_pixels(a: &image::RgbaImage, b: &image::RgbaImage, r: egui::Rect) -> Vec<(u32, u32)> {
+    (r.min.y as u32..r.max.y as u32)
+        .flat_map(|y| (r.min.x as u32..r.max.x as u32).map(move |x| (x, y)))
+        .filter(|&(x, y)| {
+            let (p, q) = (a.get_pixel(x, y), b.get_pixel(x, y));
+            (0..3).any(|c| p[c].abs_diff(q[c]) > 8)
+        })
+        .collect()
+}
+
+/// Mean RGB of `img` over `pixels`.
+fn mean_rgb(img: &image::RgbaImage, pixels: &[(u32, u32)]) -> [f64; 3] {
+    let mut s = [0.0; 3];
+    for &(x, y) in pixels {
+        let p = img.get_pixel(x, y);
+        for c in 0..3 {
+            s[c] += f64::from(p[c]);
+        }
+    }
+    s.map(|v| v / pixels.len().max(1) as f64)
+}
+
+#[test]
+fn organs_show_their_own_colours_and_a_colour_edit_shows() {
+    let path = scenes_dir().join("medical/hra_vh_male_organs.glb");
+    let mut h = harness(Some(path));
+    assert_eq!(h.state().error(), None);
+    let liver = h.state_mut().nodes_mut().find("VH_M_liver").expect("liver");
+    let (a, rect) = view_picture(&mut h);
+    // The liver's pixels: those that change when it is hidden.
+    h.state_mut().nodes_mut().visible[liver] = false;
+    let (hidden, _) = view_picture(&mut h);
+    h.state_mut().nodes_mut().visible[liver] = true;
+    let mask = changed_pixels(&a, &hidden, rect);
+    assert!(mask.len() > 500, "the liver covers {} px", mask.len());
+    // Its own material is a dark red (linear 0.075, 0.021, 0.018): red
+    // dominates (a grey albedo gives equal channels, within the sky light's tint).
+    let own = mean_rgb(&a, &mask);
+    eprintln!("liver's own colour in the view: {own:?}");
+    assert!(own[0] > own[1] + 15.0 && own[0] > own[2] + 15.0, "{own:?}");
+    // Edited to green: green dominates there.
+    h.state_mut().nodes_mut().set_color(liver, [0.1, 0.8, 0.1]);
+    let (green, _) = view_picture(&mut h);
+    let edited = mean_rgb(&green, &mask);
+    eprintln!("liver edited to green: {edited:?}");
+    assert!(
+        edited[1] > edited[0] + 40.0 && edited[1] > edited[2] + 40.0,
+        "{edited:?}"
+    );
+    // Resetting the colours restores the picture.
+    h.get_by_label("Reset colours").click();
+    let (back, _) = view_picture(&mut h);
+    let d = mean_abs_diff(&a, &back, rect).unwrap();
+    assert!(d < 0.5, "reset left a difference of {d:.3}");
+}
+
+/// Clicks the view at window pixel (`x`, `y`).
+fn click_pixel(h: &mut Harness<'static, ViewerApp>, x: u32, y: u32) {
+    let ppp = h.ctx.pixels_per_point();
+    let pos = egui::pos2((x as f32 + 0.5) / ppp, (y as f32 + 0.5) / ppp);
+    for pressed in [true, false] {
+        h.event(egui::Event::PointerButton {
+            pos,
+            button: egui::PointerButton::Primary,
+            pressed,
+            modifiers: egui::Modifiers::NONE,
+        });
+        h.step();
+    }
+    // The list scrolls to the picked row (an animation of some frames).
+    for _ in 0..40 {
+        h.step();
+    }
+    h.run();
+}
+
+#[test]
+fn clicking_the_view_selects_the_organ_under_the_cursor() {
+    let path = scenes_dir().join("medical/hra_vh_male_organs.glb");
+    let mut h = harness(Some(path));
+    let liver = h.state_mut().nodes_mut().find("VH_M_liver").expect("liver");
+    h.state_mut().options_mut().render_scale = 1.0;
+    let (a, rect) = view_picture(&mut h);
+    h.state_mut().nodes_mut().visible[liver] = false;
+    let (hidden, _) = view_picture(&mut h);
+    h.state_mut().nodes_mut().visible[liver] = true;
+    view_picture(&mut h);
+    // The pixel that changes most when the liver is hidden shows the liver.
+    let diff = |x: u32, y: u32| {
+        let (p, q) = (a.get_pixel(x, y), hidden.get_pixel(x, y));
+        (0..3).map(|c| u32::from(p[c].abs_diff(q[c]))).sum::<u32>()
+    };
+    let (x, y) = (rect.min.y as u32 + 4..rect.max.y as u32 - 4)
+        .flat_map(|y| (rect.min.x as u32 + 4..rect.max.x as u32 - 4).map(move |x| (x, y)))
+        .max_by_key(|&(x, y)| diff(x, y))
+        .unwrap();
+    click_pixel(&mut h, x, y);
+    let selection = h.state().nodes().selection();
+    assert_eq!(selection.len(), 1, "one node picked at ({x}, {y})");
+    let picked = selection[0];
+    let nodes = h.state().nodes();
+    let mut at = Some(picked);
+    while at.is_some_and(|i| i != liver) {
+        at = nodes.parents[at.unwrap()];
+    }
+    eprintln!("picked {} at ({x}, {y})", nodes.names[picked]);
+    assert_eq!(
+        at,
+        Some(liver),
+        "picked {}, not part of the liver",
+        nodes.names[picked]
+    );
+    // Exactly that node is under the pixel: with it hidden, the same click
+    // picks another node (or the sky).
+    h.state_mut().nodes_mut().visible[picked] = false;
+    view_picture(&mut h);
+    click_pixel(&mut h, x, y);
+    assert_ne!(
+        h.state().nodes().selection(),
+        vec![picked],
+        "the picked node was not the one drawn there"
+    );
+    h.state_mut().nodes_mut().visible[picked] = true;
+    view_picture(&mut h);
+    click_pixel(&mut h, x, y);
+    assert_eq!(h.state().nodes().selection(), vec![picked]);
+    // Its row is listed (its ancestors expanded) and shown selected.
+    assert!(h.state().nodes().is_expanded(liver));
+    let name = h.state().nodes().names[picked].clone();
+    let row = h.get_by_label(&name);
+    assert_eq!(
+        row.accesskit_node().toggled(),
+        Some(egui::accesskit::Toggled::True),
+        "the row is highlighted"
+    );
+    // A click on the sky clears the selection.
+    let sky = (rect.min.y as u32..rect.max.y as u32)
+        .flat_map(|y| (rect.min.x as u32..rect.max.x as u32).map(move |x| (x, y)))
+        .find(|&(x, y)| {
+            let p = a.get_pixel(x, y);
+            // SKY_COLOR (0.62, 0.72, 0.86) gamma-encoded.
+            p[0].abs_diff(206) <= 2 && p[1].abs_diff(220) <= 2 && p[2].abs_diff(238) <= 2
+        })
+        .expect("some sky in the view");
+    click_pixel(&mut h, sky.0 + 2, sky.1 + 2);
+    assert!(
+        h.state().nodes().selection().is_empty(),
+        "sky clears the selection"
+    );
+}
+
+/// A scene of `objects` objects of `per` triangles each (one small triangle
+/// per grid cell, all facing +z), chained (each the child of the one
+/// before) or all roots; `objects` = 1 puts every triangle in one node.
+fn grid_scene(name: &str, objects: usize, per: usize, chained: bool) -> sao_scene::Scene {
+    let total = objects * per;
+    let side = (total as f64).sqrt().ceil() as usize;
+    let cell = 1.0 / side as f32;
+    let objects = (0..objects)
+        .map(|k| {
+            let mut o = sao_scene::Object {
+                name: format!("n{k}"),
+                parent: (chained && k > 0).then(|| k - 1),
+                ..Default::default()
+            };
+            for t in 0..per {
+                let c = k * per + t;
+                let (x, y) = ((c % side) as f32 * cell, (c / side) as f32 * cell);
+                let base = o.positions.len() as u32;
+                o.positions.extend([
+                    glam::Vec3::new(x, y, 0.0),
+                    glam::Vec3::new(x + cell, y, 0.0),
+                    glam::Vec3::new(x, y + cell, 0.0),
+                ]);
+                o.normals.extend([glam::Vec3::Z; 3]);
+                o.indices.extend([base, base + 1, base + 2]);
+            }
+            o
+        })
+        .collect();
+    let mut s = sao_scene::Scene {
+        name: name.into(),
+        objects,
+        ao_radius: 0.05,
+        ..Default::default()
+    };
+    s.view = s.framing_view();
+    s
+}
+
+/// Median wall time of `frames` continuous viewer frames (UI + render).
+fn median_frame_ms(h: &mut Harness<'static, ViewerApp>, frames: usize) -> f64 {
+    h.state_mut().options_mut().continuous = true;
+    h.step();
+    let mut ms: Vec<f64> = (0..frames)
+        .map(|_| {
+            let t = Instant::now();
+            h.step();
+            t.elapsed().as_secs_f64() * 1e3
+        })
+        .collect();
+    h.state_mut().options_mut().continuous = false;
+    ms.sort_by(f64::total_cmp);
+    ms[ms.len() / 2]
+}
+
+#[test]
+fn a_deep_chain_and_many_roots_render_with_work_per_frame_bounded() {
+    // 400,000 triangles as one node, as 400,000 roots, and as a
+    // 100,000-level chain of 4 triangles each. Frame times are printed (the
+    // measurement docs/viewer.md reports), not asserted; the work is.
+    let mut h = harness(None);
+    let cases = [
+        ("one node", grid_scene("one node", 1, 400_000, false)),
+        ("400,000 roots", grid_scene("roots", 400_000, 1, false)),
+        ("100,000-level chain", grid_scene("chain", 100_000, 4, true)),
+    ];
+    for (label, scene) in cases {
+        let n = scene.objects.len();
+        h.state_mut().set_scene(scene);
+        let (img, rect) = view_picture(&mut h);
+        assert_eq!(h.state().error(), None);
+        // Drawn: the grid covers part of the view in its (grey) colour.
+        let geometry = changed_fraction(
+            &img,
+            &image::RgbaImage::from_pixel(
+                img.width(),
+                img.height(),
+                image::Rgba([206, 220, 238, 255]),
+            ),
+            rect,
+        );
+        assert!(
+            geometry > 0.1,
+            "{label}: geometry covers only {geometry:.3} of the view"
+        );
+        // One propagation visit per node, once per change.
+        let nodes = h.state().nodes();
+        assert_eq!(nodes.last_propagation_visits(), n as u64, "{label}");
+        let before = nodes.propagations();
+        let ms = median_frame_ms(&mut h, 5);
+        assert_eq!(
+            h.state().nodes().propagations(),
+            before,
+            "{label}: recomputed without a change"
+        );
+        // Only the rows in view are laid out.
+        let rows = h.state().rows_laid_out();
+        assert!(rows < 100, "{label}: {rows} rows laid out");
+        eprintln!("{label}: {n} nodes, median viewer frame {ms:.1} ms ({rows} rows laid out)");
+    }
+}
+
+#[test]
+fn find_isolate_and_frame_an_organ_from_the_panel() {
+    let path = scenes_dir().join("medical/hra_vh_male_organs.glb");
+    let mut h = harness(Some(path));
+    let find = h.get_by_label("Find:");
+    find.click();
+    find.type_text("SPLEEN");
+    h.run();
+    assert!(
+        h.query_by_label("VH_M_spleen").is_some(),
+        "found, case-insensitive"
+    );
+    assert!(
+        h.query_by_label("VH_M_thymus").is_none(),
+        "non-matches are not listed"
+    );
+    h.get_by_label("VH_M_spleen").click();
+    h.run();
+    let spleen = h.state_mut().nodes_mut().find("VH_M_spleen").unwrap();
+    assert_eq!(h.state().nodes().selection(), vec![spleen]);
+    let (a, rect) = view_picture(&mut h);
+    h.get_by_label("Isolate").click();
+    let (b, _) = view_picture(&mut h);
+    let drawn = h.state().nodes().effective().0;
+    let subtree = h.state().nodes().selection_subtrees();
+    for (i, d) in drawn.iter().enumerate() {
+        assert_eq!(*d, subtree.contains(&i), "node {i} drawn: {d}");
+    }
+    assert!(
+        changed_fraction(&a, &b, rect) > 0.01,
+        "isolating changed nothing"
+    );
+    // Framing moves the camera to the spleen: the picture changes again.
+    h.get_by_label("Frame").click();
+    let (c, _) = view_picture(&mut h);
+    assert!(
+        changed_fraction(&b, &c, rect) > 0.01,
+        "framing changed nothing"
+    );
+    h.get_by_label("Show all").click();
+    h.run();
+    assert!(h.state().nodes().effective().0.iter().all(|&d| d));
+}
+
+/// `o`'s triangles as a binary STL.
+fn binary_stl(o: &sao_scene::Object) -> Vec<u8> {
+    let mut b = vec![0u8; 80];
+    b.extend((o.indices.len() as u32 / 3).to_le_bytes());
+    for t in o.indices.chunks_exact(3) {
+        b.extend([0u8; 12]);
+        for &i in t {
+            for c in o.positions[i as usize].to_array() {
+                b.extend(c.to_le_bytes());
+            }
+        }
+        b.extend([0u8; 2]);
+    }
+    b
+}
+
+#[test]
+fn a_folder_of_stl_organs_opens_as_one_scene_of_one_node_per_file() {
+    // The body's organs exported one binary STL per organ, as segmentation
+    // tools do, then the folder opened through the file browser.
+    let body = sao_scene::load_gltf(scenes_dir().join("medical/hra_vh_male_organs.glb")).unwrap();
+    let dir = std::env::temp_dir().join(format!("sao_viewer_stl_{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let organs: Vec<&sao_scene::Object> = body
+        .objects
+        .iter()
+        .filter(|o| {
+            o.name.contains("kidney") || o.name.contains("spleen") || o.name.contains("pancreas")
+        })
+        .filter(|o| !o.indices.is_empty())
+        .collect();
+    assert!(organs.len() >= 3, "{} organs", organs.len());
+    for o in &organs {
+        std::fs::write(dir.join(format!("{}.stl", o.name)), binary_stl(o)).unwrap();
+    }
+    let mut h = harness(None);
+    let (a, rect) = view_picture(&mut h);
+    h.get_by_label("Open…").click();
+    h.run();
+    *h.state_mut().browser_path_mut() = dir.display().to_string();
+    h.get_by_label("Open file").click();
+    wait_loaded(&mut h);
+    assert_eq!(h.state().error(), None);
+    let scene = h.state().scene();
+    let mut names: Vec<&str> = organs.iter().map(|o| o.name.as_str()).collect();
+    names.sort();
+    let got: Vec<&str> = scene.objects.iter().map(|o| o.name.as_str()).collect();
+    assert_eq!(got, names, "one node per file, in file order");
+    let triangles: usize = organs.iter().map(|o| o.indices.len() / 3).sum();
+    assert_eq!(scene.triangle_count(), triangles);
+    let (b, _) = view_picture(&mut h);
+    assert!(
+        changed_fraction(&a, &b, rect) > 0.05,
+        "the organs are not drawn"
+    );
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+#[test]
+fn screenshots_render_offscreen_at_a_chosen_width_with_and_without_ao() {
+    use clap::Parser;
+    let mut h = harness(None);
+    let (before, rect) = view_picture(&mut h);
+    let dir = std::env::temp_dir().join(format!("sao_viewer_shots_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let view = dir.join("view.png");
+    let [vw, vh] = h
+        .state_mut()
+        .save_screenshot(&view, sao_viewer::ShotOptions::default())
+        .expect("view-size screenshot");
+    // From the toolbar: twice the view's width, with AO.
+    let with = dir.join("with_ao.png");
+    *h.state_mut().screenshot_path_mut() = with.display().to_string();
+    *h.state_mut().shot_options_mut() = sao_viewer::ShotOptions {
+        width: 2 * vw,
+        with_ao: Some(true),
+    };
+    h.get_by_label("Save screenshot").click_accesskit();
+    h.run();
+    let a = image::open(&with).expect("saved from the UI").to_rgba8();
+    assert_eq!(a.dimensions(), (2 * vw, 2 * vh), "2x the view");
+    // Without AO at the same size: lighter (AO only darkens).
+    let without = dir.join("without_ao.png");
+    let size = h
+        .state_mut()
+        .save_screenshot(
+            &without,
+            sao_viewer::ShotOptions {
+                width: 2 * vw,
+                with_ao: Some(false),
+            },
+        )
+        .unwrap();
+    assert_eq!(size, [2 * vw, 2 * vh]);
+    let b = image::open(&without).unwrap().to_rgba8();
+    // Over the geometry (not the sky, which AO leaves alone).
+    let geometry: Vec<(u32, u32)> = b
+        .enumerate_pixels()
+        .filter(|(_, _, p)| {
+            p[0].abs_diff(206) > 3 || p[1].abs_diff(220) > 3 || p[2].abs_diff(238) > 3
+        })
+        .map(|(x, y, _)| (x, y))
+        .collect();
+    assert!(geometry.len() > 1000, "{} geometry pixels", geometry.len());
+    let lum = |img: &image::RgbaImage| {
+        let m = mean_rgb(img, &geometry);
+        (m[0] + m[1] + m[2]) / 3.0
+    };
+    let (la, lb) = (lum(&a), lum(&b));
+    eprintln!(
+        "2x screenshot {}x{}: mean luminance with AO {la:.1}, without {lb:.1}",
+        a.width(),
+        a.height()
+    );
+    assert!(
+        lb > la,
+        "without AO ({lb:.1}) is not lighter than with ({la:.1})"
+    );
+    // AO darkens creases: some geometry pixels are much darker with it.
+    let darker = geometry
+        .iter()
+        .filter(|&&(x, y)| {
+            let (p, q) = (a.get_pixel(x, y), b.get_pixel(x, y));
+            (0..3).all(|c| i32::from(q[c]) - i32::from(p[c]) > 10)
+        })
+        .count() as f64
+        / geometry.len() as f64;
+    eprintln!(
+        "{:.3} of the geometry is over 10 levels darker with AO",
+        darker
+    );
+    assert!(
+        darker > 0.02,
+        "only {darker:.3} of the geometry is darker with AO"
+    );
+    // 2048 wide (the view in this harness is tall: 4096 would exceed 8192 high).
+    let wide = dir.join("wide.png");
+    let [w, hh] = h
+        .state_mut()
+        .save_screenshot(
+            &wide,
+            sao_viewer::ShotOptions {
+                width: 2048,
+                with_ao: None,
+            },
+        )
+        .unwrap();
+    let c = image::open(&wide).unwrap().to_rgba8();
+    assert_eq!((w, c.width(), c.height()), (2048, 2048, hh));
+    assert_eq!(hh, (2048.0 * f64::from(vh) / f64::from(vw)).round() as u32);
+    // Over the device's texture limit: an error, nothing saved.
+    let err = h
+        .state_mut()
+        .save_screenshot(
+            &dir.join("huge.png"),
+            sao_viewer::ShotOptions {
+                width: 20_000,
+                with_ao: None,
+            },
+        )
+        .unwrap_err();
+    assert!(err.contains("limit"), "{err}");
+    // The view renders at its own size again afterwards.
+    let (after, _) = view_picture(&mut h);
+    let d = mean_abs_diff(&before, &after, rect).unwrap();
+    assert!(d < 0.5, "the view changed by {d:.3} after the screenshots");
+    // The command line's width is checked.
+    assert!(sao_viewer::Cli::try_parse_from(["sao-viewer", "--screenshot-width", "4096"]).is_ok());
+    for bad in ["0", "8193", "wide"] {
+        assert!(
+            sao_viewer::Cli::try_parse_from(["sao-viewer", "--screenshot-width", bad]).is_err(),
+            "{bad}"
+        );
+    }
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+#[test]
+fn a_see_through_organ_is_opaque_at_1_hidden_at_0_and_blended_between() {
+    let path = scenes_dir().join("medical/hra_vh_male_organs.glb");
+    let mut h = harness(Some(path));
+    let liver = h.state_mut().nodes_mut().find("VH_M_liver").expect("liver");
+    let (opaque, rect) = view_picture(&mut h);
+    h.state_mut().nodes_mut().visible[liver] = false;
+    let (hidden, _) = view_picture(&mut h);
+    h.state_mut().nodes_mut().visible[liver] = true;
+    let mask = changed_pixels(&opaque, &hidden, rect);
+    let at = |img: &image::RgbaImage| mean_rgb(img, &mask);
+    let dist = |a: [f64; 3], b: [f64; 3]| (0..3).map(|c| (a[c] - b[c]).abs()).sum::<f64>() / 3.0;
+    // Through the selection's opacity slider's setter.
+    h.state_mut().nodes_mut().select_only(Some(liver));
+    h.state_mut().nodes_mut().set_selection_opacity(0.5);
+    let (half, _) = view_picture(&mut h);
+    let (o, n, m) = (at(&opaque), at(&hidden), at(&half));
+    eprintln!("liver pixels: opaque {o:?}, hidden {n:?}, opacity 0.5 {m:?}");
+    assert!(
+        dist(m, o) > 5.0 && dist(m, n) > 5.0,
+        "0.5 is neither opaque nor hidden"
+    );
+    // Each channel of the blend lies between the two (within rounding).
+    for c in 0..3 {
+        let (lo, hi) = (o[c].min(n[c]) - 6.0, o[c].max(n[c]) + 6.0);
+        assert!(
+            (lo..=hi).contains(&m[c]),
+            "channel {c}: {m:?} outside {o:?}..{n:?}"
+        );
+    }
+    // Nearly transparent is nearly hidden; 0 is hidden; 1 is the opaque organ.
+    h.state_mut().nodes_mut().set_selection_opacity(0.01);
+    let (faint, _) = view_picture(&mut h);
+    let d = mean_abs_diff(&faint, &hidden, rect).unwrap();
+    assert!(d < 1.0, "opacity 0.01 differs from hidden by {d:.3}");
+    h.state_mut().nodes_mut().set_selection_opacity(0.0);
+    let (zero, _) = view_picture(&mut h);
+    let d = mean_abs_diff(&zero, &hidden, rect).unwrap();
+    assert!(d < 0.5, "opacity 0 differs from hidden by {d:.3}");
+    h.state_mut().nodes_mut().set_selection_opacity(1.0);
+    let (one, _) = view_picture(&mut h);
+    let d = mean_abs_diff(&one, &opaque, rect).unwrap();
+    assert!(d < 0.5, "opacity 1 differs from opaque by {d:.3}");
+    // SAO does not see a see-through organ: the AO-only view with the liver
+    // at 0.5 is the AO-only view with it hidden (and differs from it opaque).
+    h.state_mut().options_mut().mode = ViewMode::AoOnly;
+    let (ao_opaque, _) = view_picture(&mut h);
+    h.state_mut().nodes_mut().visible[liver] = false;
+    let (ao_hidden, _) = view_picture(&mut h);
+    h.state_mut().nodes_mut().visible[liver] = true;
+    h.state_mut().nodes_mut().set_selection_opacity(0.5);
+    let (ao_half, _) = view_picture(&mut h);
+    let d = mean_abs_diff(&ao_half, &ao_hidden, rect).unwrap();
+    assert!(
+        d < 0.5,
+        "AO with a see-through liver differs from AO without it by {d:.3}"
+    );
+    assert!(changed_fraction(&ao_opaque, &ao_hidden, rect) > 0.005);
+}
+
+/// A square of side 1 in the plane z = `z`, offset by `x`, of `color`.
+fn square(name: &str, x: f32, z: f32, color: [f32; 4]) -> sao_scene::Object {
+    let p = |a: f32, b: f32| glam::Vec3::new(x + a, b, z);
+    sao_scene::Object {
+        name: name.into(),
+        positions: vec![p(0.0, 0.0), p(1.0, 0.0), p(1.0, 1.0), p(0.0, 1.0)],
+        normals: vec![glam::Vec3::Z; 4],
+        indices: vec![0, 1, 2, 0, 2, 3],
+        color: Some(color),
+        ..Default::default()
+    }
+}
+
+#[test]
+fn see_through_objects_blend_independently_of_draw_order() {
+    // An opaque wall behind two overlapping see-through squares: drawn red
+    // then green, and green then red (the objects' order in the scene is
+    // their draw order), the pictures agree.
+    let wall = square("wall", -1.0, -1.0, [0.8, 0.8, 0.8, 1.0]);
+    let red = square("red", -0.6, 0.0, [0.9, 0.05, 0.05, 1.0]);
+    let green = square("green", -0.2, 0.3, [0.05, 0.9, 0.05, 1.0]);
+    let mut wall = wall;
+    for p in &mut wall.positions {
+        *p = glam::Vec3::new(p.x * 3.0, p.y * 3.0 - 1.0, p.z);
+    }
+    let scene = |objects: Vec<sao_scene::Object>| {
+        let mut s = sao_scene::Scene {
+            name: "squares".into(),
+            objects,
+            ao_radius: 0.1,
+            ..Default::default()
+        };
+        s.view = sao_scene::View {
+            eye: glam::DVec3::new(0.0, 0.5, 4.0),
+            target: glam::DVec3::new(0.0, 0.5, 0.0),
+            fov_y: 0.9,
+            near: 0.1,
+            far: 100.0,
+        };
+        s
+    };
+    let mut h = harness(None);
+    let mut pictures = Vec::new();
+    for order in [
+        vec![wall.clone(), red.clone(), green.clone()],
+        vec![wall.clone(), green.clone(), red.clone()],
+    ] {
+        h.state_mut().set_scene(scene(order));
+        let (opaque, rect) = view_picture(&mut h);
+        let nodes = h.state_mut().nodes_mut();
+        for name in ["red", "green"] {
+            let i = nodes.find(name).unwrap();
+            nodes.set_opacity(i, 0.6);
+        }
+        let (blended, _) = view_picture(&mut h);
+        assert!(
+            changed_fraction(&opaque, &blended, rect) > 0.05,
+            "the squares did not become see-through"
+        );
+        pictures.push((blended, rect));
+    }
+    let ((a, rect), (b, _)) = (&pictures[0], &pictures[1]);
+    let d = mean_abs_diff(a, b, *rect).unwrap();
+    eprintln!("red-then-green vs green-then-red: mean abs diff {d:.4}");
+    assert!(d < 0.5, "the blend depends on draw order ({d:.3})");
+}
+
+/// A quad of corners `a`, `b`, `c`, `a + c - b`, of normal `n`.
+fn quad(
+    name: &str,
+    a: glam::Vec3,
+    b: glam::Vec3,
+    c: glam::Vec3,
+    n: glam::Vec3,
+) -> sao_scene::Object {
+    sao_scene::Object {
+        name: name.into(),
+        positions: vec![a, b, c, a + c - b],
+        normals: vec![n; 4],
+        indices: vec![0, 1, 2, 0, 2, 3],
+        ..Default::default()
+    }
+}
+
+#[test]
+fn a_clip_leaves_no_occlusion_from_what_it_cuts_away() {
+    use glam::Vec3;
+    // A fin standing on the ground darkens the ground along its foot. A
+    // plane just above the ground cuts the fin away: the AO must then be
+    // the AO without the fin (no dark band from geometry no longer drawn).
+    let ground = quad(
+        "ground",
+        Vec3::new(-2.0, 0.0, -2.0),
+        Vec3::new(2.0, 0.0, -2.0),
+        Vec3::new(2.0, 0.0, 2.0),
+        Vec3::Y,
+    );
+    let fin = quad(
+        "fin",
+        Vec3::new(0.0, 0.0, -1.0),
+        Vec3::new(0.0, 0.0, 1.0),
+        Vec3::new(0.0, 1.0, 1.0),
+        Vec3::X,
+    );
+    let mut scene = sao_scene::Scene {
+        name: "fin".into(),
+        objects: vec![ground, fin],
+        ao_radius: 0.5,
+        ..Default::default()
+    };
+    scene.view = sao_scene::View {
+        eye: glam::DVec3::new(1.5, 2.5, 3.0),
+        target: glam::DVec3::ZERO,
+        fov_y: 0.9,
+        near: 0.05,
+        far: 100.0,
+    };
+    let mut h = harness(None);
+    h.state_mut().set_scene(scene);
+    h.state_mut().options_mut().mode = ViewMode::AoOnly;
+    let (with_fin, rect) = view_picture(&mut h);
+    let fin = h.state_mut().nodes_mut().find("fin").unwrap();
+    h.state_mut().nodes_mut().visible[fin] = false;
+    let (without_fin, _) = view_picture(&mut h);
+    h.state_mut().nodes_mut().visible[fin] = true;
+    assert!(
+        changed_fraction(&with_fin, &without_fin, rect) > 0.02,
+        "the fin casts no AO to compare"
+    );
+    // From the panel: open Clipping, switch plane 1 on; then put it just
+    // above the ground (y from 0 to 1: 1% up), keeping the side below.
+    h.get_by_label("Clipping").click();
+    h.run();
+    h.get_by_label("clip 1").click();
+    h.run();
+    assert!(h.state_mut().clip_mut()[0].enabled);
+    h.state_mut().clip_mut()[0] = sao_viewer::ClipSetting {
+        enabled: true,
+        axis: sao_viewer::ClipAxis::Y,
+        at: 0.01,
+        flip: true,
+    };
+    let (clipped, _) = view_picture(&mut h);
+    let d = mean_abs_diff(&clipped, &without_fin, rect).unwrap();
+    eprintln!("AO with the fin clipped away vs without the fin: {d:.4}");
+    assert!(d < 0.5, "the clipped fin still darkens the ground ({d:.3})");
+    // Switched off, the fin and its AO are back.
+    h.state_mut().clip_mut()[0].enabled = false;
+    let (back, _) = view_picture(&mut h);
+    assert!(mean_abs_diff(&back, &with_fin, rect).unwrap() < 0.5);
+}
+
+#[test]
+fn a_clip_through_the_body_shows_its_inside() {
+    let path = scenes_dir().join("medical/hra_vh_male_organs.glb");
+    let mut h = harness(Some(path));
+    let (a, rect) = view_picture(&mut h);
+    // A coronal cut through the middle, keeping the back half.
+    h.state_mut().clip_mut()[0] = sao_viewer::ClipSetting {
+        enabled: true,
+        axis: sao_viewer::ClipAxis::Z,
+        at: 0.5,
+        flip: true,
+    };
+    let planes = h.state().clip_planes();
+    assert_eq!(planes.planes().len(), 1);
+    let (b, _) = view_picture(&mut h);
+    let changed = changed_fraction(&a, &b, rect);
+    eprintln!("coronal cut: {changed:.3} of the view changed");
+    assert!(
+        changed > 0.02,
+        "the cut changed only {changed:.3} of the view"
+    );
+    // The cut keeps what lies behind the plane and drops what lies in front.
+    let scene = h.state().scene();
+    let (lo, hi) = scene.bounds().unwrap();
+    let mid = scene.origin.z + 0.5 * f64::from(lo.z + hi.z);
+    let p = |z: f64| glam::DVec3::new(0.0, 0.0, z);
+    assert!(planes.keeps(p(mid - 0.1)) && !planes.keeps(p(mid + 0.1)));
 }

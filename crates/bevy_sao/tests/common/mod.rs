@@ -15,6 +15,7 @@ use bevy::prelude::*;
 use bevy::render::error_handler::{RenderErrorHandler, RenderErrorPolicy};
 use bevy::render::render_resource::*;
 use bevy::render::renderer::{RenderContext, RenderDevice};
+use bevy::render::settings::{RenderCreation, WgpuLimits, WgpuSettings};
 use bevy::render::view::Msaa;
 use bevy::render::{RenderApp, RenderPlugin};
 use bevy::window::ExitCondition;
@@ -32,6 +33,12 @@ pub fn assert_no_wgpu_error() {
 /// A headless app with DefaultPlugins and `SaoPlugin`, ready to `update`.
 /// Fails with the install line when no adapter is found.
 pub fn headless_app(setup: impl FnOnce(&mut App)) -> App {
+    headless_app_limited(None, setup)
+}
+
+/// [`headless_app`] on a device whose limits are at most `limits` (each
+/// limit the worse of the adapter's and this one's).
+pub fn headless_app_limited(limits: Option<WgpuLimits>, setup: impl FnOnce(&mut App)) -> App {
     // The log subscriber is global: only the process's first app sets it.
     static LOGGING: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
     let mut plugins = DefaultPlugins.build();
@@ -48,6 +55,10 @@ pub fn headless_app(setup: impl FnOnce(&mut App)) -> App {
             })
             .set(RenderPlugin {
                 synchronous_pipeline_compilation: true,
+                render_creation: RenderCreation::Automatic(Box::new(WgpuSettings {
+                    constrained_limits: limits,
+                    ..default()
+                })),
                 ..default()
             }),
     )
@@ -127,9 +138,8 @@ pub fn copy_to_buffer(device: &RenderDevice, ctx: &mut RenderContext, texture: &
     }
 }
 
-/// The first channel of every texel of a finished copy (R16Float, R32Float
-/// or Rg32Float), row-major.
-pub fn read(device: &RenderDevice, copy: &Copy) -> Vec<f32> {
+/// Maps a finished copy and gives each texel's bytes to `texel`, row-major.
+fn texels<T>(device: &RenderDevice, copy: &Copy, mut texel: impl FnMut(&[u8]) -> T) -> Vec<T> {
     let slice = copy.buffer.slice(..);
     slice.map_async(MapMode::Read, |r| r.expect("map the readback buffer"));
     device
@@ -138,19 +148,26 @@ pub fn read(device: &RenderDevice, copy: &Copy) -> Vec<f32> {
         .expect("poll");
     let data = slice.get_mapped_range();
     let row = padded_row(copy.width, copy.texel) as usize;
-    let texel = copy.texel as usize;
+    let size = copy.texel as usize;
     let mut out = Vec::with_capacity((copy.width * copy.height) as usize);
     for y in 0..copy.height as usize {
         for x in 0..copy.width as usize {
-            let b = &data[y * row + x * texel..];
-            out.push(if texel == 2 {
-                half::f16::from_le_bytes([b[0], b[1]]).to_f32()
-            } else {
-                f32::from_le_bytes([b[0], b[1], b[2], b[3]])
-            });
+            out.push(texel(&data[y * row + x * size..][..size]));
         }
     }
     out
+}
+
+/// The first channel of every texel of a finished copy (R16Float, R32Float
+/// or Rg32Float), row-major.
+pub fn read(device: &RenderDevice, copy: &Copy) -> Vec<f32> {
+    texels(device, copy, |b| {
+        if b.len() == 2 {
+            half::f16::from_le_bytes([b[0], b[1]]).to_f32()
+        } else {
+            f32::from_le_bytes([b[0], b[1], b[2], b[3]])
+        }
+    })
 }
 
 /// The render world's device.
@@ -212,4 +229,14 @@ pub fn spawn_scene(app: &mut App, scene: &Scene, width: u32, height: u32) -> Ent
             Transform::from_translation(eye).looking_at(target, Vec3::Y),
         ))
         .id()
+}
+
+/// The first three channels of every texel of a finished Rgba16Float copy,
+/// row-major.
+pub fn read_rgba16(device: &RenderDevice, copy: &Copy) -> Vec<[f32; 3]> {
+    assert_eq!(copy.texel, 8, "an Rgba16Float copy");
+    texels(device, copy, |b| {
+        let c = |i: usize| half::f16::from_le_bytes([b[2 * i], b[2 * i + 1]]).to_f32();
+        [c(0), c(1), c(2)]
+    })
 }

@@ -222,6 +222,11 @@ fn timings_cover_every_recorded_pass_when_the_adapter_has_timestamps() {
         Effects::for_procedural("box_on_plane", &scene),
         FinalView::Shaded,
     );
+    // Reading never waits: wait for the frame first, then read it.
+    gpu()
+        .device
+        .poll(wgpu::PollType::wait_indefinitely())
+        .unwrap();
     let timings = r.graph.read_timings(&gpu().device).unwrap();
     if gpu()
         .device

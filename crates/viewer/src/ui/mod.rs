@@ -24,7 +24,9 @@ pub(crate) fn panels(app: &mut ViewerApp, ui: &mut egui::Ui) {
         .show(ui, |ui| status(app, ui));
     egui::Panel::left("scene")
         .frame(frame)
-        .default_size(250.0)
+        // A fixed width: content (long names, the clipping rows) never
+        // widens it and moves the view; the node list scrolls sideways.
+        .exact_size(300.0)
         .show(ui, |ui| scene_panel::show(app, ui));
     egui::Panel::right("settings")
         .frame(frame)
@@ -41,7 +43,7 @@ fn toolbar(app: &mut ViewerApp, ui: &mut egui::Ui) {
     ui.horizontal_wrapped(|ui| {
         if ui
             .button("Open…")
-            .on_hover_text("Open a .gltf / .glb file (or drop one on the window)")
+            .on_hover_text("Open a .gltf / .glb / .stl / .obj / .ply file or a folder of STL, OBJ and PLY files (or drop one on the window)")
             .clicked()
         {
             app.browser.open = true;
@@ -81,6 +83,33 @@ fn toolbar(app: &mut ViewerApp, ui: &mut egui::Ui) {
             let path = std::path::PathBuf::from(app.screenshot_path.trim());
             app.notice = Some(match app.save_view_png(&path) {
                 Ok(()) => format!("saved {}", path.display()),
+                Err(e) => e,
+            });
+        }
+        ui.add(
+            egui::DragValue::new(&mut app.shot.width)
+                .range(0..=8192)
+                .prefix("width ")
+                .suffix(" px"),
+        )
+        .on_hover_text("Offscreen screenshot width in pixels (0: the view's size; the height follows the view)");
+        let mut with_ao = app.shot.with_ao.unwrap_or(app.options.mode != crate::render::ViewMode::WithoutAo);
+        if ui
+            .checkbox(&mut with_ao, "AO")
+            .on_hover_text("The offscreen screenshot shaded with AO, or without")
+            .changed()
+        {
+            app.shot.with_ao = Some(with_ao);
+        }
+        if ui
+            .button("Save screenshot")
+            .on_hover_text("Render the view offscreen at this width and save it to the PNG path")
+            .clicked()
+        {
+            let path = std::path::PathBuf::from(app.screenshot_path.trim());
+            let shot = app.shot;
+            app.notice = Some(match app.save_screenshot(&path, shot) {
+                Ok([w, h]) => format!("saved {} ({w}x{h})", path.display()),
                 Err(e) => e,
             });
         }

@@ -1,5 +1,10 @@
-//! The scene panel: the glTF node tree with a visibility checkbox and a
-//! display mode (shaded, AO only, hidden) per node; select all / none.
+//! The scene panel: the glTF node tree, one row per node with an expand
+//! arrow, a colour swatch, a visibility checkbox, the name (click to
+//! select; Ctrl/Shift-click adds) and a display mode (shaded, AO only,
+//! hidden) and an opacity; a name search; isolate, hide, show all, frame
+//! and an opacity slider for the selection; select all / none. The list is virtualised: only the rows in
+//! view are laid out (the row list itself is rebuilt only when the
+//! expansion or the search changes), so 400,000 roots cost what 30 do.
 
 use crate::app::ViewerApp;
 use crate::egui;
@@ -15,6 +20,13 @@ pub(super) fn show(app: &mut ViewerApp, ui: &mut egui::Ui) {
         if ui.button("Select none").clicked() {
             app.nodes.set_all_visible(false);
         }
+        if ui
+            .button("Reset colours")
+            .on_hover_text("Every node back to its file's colours")
+            .clicked()
+        {
+            app.nodes.reset_colors();
+        }
     });
     ui.horizontal(|ui| {
         ui.label("All:");
@@ -28,15 +40,115 @@ pub(super) fn show(app: &mut ViewerApp, ui: &mut egui::Ui) {
             }
         }
     });
-    ui.separator();
-    egui::ScrollArea::vertical()
-        .auto_shrink([false, false])
-        .show(ui, |ui| {
-            let roots = app.nodes.roots.clone();
-            for i in roots {
-                node_row(&mut app.nodes, ui, i);
+    ui.horizontal(|ui| {
+        let label = ui.label("Find:");
+        let mut query = app.nodes.search().to_string();
+        if ui
+            .add(egui::TextEdit::singleline(&mut query).desired_width(140.0))
+            .labelled_by(label.id)
+            .on_hover_text("List the nodes whose name contains this (case-insensitive)")
+            .changed()
+        {
+            app.nodes.set_search(&query);
+        }
+    });
+    let selected = app.nodes.selection().len();
+    ui.horizontal_wrapped(|ui| {
+        ui.label(format!("{selected} selected:"));
+        ui.add_enabled_ui(selected > 0, |ui| {
+            if ui
+                .small_button("Isolate")
+                .on_hover_text("Show only the selection (with its descendants)")
+                .clicked()
+            {
+                app.nodes.isolate_selection();
+            }
+            if ui
+                .small_button("Hide")
+                .on_hover_text("Clear the selection's checkboxes")
+                .clicked()
+            {
+                app.nodes.hide_selection();
+            }
+            if ui
+                .small_button("Frame")
+                .on_hover_text("Point the camera at the selection")
+                .clicked()
+            {
+                app.frame_selection();
             }
         });
+        if ui
+            .small_button("Show all")
+            .on_hover_text("Every node visible, hidden modes back to shaded")
+            .clicked()
+        {
+            app.nodes.show_all();
+        }
+    });
+    ui.horizontal(|ui| {
+        let mut opacity = app
+            .nodes
+            .selection()
+            .first()
+            .map_or(1.0, |&i| app.nodes.opacity[i]);
+        ui.spacing_mut().slider_width = 120.0;
+        if ui
+            .add_enabled(
+                selected > 0,
+                egui::Slider::new(&mut opacity, 0.0..=1.0).text("opacity"),
+            )
+            .on_hover_text("The selection's opacity: below 1 it is drawn see-through (order-independent), and SAO sees through it")
+            .changed()
+        {
+            app.nodes.set_selection_opacity(opacity);
+        }
+    });
+    egui::CollapsingHeader::new("Clipping")
+        .default_open(false)
+        .show(ui, |ui| clipping(app, ui));
+    ui.separator();
+    let row_height = ui.spacing().interact_size.y;
+    let rows = app.nodes.rows().len();
+    // Rows wider than the panel scroll sideways instead of widening it.
+    let mut area = egui::ScrollArea::both().auto_shrink([false, false]);
+    if let Some(node) = app.scroll_to_node.take()
+        && let Some(at) = app.nodes.rows().iter().position(|&(i, _)| i == node)
+    {
+        let spacing = ui.spacing().item_spacing.y;
+        area = area.vertical_scroll_offset((at as f32 * (row_height + spacing) - 40.0).max(0.0));
+    }
+    area.show_rows(ui, row_height, rows, |ui, range| {
+        let shown: Vec<(usize, u32)> = app.nodes.rows()[range].to_vec();
+        app.rows_laid_out = shown.len();
+        for (i, depth) in shown {
+            node_row(&mut app.nodes, ui, i, depth, row_height);
+        }
+    });
+}
+
+/// Three axis-preset planes: on, axis, position across the scene, side kept.
+fn clipping(app: &mut ViewerApp, ui: &mut egui::Ui) {
+    use crate::app::ClipAxis;
+    for (k, c) in app.clip.iter_mut().enumerate() {
+        ui.horizontal(|ui| {
+            ui.checkbox(&mut c.enabled, format!("clip {}", k + 1))
+                .on_hover_text("Cut the scene here: the prepass, SAO, the second layer and the see-through pass all leave the far side out");
+            egui::ComboBox::new(("clip axis", k), "axis")
+                .width(40.0)
+                .selected_text(format!("{:?}", c.axis))
+                .show_ui(ui, |ui| {
+                    for axis in [ClipAxis::X, ClipAxis::Y, ClipAxis::Z] {
+                        ui.selectable_value(&mut c.axis, axis, format!("{axis:?}"));
+                    }
+                });
+            ui.spacing_mut().slider_width = 80.0;
+            ui.add(egui::Slider::new(&mut c.at, 0.0..=1.0).show_value(false))
+                .on_hover_text("Where the plane lies across the scene's bounds along the axis");
+            ui.checkbox(&mut c.flip, "flip")
+                .on_hover_text("Keep the other side");
+        });
+    }
 }
 
 fn mode_help(mode: NodeMode) -> &'static str {
@@ -47,11 +159,60 @@ fn mode_help(mode: NodeMode) -> &'static str {
     }
 }
 
-fn node_row(nodes: &mut NodeTree, ui: &mut egui::Ui, i: usize) {
-    let header = |nodes: &mut NodeTree, ui: &mut egui::Ui| {
+fn node_row(nodes: &mut NodeTree, ui: &mut egui::Ui, i: usize, depth: u32, height: f32) {
+    ui.horizontal(|ui| {
+        ui.set_height(height);
+        ui.add_space(12.0 * depth.min(40) as f32);
+        if nodes.children[i].is_empty() {
+            // The expand button's room, so that the columns line up.
+            ui.add_visible(false, egui::Button::new("+").small());
+        } else {
+            let open = nodes.is_expanded(i);
+            if ui
+                .small_button(if open { "-" } else { "+" })
+                .on_hover_text(format!("{} children", nodes.children[i].len()))
+                .clicked()
+            {
+                nodes.set_expanded(i, !open);
+            }
+        }
+        let mut rgb = nodes.colors[i];
+        if egui::color_picker::color_edit_button_rgb(ui, &mut rgb)
+            .on_hover_text("This node's colour (click to change it)")
+            .changed()
+        {
+            nodes.set_color(i, rgb);
+        }
+        ui.checkbox(&mut nodes.visible[i], "")
+            .on_hover_text("Visible (with its descendants)");
+        let mut opacity = nodes.opacity[i];
+        if ui
+            .add(
+                egui::DragValue::new(&mut opacity)
+                    .range(0.0..=1.0)
+                    .speed(0.01)
+                    .fixed_decimals(2),
+            )
+            .on_hover_text("Opacity of this node and its children (1 opaque, 0 hidden)")
+            .changed()
+        {
+            nodes.set_opacity(i, opacity);
+        }
         let name = nodes.names[i].clone();
-        ui.checkbox(&mut nodes.visible[i], name)
-            .on_hover_text(format!("{} triangles in this node", nodes.triangles[i]));
+        let r = ui
+            .selectable_label(nodes.selected[i], name)
+            .on_hover_text(format!(
+                "{} triangles in this node; click: select, Ctrl/Shift-click: add",
+                nodes.triangles[i]
+            ));
+        if r.clicked() {
+            let add = ui.input(|inp| inp.modifiers.command || inp.modifiers.shift);
+            if add {
+                nodes.selected[i] = !nodes.selected[i];
+            } else {
+                nodes.select_only(Some(i));
+            }
+        }
         let mut mode = nodes.mode[i];
         ui.menu_button(format!("{} v", mode.label()), |ui| {
             for m in NodeMode::ALL {
@@ -69,17 +230,5 @@ fn node_row(nodes: &mut NodeTree, ui: &mut egui::Ui, i: usize) {
         if mode != nodes.mode[i] {
             nodes.set_mode_recursive(i, mode);
         }
-    };
-    if nodes.children[i].is_empty() {
-        ui.horizontal(|ui| header(nodes, ui));
-        return;
-    }
-    let id = ui.make_persistent_id(("node", i));
-    egui::collapsing_header::CollapsingState::load_with_default_open(ui.ctx(), id, false)
-        .show_header(ui, |ui| header(nodes, ui))
-        .body(|ui| {
-            for c in nodes.children[i].clone() {
-                node_row(nodes, ui, c);
-            }
-        });
+    });
 }

@@ -1,6 +1,6 @@
 //! The central view: sizes the render to the panel, shows it as an egui
 //! image, and turns mouse and keys on it into camera moves (and the split
-//! divider's drag).
+//! divider's drag); a click picks the node under the cursor.
 
 use crate::app::ViewerApp;
 use crate::camera::CameraMode;
@@ -62,6 +62,16 @@ pub(super) fn show(app: &mut ViewerApp, ui: &mut egui::Ui) {
         );
     }
     if !divider_active {
+        // A click (no drag) picks the node under the cursor.
+        if response.clicked()
+            && let Some(pos) = response.interact_pointer_pos()
+        {
+            let [w, h] = app.render_size;
+            let u = (pos - rect.min) / rect.size();
+            if (0.0..1.0).contains(&u.x) && (0.0..1.0).contains(&u.y) {
+                app.pick((u.x * w as f32) as u32, (u.y * h as f32) as u32);
+            }
+        }
         camera_input(app, ui, &response, rect);
     }
 }
