@@ -5,6 +5,7 @@
 
 use crate::browser::FileBrowser;
 use crate::camera::CameraController;
+use crate::clip::ClipSetting;
 use crate::effects::{GraphFrame, SceneEffects};
 use crate::nodes::{NodeMode, NodeTree};
 use crate::render::{FrameParams, RenderError, Renderer, ViewMode};
@@ -51,58 +52,6 @@ impl Default for ViewOptions {
             render_scale: 1.0,
             continuous: false,
         }
-    }
-}
-
-/// The axis a clipping plane is perpendicular to.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub enum ClipAxis {
-    /// Left-right (a sagittal cut for a standing body facing +z).
-    #[default]
-    X,
-    /// Up-down (axial).
-    Y,
-    /// Front-back (coronal).
-    Z,
-}
-
-/// One of the view's three clipping planes (axis presets).
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct ClipSetting {
-    /// Whether it cuts.
-    pub enabled: bool,
-    /// The axis it is perpendicular to.
-    pub axis: ClipAxis,
-    /// Where it lies along the axis: 0 at the scene's lower bound, 1 at its
-    /// upper (clamped to 0..=1).
-    pub at: f64,
-    /// Keep the lower side instead of the upper.
-    pub flip: bool,
-}
-
-impl ClipSetting {
-    /// The world-space plane `(n, d)` (kept where `n . x + d >= 0`) of the
-    /// scene `scene`, or `None` when off or the scene is empty.
-    pub fn plane(&self, scene: &Scene) -> Option<glam::DVec4> {
-        if !self.enabled {
-            return None;
-        }
-        let (lo, hi) = scene.bounds()?;
-        let k = self.axis as usize;
-        let t = if self.at.is_finite() {
-            self.at.clamp(0.0, 1.0)
-        } else {
-            0.5
-        };
-        let (lo, hi) = (
-            scene.origin[k] + f64::from(lo[k]),
-            scene.origin[k] + f64::from(hi[k]),
-        );
-        let at = lo + t * (hi - lo);
-        let sign = if self.flip { -1.0 } else { 1.0 };
-        let mut n = glam::DVec3::ZERO;
-        n[k] = sign;
-        Some(n.extend(-sign * at))
     }
 }
 
@@ -209,6 +158,11 @@ pub struct ViewerApp {
     pub(crate) shot: ShotOptions,
     /// The clipping planes.
     pub(crate) clip: [ClipSetting; 3],
+    /// The plane (0..3) the view's Ctrl-drag and Ctrl-click act on.
+    pub(crate) clip_target: usize,
+    /// A Ctrl-drag of a plane in progress: the plane as it was when it
+    /// began, and where the pointer was then (points).
+    clip_drag: Option<(ClipSetting, egui::Pos2)>,
     last_key: Option<FrameKey>,
     last_frame_start: Option<Instant>,
     pub(crate) view_rect: Option<egui::Rect>,
@@ -297,10 +251,9 @@ impl ViewerApp {
             browser: FileBrowser::default(),
             screenshot_path: "sao_viewer.png".into(),
             shot: ShotOptions::default(),
-            clip: [ClipSetting {
-                at: 0.5,
-                ..Default::default()
-            }; 3],
+            clip: [ClipSetting::default(); 3],
+            clip_target: 0,
+            clip_drag: None,
             last_key: None,
             last_frame_start: None,
             view_rect: None,
@@ -446,6 +399,12 @@ impl ViewerApp {
     /// The file browser's path box.
     pub fn browser_path_mut(&mut self) -> &mut String {
         &mut self.browser.path
+    }
+
+    /// The last rendered frame's size in pixels (the view's size times the
+    /// render scale).
+    pub fn render_size(&self) -> [u32; 2] {
+        self.render_size
     }
 
     /// Where the last frame's view was drawn, in points.
@@ -755,19 +714,12 @@ impl ViewerApp {
     pub(crate) fn render_view(&mut self, size: [u32; 2]) -> bool {
         let settings = self.frame_settings();
         let ao_method = self.drawn_ao_method();
+        let clip_planes = self.clip_planes();
         let Some(renderer) = self.renderer.as_mut() else {
             return false;
         };
         let (drawn, ao_only) = self.nodes.effective_cached();
         let (drawn, ao_only) = (drawn.to_vec(), ao_only.to_vec());
-        let clip_planes = sao_scene::clip::ClipPlanes::new(
-            &self
-                .clip
-                .iter()
-                .filter_map(|c| c.plane(&self.scene))
-                .collect::<Vec<_>>(),
-        )
-        .unwrap_or_default();
         let key = FrameKey {
             scene: self.scene_generation,
             view: self.camera.view(),
@@ -860,6 +812,104 @@ impl ViewerApp {
         &mut self.clip
     }
 
+    /// The plane (0..3) the view's Ctrl-drag moves and Ctrl-click orients
+    /// (the scene panel's "drag" choice).
+    pub fn clip_target(&self) -> usize {
+        self.clip_target
+    }
+
+    /// Chooses the plane the view's gestures act on (clamped to 0..3).
+    pub fn set_clip_target(&mut self, k: usize) {
+        self.clip_target = k.min(self.clip.len() - 1);
+    }
+
+    /// A Ctrl-drag in the view, the pointer at `pos` (points) in a view of
+    /// `size` points; `origin` is where the drag began if this is its first
+    /// frame. The target plane, switched on, moves along its normal so that
+    /// it follows the pointer ([`crate::drag_distance`] of the whole drag,
+    /// from the plane as it was when the drag began).
+    pub(crate) fn drag_clip(&mut self, pos: egui::Pos2, origin: egui::Pos2, size: egui::Vec2) {
+        let k = self.clip_target;
+        let (start, origin) = *self.clip_drag.get_or_insert_with(|| {
+            let plane = ClipSetting {
+                enabled: true,
+                ..self.clip[k]
+            };
+            (plane, origin)
+        });
+        let total = pos - origin;
+        let Some(plane) = start.plane(&self.scene) else {
+            return;
+        };
+        let distance = crate::clip::drag_distance(
+            plane,
+            &self.camera.view(),
+            glam::DVec2::new(f64::from(size.x), f64::from(size.y)),
+            glam::DVec2::new(f64::from(total.x), f64::from(total.y)),
+        );
+        let mut moved = start;
+        moved.move_along_normal(&self.scene, distance);
+        self.clip[k] = moved;
+    }
+
+    /// Ends a Ctrl-drag of a plane (the next one starts from where it is).
+    pub(crate) fn end_clip_drag(&mut self) {
+        self.clip_drag = None;
+    }
+
+    /// Makes plane `k` (0..3) a free plane facing the camera, its normal the
+    /// view direction, through the world point `through` (`None`: the
+    /// scene's centre), and switches it on: what lies between the camera and
+    /// that point is cut away. An index out of range changes nothing.
+    pub fn face_camera(&mut self, k: usize, through: Option<glam::DVec3>) {
+        let Some((centre, _)) = crate::clip::scene_centre(&self.scene) else {
+            return;
+        };
+        let forward = self.camera.direction();
+        if let Some(c) = self.clip.get_mut(k) {
+            c.face(&self.scene, forward, through.unwrap_or(centre));
+            c.enabled = true;
+        }
+    }
+
+    /// Ctrl-click at pixel (`x`, `y`) of the last frame: the target plane
+    /// faces the camera through the surface drawn there (the scene's centre
+    /// on sky). A readback failure is shown in the status line.
+    pub fn face_camera_at(&mut self, x: u32, y: u32) {
+        let Some(r) = self.renderer.as_ref() else {
+            return;
+        };
+        let through = match r.probe(&self.device, &self.queue, x, y) {
+            Ok(p) => p.nearest().and_then(|h| r.unproject(x, y, h.depth)),
+            Err(e) => {
+                self.notice = Some(format!("reading the pixel failed: {e}"));
+                return;
+            }
+        };
+        self.face_camera(self.clip_target, through);
+    }
+
+    /// What lies under pixel (`x`, `y`) of the last rendered frame.
+    pub fn probe(&self, x: u32, y: u32) -> Result<crate::PixelProbe, String> {
+        self.renderer
+            .as_ref()
+            .ok_or("no renderer")?
+            .probe(&self.device, &self.queue, x, y)
+    }
+
+    /// The world point drawn at pixel (`x`, `y`) of the last rendered frame
+    /// (the nearest surface there), `None` on sky.
+    pub fn world_point_at(&self, x: u32, y: u32) -> Option<glam::DVec3> {
+        let r = self.renderer.as_ref()?;
+        let hit = self.probe(x, y).ok()?.nearest()?;
+        r.unproject(x, y, hit.depth)
+    }
+
+    /// The camera (read only).
+    pub fn camera(&self) -> &CameraController {
+        &self.camera
+    }
+
     /// The enabled clipping planes in world space.
     pub fn clip_planes(&self) -> sao_scene::clip::ClipPlanes {
         let planes: Vec<glam::DVec4> = self
@@ -867,7 +917,8 @@ impl ViewerApp {
             .iter()
             .filter_map(|c| c.plane(&self.scene))
             .collect();
-        // At most three axis planes of unit normals: always valid.
+        // At most three planes of unit, finite normals (`ClipSetting::plane`
+        // leaves out the others): always valid.
         sao_scene::clip::ClipPlanes::new(&planes).unwrap_or_default()
     }
 

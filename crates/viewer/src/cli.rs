@@ -169,6 +169,7 @@ fn clip_plane(s: &str) -> Result<crate::ClipSetting, String> {
         axis,
         at,
         flip,
+        ..Default::default()
     })
 }
 

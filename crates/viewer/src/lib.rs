@@ -15,6 +15,7 @@ mod blit;
 mod browser;
 mod camera;
 mod cli;
+mod clip;
 mod effects;
 mod nodes;
 mod render;
@@ -24,15 +25,16 @@ mod ui;
 mod vertex_ao;
 
 pub use app::{
-    CPU_RENDER_SCALE, CPU_SECOND_LAYER_MAX_TRIANGLES, ClipAxis, ClipSetting, ShotOptions,
-    ViewOptions, ViewerApp, second_layer_by_default,
+    CPU_RENDER_SCALE, CPU_SECOND_LAYER_MAX_TRIANGLES, ShotOptions, ViewOptions, ViewerApp,
+    second_layer_by_default,
 };
 pub use blit::ViewBlit;
 pub use camera::{CameraController, CameraMode};
 pub use cli::{Capture, Cli, ResolutionArg, SecondLayerArg};
+pub use clip::{ClipAxis, ClipSetting, drag_distance, scene_centre};
 pub use effects::{GraphFrame, GraphPass, SceneEffects};
 pub use nodes::{NodeMode, NodeTree};
-pub use render::{FrameStats, RenderError, Renderer, ViewMode};
+pub use render::{FrameStats, PixelHit, PixelProbe, RenderError, Renderer, ViewMode};
 pub use vertex_ao::{
     AoMethod, ComputedVertexAo, ONE_PASS_ABOVE_VERTICES, VertexAoStatus, settings_for,
 };

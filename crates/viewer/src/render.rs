@@ -224,6 +224,33 @@ pub struct Renderer {
     targets: Option<Targets>,
     node_builds: u32,
     effects: Option<EffectsRenderer>,
+    /// The last frame's camera and projection (what a pixel of it shows).
+    last_camera: Option<(View, glam::DMat4)>,
+    /// Reads one pixel of the object-id and depth targets ([`Renderer::probe`]).
+    pick_pipeline: wgpu::ComputePipeline,
+}
+
+/// One surface under a pixel of the last frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PixelHit {
+    /// Its object (index in `Scene::objects`).
+    pub object: usize,
+    /// Its depth (reversed-Z: larger is nearer, 0 is the far plane).
+    pub depth: f32,
+}
+
+/// What lies under one pixel of the last frame.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PixelProbe {
+    /// The nearest opaque surface (the object-id target's), if any.
+    pub opaque: Option<PixelHit>,
+}
+
+impl PixelProbe {
+    /// The nearest surface under the pixel.
+    pub fn nearest(&self) -> Option<PixelHit> {
+        self.opaque
+    }
 }
 
 impl Renderer {
@@ -262,6 +289,18 @@ impl Renderer {
             mapped_at_creation: false,
         });
         let no_vertex_ao = stand_in(device, "no vertex AO", VERTEX_AO_FORMAT);
+        let pick_module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("viewer pick"),
+            source: wgpu::ShaderSource::Wgsl(include_str!("pick.wgsl").into()),
+        });
+        let pick_pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+            label: Some("viewer pick"),
+            layout: None,
+            module: &pick_module,
+            entry_point: Some("main"),
+            compilation_options: Default::default(),
+            cache: None,
+        });
         let gpu_scene = GpuScene::new(device, scene).map_err(RenderError::Scene)?;
         Ok(Self {
             tints: tint_buffer(device, gpu_scene.object_count()),
@@ -300,6 +339,8 @@ impl Renderer {
             targets: None,
             node_builds: 1,
             effects: None,
+            last_camera: None,
+            pick_pipeline,
         })
     }
 
@@ -446,6 +487,8 @@ impl Renderer {
         let t = self.targets.as_ref().expect("allocated above");
         let camera = Self::camera(&params.view);
         if params.mode == ViewMode::SceneEffects {
+            // The object-id target is not written in this view: nothing to pick.
+            self.last_camera = None;
             let graph = EffectsRenderer::render(
                 &mut self.effects,
                 device,
@@ -488,6 +531,7 @@ impl Renderer {
             .prepare(device, queue, &inputs, &camera, params.settings)?;
 
         let projection = camera.projection_matrix(width, height);
+        self.last_camera = Some((params.view, projection));
         let mut encoder = device.create_command_encoder(&Default::default());
         let (prepass, vertex_ao) = match (
             draws_vertex_ao,
@@ -763,9 +807,29 @@ impl Renderer {
         }
     }
 
+    /// What lies under pixel (`x`, `y`) of the last frame: the object-id
+    /// and depth targets' texels there, copied to the CPU (blocking). An
+    /// empty probe on sky, outside the image, or after a frame that wrote
+    /// no object ids (the effects view).
+    pub fn probe(
+        &self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        x: u32,
+        y: u32,
+    ) -> Result<PixelProbe, String> {
+        let t = self.targets.as_ref().ok_or("nothing rendered yet")?;
+        let id = &t.surface.object_id;
+        if self.last_camera.is_none() || x >= id.width() || y >= id.height() {
+            return Ok(PixelProbe::default());
+        }
+        let opaque = (id, &t.main.depth);
+        let [opaque, _] = self.read_hits(device, queue, [opaque, opaque], x, y)?;
+        Ok(PixelProbe { opaque })
+    }
+
     /// The object under pixel (`x`, `y`) of the last frame (its index in
-    /// `Scene::objects`), or `None` on sky or outside the image. Copies that
-    /// one texel of the prepass's object-id target to the CPU (blocking).
+    /// `Scene::objects`), or `None` on sky or outside the image.
     pub fn pick(
         &self,
         device: &wgpu::Device,
@@ -773,46 +837,101 @@ impl Renderer {
         x: u32,
         y: u32,
     ) -> Result<Option<usize>, String> {
-        let t = self.targets.as_ref().ok_or("nothing rendered yet")?;
-        let id = &t.surface.object_id;
-        if x >= id.width() || y >= id.height() {
-            return Ok(None);
-        }
-        let texel = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("picked id"),
-            size: 4,
-            usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::COPY_SRC,
+        Ok(self.probe(device, queue, x, y)?.nearest().map(|h| h.object))
+    }
+
+    /// The surface each (object id, depth) target pair holds at (`x`, `y`)
+    /// (inside both), read by a one-invocation compute pass.
+    fn read_hits(
+        &self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        pairs: [(&wgpu::Texture, &wgpu::Texture); 2],
+        x: u32,
+        y: u32,
+    ) -> Result<[Option<PixelHit>; 2], String> {
+        let at = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("picked pixel"),
+            size: 16,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
+        queue.write_buffer(&at, 0, bytemuck::cast_slice(&[x, y, 0u32, 0]));
+        let out = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("picked texels"),
+            size: 16,
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+            mapped_at_creation: false,
+        });
+        let view = |t: &wgpu::Texture| t.create_view(&Default::default());
+        let views = [
+            view(pairs[0].0),
+            view(pairs[0].1),
+            view(pairs[1].0),
+            view(pairs[1].1),
+        ];
+        use wgpu::BindingResource as R;
+        let mut entries = vec![wgpu::BindGroupEntry {
+            binding: 0,
+            resource: at.as_entire_binding(),
+        }];
+        entries.extend(views.iter().enumerate().map(|(k, v)| wgpu::BindGroupEntry {
+            binding: k as u32 + 1,
+            resource: R::TextureView(v),
+        }));
+        entries.push(wgpu::BindGroupEntry {
+            binding: 5,
+            resource: out.as_entire_binding(),
+        });
+        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("pick"),
+            layout: &self.pick_pipeline.get_bind_group_layout(0),
+            entries: &entries,
+        });
         let mut encoder = device.create_command_encoder(&Default::default());
-        encoder.copy_texture_to_buffer(
-            wgpu::TexelCopyTextureInfo {
-                texture: id,
-                mip_level: 0,
-                origin: wgpu::Origin3d { x, y, z: 0 },
-                aspect: wgpu::TextureAspect::All,
-            },
-            wgpu::TexelCopyBufferInfo {
-                buffer: &texel,
-                layout: wgpu::TexelCopyBufferLayout {
-                    offset: 0,
-                    bytes_per_row: None,
-                    rows_per_image: None,
-                },
-            },
-            wgpu::Extent3d {
-                width: 1,
-                height: 1,
-                depth_or_array_layers: 1,
-            },
-        );
+        {
+            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("pick"),
+                timestamp_writes: None,
+            });
+            pass.set_pipeline(&self.pick_pipeline);
+            pass.set_bind_group(0, &bind_group, &[]);
+            pass.dispatch_workgroups(1, 1, 1);
+        }
         queue.submit([encoder.finish()]);
-        let bytes = sao_testkit::read_buffer(device, queue, &texel, 4)?;
-        let value = u32::from_le_bytes([bytes[0], bytes[1], bytes[2], bytes[3]]);
-        Ok(value
-            .checked_sub(1)
-            .map(|i| i as usize)
-            .filter(|&i| i < self.gpu_scene.object_count()))
+        let bytes = sao_testkit::read_buffer(device, queue, &out, 16)?;
+        let words: Vec<u32> = bytes
+            .chunks_exact(4)
+            .map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]))
+            .collect();
+        let objects = self.gpu_scene.object_count();
+        Ok(std::array::from_fn(|i| {
+            let object = words[2 * i].checked_sub(1)? as usize;
+            let depth = f32::from_bits(words[2 * i + 1]);
+            (object < objects).then_some(PixelHit { object, depth })
+        }))
+    }
+
+    /// The world point shown at pixel centre (`x`, `y`) of the last frame at
+    /// `depth` (reversed-Z, as [`PixelHit::depth`]); `None` before a frame,
+    /// after one without object ids, or for the far plane.
+    pub fn unproject(&self, x: u32, y: u32, depth: f32) -> Option<DVec3> {
+        let (view, projection) = self.last_camera?;
+        let t = self.targets.as_ref()?;
+        let (w, h) = (f64::from(t.color.width()), f64::from(t.color.height()));
+        if !(depth > 0.0 && depth.is_finite()) {
+            return None;
+        }
+        let ndc = glam::DVec4::new(
+            2.0 * (f64::from(x) + 0.5) / w - 1.0,
+            1.0 - 2.0 * (f64::from(y) + 0.5) / h,
+            f64::from(depth),
+            1.0,
+        );
+        let p = projection.inverse() * ndc;
+        let p = p.truncate() / p.w;
+        let world = view.view_matrix().inverse().transform_point3(p);
+        world.is_finite().then_some(world)
     }
 
     /// The last frame's gamma-encoded image (what egui shows), if any.

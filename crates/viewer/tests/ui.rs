@@ -1375,6 +1375,7 @@ fn a_clip_leaves_no_occlusion_from_what_it_cuts_away() {
         axis: sao_viewer::ClipAxis::Y,
         at: 0.01,
         flip: true,
+        ..Default::default()
     };
     let (clipped, _) = view_picture(&mut h);
     let d = mean_abs_diff(&clipped, &without_fin, rect).unwrap();
@@ -1397,6 +1398,7 @@ fn a_clip_through_the_body_shows_its_inside() {
         axis: sao_viewer::ClipAxis::Z,
         at: 0.5,
         flip: true,
+        ..Default::default()
     };
     let planes = h.state().clip_planes();
     assert_eq!(planes.planes().len(), 1);
@@ -1413,4 +1415,221 @@ fn a_clip_through_the_body_shows_its_inside() {
     let mid = scene.origin.z + 0.5 * f64::from(lo.z + hi.z);
     let p = |z: f64| glam::DVec3::new(0.0, 0.0, z);
     assert!(planes.keeps(p(mid - 0.1)) && !planes.keeps(p(mid + 0.1)));
+}
+
+/// An opaque wall (3 x 3, z = -1, x in -1.5..1.5, y in -1..2) behind a pane
+/// (1 x 1, z = 0.5, x in -0.5..0.5, y in 0..1), seen from (0, 0.5, 4)
+/// looking down -z at (0, 0.5, 0), vertical field of view 0.9.
+fn wall_and_pane() -> sao_scene::Scene {
+    let mut wall = square("wall", -0.5, -1.0, [0.8, 0.8, 0.8, 1.0]);
+    for p in &mut wall.positions {
+        *p = glam::Vec3::new(p.x * 3.0, p.y * 3.0 - 1.0, p.z);
+    }
+    let pane = square("pane", -0.5, 0.5, [0.1, 0.3, 0.9, 1.0]);
+    let mut s = sao_scene::Scene {
+        name: "wall and pane".into(),
+        objects: vec![wall, pane],
+        ao_radius: 0.1,
+        ..Default::default()
+    };
+    s.view = sao_scene::View {
+        eye: glam::DVec3::new(0.0, 0.5, 4.0),
+        target: glam::DVec3::new(0.0, 0.5, 0.0),
+        fov_y: 0.9,
+        near: 0.1,
+        far: 100.0,
+    };
+    s
+}
+
+/// A press and release at `pos` (points) with `modifiers` held.
+fn click_at(h: &mut Harness<'static, ViewerApp>, pos: egui::Pos2, modifiers: egui::Modifiers) {
+    h.event(egui::Event::ModifiersChanged(modifiers));
+    h.event(egui::Event::PointerMoved(pos));
+    for pressed in [true, false] {
+        h.event(egui::Event::PointerButton {
+            pos,
+            button: egui::PointerButton::Primary,
+            pressed,
+            modifiers,
+        });
+    }
+    h.event(egui::Event::ModifiersChanged(egui::Modifiers::NONE));
+    h.step();
+    h.run();
+}
+
+/// A primary-button drag from `from` by `by` points (in 4 moves), with `modifiers` held.
+fn drag_by(
+    h: &mut Harness<'static, ViewerApp>,
+    from: egui::Pos2,
+    by: egui::Vec2,
+    modifiers: egui::Modifiers,
+) {
+    h.event(egui::Event::ModifiersChanged(modifiers));
+    h.event(egui::Event::PointerMoved(from));
+    h.event(egui::Event::PointerButton {
+        pos: from,
+        button: egui::PointerButton::Primary,
+        pressed: true,
+        modifiers,
+    });
+    for k in 1..=4 {
+        h.event(egui::Event::PointerMoved(from + by * (k as f32 / 4.0)));
+    }
+    h.event(egui::Event::PointerButton {
+        pos: from + by,
+        button: egui::PointerButton::Primary,
+        pressed: false,
+        modifiers,
+    });
+    h.event(egui::Event::ModifiersChanged(egui::Modifiers::NONE));
+    h.step();
+    h.run();
+}
+
+#[test]
+fn a_ctrl_drag_moves_a_clip_plane_along_its_normal_and_face_camera_turns_it() {
+    use glam::DVec3;
+    let scene = wall_and_pane();
+    let (eye, target, fov) = (scene.view.eye, scene.view.target, scene.view.fov_y);
+    let mut h = harness(None);
+    h.state_mut().set_scene(scene);
+    h.run();
+    h.get_by_label("Clipping").click();
+    h.run();
+    assert!(
+        h.query_by_label_contains("Ctrl-drag moves clip 1")
+            .is_some(),
+        "no hint in the panel"
+    );
+    let scene = h.state().scene().clone();
+    let (lo, hi) = scene.bounds().unwrap();
+    let centre = 0.5 * (lo + hi).as_dvec3();
+    let rect = h.state().view_rect().unwrap();
+    let camera = h.state().camera().view();
+    // A free plane of normal +x, 0.2 right of the centre; the target's foot
+    // on it lies at the target's depth (4), where one point of the view
+    // spans 2 * 4 * tan(fov / 2) / height world units.
+    h.state_mut().clip_mut()[0] = sao_viewer::ClipSetting {
+        enabled: true,
+        axis: sao_viewer::ClipAxis::Free,
+        normal: DVec3::X,
+        offset: 0.2,
+        ..Default::default()
+    };
+    h.run();
+    let per_point = 2.0 * (target - eye).length() * (0.5 * fov).tan() / f64::from(rect.height());
+    let ctrl = egui::Modifiers::COMMAND;
+    drag_by(&mut h, rect.center(), egui::vec2(40.0, 0.0), ctrl);
+    let c = h.state_mut().clip_mut()[0];
+    let expected = 0.2 + 40.0 * per_point;
+    eprintln!(
+        "free plane after a 40-point drag right: offset {:.5} (expected {expected:.5})",
+        c.offset
+    );
+    assert!(
+        (c.offset - expected).abs() < 1e-3 * expected,
+        "offset {} after the drag, expected {expected}",
+        c.offset
+    );
+    assert_eq!(c.normal, DVec3::X, "the drag turned the plane");
+    assert_eq!(
+        h.state().camera().view(),
+        camera,
+        "the drag moved the camera"
+    );
+    // A preset (x, at 0.5) dragged left: its position drops by the same
+    // distance over the scene's width.
+    h.state_mut().clip_mut()[0] = sao_viewer::ClipSetting {
+        enabled: true,
+        axis: sao_viewer::ClipAxis::X,
+        at: 0.5,
+        ..Default::default()
+    };
+    h.run();
+    drag_by(&mut h, rect.center(), egui::vec2(-40.0, 0.0), ctrl);
+    let at = h.state_mut().clip_mut()[0].at;
+    let expected = 0.5 - 40.0 * per_point / f64::from(hi.x - lo.x);
+    assert!(
+        (at - expected).abs() < 1e-3,
+        "preset at {at}, expected {expected}"
+    );
+    // Without Ctrl the same drag turns the camera and leaves the plane.
+    drag_by(
+        &mut h,
+        rect.center(),
+        egui::vec2(-40.0, 0.0),
+        egui::Modifiers::NONE,
+    );
+    assert_eq!(h.state_mut().clip_mut()[0].at, at);
+    assert_ne!(h.state().camera().view(), camera);
+    h.get_by_label("Reset camera").click();
+    h.run();
+    assert_eq!(h.state().camera().view().eye, camera.eye);
+
+    // Plane 2 made free in the panel's terms, then "Face camera 2": its
+    // normal is the view direction, through the scene's centre.
+    h.state_mut().clip_mut()[0].enabled = false;
+    h.state_mut().clip_mut()[1] = sao_viewer::ClipSetting {
+        axis: sao_viewer::ClipAxis::Free,
+        normal: DVec3::Y,
+        ..Default::default()
+    };
+    h.run();
+    h.get_by_label("Face camera 2").click();
+    h.run();
+    let forward = (target - eye).normalize();
+    let c = h.state_mut().clip_mut()[1];
+    assert!(c.enabled, "facing the camera switches the plane on");
+    assert!(
+        (c.normal.normalize() - forward).length() < 1e-9,
+        "normal {} is not the view direction {forward}",
+        c.normal
+    );
+    assert!(
+        c.offset.abs() < 1e-9,
+        "not through the centre: {}",
+        c.offset
+    );
+    let planes = h.state().clip_planes();
+    assert!(planes.keeps(centre + 0.1 * forward) && !planes.keeps(centre - 0.1 * forward));
+    // It cuts the pane (in front of the centre) in the prepass: the wall is
+    // drawn where the pane was; and in the truth's clipped triangles.
+    let [w, hgt] = h.state().render_size();
+    let hit = h.state().probe(w / 2, hgt / 2).unwrap().nearest().unwrap();
+    assert_eq!(scene.objects[hit.object].name, "wall");
+    let clipped = planes.clip_scene(&scene);
+    assert!(
+        clipped.objects[1].indices.is_empty(),
+        "the pane survives in the truth"
+    );
+    assert_eq!(clipped.objects[0].indices, scene.objects[0].indices);
+    // Dragging a plane that faces the camera: up pushes it away, one point
+    // of drag per point of the view at its depth (5 - 0.25 ... the target's
+    // foot on it lies at z = centre.z).
+    h.state_mut().set_clip_target(1);
+    h.run();
+    drag_by(&mut h, rect.center(), egui::vec2(0.0, -30.0), ctrl);
+    let depth = eye.z - centre.z;
+    let expected = 30.0 * 2.0 * depth * (0.5 * fov).tan() / f64::from(rect.height());
+    let offset = h.state_mut().clip_mut()[1].offset;
+    assert!(
+        (offset - expected).abs() < 1e-3 * expected,
+        "facing plane offset {offset}, expected {expected}"
+    );
+    // Ctrl-click on the wall (right of the pane, which spans about 70
+    // points either side of the centre): the plane faces the camera through
+    // the wall's point there (z = -1): offset -1 - centre.z along -z.
+    let on_wall = rect.center() + egui::vec2(88.0, 0.0);
+    assert!(rect.contains(on_wall), "{rect:?}");
+    click_at(&mut h, on_wall, ctrl);
+    let c = h.state_mut().clip_mut()[1];
+    let expected = -(-1.0 - centre.z);
+    assert!(
+        (c.offset - expected).abs() < 1e-3,
+        "Ctrl-click offset {}, expected {expected}",
+        c.offset
+    );
+    assert!((c.normal.normalize() - forward).length() < 1e-9);
 }

@@ -127,28 +127,79 @@ pub(super) fn show(app: &mut ViewerApp, ui: &mut egui::Ui) {
     });
 }
 
-/// Three axis-preset planes: on, axis, position across the scene, side kept.
+/// Three planes, each an axis preset (position across the scene, side kept)
+/// or free (normal, offset, "face camera"); which one the view's Ctrl-drag
+/// and Ctrl-click act on; a hint saying how.
 fn clipping(app: &mut ViewerApp, ui: &mut egui::Ui) {
-    use crate::app::ClipAxis;
+    use crate::clip::ClipAxis;
+    let mut face = None;
+    let scene = &app.scene;
     for (k, c) in app.clip.iter_mut().enumerate() {
-        ui.horizontal(|ui| {
+        ui.horizontal_wrapped(|ui| {
             ui.checkbox(&mut c.enabled, format!("clip {}", k + 1))
                 .on_hover_text("Cut the scene here: the prepass, SAO, the second layer and the see-through pass all leave the far side out");
+            let before = c.axis;
             egui::ComboBox::new(("clip axis", k), "axis")
-                .width(40.0)
-                .selected_text(format!("{:?}", c.axis))
+                .width(48.0)
+                .selected_text(c.axis.label())
                 .show_ui(ui, |ui| {
-                    for axis in [ClipAxis::X, ClipAxis::Y, ClipAxis::Z] {
-                        ui.selectable_value(&mut c.axis, axis, format!("{axis:?}"));
+                    for axis in ClipAxis::ALL {
+                        ui.selectable_value(&mut c.axis, axis, axis.label());
                     }
                 });
-            ui.spacing_mut().slider_width = 80.0;
-            ui.add(egui::Slider::new(&mut c.at, 0.0..=1.0).show_value(false))
-                .on_hover_text("Where the plane lies across the scene's bounds along the axis");
-            ui.checkbox(&mut c.flip, "flip")
-                .on_hover_text("Keep the other side");
+            if c.axis == ClipAxis::Free && before != ClipAxis::Free {
+                // Free starts as the preset it was: nothing moves.
+                c.axis = before;
+                c.make_free(scene);
+            }
+            ui.radio_value(&mut app.clip_target, k, "drag")
+                .on_hover_text("Ctrl-drag in the view moves this plane along its normal; Ctrl-click turns it to face the camera");
         });
+        ui.horizontal_wrapped(|ui| {
+            ui.add_space(18.0);
+            if c.axis == ClipAxis::Free {
+                ui.label("n");
+                for v in [&mut c.normal.x, &mut c.normal.y, &mut c.normal.z] {
+                    ui.add(egui::DragValue::new(v).speed(0.01).range(-1.0..=1.0).max_decimals(3))
+                        .on_hover_text("The plane's normal (world space; the side it points to is kept)");
+                }
+                let radius = crate::clip::scene_centre(scene).map_or(1.0, |(_, r)| r);
+                ui.add(
+                    egui::DragValue::new(&mut c.offset)
+                        .speed(radius * 0.005)
+                        .range(-radius..=radius)
+                        .max_decimals(3)
+                        .prefix("offset "),
+                )
+                .on_hover_text("Distance of the plane from the scene's centre along its normal, world units");
+                if ui
+                    .small_button(format!("Face camera {}", k + 1))
+                    .on_hover_text("Normal = the view direction, through the scene's centre: cuts away the near half")
+                    .clicked()
+                {
+                    face = Some(k);
+                }
+            } else {
+                ui.spacing_mut().slider_width = 80.0;
+                ui.add(egui::Slider::new(&mut c.at, 0.0..=1.0).show_value(false))
+                    .on_hover_text("Where the plane lies across the scene's bounds along the axis");
+                ui.checkbox(&mut c.flip, "flip")
+                    .on_hover_text("Keep the other side");
+            }
+        });
+        if c.enabled
+            && let Some(problem) = c.problem()
+        {
+            ui.colored_label(ui.visuals().warn_fg_color, problem);
+        }
     }
+    if let Some(k) = face {
+        app.face_camera(k, None);
+    }
+    ui.weak(format!(
+        "In the view: Ctrl-drag moves clip {} along its normal; Ctrl-click turns it to face the camera through the point clicked (\"drag\" picks the plane).",
+        app.clip_target + 1
+    ));
 }
 
 fn mode_help(mode: NodeMode) -> &'static str {

@@ -1,6 +1,8 @@
 //! The central view: sizes the render to the panel, shows it as an egui
 //! image, and turns mouse and keys on it into camera moves (and the split
-//! divider's drag); a click picks the node under the cursor.
+//! divider's drag); a click picks the node under the cursor; Ctrl-drag
+//! moves a clipping plane along its normal and Ctrl-click turns it to face
+//! the camera.
 
 use crate::app::ViewerApp;
 use crate::camera::CameraMode;
@@ -62,17 +64,39 @@ pub(super) fn show(app: &mut ViewerApp, ui: &mut egui::Ui) {
         );
     }
     if !divider_active {
-        // A click (no drag) picks the node under the cursor.
-        if response.clicked()
-            && let Some(pos) = response.interact_pointer_pos()
-        {
+        let command = ui.input(|i| i.modifiers.command);
+        let pixel = |pos: egui::Pos2| {
             let [w, h] = app.render_size;
             let u = (pos - rect.min) / rect.size();
-            if (0.0..1.0).contains(&u.x) && (0.0..1.0).contains(&u.y) {
-                app.pick((u.x * w as f32) as u32, (u.y * h as f32) as u32);
+            ((0.0..1.0).contains(&u.x) && (0.0..1.0).contains(&u.y))
+                .then_some(((u.x * w as f32) as u32, (u.y * h as f32) as u32))
+        };
+        // A click (no drag) picks the node under the cursor; Ctrl-click
+        // turns the target clipping plane to face the camera there.
+        if response.clicked()
+            && let Some((x, y)) = response.interact_pointer_pos().and_then(pixel)
+        {
+            if command {
+                app.face_camera_at(x, y);
+            } else {
+                app.pick(x, y);
             }
         }
-        camera_input(app, ui, &response, rect);
+        // Ctrl-drag moves the target clipping plane instead of the camera.
+        if command
+            && response.dragged_by(egui::PointerButton::Primary)
+            && let Some(pos) = response.interact_pointer_pos()
+        {
+            let origin = if response.drag_started() {
+                ui.input(|i| i.pointer.press_origin()).unwrap_or(pos)
+            } else {
+                pos - response.drag_delta()
+            };
+            app.drag_clip(pos, origin, rect.size());
+        } else {
+            app.end_clip_drag();
+            camera_input(app, ui, &response, rect);
+        }
     }
 }
 
