@@ -160,6 +160,8 @@ pub struct ViewerApp {
     pub(crate) clip: [ClipSetting; 3],
     /// The plane (0..3) the view's Ctrl-drag and Ctrl-click act on.
     pub(crate) clip_target: usize,
+    /// A plain click in the view picks through see-through nodes (Alt-click: the other way).
+    pub(crate) pick_through: bool,
     /// A Ctrl-drag of a plane in progress: the plane as it was when it
     /// began, and where the pointer was then (points).
     clip_drag: Option<(ClipSetting, egui::Pos2)>,
@@ -254,6 +256,7 @@ impl ViewerApp {
             clip: [ClipSetting::default(); 3],
             clip_target: 0,
             clip_drag: None,
+            pick_through: false,
             last_key: None,
             last_frame_start: None,
             view_rect: None,
@@ -423,15 +426,19 @@ impl ViewerApp {
         &self.nodes
     }
 
-    /// Selects the node drawn at pixel (`x`, `y`) of the last rendered
-    /// frame (the prepass's object id, read back for that pixel), reveals
-    /// and scrolls to its row, and returns it; sky or a pixel outside the
-    /// frame clears the selection. A readback failure is shown in the status line.
-    pub fn pick(&mut self, x: u32, y: u32) -> Option<usize> {
+    /// Selects the node a click at pixel (`x`, `y`) of the last rendered
+    /// frame picks: the nearest one drawn there, see-through or opaque
+    /// (`through` false), or the first opaque one behind any see-through
+    /// ones (`through` true); reveals and scrolls to its row, and returns it.
+    /// Sky or a pixel outside the frame clears the selection. A readback
+    /// failure is shown in the status line. The view's click picks with
+    /// `through` as the scene panel's "pick through" box says, Alt-click
+    /// the other way.
+    pub fn pick_with(&mut self, x: u32, y: u32, through: bool) -> Option<usize> {
         let picked = match self
             .renderer
-            .as_ref()?
-            .pick(&self.device, &self.queue, x, y)
+            .as_mut()?
+            .pick(&self.device, &self.queue, x, y, through)
         {
             Ok(p) => p,
             Err(e) => {
@@ -447,6 +454,17 @@ impl ViewerApp {
             self.notice = Some(format!("picked {}", self.nodes.names[i]));
         }
         picked
+    }
+
+    /// [`ViewerApp::pick_with`] the nearest node (see-through ones included).
+    pub fn pick(&mut self, x: u32, y: u32) -> Option<usize> {
+        self.pick_with(x, y, false)
+    }
+
+    /// Whether a plain click in the view picks through see-through nodes
+    /// (the scene panel's box; Alt-click does the other).
+    pub fn pick_through_mut(&mut self) -> &mut bool {
+        &mut self.pick_through
     }
 
     /// Points the camera at the selected nodes (with their descendants),
@@ -876,7 +894,7 @@ impl ViewerApp {
     /// faces the camera through the surface drawn there (the scene's centre
     /// on sky). A readback failure is shown in the status line.
     pub fn face_camera_at(&mut self, x: u32, y: u32) {
-        let Some(r) = self.renderer.as_ref() else {
+        let Some(r) = self.renderer.as_mut() else {
             return;
         };
         let through = match r.probe(&self.device, &self.queue, x, y) {
@@ -890,19 +908,18 @@ impl ViewerApp {
     }
 
     /// What lies under pixel (`x`, `y`) of the last rendered frame.
-    pub fn probe(&self, x: u32, y: u32) -> Result<crate::PixelProbe, String> {
+    pub fn probe(&mut self, x: u32, y: u32) -> Result<crate::PixelProbe, String> {
         self.renderer
-            .as_ref()
+            .as_mut()
             .ok_or("no renderer")?
             .probe(&self.device, &self.queue, x, y)
     }
 
     /// The world point drawn at pixel (`x`, `y`) of the last rendered frame
     /// (the nearest surface there), `None` on sky.
-    pub fn world_point_at(&self, x: u32, y: u32) -> Option<glam::DVec3> {
-        let r = self.renderer.as_ref()?;
+    pub fn world_point_at(&mut self, x: u32, y: u32) -> Option<glam::DVec3> {
         let hit = self.probe(x, y).ok()?.nearest()?;
-        r.unproject(x, y, hit.depth)
+        self.renderer.as_ref()?.unproject(x, y, hit.depth)
     }
 
     /// The camera (read only).

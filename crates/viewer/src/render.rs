@@ -197,6 +197,9 @@ struct Targets {
     second: Option<wgpu::Texture>,
     /// The transparency targets; allocated on the first frame with a see-through object.
     oit: Option<OitTargets>,
+    /// The see-through objects' depth and ids, rendered only when a click
+    /// picks ([`Renderer::probe`]).
+    pick: Option<(PrepassTargets, SurfaceTargets)>,
 }
 
 /// The viewer's GPU pipeline for one scene.
@@ -226,6 +229,9 @@ pub struct Renderer {
     effects: Option<EffectsRenderer>,
     /// The last frame's camera and projection (what a pixel of it shows).
     last_camera: Option<(View, glam::DMat4)>,
+    /// The last frame's see-through objects (what [`Renderer::probe`] draws
+    /// into the pick targets).
+    last_see_through: Vec<bool>,
     /// Reads one pixel of the object-id and depth targets ([`Renderer::probe`]).
     pick_pipeline: wgpu::ComputePipeline,
 }
@@ -244,12 +250,30 @@ pub struct PixelHit {
 pub struct PixelProbe {
     /// The nearest opaque surface (the object-id target's), if any.
     pub opaque: Option<PixelHit>,
+    /// The nearest see-through surface (opacity between 0 and 1), whether
+    /// in front of the opaque one or behind it, if any.
+    pub see_through: Option<PixelHit>,
 }
 
 impl PixelProbe {
-    /// The nearest surface under the pixel.
+    /// The nearest surface under the pixel, see-through or opaque (a
+    /// see-through one behind the opaque one is not drawn there).
     pub fn nearest(&self) -> Option<PixelHit> {
-        self.opaque
+        match (self.opaque, self.see_through) {
+            (Some(o), Some(s)) if s.depth > o.depth => Some(s),
+            (Some(o), _) => Some(o),
+            (None, s) => s,
+        }
+    }
+
+    /// What a click picks: the nearest surface, or with `through` the
+    /// first opaque one (through see-through surfaces in front of it).
+    pub fn pick(&self, through: bool) -> Option<usize> {
+        if through {
+            self.opaque.map(|h| h.object)
+        } else {
+            self.nearest().map(|h| h.object)
+        }
     }
 }
 
@@ -340,6 +364,7 @@ impl Renderer {
             node_builds: 1,
             effects: None,
             last_camera: None,
+            last_see_through: Vec::new(),
             pick_pipeline,
         })
     }
@@ -532,6 +557,7 @@ impl Renderer {
 
         let projection = camera.projection_matrix(width, height);
         self.last_camera = Some((params.view, projection));
+        self.last_see_through.clone_from(&see_through);
         let mut encoder = device.create_command_encoder(&Default::default());
         let (prepass, vertex_ao) = match (
             draws_vertex_ao,
@@ -687,6 +713,7 @@ impl Renderer {
             vertex_ao: None,
             second: None,
             oit: None,
+            pick: None,
         }
     }
 
@@ -808,36 +835,80 @@ impl Renderer {
     }
 
     /// What lies under pixel (`x`, `y`) of the last frame: the object-id
-    /// and depth targets' texels there, copied to the CPU (blocking). An
-    /// empty probe on sky, outside the image, or after a frame that wrote
-    /// no object ids (the effects view).
+    /// and depth targets' texels there, read back (blocking), and, when the
+    /// frame had see-through objects (which the prepass leaves out), theirs:
+    /// they are drawn for this into pick targets of their own (the prepass
+    /// with the frame's camera and clipping planes, see-through objects
+    /// only), so picking costs nothing per frame. An empty probe on sky,
+    /// outside the image, or after a frame that wrote no object ids (the
+    /// effects view).
     pub fn probe(
-        &self,
+        &mut self,
         device: &wgpu::Device,
         queue: &wgpu::Queue,
         x: u32,
         y: u32,
     ) -> Result<PixelProbe, String> {
-        let t = self.targets.as_ref().ok_or("nothing rendered yet")?;
-        let id = &t.surface.object_id;
-        if self.last_camera.is_none() || x >= id.width() || y >= id.height() {
+        let Some((view, projection)) = self.last_camera else {
+            return Ok(PixelProbe::default());
+        };
+        let t = self.targets.as_mut().ok_or("nothing rendered yet")?;
+        let (w, h) = (t.color.width(), t.color.height());
+        if x >= w || y >= h {
             return Ok(PixelProbe::default());
         }
-        let opaque = (id, &t.main.depth);
-        let [opaque, _] = self.read_hits(device, queue, [opaque, opaque], x, y)?;
-        Ok(PixelProbe { opaque })
+        let see_through = self.last_see_through.iter().any(|&b| b);
+        if see_through && t.pick.is_none() {
+            let surface = self
+                .prepass
+                .surface_targets(device, w, h)
+                .expect("the main prepass writes the surface targets");
+            t.pick = Some((self.prepass.targets(device, w, h), surface));
+        }
+        let t = self.targets.as_ref().expect("allocated");
+        let opaque = (&t.surface.object_id, &t.main.depth);
+        let behind = match (&t.pick, see_through) {
+            (Some((depth, surface)), true) => {
+                let mut encoder = device.create_command_encoder(&Default::default());
+                // The frame's clipping planes are still set on the prepass.
+                self.prepass
+                    .encode_with_surface(
+                        queue,
+                        &mut encoder,
+                        &self.gpu_scene,
+                        depth,
+                        surface,
+                        None,
+                        &view,
+                        projection,
+                        &self.last_see_through,
+                    )
+                    .map_err(|e| e.to_string())?;
+                queue.submit([encoder.finish()]);
+                Some((&surface.object_id, &depth.depth))
+            }
+            _ => None,
+        };
+        let [opaque, see_through] =
+            self.read_hits(device, queue, [opaque, behind.unwrap_or(opaque)], x, y)?;
+        Ok(PixelProbe {
+            opaque,
+            see_through: see_through.filter(|_| behind.is_some()),
+        })
     }
 
-    /// The object under pixel (`x`, `y`) of the last frame (its index in
-    /// `Scene::objects`), or `None` on sky or outside the image.
+    /// The object a click at pixel (`x`, `y`) of the last frame picks (its
+    /// index in `Scene::objects`; [`PixelProbe::pick`]), or `None` on sky or
+    /// outside the image.
     pub fn pick(
-        &self,
+        &mut self,
         device: &wgpu::Device,
         queue: &wgpu::Queue,
         x: u32,
         y: u32,
+        through: bool,
     ) -> Result<Option<usize>, String> {
-        Ok(self.probe(device, queue, x, y)?.nearest().map(|h| h.object))
+        Ok(self.probe(device, queue, x, y)?.pick(through))
     }
 
     /// The surface each (object id, depth) target pair holds at (`x`, `y`)

@@ -1597,7 +1597,12 @@ fn a_ctrl_drag_moves_a_clip_plane_along_its_normal_and_face_camera_turns_it() {
     // It cuts the pane (in front of the centre) in the prepass: the wall is
     // drawn where the pane was; and in the truth's clipped triangles.
     let [w, hgt] = h.state().render_size();
-    let hit = h.state().probe(w / 2, hgt / 2).unwrap().nearest().unwrap();
+    let hit = h
+        .state_mut()
+        .probe(w / 2, hgt / 2)
+        .unwrap()
+        .nearest()
+        .unwrap();
     assert_eq!(scene.objects[hit.object].name, "wall");
     let clipped = planes.clip_scene(&scene);
     assert!(
@@ -1632,4 +1637,64 @@ fn a_ctrl_drag_moves_a_clip_plane_along_its_normal_and_face_camera_turns_it() {
         c.offset
     );
     assert!((c.normal.normalize() - forward).length() < 1e-9);
+}
+
+#[test]
+fn a_click_picks_the_nearest_see_through_organ_and_alt_click_picks_through_it() {
+    let mut h = harness(None);
+    h.state_mut().set_scene(wall_and_pane());
+    h.run();
+    let (wall, pane) = (0, 1);
+    let centre = h.state().view_rect().unwrap().center();
+    let alt = egui::Modifiers::ALT;
+    let none = egui::Modifiers::NONE;
+    let picked = |h: &mut Harness<'static, ViewerApp>, modifiers| {
+        click_at(h, centre, modifiers);
+        h.state().nodes().selection()
+    };
+    // Opaque pane in front of the wall: the pane, with or without Alt.
+    assert_eq!(picked(&mut h, none), vec![pane]);
+    assert_eq!(picked(&mut h, alt), vec![pane]);
+    // The pane see-through (left out of the prepass and its object ids): a
+    // click still selects it, Alt-click the opaque wall behind it.
+    h.state_mut().nodes_mut().set_opacity(pane, 0.4);
+    h.run();
+    assert_eq!(picked(&mut h, none), vec![pane], "the see-through pane");
+    assert_eq!(picked(&mut h, alt), vec![wall], "through the pane");
+    // The panel's box swaps the two.
+    h.get_by_label("Click picks through see-through").click();
+    h.run();
+    assert!(*h.state_mut().pick_through_mut());
+    assert_eq!(picked(&mut h, none), vec![wall]);
+    assert_eq!(picked(&mut h, alt), vec![pane]);
+    *h.state_mut().pick_through_mut() = false;
+    // A see-through wall behind an opaque pane: the pane is nearer.
+    h.state_mut().nodes_mut().set_opacity(pane, 1.0);
+    h.state_mut().nodes_mut().set_opacity(wall, 0.4);
+    h.run();
+    assert_eq!(
+        picked(&mut h, none),
+        vec![pane],
+        "the wall is behind the pane"
+    );
+    // Beside the pane only the see-through wall is there: a click selects
+    // it, Alt-click finds nothing opaque (sky) and clears the selection.
+    let rect = h.state().view_rect().unwrap();
+    let beside = rect.center() + egui::vec2(88.0, 0.0);
+    click_at(&mut h, beside, none);
+    assert_eq!(h.state().nodes().selection(), vec![wall]);
+    click_at(&mut h, beside, alt);
+    assert!(h.state().nodes().selection().is_empty());
+    // A clipped-away see-through pane is not picked.
+    h.state_mut().nodes_mut().set_opacity(wall, 1.0);
+    h.state_mut().nodes_mut().set_opacity(pane, 0.4);
+    h.state_mut().clip_mut()[0] = sao_viewer::ClipSetting {
+        enabled: true,
+        axis: sao_viewer::ClipAxis::Z,
+        at: 0.2,
+        flip: true,
+        ..Default::default()
+    };
+    h.run();
+    assert_eq!(picked(&mut h, none), vec![wall], "the pane is clipped away");
 }

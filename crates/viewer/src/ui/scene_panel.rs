@@ -104,6 +104,8 @@ pub(super) fn show(app: &mut ViewerApp, ui: &mut egui::Ui) {
             app.nodes.set_selection_opacity(opacity);
         }
     });
+    ui.checkbox(&mut app.pick_through, "Click picks through see-through")
+        .on_hover_text("Off: a click in the view selects the nearest node under the cursor, see-through ones included; on: the first opaque node behind them. Alt-click does the other");
     egui::CollapsingHeader::new("Clipping")
         .default_open(false)
         .show(ui, |ui| clipping(app, ui));

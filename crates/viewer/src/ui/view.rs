@@ -64,14 +64,15 @@ pub(super) fn show(app: &mut ViewerApp, ui: &mut egui::Ui) {
         );
     }
     if !divider_active {
-        let command = ui.input(|i| i.modifiers.command);
+        let (command, alt) = ui.input(|i| (i.modifiers.command, i.modifiers.alt));
         let pixel = |pos: egui::Pos2| {
             let [w, h] = app.render_size;
             let u = (pos - rect.min) / rect.size();
             ((0.0..1.0).contains(&u.x) && (0.0..1.0).contains(&u.y))
                 .then_some(((u.x * w as f32) as u32, (u.y * h as f32) as u32))
         };
-        // A click (no drag) picks the node under the cursor; Ctrl-click
+        // A click (no drag) picks the node under the cursor (see-through
+        // ones included, or through them: the panel's box, Alt); Ctrl-click
         // turns the target clipping plane to face the camera there.
         if response.clicked()
             && let Some((x, y)) = response.interact_pointer_pos().and_then(pixel)
@@ -79,7 +80,8 @@ pub(super) fn show(app: &mut ViewerApp, ui: &mut egui::Ui) {
             if command {
                 app.face_camera_at(x, y);
             } else {
-                app.pick(x, y);
+                // Alt-click picks the other way from the panel's box.
+                app.pick_with(x, y, app.pick_through != alt);
             }
         }
         // Ctrl-drag moves the target clipping plane instead of the camera.
