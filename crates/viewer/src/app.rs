@@ -769,6 +769,7 @@ impl ViewerApp {
             .map(|t| (start - t).as_secs_f64() * 1e3);
         self.last_frame_start = Some(start);
         let params = FrameParams {
+            scene: &self.scene,
             view: key.view,
             settings: &key.settings,
             visible: &key.drawn,
@@ -986,6 +987,7 @@ impl ViewerApp {
         let depth = depth_range(&self.scene, &view);
         let renderer = self.renderer.as_mut().ok_or("no renderer")?;
         let params = FrameParams {
+            scene: &self.scene,
             view,
             settings: &settings,
             visible: &drawn,
@@ -1010,6 +1012,20 @@ impl ViewerApp {
         self.last_key = None;
         crate::screenshot::save_png(&img, path)?;
         Ok([w, h])
+    }
+
+    /// The last rendered frame (the render alone, at its size in pixels).
+    pub fn view_image(&self) -> Result<image::RgbaImage, String> {
+        let r = self.renderer.as_ref().ok_or("no renderer")?;
+        r.read_color(&self.device, &self.queue)
+    }
+
+    /// What the effects view's render graph drew in the last effects-view
+    /// frame, before the nodes' colours and the see-through nodes were
+    /// composited over it (the render's size in pixels).
+    pub fn effects_picture(&self) -> Result<image::RgbaImage, String> {
+        let r = self.renderer.as_ref().ok_or("no renderer")?;
+        r.read_effects_picture(&self.device, &self.queue)
     }
 
     /// Saves the current view (the render alone) as PNG.

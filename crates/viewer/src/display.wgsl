@@ -9,7 +9,8 @@ struct Params {
     // Camera-space xy = ((pixel + 0.5) * xy + zw) * -z (perspective).
     proj_info: vec4<f32>,
     // 0 with AO, 1 without AO, 2 AO only, 3 split, 4 linear depth,
-    // 5 normals reconstructed from depth, 6 one z-pyramid mip.
+    // 5 normals reconstructed from depth, 6 one z-pyramid mip, 7 the effects
+    // graph's picture with the colours and see-through objects composited.
     mode: u32,
     // Split view: first pixel column of the "after" (with AO) side.
     split_x: u32,
@@ -23,6 +24,9 @@ struct Params {
     ao_method: u32,
     // 1 when the transparency targets hold see-through objects to composite.
     has_oit: u32,
+    // Mode 7 (the effects graph's picture): 1 when the graph tone-mapped it
+    // (environment lighting), 0 when it is plain gamma-encoded shading.
+    effects_tonemap: u32,
 }
 @group(0) @binding(0) var<uniform> P: Params;
 @group(0) @binding(1) var normals: texture_2d<f32>;
@@ -41,6 +45,9 @@ struct Params {
 // Weighted blended OIT (sao_scene::oit): the weighted sum and the revealage.
 @group(0) @binding(11) var oit_accum: texture_2d<f32>;
 @group(0) @binding(12) var oit_reveal: texture_2d<f32>;
+// Mode 7: the effects graph's picture (a grey DEFAULT_ALBEDO material, gamma-
+// encoded, tone-mapped when effects_tonemap is 1); a 1x1 stand-in otherwise.
+@group(0) @binding(13) var effects_lit: texture_2d<f32>;
 
 const AO_SAO: u32 = 0u;
 const AO_VERTEX: u32 = 1u;
@@ -111,6 +118,37 @@ fn reconstructed_normal(p: vec2<i32>, dims: vec2<i32>) -> vec3<f32> {
     return normalize(cross(dy, dx));
 }
 
+// The effects graph's display transform and its inverse (sao-graph's
+// common.wgsl `display`: 1 - exp(-x * EXPOSURE), EXPOSURE 1, then gamma 2.2;
+// its plain shading: shading.wgsl's display_encode). The unit test
+// `render::tests::the_effects_decode_follows_the_graphs_display_transform`
+// fails if sao-graph's constants change.
+fn effects_decode(v: vec3<f32>) -> vec3<f32> {
+    let m = pow(clamp(v, vec3<f32>(0.0), vec3<f32>(1.0)), vec3<f32>(2.2));
+    if (P.effects_tonemap == 1u) {
+        return -log(max(vec3<f32>(1.0) - m, vec3<f32>(1e-6)));
+    }
+    return m;
+}
+
+fn effects_encode(c: vec3<f32>) -> vec4<f32> {
+    if (P.effects_tonemap == 1u) {
+        let mapped = vec3<f32>(1.0) - exp(-max(c, vec3<f32>(0.0)));
+        return vec4<f32>(pow(clamp(mapped, vec3<f32>(0.0), vec3<f32>(1.0)), vec3<f32>(1.0 / 2.2)), 1.0);
+    }
+    return display_encode(c);
+}
+
+// The see-through objects at `p`: their weighted average colour (linear,
+// for display_encode) in rgb, the revealage (the share of what lies behind
+// that shows through) in w.
+fn see_through_at(p: vec2<i32>) -> vec4<f32> {
+    let acc = textureLoad(oit_accum, inside(p, textureDimensions(oit_accum)), 0);
+    let reveal = clamp(textureLoad(oit_reveal, inside(p, textureDimensions(oit_reveal)), 0).x, 0.0, 1.0);
+    let mean = clamp(acc.rgb / max(acc.a, 1e-5), vec3<f32>(0.0), vec3<f32>(1.0));
+    return vec4<f32>(mean, reveal);
+}
+
 @compute @workgroup_size(8, 8)
 fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let dims = vec2<i32>(textureDimensions(out_color));
@@ -137,6 +175,26 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
             let lp = min(p >> vec2<u32>(P.mip), vec2<i32>(textureDimensions(zpyr, P.mip)) - 1);
             c = depth_grey(textureLoad(zpyr, lp, i32(P.mip)).x);
         }
+        case 7u: {
+            // The graph shaded a grey material: its radiance scaled by the
+            // albedo over that grey is the object's colour under the same
+            // light (both composites are linear in the albedo); sky as drawn.
+            c = effects_decode(textureLoad(effects_lit, inside(p, textureDimensions(effects_lit)), 0).rgb);
+            let id = textureLoad(object_id, inside(p, textureDimensions(object_id)), 0).x;
+            if (id > 0u) {
+                c = c * albedo_at(p) / DEFAULT_ALBEDO;
+            }
+            if (P.has_oit == 1u) {
+                // The see-through surfaces as the other views show them
+                // (their colour displayed by display_encode, taken back to
+                // the graph's radiance), blended in that radiance.
+                let s = see_through_at(p);
+                let mean = effects_decode(display_encode(s.rgb).rgb);
+                c = c * s.w + mean * (1.0 - s.w);
+            }
+            textureStore(out_color, p, effects_encode(c));
+            return;
+        }
         default: {
             let d = textureLoad(depth_all, inside(p, textureDimensions(depth_all)), 0);
             let mask = textureLoad(depth_ao_only, inside(p, textureDimensions(depth_ao_only)), 0);
@@ -153,13 +211,11 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
                 c = shade_lit_albedo(nw.xyz, P.sun.xyz, select(1.0, a, with_ao), albedo_at(p));
             }
             if (P.has_oit == 1u && P.mode != 2u) {
-                // Over the opaque frame: the weighted average colour of the
-                // see-through surfaces, covering 1 - revealage of it (not in
-                // the AO-only view: see-through objects are not in the AO).
-                let acc = textureLoad(oit_accum, inside(p, textureDimensions(oit_accum)), 0);
-                let reveal = clamp(textureLoad(oit_reveal, inside(p, textureDimensions(oit_reveal)), 0).x, 0.0, 1.0);
-                let mean = clamp(acc.rgb / max(acc.a, 1e-5), vec3<f32>(0.0), vec3<f32>(1.0));
-                c = c * reveal + mean * (1.0 - reveal);
+                // Over the opaque frame: the see-through surfaces' colour,
+                // covering 1 - revealage of it (not in the AO-only view:
+                // see-through objects are not in the AO).
+                let s = see_through_at(p);
+                c = c * s.w + s.rgb * (1.0 - s.w);
             }
             if (P.mode == 3u && (u32(p.x) == P.split_x || u32(p.x) + 1u == P.split_x)) {
                 c = vec3<f32>(1.0, 0.85, 0.2);

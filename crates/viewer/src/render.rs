@@ -82,9 +82,12 @@ impl ViewMode {
     }
 }
 
-/// Everything one frame depends on besides the scene.
+/// Everything one frame depends on.
 #[derive(Clone, Debug)]
 pub struct FrameParams<'a> {
+    /// The scene the renderer's geometry was uploaded from (the effects
+    /// view clips its triangles on the CPU: [`ClipPlanes::clip_scene`]).
+    pub scene: &'a Scene,
     /// Camera placement (world space).
     pub view: View,
     /// SAO settings; validated by the node.
@@ -109,16 +112,17 @@ pub struct FrameParams<'a> {
     /// What [`ViewMode::SceneEffects`] renders.
     pub effects: &'a Effects,
     /// What to clip away (world space), in the prepass (so in SAO's depth),
-    /// the second layer and the transparency pass alike. The effects view
-    /// ignores it.
+    /// the second layer and the transparency pass alike; the effects view's
+    /// render graph draws the scene's triangles cut by it.
     pub clip: &'a ClipPlanes,
     /// Per object: opacity in `[0, 1]` (missing: 1). Below 1 the object is
     /// left out of the prepass (so out of SAO's depth) and drawn see-through
     /// over the shaded opaque frame (weighted blended OIT); 0 is hidden.
-    /// The effects view ignores it.
+    /// The effects view too: its render graph sees the opaque objects only.
     pub opacity: &'a [f32],
     /// Per object: an override colour, linear RGB in xyz, used where w is 1
     /// (w 0: the object's own vertex colours). Missing entries: own colours.
+    /// The effects view's picture (a grey material) is scaled by it.
     pub tints: &'a [[f32; 4]],
     /// Which visibility the shaded, AO-only and split views use. A vertex-AO
     /// method on a scene without vertex AO attached
@@ -197,6 +201,9 @@ struct Targets {
     second: Option<wgpu::Texture>,
     /// The transparency targets; allocated on the first frame with a see-through object.
     oit: Option<OitTargets>,
+    /// The effects graph's picture, before the colours and the see-through
+    /// objects are composited over it; allocated on the first effects frame.
+    effects_lit: Option<wgpu::Texture>,
     /// The see-through objects' depth and ids, rendered only when a click
     /// picks ([`Renderer::probe`]).
     pick: Option<(PrepassTargets, SurfaceTargets)>,
@@ -234,6 +241,11 @@ pub struct Renderer {
     last_see_through: Vec<bool>,
     /// Reads one pixel of the object-id and depth targets ([`Renderer::probe`]).
     pick_pipeline: wgpu::ComputePipeline,
+    /// The scene cut by the clipping planes, uploaded for the effects graph
+    /// (whose prepass does not test planes), and the planes it was cut by.
+    effects_scene: Option<(ClipPlanes, GpuScene)>,
+    /// 1x1 stand-in for the effects picture outside the effects view.
+    no_effects: wgpu::TextureView,
 }
 
 /// One surface under a pixel of the last frame.
@@ -308,7 +320,7 @@ impl Renderer {
         });
         let uniform = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("viewer display params"),
-            size: 64,
+            size: 80,
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
@@ -366,6 +378,8 @@ impl Renderer {
             last_camera: None,
             last_see_through: Vec::new(),
             pick_pipeline,
+            effects_scene: None,
+            no_effects: stand_in(device, "no effects picture", COLOR_FORMAT),
         })
     }
 
@@ -386,6 +400,7 @@ impl Renderer {
     /// geometry stays.
     pub fn set_scene(&mut self, device: &wgpu::Device, scene: &Scene) -> Result<(), RenderError> {
         self.gpu_scene = GpuScene::new(device, scene).map_err(RenderError::Scene)?;
+        self.effects_scene = None;
         self.tints = tint_buffer(device, self.gpu_scene.object_count());
         self.tints_written = vec![[0.0; 4]; self.gpu_scene.object_count()];
         Ok(())
@@ -499,7 +514,7 @@ impl Renderer {
         let see_through: Vec<bool> = (0..params.visible.len())
             .map(|i| params.visible[i] && opacity(i) > 0.0 && opacity(i) < 1.0)
             .collect();
-        let has_oit = params.mode != ViewMode::SceneEffects && see_through.iter().any(|&b| b);
+        let has_oit = see_through.iter().any(|&b| b);
         if has_oit {
             let oit = self
                 .oit
@@ -509,33 +524,14 @@ impl Renderer {
                 t.oit = Some(oit.targets(device, width, height));
             }
         }
-        let t = self.targets.as_ref().expect("allocated above");
         let camera = Self::camera(&params.view);
-        if params.mode == ViewMode::SceneEffects {
-            // The object-id target is not written in this view: nothing to pick.
-            self.last_camera = None;
-            let graph = EffectsRenderer::render(
-                &mut self.effects,
-                device,
-                queue,
-                &self.gpu_scene,
-                params.effects,
-                params.view,
-                camera,
-                params.visible,
-                *params.settings,
-                params.second_layer,
-                &t.color,
-            )
-            .map_err(RenderError::Graph)?;
-            return Ok(FrameStats {
-                passes: None,
-                wall_ms: start.elapsed().as_secs_f64() * 1e3,
-                reallocated,
-                sao_ran: true,
-                graph: Some(graph),
-            });
-        }
+        let effects = params.mode == ViewMode::SceneEffects;
+        let graph = if effects {
+            Some(self.render_effects(device, queue, params, &opaque, camera)?)
+        } else {
+            None
+        };
+        let t = self.targets.as_ref().expect("allocated above");
         let inputs = SaoInputs {
             depth: &t.main.depth,
             normals: t
@@ -588,14 +584,12 @@ impl Renderer {
         } else {
             AoMethod::Sao
         };
-        // The node runs only when the view shows SAO or its depth pyramid.
+        // The node runs only when the view shows SAO or its depth pyramid
+        // (the effects view's graph ran its own above).
         let runs_sao = match params.mode {
             ViewMode::WithAo | ViewMode::AoOnly | ViewMode::Split => method != AoMethod::Vertex,
-            ViewMode::WithoutAo => false,
-            // (SceneEffects never gets here: the graph rendered it above.)
-            ViewMode::LinearDepth | ViewMode::Normals | ViewMode::Mip | ViewMode::SceneEffects => {
-                true
-            }
+            ViewMode::WithoutAo | ViewMode::SceneEffects => false,
+            ViewMode::LinearDepth | ViewMode::Normals | ViewMode::Mip => true,
         };
         if let (true, true, Some(peel), Some(second)) =
             (runs_sao, params.second_layer, &self.peel, &t.second)
@@ -620,7 +614,8 @@ impl Renderer {
             .zip(params.ao_only)
             .map(|(&v, &a)| v && a)
             .collect();
-        let has_mask = mask.iter().any(|&m| m);
+        // (The effects view shades AO-only objects: the panel says so.)
+        let has_mask = !effects && mask.iter().any(|&m| m);
         if has_mask {
             self.mask_prepass.encode(
                 queue,
@@ -658,6 +653,7 @@ impl Renderer {
             has_mask,
             method,
             has_oit,
+            effects,
         };
         self.write_params(queue, params, width, height, &composite);
         self.encode_display(device, &mut encoder, &composite);
@@ -674,9 +670,68 @@ impl Renderer {
             passes,
             wall_ms: start.elapsed().as_secs_f64() * 1e3,
             reallocated,
-            sao_ran: runs_sao,
-            graph: None,
+            // The effects graph runs SAO where its effects ask for it.
+            sao_ran: runs_sao || effects,
+            graph,
         })
+    }
+
+    /// The effects view's graph into the effects picture: the opaque
+    /// objects only (see-through ones are composited over it like in the
+    /// other views), the scene's triangles cut by the clipping planes (the
+    /// graph's prepass does not test planes; the cut scene is uploaded once
+    /// per set of planes).
+    fn render_effects(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        params: &FrameParams<'_>,
+        opaque: &[bool],
+        camera: SaoCamera,
+    ) -> Result<GraphFrame, RenderError> {
+        let t = self.targets.as_mut().expect("allocated");
+        let lit = t.effects_lit.get_or_insert_with(|| {
+            device.create_texture(&wgpu::TextureDescriptor {
+                label: Some("viewer effects picture"),
+                size: t.color.size(),
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format: COLOR_FORMAT,
+                usage: wgpu::TextureUsages::TEXTURE_BINDING
+                    | wgpu::TextureUsages::COPY_DST
+                    | wgpu::TextureUsages::COPY_SRC,
+                view_formats: &[],
+            })
+        });
+        let scene = if params.clip.planes().is_empty() {
+            &self.gpu_scene
+        } else {
+            if self
+                .effects_scene
+                .as_ref()
+                .is_none_or(|(planes, _)| planes != params.clip)
+            {
+                let cut = params.clip.clip_scene(params.scene);
+                let gpu = GpuScene::new(device, &cut).map_err(RenderError::Scene)?;
+                self.effects_scene = Some((params.clip.clone(), gpu));
+            }
+            &self.effects_scene.as_ref().expect("uploaded above").1
+        };
+        EffectsRenderer::render(
+            &mut self.effects,
+            device,
+            queue,
+            scene,
+            params.effects,
+            params.view,
+            camera,
+            opaque,
+            *params.settings,
+            params.second_layer,
+            lit,
+        )
+        .map_err(RenderError::Graph)
     }
 
     fn allocate(&self, device: &wgpu::Device, width: u32, height: u32) -> Targets {
@@ -713,6 +768,7 @@ impl Renderer {
             vertex_ao: None,
             second: None,
             oit: None,
+            effects_lit: None,
             pick: None,
         }
     }
@@ -736,7 +792,7 @@ impl Renderer {
         let info = [2.0 / (w * p00), -2.0 / (h * p11), -1.0 / p00, 1.0 / p11].map(|v| v as f32);
         let split_x = (params.split.clamp(0.0, 1.0) * width as f32).round() as u32;
         let mip = params.mip.min(self.node.mip_levels() - 1);
-        let mut data = [0u32; 16];
+        let mut data = [0u32; 20];
         let floats = [sun.x, sun.y, sun.z, 0.0, info[0], info[1], info[2], info[3]];
         for (d, f) in data.iter_mut().zip(floats) {
             *d = f.to_bits();
@@ -751,6 +807,8 @@ impl Renderer {
         data[13] = far.max(near * 1.001).to_bits();
         data[14] = composite.method.code();
         data[15] = u32::from(composite.has_oit);
+        // The graph's environment lighting tone-maps; its plain shading does not.
+        data[16] = u32::from(params.effects.environment.is_some());
         queue.write_buffer(&self.uniform, 0, bytemuck::cast_slice(&data));
     }
 
@@ -783,6 +841,11 @@ impl Renderer {
             .as_ref()
             .filter(|_| composite.method.needs_vertex_ao())
             .map(view);
+        let effects_lit = t
+            .effects_lit
+            .as_ref()
+            .filter(|_| composite.effects)
+            .map(view);
         use wgpu::BindingResource as R;
         let resources = [
             self.uniform.as_entire_binding(),
@@ -798,6 +861,7 @@ impl Renderer {
             self.tints.as_entire_binding(),
             R::TextureView(oit_views.as_ref().map_or(&self.no_oit.0, |v| &v.0)),
             R::TextureView(oit_views.as_ref().map_or(&self.no_oit.1, |v| &v.1)),
+            R::TextureView(effects_lit.as_ref().unwrap_or(&self.no_effects)),
         ];
         let entries: Vec<wgpu::BindGroupEntry> = resources
             .into_iter()
@@ -1010,6 +1074,19 @@ impl Renderer {
         self.targets.as_ref().map(|t| &t.color_view)
     }
 
+    /// Copies the effects graph's picture of the last effects-view frame to
+    /// the CPU (gamma-encoded RGBA8): what the graph drew, before the
+    /// colours and the see-through objects were composited over it.
+    pub fn read_effects_picture(
+        &self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+    ) -> Result<image::RgbaImage, String> {
+        let t = self.targets.as_ref().ok_or("nothing rendered yet")?;
+        let lit = t.effects_lit.as_ref().ok_or("no effects-view frame yet")?;
+        crate::screenshot::read_rgba8(device, queue, lit)
+    }
+
     /// Copies the last frame's image to the CPU (gamma-encoded RGBA8).
     pub fn read_color(
         &self,
@@ -1040,6 +1117,8 @@ struct Composite {
     method: AoMethod,
     /// The transparency targets hold see-through objects.
     has_oit: bool,
+    /// The effects picture holds this frame's effects graph output.
+    effects: bool,
 }
 
 /// A 1x1 texture of `format` to bind where a pass's target does not exist.
@@ -1056,4 +1135,26 @@ fn stand_in(device: &wgpu::Device, label: &str, format: wgpu::TextureFormat) -> 
             view_formats: &[],
         })
         .create_view(&Default::default())
+}
+
+#[cfg(test)]
+mod tests {
+    /// display.wgsl inverts the effects graph's display transform with
+    /// EXPOSURE 1 and gamma 2.2; the graph's shader must still say so.
+    #[test]
+    fn the_effects_decode_follows_the_graphs_display_transform() {
+        let graph = include_str!("../../sao-graph/src/shaders/common.wgsl");
+        for line in [
+            "const EXPOSURE: f32 = 1.0;",
+            "const DISPLAY_GAMMA: f32 = 2.2;",
+            "let mapped = vec3<f32>(1.0) - exp(-c * EXPOSURE);",
+        ] {
+            assert!(
+                graph.contains(line),
+                "sao-graph's display transform changed: {line}"
+            );
+        }
+        let viewer = include_str!("display.wgsl");
+        assert!(viewer.contains("-log(max(vec3<f32>(1.0) - m, vec3<f32>(1e-6)))"));
+    }
 }

@@ -1318,12 +1318,10 @@ fn quad(
     }
 }
 
-#[test]
-fn a_clip_leaves_no_occlusion_from_what_it_cuts_away() {
+/// A fin (x = 0, 1 tall) standing on a 4 x 4 ground (y = 0), seen from above
+/// at an angle.
+fn fin_scene() -> sao_scene::Scene {
     use glam::Vec3;
-    // A fin standing on the ground darkens the ground along its foot. A
-    // plane just above the ground cuts the fin away: the AO must then be
-    // the AO without the fin (no dark band from geometry no longer drawn).
     let ground = quad(
         "ground",
         Vec3::new(-2.0, 0.0, -2.0),
@@ -1351,6 +1349,15 @@ fn a_clip_leaves_no_occlusion_from_what_it_cuts_away() {
         near: 0.05,
         far: 100.0,
     };
+    scene
+}
+
+#[test]
+fn a_clip_leaves_no_occlusion_from_what_it_cuts_away() {
+    // A fin standing on the ground darkens the ground along its foot. A
+    // plane just above the ground cuts the fin away: the AO must then be
+    // the AO without the fin (no dark band from geometry no longer drawn).
+    let scene = fin_scene();
     let mut h = harness(None);
     h.state_mut().set_scene(scene);
     h.state_mut().options_mut().mode = ViewMode::AoOnly;
@@ -1697,4 +1704,155 @@ fn a_click_picks_the_nearest_see_through_organ_and_alt_click_picks_through_it() 
     };
     h.run();
     assert_eq!(picked(&mut h, none), vec![wall], "the pane is clipped away");
+}
+
+/// The effects graph's display transforms, written out here from their
+/// definitions (sao-graph's `display`: 1 - exp(-x), gamma 2.2, when it
+/// tone-maps; plain gamma 2.2 otherwise): level (0..=255) to linear radiance.
+fn graph_decode(level: f64, tonemap: bool) -> f64 {
+    let m = (level / 255.0).powf(2.2);
+    if tonemap {
+        -(1.0 - m).max(1e-6).ln()
+    } else {
+        m
+    }
+}
+
+/// Linear radiance to a level, the inverse of [`graph_decode`].
+fn graph_encode(c: f64, tonemap: bool) -> f64 {
+    let m = if tonemap {
+        1.0 - (-c.max(0.0)).exp()
+    } else {
+        c
+    };
+    255.0 * m.clamp(0.0, 1.0).powf(1.0 / 2.2)
+}
+
+#[test]
+fn the_effects_view_honours_colours_opacity_and_clipping() {
+    let mut h = harness(None);
+    h.state_mut().set_scene(wall_and_pane());
+    h.state_mut().options_mut().mode = ViewMode::SceneEffects;
+    h.run();
+    assert!(
+        h.query_by_label_contains("nodes drawn as AO only are shaded")
+            .is_some(),
+        "the panel does not say what the effects view leaves out"
+    );
+    let pane = 1;
+    let shot = |h: &mut Harness<'static, ViewerApp>| {
+        h.run();
+        let view = h.state().view_image().unwrap();
+        let raw = h.state().effects_picture().unwrap();
+        (view, raw)
+    };
+    let whole = |img: &image::RgbaImage| {
+        egui::Rect::from_min_size(
+            egui::Pos2::ZERO,
+            egui::vec2(img.width() as f32, img.height() as f32),
+        )
+    };
+    for tonemap in [false, true] {
+        // The default effects shade plainly; environment lighting tone-maps.
+        h.state_mut().effects_mut().environment =
+            tonemap.then_some(sao_scene::effects::EnvironmentEffect {
+                environment: sao_scene::effects::Environment::Sky,
+                intensity: 1.0,
+            });
+        let (own, raw) = shot(&mut h);
+        h.state_mut().nodes_mut().visible[pane] = false;
+        let (hidden, raw_hidden) = shot(&mut h);
+        h.state_mut().nodes_mut().visible[pane] = true;
+        let all = whole(&own);
+        let mask = changed_pixels(&own, &hidden, all);
+        assert!(mask.len() > 200, "the pane covers {} px", mask.len());
+        // Off the pane (the wall is grey 0.8, the graph's own material, and
+        // the sky) the view is the graph's picture: the round trip through
+        // the composite's decode and encode changes nothing.
+        let d = mean_abs_diff(&hidden, &raw_hidden, all).unwrap();
+        eprintln!("tonemap {tonemap}: view vs graph picture off the pane: {d:.3}");
+        assert!(d < 0.5, "the composite changed the grey wall by {d:.3}");
+        // The pane in its own blue (linear 0.1, 0.3, 0.9), not the graph's grey.
+        let m = mean_rgb(&own, &mask);
+        eprintln!("tonemap {tonemap}: the pane's own colour {m:?}");
+        assert!(m[2] > m[0] + 30.0 && m[2] > m[1] + 10.0, "{m:?}");
+        // A colour edit: each channel is the graph's radiance times the
+        // colour over its grey 0.8.
+        let tint = [0.8, 0.4, 0.2];
+        h.state_mut().nodes_mut().set_color(pane, tint);
+        let (tinted, raw_tinted) = shot(&mut h);
+        assert!(mean_abs_diff(&raw, &raw_tinted, all).unwrap() < 0.5);
+        let err = mask
+            .iter()
+            .map(|&(x, y)| {
+                let (got, graph) = (tinted.get_pixel(x, y), raw.get_pixel(x, y));
+                (0..3)
+                    .map(|c| {
+                        let lin = graph_decode(f64::from(graph[c]), tonemap);
+                        let want = graph_encode(lin * f64::from(tint[c]) / 0.8, tonemap);
+                        (f64::from(got[c]) - want).abs()
+                    })
+                    .sum::<f64>()
+                    / 3.0
+            })
+            .sum::<f64>()
+            / mask.len() as f64;
+        eprintln!("tonemap {tonemap}: tinted pane vs predicted: mean |error| {err:.3} levels");
+        assert!(err < 2.0, "the tinted pane is {err:.2} levels off");
+        h.get_by_label("Reset colours").click();
+        // See-through: the graph sees only the wall (its picture is the one
+        // without the pane), the pane is blended over it.
+        h.state_mut().nodes_mut().set_opacity(pane, 0.5);
+        let (half, raw_half) = shot(&mut h);
+        let d = mean_abs_diff(&raw_half, &raw_hidden, all).unwrap();
+        assert!(
+            d < 0.5,
+            "the graph still draws the see-through pane ({d:.3})"
+        );
+        let (o, n, b) = (
+            mean_rgb(&own, &mask),
+            mean_rgb(&hidden, &mask),
+            mean_rgb(&half, &mask),
+        );
+        eprintln!("tonemap {tonemap}: pane opaque {o:?}, hidden {n:?}, opacity 0.5 {b:?}");
+        let dist = |a: [f64; 3], c: [f64; 3]| (0..3).map(|k| (a[k] - c[k]).abs()).sum::<f64>();
+        assert!(dist(b, o) > 5.0 && dist(b, n) > 5.0, "0.5 is not a blend");
+        for c in 0..3 {
+            let (lo, hi) = (o[c].min(n[c]) - 6.0, o[c].max(n[c]) + 6.0);
+            assert!(
+                (lo..=hi).contains(&b[c]),
+                "channel {c}: {b:?} outside {o:?}..{n:?}"
+            );
+        }
+        h.state_mut().nodes_mut().set_opacity(pane, 0.0);
+        let (zero, _) = shot(&mut h);
+        assert!(mean_abs_diff(&zero, &hidden, all).unwrap() < 0.5);
+        h.state_mut().nodes_mut().set_opacity(pane, 1.0);
+    }
+    // Picking works in this view too.
+    let centre = h.state().view_rect().unwrap().center();
+    click_at(&mut h, centre, egui::Modifiers::NONE);
+    assert_eq!(h.state().nodes().selection(), vec![pane]);
+
+    // Clipping: a plane just above the ground cuts the fin away, and the
+    // picture is the one without the fin (no fin, no AO from it).
+    h.state_mut().set_scene(fin_scene());
+    h.state_mut().options_mut().mode = ViewMode::SceneEffects;
+    let (with_fin, rect) = view_picture(&mut h);
+    let fin = h.state_mut().nodes_mut().find("fin").unwrap();
+    h.state_mut().nodes_mut().visible[fin] = false;
+    let (without_fin, _) = view_picture(&mut h);
+    h.state_mut().nodes_mut().visible[fin] = true;
+    assert!(changed_fraction(&with_fin, &without_fin, rect) > 0.02);
+    h.state_mut().clip_mut()[0] = sao_viewer::ClipSetting {
+        enabled: true,
+        axis: sao_viewer::ClipAxis::Y,
+        at: 0.01,
+        flip: true,
+        ..Default::default()
+    };
+    let (clipped, _) = view_picture(&mut h);
+    let d = mean_abs_diff(&clipped, &without_fin, rect).unwrap();
+    eprintln!("effects view, fin clipped away vs without the fin: {d:.4}");
+    assert!(d < 0.5, "the effects view ignores the clip ({d:.3})");
 }

@@ -202,6 +202,7 @@ fn scene_effects(app: &mut ViewerApp, ui: &mut egui::Ui) {
             app.options.mode = ViewMode::SceneEffects;
         }
     });
+    ui.weak("In this view the nodes' colours, opacity (see-through nodes drawn over it, left out of its AO) and the clipping planes apply; nodes drawn as AO only are shaded, and vertex AO is not used (the graph's AO is SAO).");
 }
 
 fn describe(e: &Effects) -> String {
