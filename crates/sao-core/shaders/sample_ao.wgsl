@@ -23,6 +23,13 @@ override TWO_LAYERS: bool = false;
 // each tap reads neighbouring texels of one level (see `quad_of`).
 override DEINTERLEAVED: bool = false;
 
+// s, the spiral's tap count, fixed when the pipeline is built (one pipeline
+// per count in use): the tap loop then has a constant trip count, which a
+// driver can unroll, so each tap's table entry is read at a constant offset
+// instead of a loop-indexed uniform array. 0: the count comes from the
+// uniform block (P.samples) at run time.
+override SAMPLES: i32 = 0;
+
 // Tau is the number of spiral turns; the rotation phi is the reference's pixel
 // hash, taken mod 2^16 so the angle is exact in f32. 10 / (2 pi):
 const PHI_TURNS_PER_HASH: f32 = 1.5915494;
@@ -53,6 +60,11 @@ const BENT_MIN_COS: f32 = 0.25;
 // of the second layer's z pyramid at binding 5.
 fn second_layer_z(t: vec2<i32>, m: i32) -> f32 {
     return SKY_Z;
+}
+
+// s: the pipeline's constant when it has one, else the uniform's.
+fn taps_in_use() -> i32 {
+    return select(P.samples, SAMPLES, SAMPLES > 0);
 }
 
 fn level() -> u32 {
@@ -231,7 +243,7 @@ fn horizon(t: vec2<i32>, c0: vec2<i32>, c: vec3<f32>, n: vec3<f32>, r_px: f32, b
     let view = select(vec3<f32>(0.0, 0.0, 1.0), safe_normalize(-c, vec3<f32>(0.0, 0.0, 1.0)), P.perspective > 0.5);
     let inv_r = P.inv_radius;
     let inv_t = P.inv_thickness;
-    let s = P.samples;
+    let s = taps_in_use();
     let slices = (s + 2 * HORIZON_STEPS - 1) / (2 * HORIZON_STEPS);
     let rot = rotation_turns(t);
     let jitter = fract(rot * 7.0 + 0.5);
@@ -365,7 +377,7 @@ fn occlusion(t: vec2<i32>, z: f32) -> Occlusion {
         }
         return Occlusion(finish(sigma * hz.a, fade), bent);
     }
-    let s = P.samples;
+    let s = taps_in_use();
     let log_q = P.log2_q;
     let max_mip = P.max_mip;
     let lowest = i32(level());

@@ -186,6 +186,13 @@ impl Kernel {
 }
 
 /// `base` plus each flag set to bit i of `index` (0 or 1).
+/// Variant index of the flags `on` (bit i is flag i).
+fn flag_index(on: &[bool]) -> usize {
+    on.iter()
+        .enumerate()
+        .fold(0, |acc, (bit, &set)| acc | usize::from(set) << bit)
+}
+
 fn flag_constants<'a>(
     base: &[(&'a str, f64)],
     flags: &[&'a str],
@@ -252,11 +259,27 @@ impl Variants {
 
     /// The variant with flag i set to `on[i]`.
     pub fn get(&self, on: &[bool]) -> &Kernel {
-        let index = on
-            .iter()
-            .enumerate()
-            .fold(0, |acc, (bit, &set)| acc | usize::from(set) << bit);
-        &self.kernels[index]
+        &self.kernels[flag_index(on)]
+    }
+
+    /// The variant with flag i set to `on[i]` compiled once more with `base`
+    /// constants (for example a count fixed per pipeline); it shares the
+    /// layout, so this set's bind groups work with it.
+    pub fn specialise(
+        &self,
+        device: &wgpu::Device,
+        label: &'static str,
+        source: &str,
+        base: &[(&str, f64)],
+        flags: &[&'static str],
+        on: &[bool],
+    ) -> Kernel {
+        self.kernels[0].variant(
+            device,
+            label,
+            source,
+            &flag_constants(base, flags, flag_index(on)),
+        )
     }
 
     /// A bind group for every variant (they share the layout).

@@ -108,6 +108,8 @@ struct Bound {
     /// Which history the temporal pass reads this frame.
     parity: usize,
     estimator: crate::Estimator,
+    /// The spiral's tap count (selects the pipeline with it fixed).
+    samples: u32,
     run_mips: bool,
     run_blur: bool,
 }
@@ -600,6 +602,14 @@ impl SaoNode {
         })?;
         self.sample
             .support(device, normals.as_ref(), second.is_some())?;
+        self.sample.fix_samples(
+            device,
+            normals.as_ref(),
+            second.is_some(),
+            settings.estimator,
+            shape.bent,
+            settings.samples,
+        )?;
         let (targets, bound) = captured(device, || {
             let targets = resized.then(|| Targets::new(device, shape));
             let bound = (resized || !same_inputs).then(|| {
@@ -644,6 +654,7 @@ impl SaoNode {
         bound.run_mips = derived.max_mip > 0;
         bound.parity = parity;
         bound.estimator = settings.estimator;
+        bound.samples = settings.samples;
         bound.run_blur = settings.blur;
         Ok(())
     }
@@ -680,6 +691,7 @@ impl SaoNode {
             normals,
             motion,
             estimator: crate::Estimator::Reference,
+            samples: 0,
             run_mips: false,
             run_blur: false,
         }
@@ -739,7 +751,10 @@ impl SaoNode {
         match pass {
             SaoPass::LinearDepth => self.linear.dispatch(&mut cpass, &b.linear),
             SaoPass::MipPyramid => self.mip.dispatch(&mut cpass, &b.mips),
-            SaoPass::Sampling => self.sample.dispatch(&mut cpass, &b.sample, b.estimator),
+            SaoPass::Sampling => {
+                self.sample
+                    .dispatch(&mut cpass, &b.sample, b.estimator, b.samples)
+            }
             SaoPass::BlurHorizontal => self.blur.dispatch(&mut cpass, &b.blur, 0),
             SaoPass::BlurVertical => self.blur.dispatch(&mut cpass, &b.blur, 1),
             SaoPass::Temporal => {

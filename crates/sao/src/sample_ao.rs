@@ -6,7 +6,7 @@
 //! temporal pass's scratch target when temporal accumulation is on) and, in
 //! its bent-normal variants, the bent normals as Rgba16Float.
 
-use crate::gpu::{Slot, Variants, captured};
+use crate::gpu::{Kernel, Slot, Variants, captured};
 use crate::targets::{AO_FORMAT, BENT_FORMAT, Resources};
 use crate::{Estimator, SamplingPattern, SaoError};
 
@@ -34,6 +34,8 @@ const SINGLE: Kind = Kind {
 pub(crate) struct SampleAo {
     sets: Vec<(Kind, Variants)>,
     pattern: SamplingPattern,
+    /// The pipelines with `s` fixed (most recently used last).
+    fixed: Vec<Fixed>,
 }
 
 /// The pass bound to one pyramid, normal input and output chain.
@@ -47,10 +49,19 @@ pub(crate) struct Bound {
     size: (u32, u32),
 }
 
-/// The variants of one [`Kind`]: with `multisampled_normals` the normal input
-/// is declared `texture_multisampled_2d<f32>` (read at sample 0); with
-/// `two_layers`, `TWO_LAYERS` is on. The rest is the same source.
-fn variants(device: &wgpu::Device, kind: Kind, pattern: SamplingPattern) -> Variants {
+/// How one [`Kind`] is compiled: its label, WGSL source, slots and base
+/// override constants. With `multisampled_normals` the normal input is
+/// declared `texture_multisampled_2d<f32>` (read at sample 0); with
+/// `two_layers`, `TWO_LAYERS` is on and binding 5 is the second pyramid.
+/// The rest is the same source.
+struct Build {
+    label: &'static str,
+    source: String,
+    slots: Vec<Slot>,
+    base: Vec<(&'static str, f64)>,
+}
+
+fn build(kind: Kind, pattern: SamplingPattern) -> Build {
     let deinterleaved = f64::from(u8::from(pattern == SamplingPattern::Deinterleaved));
     let (label, normals) = match (kind.multisampled_normals, kind.two_layers) {
         (false, false) => ("sao sampling", Slot::Texture),
@@ -64,36 +75,56 @@ fn variants(device: &wgpu::Device, kind: Kind, pattern: SamplingPattern) -> Vari
             Slot::TextureMultisampled,
         ),
     };
-    let slots = [
+    let mut slots = vec![
         Slot::Uniform,
         Slot::Texture,
         normals,
         Slot::Storage(AO_FORMAT),
         Slot::Storage(BENT_FORMAT),
-        Slot::Texture,
     ];
-    if kind.two_layers {
-        let source = sao_core::shaders::sample_ao_two_layers(kind.multisampled_normals);
-        Variants::new(
-            device,
-            label,
-            &source,
-            &slots,
-            &[("TWO_LAYERS", 1.0), ("DEINTERLEAVED", deinterleaved)],
-            &FLAGS,
-        )
+    let mut base = vec![("DEINTERLEAVED", deinterleaved)];
+    let source = if kind.two_layers {
+        slots.push(Slot::Texture);
+        base.push(("TWO_LAYERS", 1.0));
+        sao_core::shaders::sample_ao_two_layers(kind.multisampled_normals)
     } else {
         // The one-layer source declares no binding 5.
-        let source = sao_core::shaders::sample_ao(kind.multisampled_normals);
-        Variants::new(
-            device,
-            label,
-            &source,
-            &slots[..5],
-            &[("DEINTERLEAVED", deinterleaved)],
-            &FLAGS,
-        )
+        sao_core::shaders::sample_ao(kind.multisampled_normals)
+    };
+    Build {
+        label,
+        source,
+        slots,
+        base,
     }
+}
+
+/// Every flag combination of one [`Kind`], with `s` read from the uniform.
+fn variants(device: &wgpu::Device, kind: Kind, pattern: SamplingPattern) -> Variants {
+    let b = build(kind, pattern);
+    Variants::new(device, b.label, &b.source, &b.slots, &b.base, &FLAGS)
+}
+
+/// The flags (in [`FLAGS`] order) of a dispatch.
+fn flags(normals: bool, estimator: Estimator, bent: bool) -> [bool; 4] {
+    [
+        normals,
+        estimator == Estimator::Reference,
+        bent,
+        estimator == Estimator::Horizon,
+    ]
+}
+
+/// Sample-count pipelines kept (the most recently used); a settings sweep
+/// over more counts compiles again when it comes back to an evicted one.
+const FIXED_KEPT: usize = 4;
+
+/// One flag combination of one [`Kind`] compiled with `SAMPLES` fixed.
+struct Fixed {
+    kind: Kind,
+    on: [bool; 4],
+    samples: u32,
+    kernel: Kernel,
 }
 
 impl SampleAo {
@@ -101,6 +132,7 @@ impl SampleAo {
         Self {
             sets: vec![(SINGLE, variants(device, SINGLE, pattern))],
             pattern,
+            fixed: Vec::new(),
         }
     }
 
@@ -120,6 +152,52 @@ impl SampleAo {
             let set = captured(device, || variants(device, kind, self.pattern))?;
             self.sets.push((kind, set));
         }
+        Ok(())
+    }
+
+    /// Compiles (inside an error scope) the pipeline for these inputs and
+    /// settings with `samples` fixed, when it is not built yet: its tap loop
+    /// has a constant trip count. Call after [`Self::support`] for the same
+    /// inputs.
+    pub fn fix_samples(
+        &mut self,
+        device: &wgpu::Device,
+        normals: Option<&wgpu::Texture>,
+        two_layers: bool,
+        estimator: Estimator,
+        bent: bool,
+        samples: u32,
+    ) -> Result<(), SaoError> {
+        let kind = Kind {
+            multisampled_normals: normals.is_some_and(|n| n.sample_count() > 1),
+            two_layers,
+        };
+        let on = flags(normals.is_some(), estimator, bent);
+        if let Some(i) = self
+            .fixed
+            .iter()
+            .position(|f| f.kind == kind && f.on == on && f.samples == samples)
+        {
+            let used = self.fixed.remove(i);
+            self.fixed.push(used);
+            return Ok(());
+        }
+        let b = build(kind, self.pattern);
+        let mut base = b.base.clone();
+        base.push(("SAMPLES", f64::from(samples)));
+        let set = self.variants(kind);
+        let kernel = captured(device, || {
+            set.specialise(device, b.label, &b.source, &base, &FLAGS, &on)
+        })?;
+        if self.fixed.len() >= FIXED_KEPT {
+            self.fixed.remove(0);
+        }
+        self.fixed.push(Fixed {
+            kind,
+            on,
+            samples,
+            kernel,
+        });
         Ok(())
     }
 
@@ -172,15 +250,22 @@ impl SampleAo {
         }
     }
 
-    /// The variant for the bound inputs and `estimator`.
-    pub fn dispatch(&self, pass: &mut wgpu::ComputePass<'_>, b: &Bound, estimator: Estimator) {
-        self.variants(b.kind)
-            .get(&[
-                b.normals,
-                estimator == Estimator::Reference,
-                b.bent,
-                estimator == Estimator::Horizon,
-            ])
-            .dispatch(pass, &b.group, b.size.0, b.size.1);
+    /// The variant for the bound inputs, `estimator` and `samples`: the one
+    /// with `samples` fixed when [`Self::fix_samples`] built it, else the one
+    /// that reads the count from the uniform (same result).
+    pub fn dispatch(
+        &self,
+        pass: &mut wgpu::ComputePass<'_>,
+        b: &Bound,
+        estimator: Estimator,
+        samples: u32,
+    ) {
+        let on = flags(b.normals, estimator, b.bent);
+        let kernel = self
+            .fixed
+            .iter()
+            .find(|f| f.kind == b.kind && f.on == on && f.samples == samples)
+            .map_or_else(|| self.variants(b.kind).get(&on), |f| &f.kernel);
+        kernel.dispatch(pass, &b.group, b.size.0, b.size.1);
     }
 }
