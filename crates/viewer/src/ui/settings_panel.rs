@@ -202,7 +202,12 @@ fn scene_effects(app: &mut ViewerApp, ui: &mut egui::Ui) {
             app.options.mode = ViewMode::SceneEffects;
         }
     });
-    ui.weak("In this view the nodes' colours, opacity (see-through nodes drawn over it, left out of its AO) and the clipping planes apply; nodes drawn as AO only are shaded, and vertex AO is not used (the graph's AO is SAO).");
+    if app.options.mode == ViewMode::SceneEffects {
+        // Shown while the view is on, where it matters (it costs the panel
+        // a few lines).
+        ui.weak("Colours, opacity and clipping apply here; nodes drawn as AO only are shaded, and vertex AO is not used (the graph's AO is SAO).")
+            .on_hover_text("See-through nodes are left out of the graph (and its AO) and drawn over its picture; the planes cut the scene's triangles for the graph");
+    }
 }
 
 fn describe(e: &Effects) -> String {
