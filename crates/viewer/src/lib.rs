@@ -35,6 +35,7 @@ pub use clip::{ClipAxis, ClipSetting, drag_distance, scene_centre};
 pub use effects::{GraphFrame, GraphPass, SceneEffects};
 pub use nodes::{NodeMode, NodeTree};
 pub use render::{FrameStats, PixelHit, PixelProbe, RenderError, Renderer, ViewMode};
+pub use ui::{SCENE_PANEL_DEFAULT, SCENE_PANEL_MAX, SCENE_PANEL_MIN, scene_panel_max};
 pub use vertex_ao::{
     AoMethod, ComputedVertexAo, ONE_PASS_ABOVE_VERTICES, VertexAoStatus, settings_for,
 };

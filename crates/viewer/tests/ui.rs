@@ -1856,3 +1856,111 @@ fn the_effects_view_honours_colours_opacity_and_clipping() {
     eprintln!("effects view, fin clipped away vs without the fin: {d:.4}");
     assert!(d < 0.5, "the effects view ignores the clip ({d:.3})");
 }
+
+#[test]
+fn the_scene_panel_resizes_by_its_edge_and_long_names_never_widen_it() {
+    let mut h = harness(None);
+    h.set_size(egui::vec2(1400.0, 560.0));
+    h.run();
+    let default = sao_viewer::SCENE_PANEL_DEFAULT;
+    let rect0 = h.state().view_rect().unwrap();
+    // The panel starts at its default width (egui adds its frame's margin).
+    assert!(
+        (default..=default + 16.0).contains(&rect0.min.x),
+        "view at {rect0:?}"
+    );
+    let scale = h.state_mut().options_mut().render_scale;
+    let ppp = h.ctx.pixels_per_point();
+    // The view keeps the rest of the window: it begins at the panel's edge
+    // (`at`, within egui's frame margin: the width a drag stops at is the
+    // pointer's position, the range's bounds and the default are widths
+    // without that margin), ends where it ended, and renders at its width.
+    let margin = rect0.min.x - default;
+    let check = |h: &mut Harness<'static, ViewerApp>, at: std::ops::RangeInclusive<f32>| {
+        let r = h.state().view_rect().unwrap();
+        assert!(
+            (at.start() - 1.0..=at.end() + 1.0).contains(&r.min.x),
+            "view at {r:?}, expected from {at:?}"
+        );
+        assert!((r.max.x - rect0.max.x).abs() <= 1.0, "{r:?} vs {rect0:?}");
+        let w = h.state().render_size()[0];
+        let want = (r.width() * scale * ppp).round() as u32;
+        assert!(w.abs_diff(want) <= 1, "rendered {w} px for a {r:?} view");
+    };
+    // Nodes with 300-character names, chained 12 deep: the panel keeps its
+    // width (names are elided), so the view keeps its place.
+    let mut scene = grid_scene("long names", 12, 4, true);
+    for (k, o) in scene.objects.iter_mut().enumerate() {
+        o.name = format!("n{k}_{}", "organ".repeat(60));
+    }
+    let long = scene.objects[0].name.clone();
+    h.state_mut().set_scene(scene);
+    for k in 0..12 {
+        h.state_mut().nodes_mut().set_expanded(k, true);
+    }
+    h.run();
+    assert_eq!(
+        h.state().view_rect(),
+        Some(rect0),
+        "long names moved the view"
+    );
+    let row = h.get_by_label(&long).rect();
+    assert!(row.max.x <= rect0.min.x, "the name's row reaches {row:?}");
+    // The panel's edge, found as a user would: where the pointer shows the
+    // resize cursor, between the panel and the view.
+    let handle = |h: &mut Harness<'static, ViewerApp>| {
+        let view = h.state().view_rect().unwrap().min.x;
+        (0..16)
+            .map(|k| view - 16.0 + k as f32)
+            .find(|&x| {
+                h.event(egui::Event::PointerMoved(egui::pos2(x, 300.0)));
+                h.step();
+                h.step();
+                // (East or west only at the range's bounds.)
+                matches!(
+                    h.output().platform_output.cursor_icon,
+                    egui::CursorIcon::ResizeHorizontal
+                        | egui::CursorIcon::ResizeEast
+                        | egui::CursorIcon::ResizeWest
+                )
+            })
+            .unwrap_or_else(|| panic!("no resize handle left of {view}"))
+    };
+    // Dragged, the panel's edge follows the pointer within its range.
+    let (max, min) = (
+        sao_viewer::scene_panel_max(1400.0),
+        sao_viewer::SCENE_PANEL_MIN,
+    );
+    for (to, at) in [
+        (400.0, 400.0..=400.0 + margin),
+        (1300.0, max + margin..=max + margin),
+        (0.0, min + margin..=min + margin),
+    ] {
+        let from = handle(&mut h);
+        drag_by(
+            &mut h,
+            egui::pos2(from, 300.0),
+            egui::vec2(to - from, 0.0),
+            egui::Modifiers::NONE,
+        );
+        h.remove_cursor();
+        h.run();
+        check(&mut h, at);
+    }
+    // At its narrowest the panel's longest rows wrap: the Clipping section
+    // with a free plane (normal, offset and button) does not widen it.
+    h.state_mut().clip_mut()[0] = sao_viewer::ClipSetting {
+        enabled: true,
+        axis: sao_viewer::ClipAxis::Free,
+        ..Default::default()
+    };
+    h.get_by_label("Clipping").click();
+    h.run();
+    assert!(h.query_by_label("Face camera 1").is_some());
+    check(&mut h, min + margin..=min + margin);
+    assert_eq!(
+        sao_viewer::scene_panel_max(1400.0),
+        sao_viewer::SCENE_PANEL_MAX
+    );
+    assert_eq!(sao_viewer::scene_panel_max(900.0), 360.0);
+}

@@ -10,6 +10,20 @@ use crate::app::ViewerApp;
 use crate::camera::CameraMode;
 use crate::egui;
 
+/// The scene panel's width when the viewer starts, points.
+pub const SCENE_PANEL_DEFAULT: f32 = 300.0;
+/// The narrowest the scene panel can be dragged, points.
+pub const SCENE_PANEL_MIN: f32 = 240.0;
+/// The widest the scene panel can be dragged in any window, points.
+pub const SCENE_PANEL_MAX: f32 = 560.0;
+
+/// The widest the scene panel can be dragged in a window `window` points
+/// wide: [`SCENE_PANEL_MAX`], or 40% of the window where that is less (never
+/// under [`SCENE_PANEL_MIN`]).
+pub fn scene_panel_max(window: f32) -> f32 {
+    (0.4 * window).clamp(SCENE_PANEL_MIN, SCENE_PANEL_MAX)
+}
+
 /// Lays out every panel into `ui`.
 pub(crate) fn panels(app: &mut ViewerApp, ui: &mut egui::Ui) {
     // Panels paint no fill of their own: the window is cleared to the same
@@ -22,11 +36,16 @@ pub(crate) fn panels(app: &mut ViewerApp, ui: &mut egui::Ui) {
     egui::Panel::bottom("status")
         .frame(frame)
         .show(ui, |ui| status(app, ui));
+    // Resizable by dragging its edge, within SCENE_PANEL_MIN..=max (at most
+    // 40% of the window, so the view keeps its share). Its content fits any
+    // width in that range (names are elided, rows wrap), so content never
+    // widens it and moves the view.
+    let max = scene_panel_max(ui.ctx().content_rect().width());
     egui::Panel::left("scene")
         .frame(frame)
-        // A fixed width: content (long names, the clipping rows) never
-        // widens it and moves the view; the node list scrolls sideways.
-        .exact_size(300.0)
+        .resizable(true)
+        .default_size(SCENE_PANEL_DEFAULT.min(max))
+        .size_range(SCENE_PANEL_MIN..=max)
         .show(ui, |ui| scene_panel::show(app, ui));
     egui::Panel::right("settings")
         .frame(frame)

@@ -1,7 +1,7 @@
 //! The scene panel: the glTF node tree, one row per node with an expand
-//! arrow, a colour swatch, a visibility checkbox, the name (click to
-//! select; Ctrl/Shift-click adds) and a display mode (shaded, AO only,
-//! hidden) and an opacity; a name search; isolate, hide, show all, frame
+//! arrow, a colour swatch, a visibility checkbox, an opacity, a display mode
+//! (shaded, AO only, hidden) and the name (elided to the panel's width;
+//! click to select; Ctrl/Shift-click adds); a name search; isolate, hide, show all, frame
 //! and an opacity slider for the selection; select all / none. The list is virtualised: only the rows in
 //! view are laid out (the row list itself is rebuilt only when the
 //! expansion or the search changes), so 400,000 roots cost what 30 do.
@@ -12,8 +12,8 @@ use crate::nodes::{NodeMode, NodeTree};
 
 pub(super) fn show(app: &mut ViewerApp, ui: &mut egui::Ui) {
     ui.heading("Scene");
-    ui.label(&app.scene.name);
-    ui.horizontal(|ui| {
+    ui.add(egui::Label::new(&app.scene.name).truncate());
+    ui.horizontal_wrapped(|ui| {
         if ui.button("Select all").clicked() {
             app.nodes.set_all_visible(true);
         }
@@ -28,7 +28,7 @@ pub(super) fn show(app: &mut ViewerApp, ui: &mut egui::Ui) {
             app.nodes.reset_colors();
         }
     });
-    ui.horizontal(|ui| {
+    ui.horizontal_wrapped(|ui| {
         ui.label("All:");
         for mode in NodeMode::ALL {
             if ui
@@ -86,13 +86,13 @@ pub(super) fn show(app: &mut ViewerApp, ui: &mut egui::Ui) {
             app.nodes.show_all();
         }
     });
-    ui.horizontal(|ui| {
+    ui.horizontal_wrapped(|ui| {
         let mut opacity = app
             .nodes
             .selection()
             .first()
             .map_or(1.0, |&i| app.nodes.opacity[i]);
-        ui.spacing_mut().slider_width = 120.0;
+        ui.spacing_mut().slider_width = 100.0;
         if ui
             .add_enabled(
                 selected > 0,
@@ -112,8 +112,9 @@ pub(super) fn show(app: &mut ViewerApp, ui: &mut egui::Ui) {
     ui.separator();
     let row_height = ui.spacing().interact_size.y;
     let rows = app.nodes.rows().len();
-    // Rows wider than the panel scroll sideways instead of widening it.
-    let mut area = egui::ScrollArea::both().auto_shrink([false, false]);
+    // Rows fit the panel's width (names elided, deep indents capped), so the
+    // list scrolls only vertically and never widens the panel.
+    let mut area = egui::ScrollArea::vertical().auto_shrink([false, false]);
     if let Some(node) = app.scroll_to_node.take()
         && let Some(at) = app.nodes.rows().iter().position(|&(i, _)| i == node)
     {
@@ -212,10 +213,34 @@ fn mode_help(mode: NodeMode) -> &'static str {
     }
 }
 
+/// The width a row's widgets other than the indent and the name take, points
+/// (with the row's narrower spacing), and the least the name gets.
+const ROW_WIDGETS: f32 = 170.0;
+const ROW_NAME_MIN: f32 = 40.0;
+
 fn node_row(nodes: &mut NodeTree, ui: &mut egui::Ui, i: usize, depth: u32, height: f32) {
-    ui.horizontal(|ui| {
-        ui.set_height(height);
-        ui.add_space(12.0 * depth.min(40) as f32);
+    // The row takes exactly the panel's width: whatever it holds (a deep
+    // indent, a long name) is elided or clipped, never widening the panel.
+    let (rect, _) = ui.allocate_exact_size(
+        egui::vec2(ui.available_width(), height),
+        egui::Sense::hover(),
+    );
+    let mut row = ui.new_child(
+        egui::UiBuilder::new()
+            .max_rect(rect)
+            .layout(egui::Layout::left_to_right(egui::Align::Center)),
+    );
+    row.set_clip_rect(rect.intersect(ui.clip_rect()));
+    let ui = &mut row;
+    {
+        let spacing = ui.spacing_mut();
+        spacing.item_spacing.x = 4.0;
+        spacing.interact_size.x = 28.0;
+    }
+    {
+        // Deep rows indent only as far as leaves the name its room.
+        let room = (ui.available_width() - ROW_WIDGETS - ROW_NAME_MIN).max(0.0);
+        ui.add_space((12.0 * depth.min(40) as f32).min(room));
         if nodes.children[i].is_empty() {
             // The expand button's room, so that the columns line up.
             ui.add_visible(false, egui::Button::new("+").small());
@@ -251,21 +276,6 @@ fn node_row(nodes: &mut NodeTree, ui: &mut egui::Ui, i: usize, depth: u32, heigh
         {
             nodes.set_opacity(i, opacity);
         }
-        let name = nodes.names[i].clone();
-        let r = ui
-            .selectable_label(nodes.selected[i], name)
-            .on_hover_text(format!(
-                "{} triangles in this node; click: select, Ctrl/Shift-click: add",
-                nodes.triangles[i]
-            ));
-        if r.clicked() {
-            let add = ui.input(|inp| inp.modifiers.command || inp.modifiers.shift);
-            if add {
-                nodes.selected[i] = !nodes.selected[i];
-            } else {
-                nodes.select_only(Some(i));
-            }
-        }
         let mut mode = nodes.mode[i];
         ui.menu_button(format!("{} v", mode.label()), |ui| {
             for m in NodeMode::ALL {
@@ -283,5 +293,21 @@ fn node_row(nodes: &mut NodeTree, ui: &mut egui::Ui, i: usize, depth: u32, heigh
         if mode != nodes.mode[i] {
             nodes.set_mode_recursive(i, mode);
         }
-    });
+        // Last, elided to the room left (the full name in the tooltip).
+        let name = nodes.names[i].clone();
+        let r = ui
+            .add(egui::Button::selectable(nodes.selected[i], name.as_str()).truncate())
+            .on_hover_text(format!(
+                "{name}\n{} triangles in this node, depth {depth}; click: select, Ctrl/Shift-click: add",
+                nodes.triangles[i]
+            ));
+        if r.clicked() {
+            let add = ui.input(|inp| inp.modifiers.command || inp.modifiers.shift);
+            if add {
+                nodes.selected[i] = !nodes.selected[i];
+            } else {
+                nodes.select_only(Some(i));
+            }
+        }
+    }
 }
