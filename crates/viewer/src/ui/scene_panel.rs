@@ -237,77 +237,75 @@ fn node_row(nodes: &mut NodeTree, ui: &mut egui::Ui, i: usize, depth: u32, heigh
         spacing.item_spacing.x = 4.0;
         spacing.interact_size.x = 28.0;
     }
+    // Deep rows indent only as far as leaves the name its room.
+    let room = (ui.available_width() - ROW_WIDGETS - ROW_NAME_MIN).max(0.0);
+    ui.add_space((12.0 * depth.min(40) as f32).min(room));
+    if nodes.children[i].is_empty() {
+        // The expand button's room, so that the columns line up.
+        ui.add_visible(false, egui::Button::new("+").small());
+    } else {
+        let open = nodes.is_expanded(i);
+        if ui
+            .small_button(if open { "-" } else { "+" })
+            .on_hover_text(format!("{} children", nodes.children[i].len()))
+            .clicked()
+        {
+            nodes.set_expanded(i, !open);
+        }
+    }
+    let mut rgb = nodes.colors[i];
+    if egui::color_picker::color_edit_button_rgb(ui, &mut rgb)
+        .on_hover_text("This node's colour (click to change it)")
+        .changed()
     {
-        // Deep rows indent only as far as leaves the name its room.
-        let room = (ui.available_width() - ROW_WIDGETS - ROW_NAME_MIN).max(0.0);
-        ui.add_space((12.0 * depth.min(40) as f32).min(room));
-        if nodes.children[i].is_empty() {
-            // The expand button's room, so that the columns line up.
-            ui.add_visible(false, egui::Button::new("+").small());
-        } else {
-            let open = nodes.is_expanded(i);
+        nodes.set_color(i, rgb);
+    }
+    ui.checkbox(&mut nodes.visible[i], "")
+        .on_hover_text("Visible (with its descendants)");
+    let mut opacity = nodes.opacity[i];
+    if ui
+        .add(
+            egui::DragValue::new(&mut opacity)
+                .range(0.0..=1.0)
+                .speed(0.01)
+                .fixed_decimals(2),
+        )
+        .on_hover_text("Opacity of this node and its children (1 opaque, 0 hidden)")
+        .changed()
+    {
+        nodes.set_opacity(i, opacity);
+    }
+    let mut mode = nodes.mode[i];
+    ui.menu_button(format!("{} v", mode.label()), |ui| {
+        for m in NodeMode::ALL {
             if ui
-                .small_button(if open { "-" } else { "+" })
-                .on_hover_text(format!("{} children", nodes.children[i].len()))
+                .selectable_value(&mut mode, m, m.label())
+                .on_hover_text(mode_help(m))
                 .clicked()
             {
-                nodes.set_expanded(i, !open);
+                ui.close();
             }
         }
-        let mut rgb = nodes.colors[i];
-        if egui::color_picker::color_edit_button_rgb(ui, &mut rgb)
-            .on_hover_text("This node's colour (click to change it)")
-            .changed()
-        {
-            nodes.set_color(i, rgb);
-        }
-        ui.checkbox(&mut nodes.visible[i], "")
-            .on_hover_text("Visible (with its descendants)");
-        let mut opacity = nodes.opacity[i];
-        if ui
-            .add(
-                egui::DragValue::new(&mut opacity)
-                    .range(0.0..=1.0)
-                    .speed(0.01)
-                    .fixed_decimals(2),
-            )
-            .on_hover_text("Opacity of this node and its children (1 opaque, 0 hidden)")
-            .changed()
-        {
-            nodes.set_opacity(i, opacity);
-        }
-        let mut mode = nodes.mode[i];
-        ui.menu_button(format!("{} v", mode.label()), |ui| {
-            for m in NodeMode::ALL {
-                if ui
-                    .selectable_value(&mut mode, m, m.label())
-                    .on_hover_text(mode_help(m))
-                    .clicked()
-                {
-                    ui.close();
-                }
-            }
-        })
-        .response
-        .on_hover_text("Display mode of this node and its children");
-        if mode != nodes.mode[i] {
-            nodes.set_mode_recursive(i, mode);
-        }
-        // Last, elided to the room left (the full name in the tooltip).
-        let name = nodes.names[i].clone();
-        let r = ui
-            .add(egui::Button::selectable(nodes.selected[i], name.as_str()).truncate())
-            .on_hover_text(format!(
-                "{name}\n{} triangles in this node, depth {depth}; click: select, Ctrl/Shift-click: add",
-                nodes.triangles[i]
-            ));
-        if r.clicked() {
-            let add = ui.input(|inp| inp.modifiers.command || inp.modifiers.shift);
-            if add {
-                nodes.selected[i] = !nodes.selected[i];
-            } else {
-                nodes.select_only(Some(i));
-            }
+    })
+    .response
+    .on_hover_text("Display mode of this node and its children");
+    if mode != nodes.mode[i] {
+        nodes.set_mode_recursive(i, mode);
+    }
+    // Last, elided to the room left (the full name in the tooltip).
+    let name = nodes.names[i].clone();
+    let r = ui
+        .add(egui::Button::selectable(nodes.selected[i], name.as_str()).truncate())
+        .on_hover_text(format!(
+            "{name}\n{} triangles in this node, depth {depth}; click: select, Ctrl/Shift-click: add",
+            nodes.triangles[i]
+        ));
+    if r.clicked() {
+        let add = ui.input(|inp| inp.modifiers.command || inp.modifiers.shift);
+        if add {
+            nodes.selected[i] = !nodes.selected[i];
+        } else {
+            nodes.select_only(Some(i));
         }
     }
 }
