@@ -10,9 +10,10 @@
 
 @compute @workgroup_size(1)
 fn main() {
-    let p = vec2<i32>(at.xy);
-    out[0] = textureLoad(id_a, p, 0).x;
-    out[1] = bitcast<u32>(textureLoad(depth_a, p, 0));
-    out[2] = textureLoad(id_b, p, 0).x;
-    out[3] = bitcast<u32>(textureLoad(depth_b, p, 0));
+    // The host asks for a pixel inside the targets; each load is clamped
+    // to its own texture all the same.
+    out[0] = textureLoad(id_a, min(at.xy, textureDimensions(id_a) - 1u), 0).x;
+    out[1] = bitcast<u32>(textureLoad(depth_a, min(at.xy, textureDimensions(depth_a) - 1u), 0));
+    out[2] = textureLoad(id_b, min(at.xy, textureDimensions(id_b) - 1u), 0).x;
+    out[3] = bitcast<u32>(textureLoad(depth_b, min(at.xy, textureDimensions(depth_b) - 1u), 0));
 }
