@@ -379,7 +379,11 @@ impl SaoNode {
     /// count or the input textures changed. New targets and bind groups are
     /// created inside wgpu error scopes and replace the old ones only when
     /// wgpu accepted them ([`SaoError::Wgpu`], [`SaoError::OutOfMemory`]
-    /// otherwise).
+    /// otherwise). The sampling pass is compiled for its tap count
+    /// ([`SaoSettings::samples`]): the first `prepare` with a new count (or
+    /// a new estimator, normal input or bent-normal setting) compiles that
+    /// one pipeline; the four most recently used are kept, so moving between
+    /// a few presets or budget rungs compiles each once.
     ///
     /// On any error nothing the node holds is replaced and the output keeps
     /// the last good frame's values, but the node is *stale*: `encode`
