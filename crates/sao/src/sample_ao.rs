@@ -26,6 +26,16 @@ const SINGLE: Kind = Kind {
     two_layers: false,
 };
 
+impl Kind {
+    /// The kind that reads `normals` (if any) and a second layer or not.
+    fn of(normals: Option<&wgpu::Texture>, two_layers: bool) -> Self {
+        Self {
+            multisampled_normals: normals.is_some_and(|n| n.sample_count() > 1),
+            two_layers,
+        }
+    }
+}
+
 /// The sampling pass compiled once per (normal source, sum estimator, bent
 /// normals, horizon estimator), all sharing one bind-group layout; the
 /// variants for multisampled normal buffers and for a second depth layer
@@ -144,10 +154,7 @@ impl SampleAo {
         normals: Option<&wgpu::Texture>,
         two_layers: bool,
     ) -> Result<(), SaoError> {
-        let kind = Kind {
-            multisampled_normals: normals.is_some_and(|n| n.sample_count() > 1),
-            two_layers,
-        };
+        let kind = Kind::of(normals, two_layers);
         if !self.sets.iter().any(|(k, _)| *k == kind) {
             let set = captured(device, || variants(device, kind, self.pattern))?;
             self.sets.push((kind, set));
@@ -168,10 +175,7 @@ impl SampleAo {
         bent: bool,
         samples: u32,
     ) -> Result<(), SaoError> {
-        let kind = Kind {
-            multisampled_normals: normals.is_some_and(|n| n.sample_count() > 1),
-            two_layers,
-        };
+        let kind = Kind::of(normals, two_layers);
         let on = flags(normals.is_some(), estimator, bent);
         if let Some(i) = self
             .fixed
@@ -218,10 +222,7 @@ impl SampleAo {
         use wgpu::BindingResource as R;
         let t = r.targets;
         let normal_view = normals.map(|n| n.create_view(&Default::default()));
-        let kind = Kind {
-            multisampled_normals: normals.is_some_and(|n| n.sample_count() > 1),
-            two_layers: t.second.is_some(),
-        };
+        let kind = Kind::of(normals, t.second.is_some());
         let raw = usize::from(t.history.is_some());
         let mut resources = vec![
             r.uniform(),
