@@ -47,8 +47,8 @@ struct Args {
     /// Temporal accumulation with this cap on frames (off when absent).
     #[arg(long)]
     temporal: Option<u32>,
-    /// The node's output format: rg32float (default), r16float or r8unorm.
-    #[arg(long, default_value = "rg32float", value_parser = parse_output)]
+    /// The node's output format: r32float (default), r16float or r8unorm.
+    #[arg(long, default_value = "r32float", value_parser = parse_output)]
     output: sao::SaoOutputFormat,
     /// Also write the figures as JSON here (for scripts/gpu-bench.sh).
     #[arg(long)]
@@ -69,11 +69,11 @@ fn parse_resolution(s: &str) -> Result<Resolution, String> {
 
 fn parse_output(s: &str) -> Result<sao::SaoOutputFormat, String> {
     match s {
-        "rg32float" => Ok(sao::SaoOutputFormat::Rg32Float),
+        "r32float" => Ok(sao::SaoOutputFormat::R32Float),
         "r16float" => Ok(sao::SaoOutputFormat::R16Float),
         "r8unorm" => Ok(sao::SaoOutputFormat::R8Unorm),
         _ => Err(format!(
-            "unknown output {s:?} (rg32float, r16float or r8unorm)"
+            "unknown output {s:?} (r32float, r16float or r8unorm)"
         )),
     }
 }

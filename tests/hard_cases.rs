@@ -129,12 +129,9 @@ impl Runner {
         );
         node.encode(&mut encoder);
         g.queue.submit([encoder.finish()]);
-        let ao = g
-            .read_f32(node.output_texture(), 0, 2)
-            .chunks_exact(2)
-            .map(|c| [c[0], c[1]])
-            .collect();
         let z = g.read_f32(node.linear_depth(), 0, 1);
+        let visibility = g.read_f32(node.output_texture(), 0, 1);
+        let ao = common::keys(&visibility, &z, &camera, &settings, (w, h));
         let normals = targets.normals.as_ref().map(|t| {
             g.read_f16(t, 0, 4)
                 .chunks_exact(4)

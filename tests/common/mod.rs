@@ -26,7 +26,9 @@ pub struct Frame {
     pub depth: Vec<f32>,
     /// z pyramid levels as the GPU wrote them.
     pub levels: Vec<Vec<f32>>,
-    /// (visibility, key) pairs of the output.
+    /// (visibility, key) pairs: the output's visibility, and the blur's
+    /// depth key of the pixel's z (`keys`), which the node derives in its
+    /// blur rather than storing.
     pub ao: Vec<[f32; 2]>,
     /// View-space normals from the prepass (xyz, w = coverage), when rendered.
     pub normals: Option<Vec<[f32; 4]>>,
@@ -97,14 +99,16 @@ pub fn run_with(
     } else {
         Vec::new()
     };
-    let levels = (0..r.node.mip_levels())
+    let levels: Vec<Vec<f32>> = (0..r.node.mip_levels())
         .map(|m| gpu.read_f32(r.node.linear_depth(), m, 1))
         .collect();
-    let ao = gpu
-        .read_f32(r.node.output_texture(), 0, 2)
-        .chunks_exact(2)
-        .map(|c| [c[0], c[1]])
-        .collect();
+    let ao = keys(
+        &gpu.read_f32(r.node.output_texture(), 0, 1),
+        &levels[0],
+        &camera,
+        settings,
+        (w, h),
+    );
     let normals = r.targets.normals.as_ref().map(|t| read_rgba16(gpu, t));
     let bent = r.node.bent_normals_texture().map(|t| read_rgba16(gpu, t));
     Frame {
@@ -120,6 +124,26 @@ pub fn run_with(
         working: r.node.working_size(),
         passes: r.node.passes(),
     }
+}
+
+/// Each visibility paired with the blur's depth key of its pixel's z:
+/// z / key_far clamped to [0, 1], in f32 as the shader computes it (1 = sky
+/// or beyond the effect's range), key_far from `sao_core::uniforms`.
+pub fn keys(
+    visibility: &[f32],
+    z: &[f32],
+    camera: &SaoCamera,
+    settings: &SaoSettings,
+    (w, h): (u32, u32),
+) -> Vec<[f32; 2]> {
+    let constants = sao::sao_core::CameraConstants::new(camera, w, h);
+    let key_far = sao::sao_core::uniforms::key_far(&constants, f64::from(settings.radius)) as f32;
+    assert_eq!(visibility.len(), z.len(), "one z per output pixel");
+    visibility
+        .iter()
+        .zip(z)
+        .map(|(&a, &z)| [a, (z / key_far).clamp(0.0, 1.0)])
+        .collect()
 }
 
 /// An Rgba16Float texture's texels as f32.

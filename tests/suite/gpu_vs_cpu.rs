@@ -235,7 +235,7 @@ fn every_pass_matches_the_cpu_reference() {
         let flip_bound = 2.0 / f64::from(case.settings.samples);
         let n = (W * H) as usize;
         report.push(format!(
-            "{label}: sampling max {max_err:.2e}, {over}/{n} over 1e-3, key {key_err:.1e}"
+            "{label}: sampling max {max_err:.2e}, {over}/{n} over 1e-3, key (CPU reference against the z the GPU blur keys on) {key_err:.1e}"
         ));
         if over * 100 > n || max_err > flip_bound {
             failures.push(format!(
@@ -323,9 +323,9 @@ fn deinterleaved_sampling_matches_the_cpu_reference() {
             })
             .collect();
         let ao: Vec<f64> = gpu
-            .read_f32(run.node.output_texture(), 0, 2)
-            .chunks_exact(2)
-            .map(|c| f64::from(c[0]))
+            .read_f32(run.node.output_texture(), 0, 1)
+            .into_iter()
+            .map(f64::from)
             .collect();
         let frame = Frame::new(&run.camera, w, h);
         let (cpu, _) = sao_cpu::sample_layers(

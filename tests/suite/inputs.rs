@@ -3,7 +3,7 @@
 //! the same scene; world-space normals (as Bevy's normal prepass writes
 //! them, Rgb10a2Unorm with n * 0.5 + 0.5) agree with the same normals in
 //! view space; world-space normals without the camera are a typed error;
-//! the compact outputs (R16Float, R8Unorm) hold the Rg32Float visibility
+//! the compact outputs (R16Float, R8Unorm) hold the R32Float visibility
 //! to their formats' rounding.
 
 use crate::common;
@@ -201,12 +201,7 @@ fn world_space_normals_match_the_same_normals_in_view_space() {
         let mut encoder = g.device.create_command_encoder(&Default::default());
         node.encode(&mut encoder);
         g.queue.submit([encoder.finish()]);
-        Ok::<_, SaoError>(
-            g.read_f32(node.output_texture(), 0, 2)
-                .chunks_exact(2)
-                .map(|c| c[0])
-                .collect::<Vec<f32>>(),
-        )
+        Ok::<_, SaoError>(g.read_f32(node.output_texture(), 0, 1))
     };
     let mut node = sao::SaoNode::new(&g.device, &Default::default()).expect("node");
     for (name, texture, encoding, bound) in &cases {
@@ -260,7 +255,7 @@ fn compact_outputs_hold_the_visibility_to_their_rounding() {
             ..settings()
         };
         let mut plain = run(1, false);
-        plain.render(g, &s, false).expect("Rg32Float");
+        plain.render(g, &s, false).expect("R32Float");
         let reference = plain.visibility(g);
         let keep = plain.geometry(gpu());
         for (output, bound, bytes) in [
@@ -300,7 +295,7 @@ fn compact_outputs_hold_the_visibility_to_their_rounding() {
                 .zip(&out)
                 .map(|(a, b)| (a - b).abs())
                 .fold(0.0f32, f32::max);
-            eprintln!("{resolution:?} {output:?}: worst |compact - Rg32Float| {worst:.2e}");
+            eprintln!("{resolution:?} {output:?}: worst |compact - R32Float| {worst:.2e}");
             assert!(worst <= bound, "{output:?}: {worst}");
             // Sky and open ground stay exactly 1.
             for (i, (&a, &b)) in reference.iter().zip(&out).enumerate() {

@@ -383,10 +383,74 @@ fn bad_input_gives_typed_errors_and_keeps_the_last_frame() {
     // recompute from an input the engine moved on from) and its output still
     // has the good frame's size; tests/robustness.rs checks the values.
     assert!(node.passes().is_empty());
-    let out = g.read_f32(node.output_texture(), 0, 2);
-    assert_eq!(out.len(), 16 * 16 * 2);
+    let out = g.read_f32(node.output_texture(), 0, 1);
+    assert_eq!(out.len(), 16 * 16);
     // A valid prepare brings the passes back.
     node.prepare(&g.device, &g.queue, &ok, &cam, &s)
         .expect("valid input");
     assert_eq!(node.passes().len(), 5);
+}
+
+/// Bytes the node's size-dependent targets should hold at the defaults and
+/// full resolution: the R32Float z pyramid (every level) and two R32Float
+/// visibility targets, written out here from the formats rather than read
+/// from the node.
+fn expected_target_bytes(w: u32, h: u32, levels: u32) -> u64 {
+    let (w, h) = (u64::from(w), u64::from(h));
+    let pyramid: u64 = (0..levels)
+        .map(|m| 4 * (w >> m).max(1) * (h >> m).max(1))
+        .sum();
+    pyramid + 2 * 4 * w * h
+}
+
+#[test]
+fn full_resolution_targets_stay_under_14_bytes_a_pixel() {
+    let g = gpu();
+    let cam = SaoCamera::perspective(1.0, 0.1, 100.0, DepthConvention::Standard);
+    let s = SaoSettings::default();
+    let mut sizes = Vec::new();
+    for (w, h) in [(1920, 1080), (64, 48)] {
+        let depth = g.device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("depth"),
+            size: wgpu::Extent3d {
+                width: w,
+                height: h,
+                depth_or_array_layers: 1,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: wgpu::TextureFormat::Depth32Float,
+            usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::RENDER_ATTACHMENT,
+            view_formats: &[],
+        });
+        let mut node = sao::SaoNode::new(&g.device, &Default::default()).expect("node");
+        let inputs = sao::SaoInputs {
+            depth: &depth,
+            normals: None,
+            second_layer: None,
+        };
+        node.prepare(&g.device, &g.queue, &inputs, &cam, &s)
+            .expect("prepare");
+        assert_eq!(
+            node.working_size(),
+            (w, h),
+            "defaults run at full resolution"
+        );
+        let expected = expected_target_bytes(w, h, node.mip_levels());
+        sizes.push((w, h, node.allocated_bytes(), expected));
+    }
+    // The size-independent rest (uniform, stand-ins, timer buffers) cancels
+    // between the two sizes.
+    let [(w, h, big, big_expected), (_, _, small, small_expected)] = sizes[..] else {
+        unreachable!()
+    };
+    assert_eq!(
+        big - small,
+        big_expected - small_expected,
+        "targets beyond the pyramid and the visibility pair"
+    );
+    let per_pixel = big_expected as f64 / (f64::from(w) * f64::from(h));
+    eprintln!("1920x1080 defaults: {per_pixel:.2} B a pixel of targets");
+    assert!(per_pixel <= 14.0, "{per_pixel:.2} B a pixel");
 }

@@ -93,10 +93,7 @@ fn frame(node: &mut SaoNode, depth: &wgpu::Texture) -> Vec<f32> {
     node.encode(&mut encoder);
     g.queue.submit([encoder.finish()]);
     let _ = depth;
-    g.read_f32(node.output_texture(), 0, 2)
-        .chunks_exact(2)
-        .map(|c| c[0])
-        .collect()
+    g.read_f32(node.output_texture(), 0, 1)
 }
 
 fn prepare(node: &mut SaoNode, depth: &wgpu::Texture, s: &SaoSettings) -> Result<(), SaoError> {

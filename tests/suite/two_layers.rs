@@ -82,11 +82,7 @@ fn a_second_layer_with_nothing_behind_gives_the_one_layer_result() {
         let mut encoder = g.device.create_command_encoder(&Default::default());
         node.encode(&mut encoder);
         g.queue.submit([encoder.finish()]);
-        let b: Vec<f32> = g
-            .read_f32(node.output_texture(), 0, 2)
-            .chunks_exact(2)
-            .map(|c| c[0])
-            .collect();
+        let b: Vec<f32> = g.read_f32(node.output_texture(), 0, 1);
         assert_eq!(a, b, "{combine:?}: nothing behind must change nothing");
         assert_eq!(node.passes(), passes, "same passes");
         assert!(node.second_linear_depth().is_some());

@@ -225,6 +225,7 @@ pub(crate) fn sao(
                 &res.ao[to].default_view,
                 bent_read(from),
                 bent_write(to),
+                &pyramid_levels[d.level as usize],
             )),
         )
     };
@@ -244,7 +245,7 @@ pub(crate) fn sao(
             )),
         )
     });
-    // The final (visibility, key) at the viewport's size.
+    // The final visibility at the viewport's size.
     let result = res.ao_full.as_ref().unwrap_or(&res.ao[0]);
     let output_group = device.create_bind_group(
         "sao output",

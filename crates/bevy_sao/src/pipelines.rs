@@ -26,6 +26,8 @@ use crate::viewport::{self, ViewportPipelines};
 /// Temporal accumulation's history: (mean obscurance with the frame count
 /// in its low bits, camera-space z) as f32 bits, as the wgpu node's.
 pub(crate) const HISTORY_FORMAT: TextureFormat = TextureFormat::Rg32Uint;
+/// Visibility through the chain (the blur's depth key is the pyramid's z).
+pub(crate) const AO_FORMAT: TextureFormat = TextureFormat::R32Float;
 /// Bent normals: view-space unit vector, `.w` 1 on geometry.
 pub(crate) const BENT_FORMAT: TextureFormat = TextureFormat::Rgba16Float;
 
@@ -277,22 +279,23 @@ impl FromWorld for SaoPipelines {
                         uniform,
                         texture_2d(float),
                         normals,
-                        write(TextureFormat::Rg32Float),
+                        write(AO_FORMAT),
                         write(TextureFormat::Rgba16Float),
                     ),
                 ),
             )
         });
-        let blur_layout = layout(
+        let blur_layout = BindGroupLayoutDescriptor::new(
             "sao bilateral blur",
             &BindGroupLayoutEntries::sequential(
                 c,
                 (
                     uniform,
                     texture_2d(float),
-                    write(TextureFormat::Rg32Float),
+                    write(AO_FORMAT),
                     texture_2d(float),
                     write(TextureFormat::Rgba16Float),
+                    texture_2d(float),
                 ),
             ),
         );
@@ -305,7 +308,7 @@ impl FromWorld for SaoPipelines {
                     texture_2d(float),
                     texture_2d(float),
                     texture_2d(float),
-                    write(TextureFormat::Rg32Float),
+                    write(AO_FORMAT),
                     write(TextureFormat::Rgba16Float),
                 ),
             ),
@@ -319,7 +322,7 @@ impl FromWorld for SaoPipelines {
                     texture_2d(float),
                     texture_2d(float),
                     texture_2d(TextureSampleType::Uint),
-                    write(TextureFormat::Rg32Float),
+                    write(AO_FORMAT),
                     write(HISTORY_FORMAT),
                     texture_2d(float),
                 ),

@@ -14,7 +14,7 @@ use bevy::render::render_resource::*;
 use bevy::render::renderer::{RenderDevice, RenderQueue};
 use bevy::render::texture::{CachedTexture, TextureCache};
 
-use crate::pipelines::{BENT_FORMAT, HISTORY_FORMAT, Key, SaoPipelines, estimator_code};
+use crate::pipelines::{AO_FORMAT, BENT_FORMAT, HISTORY_FORMAT, Key, SaoPipelines, estimator_code};
 use crate::view::{
     CropResources, ExtractedSao, SaoHistory, SaoOutput, SaoViewResources, ViewPipelines,
     ViewportRect, Warned,
@@ -137,7 +137,7 @@ pub(crate) fn prepare_sao(
                 "sao visibility b",
                 "sao visibility full",
             ],
-            TextureFormat::Rg32Float,
+            AO_FORMAT,
         );
         let bent = d.bent.then(|| {
             chain(

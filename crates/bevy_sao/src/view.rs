@@ -106,10 +106,10 @@ pub(crate) struct SaoViewResources {
     pub uniform: Buffer,
     /// The z pyramid (R32Float, camera-space z), all levels.
     pub pyramid: CachedTexture,
-    /// (visibility, blur key) ping-pong pair, Rg32Float, at the working
-    /// level's size.
+    /// Visibility ping-pong pair, R32Float, at the working level's size (the
+    /// blur takes its depth key from the pyramid).
     pub ao: [CachedTexture; 2],
-    /// The upsampled (visibility, key) at the viewport's size, when the
+    /// The upsampled visibility at the viewport's size, when the
     /// working level is reduced.
     pub ao_full: Option<CachedTexture>,
     /// Bent normals: the working pair and the upsampled one (as `ao`).

@@ -305,7 +305,7 @@ struct Shape {
 
 /// Bytes a texel of each target holds (the node's formats).
 const Z: u64 = 4; // R32Float
-const AO: u64 = 8; // Rg32Float
+const AO: u64 = 4; // R32Float (visibility; the blur's key is the pyramid's z)
 const BENT: u64 = 8; // Rgba16Float
 const HISTORY: u64 = 8; // Rg32Uint
 const DEPTH: u64 = 4; // Depth32Float (the bench's prepass)
@@ -335,9 +335,10 @@ impl Shape {
             // The pyramid at and above the working level, once; the result.
             SaoPass::Sampling => (self.work + self.upper) * Z + self.work * (AO + bent),
             SaoPass::Temporal => self.work * (AO + Z + HISTORY + AO + HISTORY),
-            SaoPass::BlurHorizontal | SaoPass::BlurVertical => self.work * 2 * (AO + bent),
-            // The working level's result, full-resolution z, the result.
-            SaoPass::Upsample => self.work * (AO + bent) + self.full * (Z + AO + bent),
+            // Visibility in and out, and the working level's z for the keys.
+            SaoPass::BlurHorizontal | SaoPass::BlurVertical => self.work * (2 * (AO + bent) + Z),
+            // The working level's result and z, full-resolution z, the result.
+            SaoPass::Upsample => self.work * (AO + Z + bent) + self.full * (Z + AO + bent),
             SaoPass::Output => self.full * (AO + 2),
         }
     }

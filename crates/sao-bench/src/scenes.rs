@@ -308,9 +308,6 @@ impl SceneRun {
 
     /// The node's visibility channel, row-major.
     pub fn visibility(&self, gpu: &Gpu) -> Vec<f32> {
-        gpu.read_f32(self.node.output_texture(), 0, 2)
-            .chunks_exact(2)
-            .map(|c| c[0])
-            .collect()
+        gpu.read_f32(self.node.output_texture(), 0, 1)
     }
 }

@@ -1,8 +1,10 @@
 // Pass 4: one axis of the separable depth-aware (bilateral) reconstruction.
-// Reads (visibility, key) and writes (blurred visibility, the same key), so the
-// second axis still sees the key; with bent normals on, blurs them with the
-// same weights. Runs on the working level (full, half or quarter resolution).
-// Sky (key = 1) passes through untouched.
+// Reads visibility (R32Float) and the working level of the z pyramid, whose
+// depth gives each tap's key (`blur_key`), and writes the blurred visibility;
+// with bent normals on, blurs them with the same weights. Runs on the working
+// level (full, half or quarter resolution). Sky (key = 1) passes through
+// untouched. Taking the key from the pyramid rather than storing it beside
+// the visibility halves the chain's targets (4 B a texel, not 8).
 // Every tap is a plain clamped textureLoad: staging the row in workgroup
 // memory behind a barrier cost 2.8x more on llvmpipe (141 vs 51 ms a pass at
 // 1080p) and saves little on GPUs, whose texture caches serve the overlap.
@@ -23,9 +25,11 @@ const TAP_FLOOR: f32 = 0.3;
 const OUTSIDE: f32 = 2.0;
 
 @group(0) @binding(1) var ao_src: texture_2d<f32>;
-@group(0) @binding(2) var ao_dst: texture_storage_2d<rg32float, write>;
+@group(0) @binding(2) var ao_dst: texture_storage_2d<r32float, write>;
 @group(0) @binding(3) var bent_src: texture_2d<f32>;
 @group(0) @binding(4) var bent_dst: texture_storage_2d<rgba16float, write>;
+// The z pyramid's working level alone (a one-level view).
+@group(0) @binding(5) var z_work: texture_2d<f32>;
 
 
 // A bent normal; taps outside the level have weight 0, the clamp only keeps
@@ -40,8 +44,10 @@ fn gauss(k: i32) -> f32 {
 
 // (visibility, key) of texel q; a texel outside the level gets key OUTSIDE.
 fn load_ao(q: vec2<i32>, size: vec2<i32>) -> vec2<f32> {
-    let texel = textureLoad(ao_src, clamp(q, vec2<i32>(0), size - 1), 0).xy;
-    return select(vec2<f32>(texel.x, OUTSIDE), texel, all(q >= vec2<i32>(0)) && all(q < size));
+    let c = clamp(q, vec2<i32>(0), size - 1);
+    let a = textureLoad(ao_src, c, 0).x;
+    let key = blur_key(textureLoad(z_work, c, 0).x);
+    return vec2<f32>(a, select(OUTSIDE, key, all(q >= vec2<i32>(0)) && all(q < size)));
 }
 
 @compute @workgroup_size(8, 8)
@@ -56,7 +62,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let centre = load_ao(p, size);
     let key0 = centre.y;
     if (key0 >= 1.0) {
-        textureStore(ao_dst, p, vec4<f32>(centre, 0.0, 0.0));
+        textureStore(ao_dst, p, vec4<f32>(centre.x, 0.0, 0.0, 0.0));
         if (BENT_NORMALS) {
             textureStore(bent_dst, p, load_bent(p, size));
         }
@@ -91,5 +97,5 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
         textureStore(bent_dst, p, vec4<f32>(b, centre_bent.w));
     }
     // total >= g0 > 0, so this never divides by zero.
-    textureStore(ao_dst, p, vec4<f32>(clamp(sum / total, 0.0, 1.0), key0, 0.0, 0.0));
+    textureStore(ao_dst, p, vec4<f32>(clamp(sum / total, 0.0, 1.0), 0.0, 0.0, 0.0));
 }

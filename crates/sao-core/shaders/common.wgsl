@@ -76,6 +76,12 @@ fn is_sky(z: f32) -> bool {
     return z <= 0.5 * SKY_Z;
 }
 
+// The bilateral blur's depth key of camera-space z: z / key_far in [0, 1],
+// 1 for sky and beyond key_far (where the blur leaves the texel untouched).
+fn blur_key(z: f32) -> f32 {
+    return clamp(z / P.key_far, 0.0, 1.0);
+}
+
 // Full-resolution size (the depth input's).
 fn image_size() -> vec2<i32> {
     return P.image_size;

@@ -1,5 +1,5 @@
 // Pass 6, only with a compact SaoDescriptor::output: the final visibility
-// (the .r of the Rg32Float chain's last target) written to an R16Float or
+// (the R32Float chain's last target) written to an R16Float or
 // R8Unorm render target that lighting passes can sample with filtering.
 // One full-screen triangle; each fragment reads its own texel.
 

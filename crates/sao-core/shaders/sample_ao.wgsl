@@ -1,6 +1,6 @@
 // Pass 3: the SAO estimator. Reads the z pyramid (and, when enabled, a
-// view-space normal buffer and the second depth layer's z pyramid); writes (visibility A, blur key) per texel of the
-// working level L (0 = full resolution) and, when asked, the bent normal.
+// view-space normal buffer and the second depth layer's z pyramid); writes visibility A (R32Float) per texel of the
+// working level L (the blur derives its depth key from the z pyramid) (0 = full resolution) and, when asked, the bent normal.
 // Working texel t stands for the full-resolution pixel C0 = source_pixel(t, L)
 // whose depth it holds: s spiral taps in a disk of radius r' = projScale r / -z
 // full-resolution pixels around C0, tap i read from mip
@@ -51,7 +51,7 @@ const BENT_MIN_COS: f32 = 0.25;
 
 @group(0) @binding(1) var z_pyramid: texture_2d<f32>;
 @group(0) @binding(2) var normals_in: texture_2d<f32>;
-@group(0) @binding(3) var ao_out: texture_storage_2d<rg32float, write>;
+@group(0) @binding(3) var ao_out: texture_storage_2d<r32float, write>;
 @group(0) @binding(4) var bent_out: texture_storage_2d<rgba16float, write>;
 
 // The second layer's camera-space z at texel t of mip m. Only reached with
@@ -471,7 +471,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
         for (var k = 0; k < 4; k += 1) {
             let t = q0 + vec2<i32>(k & 1, k >> 1u);
             if (all(t < size)) {
-                textureStore(ao_out, t, vec4<f32>(finish(0.0, 0.0), 1.0, 0.0, 0.0));
+                textureStore(ao_out, t, vec4<f32>(finish(0.0, 0.0), 0.0, 0.0, 0.0));
                 if (BENT_NORMALS) {
                     textureStore(bent_out, t, vec4<f32>(0.0, 0.0, 1.0, 0.0));
                 }
@@ -503,8 +503,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
         let a_self = pair(a[k], z[k], a[k ^ 1], z[k ^ 1], thr);
         let a_other = pair(a[k ^ 2], z[k ^ 2], a[k ^ 3], z[k ^ 3], thr);
         let smoothed = pair(a_self, z[k], a_other, z[k ^ 2], thr);
-        let key = clamp(z[k] / P.key_far, 0.0, 1.0);
-        textureStore(ao_out, t, vec4<f32>(smoothed, key, 0.0, 0.0));
+        textureStore(ao_out, t, vec4<f32>(smoothed, 0.0, 0.0, 0.0));
         if (BENT_NORMALS) {
             textureStore(bent_out, t, vec4<f32>(bent[k], select(1.0, 0.0, is_sky(z[k]))));
         }

@@ -30,7 +30,7 @@
 @group(0) @binding(1) var raw: texture_2d<f32>;
 @group(0) @binding(2) var z_pyramid: texture_2d<f32>;
 @group(0) @binding(3) var history: texture_2d<u32>;
-@group(0) @binding(4) var ao_out: texture_storage_2d<rg32float, write>;
+@group(0) @binding(4) var ao_out: texture_storage_2d<r32float, write>;
 @group(0) @binding(5) var history_out: texture_storage_2d<rg32uint, write>;
 @group(0) @binding(6) var motion: texture_2d<f32>;
 
@@ -65,10 +65,10 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     if (any(t >= size)) {
         return;
     }
-    let current = textureLoad(raw, t, 0).xy;
+    let current = textureLoad(raw, t, 0).x;
     let z = textureLoad(z_pyramid, t, i32(level())).x;
     if (is_sky(z)) {
-        textureStore(ao_out, t, vec4<f32>(1.0, current.y, 0.0, 0.0));
+        textureStore(ao_out, t, vec4<f32>(1.0, 0.0, 0.0, 0.0));
         textureStore(history_out, t, pack_history(0.0, 0.0, z));
         return;
     }
@@ -101,8 +101,8 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let same_surface = inside && P.temporal_reset < 0.5 && !is_sky(h_z)
         && abs(h_z - prev.z) <= tolerance && h_count >= 1.0;
     let n = select(1.0, min(h_count + 1.0, P.temporal_cap), same_surface);
-    let a = select(current.x, h_mean + (current.x - h_mean) / n, same_surface);
+    let a = select(current, h_mean + (current - h_mean) / n, same_surface);
     let visibility = faded(max(0.0, 1.0 - a), disk_fade(z));
-    textureStore(ao_out, t, vec4<f32>(visibility, current.y, 0.0, 0.0));
+    textureStore(ao_out, t, vec4<f32>(visibility, 0.0, 0.0, 0.0));
     textureStore(history_out, t, pack_history(a, n, z));
 }

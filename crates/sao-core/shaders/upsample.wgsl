@@ -1,9 +1,9 @@
 // Pass 5 (half and quarter resolution only): the joint bilateral upsample.
-// Reads mip 0 of the z pyramid, the (visibility, key) of the working level L
-// and, with bent normals on, its bent normals; writes the full-resolution
-// (visibility, key) and bent normals. A working texel's depth is read back
-// from its key (key = z / z_key_far, clamped at 1 where the disk is under a
-// pixel and A is 1 anyway), so the pass makes one z fetch per pixel, not five.
+// Reads mip 0 and the working level L of the z pyramid, the visibility of
+// level L and, with bent normals on, its bent normals; writes the
+// full-resolution visibility and bent normals. A working texel's depth is
+// taken through the blur key (`blur_key`, clamped at the key's far end, where
+// the disk is under a pixel and A is 1 anyway), as the blur sees it.
 // Each pixel blends the four nearest working texels with bilinear weights
 // times a depth weight that reaches 0 at a tolerance, so visibility never
 // crosses a depth edge; when all four lie across an edge, the texel nearest in
@@ -23,7 +23,7 @@ const MIN_WEIGHT: f32 = 1.0e-6;
 @group(0) @binding(1) var z_pyramid: texture_2d<f32>;
 @group(0) @binding(2) var ao_low: texture_2d<f32>;
 @group(0) @binding(3) var bent_low: texture_2d<f32>;
-@group(0) @binding(4) var ao_out: texture_storage_2d<rg32float, write>;
+@group(0) @binding(4) var ao_out: texture_storage_2d<r32float, write>;
 @group(0) @binding(5) var bent_out: texture_storage_2d<rgba16float, write>;
 
 @compute @workgroup_size(8, 8)
@@ -35,7 +35,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     }
     let z = textureLoad(z_pyramid, clamp(p, vec2<i32>(0), size - 1), 0).x;
     if (is_sky(z)) {
-        textureStore(ao_out, p, vec4<f32>(1.0, 1.0, 0.0, 0.0));
+        textureStore(ao_out, p, vec4<f32>(1.0, 0.0, 0.0, 0.0));
         if (BENT_NORMALS) {
             textureStore(bent_out, p, vec4<f32>(0.0, 0.0, 1.0, 0.0));
         }
@@ -51,13 +51,21 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let t1 = min(t0 + 1, last);
     let taps = array<vec2<i32>, 4>(t0, vec2<i32>(t1.x, t0.y), vec2<i32>(t0.x, t1.y), t1);
     let bilinear = vec4<f32>((1.0 - f.x) * (1.0 - f.y), f.x * (1.0 - f.y), (1.0 - f.x) * f.y, f.x * f.y);
-    let l0 = textureLoad(ao_low, taps[0], 0).xy;
-    let l1 = textureLoad(ao_low, taps[1], 0).xy;
-    let l2 = textureLoad(ao_low, taps[2], 0).xy;
-    let l3 = textureLoad(ao_low, taps[3], 0).xy;
-    let av = vec4<f32>(l0.x, l1.x, l2.x, l3.x);
-    // A working texel's depth from its key.
-    let dz = abs(vec4<f32>(l0.y, l1.y, l2.y, l3.y) * P.key_far - z);
+    let av = vec4<f32>(
+        textureLoad(ao_low, taps[0], 0).x,
+        textureLoad(ao_low, taps[1], 0).x,
+        textureLoad(ao_low, taps[2], 0).x,
+        textureLoad(ao_low, taps[3], 0).x,
+    );
+    // A working texel's depth, as its key (clamped at the key's far end,
+    // where the disk is under a pixel and A is 1 anyway) turns it back.
+    let zl = vec4<f32>(
+        blur_key(textureLoad(z_pyramid, taps[0], lvl).x) * P.key_far,
+        blur_key(textureLoad(z_pyramid, taps[1], lvl).x) * P.key_far,
+        blur_key(textureLoad(z_pyramid, taps[2], lvl).x) * P.key_far,
+        blur_key(textureLoad(z_pyramid, taps[3], lvl).x) * P.key_far,
+    );
+    let dz = abs(zl - z);
     let w = bilinear * max(vec4<f32>(0.0), 1.0 - dz / tol);
     let sum_w = w.x + w.y + w.z + w.w;
     // The texel nearest in depth, for when all four are across an edge.
@@ -84,8 +92,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
         let len2 = dot(sum_bent, sum_bent);
         bent = select(best_bent, sum_bent * inverseSqrt(max(len2, 1.0e-30)), sum_w > MIN_WEIGHT && len2 > 1.0e-12);
     }
-    let key = clamp(z / P.key_far, 0.0, 1.0);
-    textureStore(ao_out, p, vec4<f32>(clamp(a, 0.0, 1.0), key, 0.0, 0.0));
+    textureStore(ao_out, p, vec4<f32>(clamp(a, 0.0, 1.0), 0.0, 0.0, 0.0));
     if (BENT_NORMALS) {
         textureStore(bent_out, p, vec4<f32>(bent, 1.0));
     }

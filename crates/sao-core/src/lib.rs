@@ -102,7 +102,7 @@ pub enum SaoPass {
     /// [`Resolution`]).
     Upsample = 5,
     /// Visibility copied into the compact output (only with an
-    /// `sao::SaoDescriptor::output` other than Rg32Float); a render pass.
+    /// `sao::SaoDescriptor::output` other than R32Float); a render pass.
     Output = 7,
 }
 

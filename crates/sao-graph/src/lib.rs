@@ -35,7 +35,7 @@
 //!
 //! 1. Declare it after the depth prepass: it reads your depth texture (and,
 //!    optionally, a view-space normal texture) and writes only textures it
-//!    owns: [`sao::SaoNode::output`] (Rg32Float, `.r` = visibility) and, with
+//!    owns: [`sao::SaoNode::output`] (R32Float, `.r` = visibility) and, with
 //!    [`sao::SaoSettings::bent_normals`], [`sao::SaoNode::bent_normals`].
 //!    Allocate nothing for it; never alias its outputs with your transients.
 //! 2. `prepare(device, queue, inputs, camera, settings)` in your prepare phase,

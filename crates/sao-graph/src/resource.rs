@@ -12,7 +12,7 @@ pub mod names {
     /// behind the first, the far value where there is none. Rendered by the
     /// prepass's depth peel only when a node that runs reads it.
     pub const SECOND_DEPTH: &str = "second_depth";
-    /// SAO visibility (Rg32Float, `.r` = A), owned by the SAO node.
+    /// SAO visibility (R32Float, `.r` = A), owned by the SAO node.
     pub const AO: &str = "ao";
     /// SAO bent normals (Rgba16Float, view space), owned by the SAO node.
     pub const BENT_NORMALS: &str = "bent_normals";

@@ -1,6 +1,6 @@
-//! Pass 4 (`bilateral_blur.wgsl`). Reads (visibility, key) Rg32Float at the
-//! working level and writes the same format blurred along one axis, key
-//! passed through; horizontal (`work[0]` to `work[1]`) then vertical (back
+//! Pass 4 (`bilateral_blur.wgsl`). Reads visibility (R32Float) and the z
+//! pyramid's working level (each tap's depth key) and writes visibility
+//! blurred along one axis; horizontal (`work[0]` to `work[1]`) then vertical (back
 //! to `work[0]`). Its bent-normal variants also read and write Rgba16Float
 //! bent normals with the same weights.
 
@@ -40,6 +40,7 @@ impl Blur {
                     Slot::Storage(AO_FORMAT),
                     Slot::Texture,
                     Slot::Storage(BENT_FORMAT),
+                    Slot::Texture,
                 ],
                 &constants(axis, radius),
                 &FLAGS,
@@ -80,6 +81,7 @@ impl Blur {
                     R::TextureView(&t.ao.work[dst].view),
                     r.bent_read(src),
                     r.bent_write(dst),
+                    R::TextureView(&t.levels[t.shape.level as usize]),
                 ],
             )
         });

@@ -12,7 +12,7 @@
 //! 4. [`SaoPass::BlurHorizontal`], [`SaoPass::BlurVertical`]: bilateral reconstruction.
 //! 5. [`SaoPass::Upsample`]: joint bilateral upsample, only when sampling ran
 //!    at half or quarter [`Resolution`].
-//! 6. [`SaoPass::Output`]: visibility alone into an R16Float or R8Unorm
+//! 6. [`SaoPass::Output`]: visibility into an R16Float or R8Unorm
 //!    texture, only with a compact [`SaoDescriptor::output`].
 //!
 //! Optional: bent normals ([`SaoSettings::bent_normals`]), accumulated by the
@@ -65,7 +65,7 @@ pub struct SaoDescriptor {
     /// [`SaoNode::read_timings`]). Needs `Features::TIMESTAMP_QUERY` on the
     /// device. Default false.
     pub timestamps: bool,
-    /// The format of [`SaoNode::output`]. Default [`SaoOutputFormat::Rg32Float`].
+    /// The format of [`SaoNode::output`]. Default [`SaoOutputFormat::R32Float`].
     pub output: SaoOutputFormat,
     /// How the sampling pass rotates each pixel's spiral and maps pixels to
     /// GPU lanes. Default [`SamplingPattern::Hashed`].
@@ -89,13 +89,14 @@ pub fn sampling_pattern_for(device_type: wgpu::DeviceType) -> SamplingPattern {
 /// The format of the node's output texture.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 pub enum SaoOutputFormat {
-    /// Visibility in `.r`, the blur's depth key in `.g`; not filterable
-    /// (read with `textureLoad`). No extra pass, no extra memory.
+    /// Visibility in `.r`, 4 bytes a pixel; not filterable without
+    /// `Features::FLOAT32_FILTERABLE` (read with `textureLoad`). The chain's
+    /// own last target: no extra pass, no extra memory.
     #[default]
-    Rg32Float,
+    R32Float,
     /// Visibility alone, filterable, 2 bytes a pixel: written by one more
-    /// pass ([`SaoPass::Output`]) from the Rg32Float result, which the node
-    /// still holds. Within 2.5e-4 of the Rg32Float value below 0.5 and
+    /// pass ([`SaoPass::Output`]) from the R32Float result, which the node
+    /// still holds. Within 2.5e-4 of the R32Float value below 0.5 and
     /// 4.9e-4 above (f16 rounding); sky and open ground exactly 1.
     R16Float,
     /// Visibility alone, filterable, 1 byte a pixel, quantised to 1/255
@@ -107,7 +108,7 @@ impl SaoOutputFormat {
     /// The texture format of [`SaoNode::output`].
     pub fn format(self) -> wgpu::TextureFormat {
         match self {
-            Self::Rg32Float => wgpu::TextureFormat::Rg32Float,
+            Self::R32Float => wgpu::TextureFormat::R32Float,
             Self::R16Float => wgpu::TextureFormat::R16Float,
             Self::R8Unorm => wgpu::TextureFormat::R8Unorm,
         }

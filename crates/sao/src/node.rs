@@ -177,7 +177,7 @@ impl SaoNode {
     }
 
     /// Whether `adapter` can run the node: compute shaders, the limits above,
-    /// and storage binding of R32Float and Rg32Float.
+    /// and storage binding of R32Float and Rgba16Float.
     pub fn check_support(adapter: &wgpu::Adapter) -> Result<(), SaoError> {
         if !adapter
             .get_downlevel_capabilities()
@@ -230,7 +230,7 @@ impl SaoNode {
         });
         let unused =
             |label| target(device, label, BENT_FORMAT, 1, 1, 1).create_view(&Default::default());
-        let compact = (desc.output != SaoOutputFormat::Rg32Float).then(|| {
+        let compact = (desc.output != SaoOutputFormat::R32Float).then(|| {
             let format = desc.output.format();
             (format, output::Output::new(device, format))
         });
@@ -783,10 +783,11 @@ impl SaoNode {
         }
     }
 
-    /// The visibility texture: Rg32Float, the input's size, `.r` = visibility
-    /// A in [0, 1] (1 = unoccluded, sky exactly 1), `.g` = the blur's depth key
-    /// in [0, 1] (1 = sky or beyond the effect's range). Not filterable: read it
-    /// with `textureLoad`. Usages: `TEXTURE_BINDING | STORAGE_BINDING | COPY_SRC`.
+    /// The visibility texture: R32Float, the input's size, `.r` = visibility
+    /// A in [0, 1] (1 = unoccluded, sky exactly 1). Not filterable without
+    /// `Features::FLOAT32_FILTERABLE`: read it with `textureLoad`. Usages:
+    /// `TEXTURE_BINDING | STORAGE_BINDING | COPY_SRC`. (Which pixels are
+    /// geometry: [`Self::linear_depth`], sky = -1e30.)
     ///
     /// With a compact [`SaoDescriptor::output`] (R16Float, R8Unorm) it is
     /// that texture instead: `.r` = visibility, filterable, usages

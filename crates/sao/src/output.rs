@@ -1,5 +1,5 @@
 //! Pass 6 (`output.wgsl`), only with a compact [`crate::SaoOutputFormat`]. Reads
-//! the chain's final (visibility, key) Rg32Float target and writes
+//! the chain's final visibility (R32Float) target and writes
 //! visibility alone into the node's R16Float or R8Unorm output with one
 //! full-screen triangle (a render pass: neither format is a guaranteed
 //! storage format, both are guaranteed render targets and filterable).

@@ -2,7 +2,7 @@
 //! normal-buffer variants, the engine's normals (view or world space,
 //! single-sampled or multisampled and read at sample 0), and in its
 //! two-layer variants the second depth layer's z pyramid; writes
-//! (visibility, blur key) as Rg32Float at the working level (into the
+//! visibility as R32Float at the working level (into the
 //! temporal pass's scratch target when temporal accumulation is on) and, in
 //! its bent-normal variants, the bent normals as Rgba16Float.
 

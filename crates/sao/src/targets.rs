@@ -1,13 +1,15 @@
 //! The node's size-dependent textures: the z pyramid (and the second depth
-//! layer's, only when one is given), the working pair of
-//! (visibility, key) textures at the working level, the full-resolution output
+//! layer's, only when one is given), the working pair of visibility
+//! textures at the working level, the full-resolution output
 //! when the working level is reduced, and the bent normals only when asked for.
 //! Every target's format is defined here; the passes bind them by these
 //! names (data flows targets -> passes -> node).
 
 use crate::gpu::{level_view, target, texture};
 
-pub(crate) const AO_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rg32Float;
+/// Visibility through sampling, temporal, blur and upsample (the blur's
+/// depth key comes from the z pyramid, so it is not stored beside it).
+pub(crate) const AO_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Float;
 pub(crate) const Z_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Float;
 pub(crate) const BENT_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
 /// Temporal accumulation's history: (mean obscurance with the frame count

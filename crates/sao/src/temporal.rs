@@ -1,9 +1,9 @@
 //! Pass 3b (`temporal.wgsl`), only with [`crate::SaoSettings::temporal`].
-//! Reads this frame's raw (obscurance, key) Rg32Float, the z pyramid's
+//! Reads this frame's raw obscurance (R32Float), the z pyramid's
 //! working level and the previous frame's history (Rg32Uint: mean
 //! obscurance with the frame count in its low bits, camera-space z) and, in
 //! its motion-vector variant, the engine's per-pixel motion (full
-//! resolution); writes the accumulated (visibility, key) Rg32Float the blur
+//! resolution); writes the accumulated visibility (R32Float) the blur
 //! reads, and the next history.
 
 use crate::gpu::{Slot, Variants};

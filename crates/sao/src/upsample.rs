@@ -1,7 +1,7 @@
 //! Pass 5 (`upsample.wgsl`), half and quarter resolution only. Reads mip 0
-//! and the working level of the z pyramid, the working (visibility, key) and,
-//! in its bent-normal variant, the working bent normals; writes the
-//! full-resolution Rg32Float output (and Rgba16Float bent normals) by a joint
+//! and the working level of the z pyramid, the working visibility and, in
+//! its bent-normal variant, the working bent normals; writes the
+//! full-resolution R32Float output (and Rgba16Float bent normals) by a joint
 //! bilateral (depth-aware) upsample.
 
 use crate::gpu::{Slot, Variants};

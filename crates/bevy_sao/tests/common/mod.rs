@@ -159,7 +159,7 @@ fn texels<T>(device: &RenderDevice, copy: &Copy, mut texel: impl FnMut(&[u8]) ->
 }
 
 /// The first channel of every texel of a finished copy (R16Float, R32Float
-/// or Rg32Float), row-major.
+/// or Rg32Float: the first channel), row-major.
 pub fn read(device: &RenderDevice, copy: &Copy) -> Vec<f32> {
     texels(device, copy, |b| {
         if b.len() == 2 {

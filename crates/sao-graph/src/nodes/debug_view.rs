@@ -38,7 +38,7 @@ impl DebugView {
             kernel: Kernel::new(device, "debug view", source, "main"),
             uniform: uniform(device, "debug view", 16),
             mode,
-            no_ao: placeholder(device, wgpu::TextureFormat::Rg32Float),
+            no_ao: placeholder(device, wgpu::TextureFormat::R32Float),
             no_bent: placeholder(device, wgpu::TextureFormat::Rgba16Float),
             bound: None,
         }

@@ -47,7 +47,7 @@ impl EnvLighting {
         Self {
             kernel: Kernel::new(device, "environment lighting", source, "main"),
             uniform: uniform(device, "environment lighting", (UNIFORM_VEC4S * 16) as u64),
-            no_ao: placeholder(device, wgpu::TextureFormat::Rg32Float),
+            no_ao: placeholder(device, wgpu::TextureFormat::R32Float),
             no_bent: placeholder(device, wgpu::TextureFormat::Rgba16Float),
             sh: crate::environment::sh(env.environment),
             intensity: env.intensity,

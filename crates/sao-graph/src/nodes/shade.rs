@@ -21,7 +21,7 @@ impl PlainShading {
         Self {
             shader: Shader::new(device),
             read_ao,
-            no_ao: placeholder(device, wgpu::TextureFormat::Rg32Float),
+            no_ao: placeholder(device, wgpu::TextureFormat::R32Float),
         }
     }
 }

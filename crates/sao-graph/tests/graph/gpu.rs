@@ -108,10 +108,9 @@ fn environment_lighting_is_darker_at_the_contact_than_in_the_open() {
     assert_eq!(bent_tex.format(), wgpu::TextureFormat::Rgba16Float);
 
     let g = gpu();
-    let ao: Vec<f32> = read_floats(g, texture(&with, AO))
-        .chunks_exact(2)
-        .map(|c| c[0])
-        .collect();
+    let ao_tex = texture(&with, AO);
+    assert_eq!(ao_tex.format(), wgpu::TextureFormat::R32Float);
+    let ao: Vec<f32> = read_floats(g, ao_tex);
     let normals = read_floats(g, texture(&with, NORMALS));
     let bent = read_floats(g, bent_tex);
     assert!(ao.iter().all(|a| a.is_finite() && (0.0..=1.0).contains(a)));
@@ -332,12 +331,7 @@ fn the_second_layer_is_peeled_only_when_sao_reads_it() {
             .is_none_or(|r| r.texture.is_none())
     );
     let g = gpu();
-    let ao = |r: &Rendered| -> Vec<f32> {
-        read_floats(g, texture(r, AO))
-            .chunks_exact(2)
-            .map(|c| c[0])
-            .collect()
-    };
+    let ao = |r: &Rendered| -> Vec<f32> { read_floats(g, texture(r, AO)) };
     let (a, b) = (ao(&one), ao(&two));
     let darker = a.iter().zip(&b).filter(|(x, y)| **y < **x - 0.01).count();
     assert!(

@@ -14,7 +14,7 @@ struct Frame {
 }
 
 @group(0) @binding(0) var<uniform> frame: Frame;
-// The node's output (Rg32Float: .r visibility, .g the blur's depth key).
+// The node's output (R32Float: .r visibility).
 // Not filterable: read with textureLoad at the fragment's pixel.
 @group(0) @binding(1) var visibility: texture_2d<f32>;
 
