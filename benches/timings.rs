@@ -281,6 +281,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         output: args.output,
         ..Default::default()
     };
+    // Start-up: a node of its own, so the figure is creation alone.
+    let created = std::time::Instant::now();
+    drop(sao::SaoNode::new(&gpu.device, &desc)?);
+    let create_ms = created.elapsed().as_secs_f64() * 1e3;
     let mut run = SceneRun::of_scene_with(&gpu, &scene, w, h, false, &desc)?;
     if args.ladder {
         return ladder(&gpu, &mut run, &args);
@@ -296,7 +300,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     if args.second_layer {
         return layers(&gpu, &args, &settings);
     }
+    let first = std::time::Instant::now();
     run.render(&gpu, &settings, false)?; // prepass once; the node re-runs on the same depth
+    let first_ms = first.elapsed().as_secs_f64() * 1e3;
     let floor = CopyFloor::new(&gpu, w, h);
 
     // Mode 1: the whole node in one submission (how an engine runs it), its
@@ -365,6 +371,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         },
         args.runs,
         args.warmup
+    );
+    println!(
+        "start-up: SaoNode::new {create_ms:.1} ms; first frame recorded and submitted (its prepare compiles the pipelines it needs) {first_ms:.1} ms\n"
     );
     let floor_wall = Stats::of(&floor_walls);
     let floor_stamp = Stats::of(&floors);

@@ -4,6 +4,7 @@
 //! to `work[0]`). Its bent-normal variants also read and write Rgba16Float
 //! bent normals with the same weights.
 
+use crate::SaoError;
 use crate::gpu::{Slot, Variants};
 use crate::targets::{AO_FORMAT, BENT_FORMAT, Resources};
 
@@ -12,7 +13,8 @@ const LABELS: [&str; 2] = ["sao blur horizontal", "sao blur vertical"];
 const FLAGS: [&str; 1] = ["BENT_NORMALS"];
 
 /// The horizontal and the vertical kernel, each with and without bent normals
-/// (`get(&[bent])`), compiled for one blur radius: the tap loop has a
+/// (`get(&[bent])`, the bent-normal one compiled by `ensure` when first
+/// needed), compiled for one blur radius: the tap loop has a
 /// constant trip count, which llvmpipe runs about 30% faster than a loop
 /// bounded by a uniform (53.9 -> 38.5 ms a pass at 1080p, R = 2).
 pub(crate) struct Blur {
@@ -56,16 +58,18 @@ impl Blur {
         if radius == self.radius {
             return None;
         }
-        let kernels = [0usize, 1].map(|axis| {
-            self.kernels[axis].with_base(
-                device,
-                LABELS[axis],
-                SOURCE,
-                &constants(axis as u32, radius),
-                &FLAGS,
-            )
-        });
+        let kernels = [0usize, 1]
+            .map(|axis| self.kernels[axis].with_base(device, &constants(axis as u32, radius)));
         Some(Self { kernels, radius })
+    }
+
+    /// Compiles (inside error scopes) both axes' variant with or without
+    /// bent normals, unless built.
+    pub fn ensure(&mut self, device: &wgpu::Device, bent: bool) -> Result<(), SaoError> {
+        for kernels in &mut self.kernels {
+            kernels.ensure(device, &[bent])?;
+        }
+        Ok(())
     }
 
     /// Binds axis 0 from `work[0]` to `work[1]` and axis 1 back.
@@ -94,9 +98,9 @@ impl Blur {
 
     /// One axis (0 horizontal, 1 vertical), one invocation per working pixel.
     pub fn dispatch(&self, pass: &mut wgpu::ComputePass<'_>, b: &Bound, axis: usize) {
-        self.kernels[axis]
-            .get(&[b.bent])
-            .dispatch(pass, &b.groups[axis], b.size.0, b.size.1);
+        if let Some(kernel) = self.kernels[axis].get(&[b.bent]) {
+            kernel.dispatch(pass, &b.groups[axis], b.size.0, b.size.1);
+        }
     }
 }
 

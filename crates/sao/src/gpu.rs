@@ -185,7 +185,6 @@ impl Kernel {
     }
 }
 
-/// `base` plus each flag set to bit i of `index` (0 or 1).
 /// Variant index of the flags `on` (bit i is flag i).
 fn flag_index(on: &[bool]) -> usize {
     on.iter()
@@ -193,11 +192,12 @@ fn flag_index(on: &[bool]) -> usize {
         .fold(0, |acc, (bit, &set)| acc | usize::from(set) << bit)
 }
 
-fn flag_constants<'a>(
-    base: &[(&'a str, f64)],
-    flags: &[&'a str],
+/// `base` plus each flag set to bit i of `index` (0 or 1).
+fn flag_constants(
+    base: &[(&'static str, f64)],
+    flags: &[&'static str],
     index: usize,
-) -> Vec<(&'a str, f64)> {
+) -> Vec<(&'static str, f64)> {
     let mut c = base.to_vec();
     for (bit, flag) in flags.iter().enumerate() {
         c.push((*flag, f64::from(u8::from(index >> bit & 1 == 1))));
@@ -205,23 +205,31 @@ fn flag_constants<'a>(
     c
 }
 
-/// One pass compiled for every combination of its on/off override constants
-/// (`flags`, each 0 or 1), all sharing one bind-group layout, so one bind
-/// group works with any of them.
+/// One pass with on/off override constants (`flags`, each 0 or 1), every
+/// combination sharing one bind-group layout, so one bind group works with
+/// any of them. Only the all-off combination is compiled up front (it holds
+/// the layout); the others are compiled by [`Self::ensure`] when `prepare`
+/// first needs them, so a node never pays for combinations it does not run.
 pub(crate) struct Variants {
-    kernels: Vec<Kernel>,
+    label: &'static str,
+    source: String,
+    base: Vec<(&'static str, f64)>,
+    flags: &'static [&'static str],
+    /// Every flag off: always compiled, it holds the layout.
+    first: Kernel,
+    /// Combination [`flag_index`] i at `rest[i - 1]`, once compiled.
+    rest: Vec<Option<Kernel>>,
 }
 
 impl Variants {
-    /// Compiles `2^flags.len()` pipelines: `base` constants plus each flag
-    /// combination. Variant index bit i is flag i.
+    /// Compiles the combination with every flag off, with `base` constants.
     pub fn new(
         device: &wgpu::Device,
         label: &'static str,
         source: &str,
         slots: &[Slot],
-        base: &[(&str, f64)],
-        flags: &[&'static str],
+        base: &[(&'static str, f64)],
+        flags: &'static [&'static str],
     ) -> Self {
         let first = Kernel::new(
             device,
@@ -230,56 +238,78 @@ impl Variants {
             slots,
             &flag_constants(base, flags, 0),
         );
-        let rest: Vec<Kernel> = (1..1usize << flags.len())
-            .map(|i| first.variant(device, label, source, &flag_constants(base, flags, i)))
-            .collect();
         Self {
-            kernels: std::iter::once(first).chain(rest).collect(),
+            label,
+            source: source.to_owned(),
+            base: base.to_vec(),
+            flags,
+            first,
+            rest: (1..1usize << flags.len()).map(|_| None).collect(),
         }
     }
 
+    /// The combination `index` compiled with `base` constants, sharing the layout.
+    fn compile(&self, device: &wgpu::Device, base: &[(&'static str, f64)], index: usize) -> Kernel {
+        self.first.variant(
+            device,
+            self.label,
+            &self.source,
+            &flag_constants(base, self.flags, index),
+        )
+    }
+
+    /// Compiles the variant with flag i set to `on[i]` (inside error scopes)
+    /// unless it is built; a failed compile leaves nothing behind.
+    pub fn ensure(&mut self, device: &wgpu::Device, on: &[bool]) -> Result<(), SaoError> {
+        let index = flag_index(on);
+        if index > 0 && self.rest[index - 1].is_none() {
+            let kernel = captured(device, || self.compile(device, &self.base, index))?;
+            self.rest[index - 1] = Some(kernel);
+        }
+        Ok(())
+    }
+
     /// The same pass compiled again with other `base` constants (same
-    /// flags); it shares this one's bind-group layout, so bind groups made
-    /// for either work with both.
-    pub fn with_base(
-        &self,
-        device: &wgpu::Device,
-        label: &'static str,
-        source: &str,
-        base: &[(&str, f64)],
-        flags: &[&'static str],
-    ) -> Self {
-        let kernels = (0..1usize << flags.len())
-            .map(|i| {
-                self.kernels[0].variant(device, label, source, &flag_constants(base, flags, i))
-            })
+    /// flags): the combinations built here are built there too. It shares
+    /// this one's bind-group layout, so bind groups made for either work
+    /// with both.
+    pub fn with_base(&self, device: &wgpu::Device, base: &[(&'static str, f64)]) -> Self {
+        let rest = self
+            .rest
+            .iter()
+            .enumerate()
+            .map(|(i, k)| k.as_ref().map(|_| self.compile(device, base, i + 1)))
             .collect();
-        Self { kernels }
+        Self {
+            label: self.label,
+            source: self.source.clone(),
+            base: base.to_vec(),
+            flags: self.flags,
+            first: self.compile(device, base, 0),
+            rest,
+        }
     }
 
-    /// The variant with flag i set to `on[i]`.
-    pub fn get(&self, on: &[bool]) -> &Kernel {
-        &self.kernels[flag_index(on)]
+    /// The variant with flag i set to `on[i]`, if [`Self::ensure`] built it.
+    pub fn get(&self, on: &[bool]) -> Option<&Kernel> {
+        match flag_index(on) {
+            0 => Some(&self.first),
+            i => self.rest[i - 1].as_ref(),
+        }
     }
 
-    /// The variant with flag i set to `on[i]` compiled once more with `base`
-    /// constants (for example a count fixed per pipeline); it shares the
-    /// layout, so this set's bind groups work with it.
+    /// The variant with flag i set to `on[i]` compiled once more with
+    /// `extra` constants beside the base ones (for example a count fixed per
+    /// pipeline); it shares the layout, so this set's bind groups work with it.
     pub fn specialise(
         &self,
         device: &wgpu::Device,
-        label: &'static str,
-        source: &str,
-        base: &[(&str, f64)],
-        flags: &[&'static str],
+        extra: &[(&'static str, f64)],
         on: &[bool],
     ) -> Kernel {
-        self.kernels[0].variant(
-            device,
-            label,
-            source,
-            &flag_constants(base, flags, flag_index(on)),
-        )
+        let mut base = self.base.clone();
+        base.extend_from_slice(extra);
+        self.compile(device, &base, flag_index(on))
     }
 
     /// A bind group for every variant (they share the layout).
@@ -288,7 +318,7 @@ impl Variants {
         device: &wgpu::Device,
         resources: &[wgpu::BindingResource<'_>],
     ) -> wgpu::BindGroup {
-        self.kernels[0].bind(device, resources)
+        self.first.bind(device, resources)
     }
 }
 

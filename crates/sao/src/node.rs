@@ -601,9 +601,17 @@ impl SaoNode {
         });
         // Everything wgpu could refuse happens in error scopes, into locals:
         // the node's own state is replaced only once wgpu accepted it all.
-        let blur = captured(device, || {
+        let mut blur = captured(device, || {
             self.blur.with_radius(device, settings.blur_radius)
         })?;
+        // The variants this frame runs, compiled on first use.
+        blur.as_mut()
+            .unwrap_or(&mut self.blur)
+            .ensure(device, shape.bent)?;
+        self.upsample.ensure(device, shape.bent)?;
+        if settings.temporal.is_some() {
+            self.temporal.ensure(device, motion_input.is_some())?;
+        }
         self.sample
             .support(device, normals.as_ref(), second.is_some())?;
         self.sample.fix_samples(

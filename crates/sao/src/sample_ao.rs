@@ -109,7 +109,9 @@ fn build(kind: Kind, pattern: SamplingPattern) -> Build {
     }
 }
 
-/// Every flag combination of one [`Kind`], with `s` read from the uniform.
+/// One [`Kind`]'s set with `s` read from the uniform: it holds the bind-group
+/// layout (only its all-off combination is compiled); dispatches use the
+/// pipelines [`SampleAo::fix_samples`] compiles from it with `s` fixed.
 fn variants(device: &wgpu::Device, kind: Kind, pattern: SamplingPattern) -> Variants {
     let b = build(kind, pattern);
     Variants::new(device, b.label, &b.source, &b.slots, &b.base, &FLAGS)
@@ -186,12 +188,9 @@ impl SampleAo {
             self.fixed.push(used);
             return Ok(());
         }
-        let b = build(kind, self.pattern);
-        let mut base = b.base.clone();
-        base.push(("SAMPLES", f64::from(samples)));
         let set = self.variants(kind);
         let kernel = captured(device, || {
-            set.specialise(device, b.label, &b.source, &base, &FLAGS, &on)
+            set.specialise(device, &[("SAMPLES", f64::from(samples))], &on)
         })?;
         if self.fixed.len() >= FIXED_KEPT {
             self.fixed.remove(0);
@@ -266,7 +265,9 @@ impl SampleAo {
             .fixed
             .iter()
             .find(|f| f.kind == b.kind && f.on == on && f.samples == samples)
-            .map_or_else(|| self.variants(b.kind).get(&on), |f| &f.kernel);
-        kernel.dispatch(pass, &b.group, b.size.0, b.size.1);
+            .map_or_else(|| self.variants(b.kind).get(&on), |f| Some(&f.kernel));
+        if let Some(kernel) = kernel {
+            kernel.dispatch(pass, &b.group, b.size.0, b.size.1);
+        }
     }
 }

@@ -6,6 +6,7 @@
 //! resolution); writes the accumulated visibility (R32Float) the blur
 //! reads, and the next history.
 
+use crate::SaoError;
 use crate::gpu::{Slot, Variants};
 use crate::targets::{AO_FORMAT, HISTORY_FORMAT, Resources};
 
@@ -40,6 +41,12 @@ impl Temporal {
         ))
     }
 
+    /// Compiles (inside error scopes) the variant with or without motion
+    /// vectors, unless built.
+    pub fn ensure(&mut self, device: &wgpu::Device, motion: bool) -> Result<(), SaoError> {
+        self.0.ensure(device, &[motion])
+    }
+
     /// Binds the raw result (`ao.work[1]`), the pyramid, both histories,
     /// the accumulated result (`ao.work[0]`) and `motion` (or the stand-in);
     /// None without history targets.
@@ -71,8 +78,8 @@ impl Temporal {
 
     /// One invocation per working pixel, reading history `parity`.
     pub fn dispatch(&self, pass: &mut wgpu::ComputePass<'_>, b: &Bound, parity: usize) {
-        self.0
-            .get(&[b.motion])
-            .dispatch(pass, &b.groups[parity & 1], b.size.0, b.size.1);
+        if let Some(kernel) = self.0.get(&[b.motion]) {
+            kernel.dispatch(pass, &b.groups[parity & 1], b.size.0, b.size.1);
+        }
     }
 }

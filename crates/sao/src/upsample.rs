@@ -4,6 +4,7 @@
 //! full-resolution R32Float output (and Rgba16Float bent normals) by a joint
 //! bilateral (depth-aware) upsample.
 
+use crate::SaoError;
 use crate::gpu::{Slot, Variants};
 use crate::targets::{AO_FORMAT, BENT_FORMAT, Resources};
 
@@ -36,6 +37,12 @@ impl Upsample {
         ))
     }
 
+    /// Compiles (inside error scopes) the variant with or without bent
+    /// normals, unless built.
+    pub fn ensure(&mut self, device: &wgpu::Device, bent: bool) -> Result<(), SaoError> {
+        self.0.ensure(device, &[bent])
+    }
+
     /// None at full resolution (no full-resolution target to write).
     pub fn bind(&self, r: &Resources<'_>) -> Option<Bound> {
         use wgpu::BindingResource as R;
@@ -62,8 +69,8 @@ impl Upsample {
 
     /// One invocation per full-resolution pixel.
     pub fn dispatch(&self, pass: &mut wgpu::ComputePass<'_>, b: &Bound) {
-        self.0
-            .get(&[b.bent])
-            .dispatch(pass, &b.group, b.size.0, b.size.1);
+        if let Some(kernel) = self.0.get(&[b.bent]) {
+            kernel.dispatch(pass, &b.group, b.size.0, b.size.1);
+        }
     }
 }
