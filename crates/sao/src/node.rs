@@ -213,7 +213,9 @@ impl SaoNode {
         Ok(())
     }
 
-    /// Compiles every pipeline and allocates 1x1 placeholder targets. Fails
+    /// Compiles one pipeline per pass (the variants a frame adds, such as
+    /// bent normals, are compiled by the `prepare` that first needs them)
+    /// and allocates 1x1 placeholder targets. Fails
     /// with [`SaoError::Unsupported`] if timestamps are asked for but the
     /// device was created without `TIMESTAMP_QUERY`.
     pub fn new(device: &wgpu::Device, desc: &SaoDescriptor) -> Result<Self, SaoError> {
@@ -383,7 +385,9 @@ impl SaoNode {
     /// ([`SaoSettings::samples`]): the first `prepare` with a new count (or
     /// a new estimator, normal input or bent-normal setting) compiles that
     /// one pipeline; the four most recently used are kept, so moving between
-    /// a few presets or budget rungs compiles each once.
+    /// a few presets or budget rungs compiles each once. The other passes'
+    /// variants (bent normals, motion vectors, a new blur radius) are
+    /// compiled by the first `prepare` that needs them, once.
     ///
     /// On any error nothing the node holds is replaced and the output keeps
     /// the last good frame's values, but the node is *stale*: `encode`
