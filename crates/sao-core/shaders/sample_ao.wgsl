@@ -99,19 +99,24 @@ fn z_at(q: vec2<i32>) -> f32 {
     return select(SKY_Z, v, all(q >= vec2<i32>(0)) && all(q < size));
 }
 
-// Depth difference to the neighbour at `t + dir`; sky / outside loses.
-fn neighbour_dz(t: vec2<i32>, dir: vec2<i32>, z: f32) -> f32 {
-    let zq = z_at(t + dir);
+// Depth difference to a neighbour of depth zq (`z_at`); sky / outside loses.
+fn neighbour_dz(zq: f32, z: f32) -> f32 {
     return select(zq - z, 3.0e38, is_sky(zq));
 }
+
+// The depths (`z_at`) of a texel's four neighbours: (+x, -x, +y, -y).
+// Within a quad, two of them are the quad's own texels, which the caller
+// already holds; it loads only the two outside.
+alias Neighbours = vec4<f32>;
 
 // Camera-space step to the neighbouring texel along an axis (forward minus
 // here), from the side with the smaller depth difference (no black lines at
 // silhouettes). Neighbours are placed at their own source pixels, so the step
 // is exact at every level. Sky on both sides: a step in the image plane.
-fn tangent(t: vec2<i32>, axis: vec2<i32>, z: f32, c: vec3<f32>) -> vec3<f32> {
-    let d_fwd = neighbour_dz(t, axis, z);
-    let d_back = neighbour_dz(t, -axis, z);
+// `z_fwd`, `z_back`: the neighbours' depths at t + axis and t - axis.
+fn tangent(t: vec2<i32>, axis: vec2<i32>, z: f32, c: vec3<f32>, z_fwd: f32, z_back: f32) -> vec3<f32> {
+    let d_fwd = neighbour_dz(z_fwd, z);
+    let d_back = neighbour_dz(z_back, z);
     let fwd = abs(d_fwd) <= abs(d_back);
     let d = select(d_back, d_fwd, fwd);
     let dz = select(d, 0.0, abs(d) > 1.0e38);
@@ -128,8 +133,9 @@ fn safe_normalize(v: vec3<f32>, fallback: vec3<f32>) -> vec3<f32> {
     return fallback;
 }
 
-// The normal at working texel t (full-resolution pixel c0, position c).
-fn surface_normal(t: vec2<i32>, c0: vec2<i32>, c: vec3<f32>) -> vec3<f32> {
+// The normal at working texel t (full-resolution pixel c0, position c),
+// from the normal buffer or from the neighbours' depths `nb`.
+fn surface_normal(t: vec2<i32>, c0: vec2<i32>, c: vec3<f32>, nb: Neighbours) -> vec3<f32> {
     let toward_eye = safe_normalize(-c, vec3<f32>(0.0, 0.0, 1.0));
     if (USE_NORMAL_BUFFER) {
         let dims = vec2<i32>(textureDimensions(normals_in));
@@ -140,8 +146,8 @@ fn surface_normal(t: vec2<i32>, c0: vec2<i32>, c: vec3<f32>) -> vec3<f32> {
         return safe_normalize(n, toward_eye);
     }
     // Texel y grows downwards, so dy points to -y: cross(dy, dx) faces the eye.
-    let dx = tangent(t, vec2<i32>(1, 0), c.z, c);
-    let dy = tangent(t, vec2<i32>(0, 1), c.z, c);
+    let dx = tangent(t, vec2<i32>(1, 0), c.z, c, nb.x, nb.y);
+    let dy = tangent(t, vec2<i32>(0, 1), c.z, c, nb.z, nb.w);
     return safe_normalize(cross(dy, dx), toward_eye);
 }
 
@@ -338,10 +344,10 @@ fn tap_term(tap_p: vec4<f32>, c: vec3<f32>, n: vec3<f32>, inv_r: f32, paper_bias
 }
 
 // Occlusion at a non-sky working texel t (depth z).
-fn occlusion(t: vec2<i32>, z: f32) -> Occlusion {
+fn occlusion(t: vec2<i32>, z: f32, nb: Neighbours) -> Occlusion {
     let c0 = source_pixel(t, level());
     let c = view_pos(vec2<f32>(c0) + 0.5, z);
-    let n = surface_normal(t, c0, c);
+    let n = surface_normal(t, c0, c, nb);
     let r_px = disk_radius_px(z);
     if (r_px <= MIN_DISK_PX) {
         return Occlusion(finish(0.0, 0.0), n);
@@ -482,10 +488,26 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     var a: array<f32, 4>;
     var bent: array<vec3<f32>, 4>;
     for (var k = 0; k < 4; k += 1) {
-        let t = q0 + vec2<i32>(k & 1, k >> 1u);
+        let kx = k & 1;
+        let ky = k >> 1u;
+        let t = q0 + vec2<i32>(kx, ky);
         var occ = Occlusion(finish(0.0, 0.0), vec3<f32>(0.0, 0.0, 1.0));
         if (!is_sky(z[k])) {
-            occ = occlusion(t, z[k]);
+            // The x partner (k ^ 1) is one x neighbour and the y partner
+            // (k ^ 2) one y neighbour; the other two lie outside the quad.
+            var nb = Neighbours(SKY_Z);
+            if (!USE_NORMAL_BUFFER) {
+                let x_out = z_at(t + vec2<i32>(2 * kx - 1, 0));
+                let y_out = z_at(t + vec2<i32>(0, 2 * ky - 1));
+                let x_in = z[k ^ 1];
+                let y_in = z[k ^ 2];
+                nb = select(
+                    Neighbours(x_out, x_in, y_out, y_in),
+                    Neighbours(x_in, x_out, y_in, y_out),
+                    vec4<bool>(kx == 0, kx == 0, ky == 0, ky == 0),
+                );
+            }
+            occ = occlusion(t, z[k], nb);
         }
         a[k] = occ.a;
         bent[k] = occ.bent;
