@@ -158,12 +158,8 @@ impl Runner {
 
 fn check_range(o: &Out) -> Result<(), Failed> {
     for (i, a) in o.ao.iter().enumerate() {
-        if !(a[0].is_finite()
-            && (0.0..=1.0).contains(&a[0])
-            && a[1].is_finite()
-            && (0.0..=1.0).contains(&a[1]))
-        {
-            return Err(format!("pixel {i}: (A, key) = {a:?}").into());
+        if !(a[0].is_finite() && (0.0..=1.0).contains(&a[0])) {
+            return Err(format!("pixel {i}: A = {}", a[0]).into());
         }
         if o.sky(i) && a[0] != 1.0 {
             return Err(format!("sky pixel {i} has A = {}", a[0]).into());

@@ -144,11 +144,6 @@ fn outputs_are_finite_in_unit_range_and_sky_is_exactly_one() {
                         "{name} {w}x{h} px {i}: A = {}",
                         a[0]
                     );
-                    assert!(
-                        a[1].is_finite() && (0.0..=1.0).contains(&a[1]),
-                        "{name} px {i}: key = {}",
-                        a[1]
-                    );
                     let sky = sao_cpu::is_sky(f64::from(f.levels[0][i]));
                     if sky {
                         assert_eq!(a[0], 1.0, "{name} {w}x{h}: sky pixel {i} has A = {}", a[0]);

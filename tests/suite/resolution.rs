@@ -65,14 +65,13 @@ fn reduced_outputs_are_finite_in_range_with_sky_exactly_one() {
             "the output is full resolution"
         );
         let mut covered = 0;
-        for (i, [a, key]) in f.ao.iter().copied().enumerate() {
+        for (i, [a, _]) in f.ao.iter().copied().enumerate() {
             assert!(
                 a.is_finite() && (0.0..=1.0).contains(&a),
                 "{resolution:?} A = {a}"
             );
-            assert!(key.is_finite() && (0.0..=1.0).contains(&key));
             if sky(&f, i) {
-                assert_eq!((a, key), (1.0, 1.0), "sky pixel {i} at {resolution:?}");
+                assert_eq!(a, 1.0, "sky pixel {i} at {resolution:?}");
             } else {
                 covered += 1;
             }

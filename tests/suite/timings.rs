@@ -8,6 +8,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use crate::common::gpu;
 use sao::{SaoPass, SaoSettings, TIMER_FRAMES_IN_FLIGHT};
+use sao_bench::Gpu;
 use sao_bench::scenes::SceneRun;
 
 fn has_timestamps() {
@@ -21,17 +22,23 @@ fn has_timestamps() {
     );
 }
 
-fn wait() {
-    gpu()
-        .device
+fn wait(g: &Gpu) {
+    g.device
         .poll(wgpu::PollType::wait_indefinitely())
         .expect("poll");
+}
+
+/// A device of the test's own: another test's `poll(wait)` on the shared
+/// device could hold the device while this one checks that a read did not
+/// wait.
+fn own_gpu() -> Gpu {
+    Gpu::expect()
 }
 
 #[test]
 fn read_timings_returns_the_latest_finished_frame_without_waiting() {
     has_timestamps();
-    let g = gpu();
+    let g = &own_gpu();
     let scene = sao_scene::procedural::courtyard();
     let mut run = SceneRun::of_scene(g, &scene, 1024, 1024, false, true).expect("scene");
     let settings = SaoSettings {
@@ -41,7 +48,7 @@ fn read_timings_returns_the_latest_finished_frame_without_waiting() {
     };
     // Frame 0 (prepass and node), finished before the first read.
     run.render(g, &settings, false).expect("render");
-    wait();
+    wait(g);
     let first = run
         .node
         .read_timings(&g.device)
@@ -83,7 +90,7 @@ fn read_timings_returns_the_latest_finished_frame_without_waiting() {
     );
 
     // Once the GPU is done, the next read has frame 1.
-    wait();
+    wait(g);
     let second = run
         .node
         .read_timings(&g.device)
@@ -96,7 +103,7 @@ fn read_timings_returns_the_latest_finished_frame_without_waiting() {
 #[test]
 fn the_timer_ring_drops_frames_beyond_its_buffers_instead_of_stalling() {
     has_timestamps();
-    let g = gpu();
+    let g = &own_gpu();
     let timer = sao::GpuTimer::new(&g.device, 1);
     let period = g.queue.get_timestamp_period();
     assert_eq!(
@@ -127,7 +134,7 @@ fn the_timer_ring_drops_frames_beyond_its_buffers_instead_of_stalling() {
         !timer.holds(TIMER_FRAMES_IN_FLIGHT as u64),
         "a dropped frame"
     );
-    wait();
+    wait(g);
     let (frame, ms) = timer
         .try_read(&g.device, period)
         .expect("read")

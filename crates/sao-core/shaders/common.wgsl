@@ -78,8 +78,10 @@ fn is_sky(z: f32) -> bool {
 
 // The bilateral blur's depth key of camera-space z: z / key_far in [0, 1],
 // 1 for sky and beyond key_far (where the blur leaves the texel untouched).
+// z is clamped to [key_far, 0] before the division (key_far < 0, finite), so
+// no z (sky's -1e30 over a tiny key_far included) can overflow it.
 fn blur_key(z: f32) -> f32 {
-    return clamp(z / P.key_far, 0.0, 1.0);
+    return clamp(z, P.key_far, 0.0) / P.key_far;
 }
 
 // Full-resolution size (the depth input's).

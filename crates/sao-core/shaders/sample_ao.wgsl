@@ -1,6 +1,8 @@
 // Pass 3: the SAO estimator. Reads the z pyramid (and, when enabled, a
-// view-space normal buffer and the second depth layer's z pyramid); writes visibility A (R32Float) per texel of the
-// working level L (the blur derives its depth key from the z pyramid) (0 = full resolution) and, when asked, the bent normal.
+// view-space normal buffer and the second depth layer's z pyramid); writes
+// visibility A (R32Float) per texel of the working level L (0 = full
+// resolution) and, when asked, the bent normal. The blur derives its depth
+// key from the z pyramid, so none is stored.
 // Working texel t stands for the full-resolution pixel C0 = source_pixel(t, L)
 // whose depth it holds: s spiral taps in a disk of radius r' = projScale r / -z
 // full-resolution pixels around C0, tap i read from mip

@@ -98,7 +98,12 @@ impl Blur {
 
     /// One axis (0 horizontal, 1 vertical), one invocation per working pixel.
     pub fn dispatch(&self, pass: &mut wgpu::ComputePass<'_>, b: &Bound, axis: usize) {
-        if let Some(kernel) = self.kernels[axis].get(&[b.bent]) {
+        let kernel = self.kernels[axis].get(&[b.bent]);
+        debug_assert!(
+            kernel.is_some(),
+            "prepare compiles every variant encode runs"
+        );
+        if let Some(kernel) = kernel {
             kernel.dispatch(pass, &b.groups[axis], b.size.0, b.size.1);
         }
     }

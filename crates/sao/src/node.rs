@@ -389,7 +389,8 @@ impl SaoNode {
     /// variants (bent normals, motion vectors, a new blur radius) are
     /// compiled by the first `prepare` that needs them, once.
     ///
-    /// On any error nothing the node holds is replaced and the output keeps
+    /// On any error nothing the node holds is replaced (pipelines it compiled
+    /// stay in its caches) and the output keeps
     /// the last good frame's values, but the node is *stale*: `encode`
     /// records nothing and [`Self::passes`] is empty until a `prepare`
     /// succeeds, so it never recomputes from the inputs of an earlier frame
@@ -608,11 +609,16 @@ impl SaoNode {
         let mut blur = captured(device, || {
             self.blur.with_radius(device, settings.blur_radius)
         })?;
-        // The variants this frame runs, compiled on first use.
-        blur.as_mut()
-            .unwrap_or(&mut self.blur)
-            .ensure(device, shape.bent)?;
-        self.upsample.ensure(device, shape.bent)?;
+        // The variants this frame runs, compiled on first use (into the
+        // passes' caches: a later failure leaves them compiled, nothing else).
+        if settings.blur {
+            blur.as_mut()
+                .unwrap_or(&mut self.blur)
+                .ensure(device, shape.bent)?;
+        }
+        if shape.level > 0 {
+            self.upsample.ensure(device, shape.bent)?;
+        }
         if settings.temporal.is_some() {
             self.temporal.ensure(device, motion_input.is_some())?;
         }

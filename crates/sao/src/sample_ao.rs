@@ -266,6 +266,10 @@ impl SampleAo {
             .iter()
             .find(|f| f.kind == b.kind && f.on == on && f.samples == samples)
             .map_or_else(|| self.variants(b.kind).get(&on), |f| Some(&f.kernel));
+        debug_assert!(
+            kernel.is_some(),
+            "prepare compiles every variant encode runs"
+        );
         if let Some(kernel) = kernel {
             kernel.dispatch(pass, &b.group, b.size.0, b.size.1);
         }

@@ -78,7 +78,12 @@ impl Temporal {
 
     /// One invocation per working pixel, reading history `parity`.
     pub fn dispatch(&self, pass: &mut wgpu::ComputePass<'_>, b: &Bound, parity: usize) {
-        if let Some(kernel) = self.0.get(&[b.motion]) {
+        let kernel = self.0.get(&[b.motion]);
+        debug_assert!(
+            kernel.is_some(),
+            "prepare compiles every variant encode runs"
+        );
+        if let Some(kernel) = kernel {
             kernel.dispatch(pass, &b.groups[parity & 1], b.size.0, b.size.1);
         }
     }

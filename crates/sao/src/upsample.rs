@@ -69,7 +69,12 @@ impl Upsample {
 
     /// One invocation per full-resolution pixel.
     pub fn dispatch(&self, pass: &mut wgpu::ComputePass<'_>, b: &Bound) {
-        if let Some(kernel) = self.0.get(&[b.bent]) {
+        let kernel = self.0.get(&[b.bent]);
+        debug_assert!(
+            kernel.is_some(),
+            "prepare compiles every variant encode runs"
+        );
+        if let Some(kernel) = kernel {
             kernel.dispatch(pass, &b.group, b.size.0, b.size.1);
         }
     }

@@ -371,7 +371,9 @@ fn budget_mode_picks_settings_live_and_refuses_bad_budgets() {
     // Off by default; the checkbox turns it on with the field's budget.
     assert!(h.state().budget_rung().is_none());
     h.get_by_label("time budget").click();
-    h.run();
+    // The budget keeps repainting while it moves between rungs (each move
+    // waits for GPU timings, a frame or two late): step, do not wait to settle.
+    h.run_steps(4);
     assert!(
         h.state().budget_rung().is_some(),
         "the checkbox turns it on"

@@ -99,8 +99,8 @@ pub struct Copy {
     pub texel: u32,
 }
 
-/// Records a copy of mip 0 of `texture` (a one-channel or two-channel
-/// float format) into a new mappable buffer.
+/// Records a copy of mip 0 of `texture` (a one-channel float format, or
+/// Rg32Float read by its first channel) into a new mappable buffer.
 pub fn copy_to_buffer(device: &RenderDevice, ctx: &mut RenderContext, texture: &Texture) -> Copy {
     let (width, height) = (texture.width(), texture.height());
     let texel = texture
