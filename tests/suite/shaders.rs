@@ -26,7 +26,16 @@ fn every_sao_shader_validates() {
             continue;
         }
         let src = std::fs::read_to_string(&path).expect("read");
-        validate(&name, &format!("{common}\n{src}"));
+        match name.as_str() {
+            // The temporal step has no bindings of its own; the pass is the
+            // step followed by temporal.wgsl (validated below).
+            "temporal_step.wgsl" => continue,
+            "temporal.wgsl" => validate(
+                "temporal (step + pass)",
+                &format!("{common}\n{}", sao::sao_core::shaders::TEMPORAL),
+            ),
+            _ => validate(&name, &format!("{common}\n{src}")),
+        }
         passes += 1;
     }
     // The generated variants: multisampled inputs and the second layer.
@@ -45,6 +54,15 @@ fn every_sao_shader_validates() {
                 && !sao::sao_core::shaders::sample_ao(ms).contains("@binding(5)")
         );
         validate("sample_ao (two layers)", &format!("{common}\n{two}"));
+        // Temporal accumulation fused into sampling, one and two layers.
+        for source in [sao::sao_core::shaders::sample_ao(ms), two] {
+            let fused = sao::sao_core::shaders::sample_ao_temporal(&source);
+            assert!(
+                fused.contains("@binding(8)") && !source.contains("@binding(6)"),
+                "history and motion at 6-8 only in the fused source"
+            );
+            validate("sample_ao (temporal)", &format!("{common}\n{fused}"));
+        }
     }
     assert_eq!(
         passes, 7,

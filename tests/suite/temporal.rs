@@ -60,7 +60,9 @@ fn off_allocates_nothing_and_records_no_pass() {
     assert_eq!(off.node.frames_accumulated(), 0);
     let mut on = run(None);
     let b = frame(&mut on, &settings(5, Some(8)));
-    assert!(on.node.passes().contains(&SaoPass::Temporal));
+    // The step runs inside the sampling pass: the same passes as without.
+    assert_eq!(on.node.passes(), off.node.passes());
+    assert_eq!(on.node.frames_accumulated(), 1);
     // Two Rg32Uint histories (8 bytes a texel) at the working size.
     assert_eq!(
         on.node.allocated_bytes() - off.node.allocated_bytes(),
@@ -312,7 +314,7 @@ fn composes_with_half_resolution_and_bent_normals() {
         out = frame(&mut acc, &half(3, Some(64)));
     }
     let passes = acc.node.passes();
-    assert!(passes.contains(&SaoPass::Temporal) && passes.contains(&SaoPass::Upsample));
+    assert!(!passes.contains(&SaoPass::Temporal) && passes.contains(&SaoPass::Upsample));
     assert!(acc.node.bent_normals().is_some());
     assert!(out.iter().all(|v| v.is_finite() && (0.0..=1.0).contains(v)));
     let (e1, e8) = (mean_diff(&s3, &s24, &keep), mean_diff(&out, &s24, &keep));

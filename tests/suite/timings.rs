@@ -193,7 +193,8 @@ fn the_frames_benchmark_times_every_pass_of_every_standard_case() {
         let expected: Vec<SaoPass> = sao::SaoPass::ALL
             .into_iter()
             .filter(|p| match p {
-                SaoPass::Temporal => case.settings.temporal.is_some(),
+                // Fused into the sampling pass by the node.
+                SaoPass::Temporal => false,
                 SaoPass::Upsample => case.settings.resolution != sao::Resolution::Full,
                 SaoPass::Output => false,
                 _ => true,

@@ -301,6 +301,8 @@ struct Shape {
     /// Texels of the pyramid's levels above 0.
     upper: u64,
     bent: bool,
+    /// Temporal accumulation, fused into the sampling pass.
+    temporal: bool,
 }
 
 /// Bytes a texel of each target holds (the node's formats).
@@ -322,6 +324,7 @@ impl Shape {
             work: u64::from(ww) * u64::from(wh),
             upper,
             bent: case.settings.bent_normals,
+            temporal: case.settings.temporal.is_some(),
         }
     }
 
@@ -333,7 +336,12 @@ impl Shape {
             // Each upper texel reads one texel below and writes itself.
             SaoPass::MipPyramid => self.upper * 2 * Z,
             // The pyramid at and above the working level, once; the result.
-            SaoPass::Sampling => (self.work + self.upper) * Z + self.work * (AO + bent),
+            // With temporal accumulation (fused here) also the history in and out.
+            SaoPass::Sampling => {
+                let history = if self.temporal { 2 * HISTORY } else { 0 };
+                (self.work + self.upper) * Z + self.work * (AO + bent + history)
+            }
+            // bevy_sao's own pass: raw in, z, history in and out, result out.
             SaoPass::Temporal => self.work * (AO + Z + HISTORY + AO + HISTORY),
             // Visibility in and out, and the working level's z for the keys.
             SaoPass::BlurHorizontal | SaoPass::BlurVertical => self.work * (2 * (AO + bent) + Z),

@@ -64,6 +64,20 @@ fn second_layer_z(t: vec2<i32>, m: i32) -> f32 {
     return SKY_Z;
 }
 
+// Temporal accumulation fused into this pass (`sao_core::shaders::
+// sample_ao_temporal`): each texel's smoothed obscurance goes through
+// `accumulate` (temporal_step.wgsl) and the visibility it returns is stored.
+override TEMPORAL: bool = false;
+
+// The temporal step. Only reached with TEMPORAL; this source's stub reads
+// and writes nothing, so hosts without it bind nothing more.
+// `sao_core::shaders::sample_ao_temporal` swaps it for temporal_step.wgsl and
+// its history and motion bindings (6, 7, 8).
+override MOTION_VECTORS: bool = false;
+fn accumulate(t: vec2<i32>, z: f32, current: f32) -> f32 {
+    return current;
+}
+
 // s: the pipeline's constant when it has one, else the uniform's.
 fn taps_in_use() -> i32 {
     return select(P.samples, SAMPLES, SAMPLES > 0);
@@ -479,7 +493,11 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
         for (var k = 0; k < 4; k += 1) {
             let t = q0 + vec2<i32>(k & 1, k >> 1u);
             if (all(t < size)) {
-                textureStore(ao_out, t, vec4<f32>(finish(0.0, 0.0), 0.0, 0.0, 0.0));
+                var a0 = finish(0.0, 0.0);
+                if (TEMPORAL) {
+                    a0 = accumulate(t, z[k], a0);
+                }
+                textureStore(ao_out, t, vec4<f32>(a0, 0.0, 0.0, 0.0));
                 if (BENT_NORMALS) {
                     textureStore(bent_out, t, vec4<f32>(0.0, 0.0, 1.0, 0.0));
                 }
@@ -526,7 +544,10 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
         }
         let a_self = pair(a[k], z[k], a[k ^ 1], z[k ^ 1], thr);
         let a_other = pair(a[k ^ 2], z[k ^ 2], a[k ^ 3], z[k ^ 3], thr);
-        let smoothed = pair(a_self, z[k], a_other, z[k ^ 2], thr);
+        var smoothed = pair(a_self, z[k], a_other, z[k ^ 2], thr);
+        if (TEMPORAL) {
+            smoothed = accumulate(t, z[k], smoothed);
+        }
         textureStore(ao_out, t, vec4<f32>(smoothed, 0.0, 0.0, 0.0));
         if (BENT_NORMALS) {
             textureStore(bent_out, t, vec4<f32>(bent[k], select(1.0, 0.0, is_sky(z[k]))));

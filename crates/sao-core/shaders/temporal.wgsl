@@ -26,6 +26,9 @@
 // objects find their own history; the depth test still compares against the
 // camera-reprojected z, which rejects (starts again) rather than ghosts
 // where an object moved along the view direction.
+//
+// This file is the pass's bindings and entry point; the step itself is
+// temporal_step.wgsl, prepended (`sao_core::shaders::TEMPORAL`).
 
 @group(0) @binding(1) var raw: texture_2d<f32>;
 @group(0) @binding(2) var z_pyramid: texture_2d<f32>;
@@ -34,75 +37,17 @@
 @group(0) @binding(5) var history_out: texture_storage_2d<rg32uint, write>;
 @group(0) @binding(6) var motion: texture_2d<f32>;
 
-override MOTION_VECTORS: bool = false;
-
-// The low bits of a history texel's x that hold the frame count.
-const COUNT_MASK: u32 = 0x1ffu;
-// The largest mean obscurance stored (its rounding cannot reach infinity).
-const MAX_MEAN: f32 = 1.0e30;
-
-// A history texel: mean obscurance a (>= 0), frame count n in [0, 256],
-// camera-space z.
-fn pack_history(a: f32, n: f32, z: f32) -> vec4<u32> {
-    let bits = (bitcast<u32>(clamp(a, 0.0, MAX_MEAN)) + 0x100u) & ~COUNT_MASK;
-    return vec4<u32>(bits | (u32(n) & COUNT_MASK), bitcast<u32>(z), 0u, 0u);
-}
-
 fn level() -> u32 {
     return u32(P.level);
 }
 
-// The full-resolution pixel (fractional) where camera-space point p projects.
-fn project(p: vec3<f32>) -> vec2<f32> {
-    let s = mix(1.0, -p.z, P.perspective);
-    return (p.xy / max(s, 1.0e-30) - P.proj_info.zw) / P.proj_info.xy;
-}
-
 @compute @workgroup_size(8, 8)
 fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
-    let size = work_size();
     let t = vec2<i32>(gid.xy);
-    if (any(t >= size)) {
+    if (any(t >= work_size())) {
         return;
     }
     let current = textureLoad(raw, t, 0).x;
     let z = textureLoad(z_pyramid, t, i32(level())).x;
-    if (is_sky(z)) {
-        textureStore(ao_out, t, vec4<f32>(1.0, 0.0, 0.0, 0.0));
-        textureStore(history_out, t, pack_history(0.0, 0.0, z));
-        return;
-    }
-    let source = source_pixel(t, level());
-    let c = view_pos(vec2<f32>(source) + 0.5, z);
-    let prev = (P.reprojection * vec4<f32>(c, 1.0)).xyz;
-    var px = project(prev);
-    if (MOTION_VECTORS) {
-        let full = vec2<f32>(image_size());
-        let m = textureLoad(motion, clamp(source, vec2<i32>(0), image_size() - 1), 0).xy * P.motion_scale;
-        // A texel beyond +-2 uv sends the pixel off screen, where it is
-        // rejected. No output takes its value from px: even a non-finite
-        // texel only picks which (clamped) history texel is read and whether
-        // it is used.
-        let sane = all(abs(m) <= vec2<f32>(2.0));
-        let prev_uv = select(vec2<f32>(-4.0), (vec2<f32>(source) + 0.5) / full - m, sane);
-        px = prev_uv * full;
-    }
-    // The previous frame's texel at the working level (pixel >> level).
-    let scale = f32(1u << level());
-    let h_texel = vec2<i32>(floor(px / scale));
-    // Branch-free: the history texel is always read (clamped) and dropped
-    // by select where it does not describe this point.
-    let inside = all(h_texel >= vec2<i32>(0)) && all(h_texel < size) && prev.z < 0.0;
-    let h = textureLoad(history, clamp(h_texel, vec2<i32>(0), size - 1), 0).xy;
-    let h_mean = bitcast<f32>(h.x & ~COUNT_MASK);
-    let h_count = f32(h.x & COUNT_MASK);
-    let h_z = bitcast<f32>(h.y);
-    let tolerance = P.reject_rel * abs(prev.z) + P.reject_abs;
-    let same_surface = inside && P.temporal_reset < 0.5 && !is_sky(h_z)
-        && abs(h_z - prev.z) <= tolerance && h_count >= 1.0;
-    let n = select(1.0, min(h_count + 1.0, P.temporal_cap), same_surface);
-    let a = select(current, h_mean + (current - h_mean) / n, same_surface);
-    let visibility = faded(max(0.0, 1.0 - a), disk_fade(z));
-    textureStore(ao_out, t, vec4<f32>(visibility, 0.0, 0.0, 0.0));
-    textureStore(history_out, t, pack_history(a, n, z));
+    textureStore(ao_out, t, vec4<f32>(accumulate(t, z, current), 0.0, 0.0, 0.0));
 }

@@ -92,7 +92,9 @@ pub enum SaoPass {
     MipPyramid = 1,
     /// Spiral sampling and the estimator.
     Sampling = 2,
-    /// Temporal accumulation (only with [`SaoSettings::temporal`]).
+    /// Temporal accumulation as a pass of its own (only with
+    /// [`SaoSettings::temporal`]; the `sao` node fuses it into
+    /// [`Self::Sampling`] and never records it, bevy_sao runs it).
     Temporal = 6,
     /// Horizontal bilateral blur (skipped when blur is off).
     BlurHorizontal = 3,

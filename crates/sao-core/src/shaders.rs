@@ -13,8 +13,16 @@ pub const LINEAR_DEPTH: &str = include_str!("../shaders/linear_depth.wgsl");
 pub const MIP_PYRAMID: &str = include_str!("../shaders/mip_pyramid.wgsl");
 /// Pass 3: spiral taps and the estimator.
 pub const SAMPLE_AO: &str = include_str!("../shaders/sample_ao.wgsl");
-/// Pass 3b: temporal accumulation.
-pub const TEMPORAL: &str = include_str!("../shaders/temporal.wgsl");
+/// Pass 3b: temporal accumulation, as a pass of its own (its step,
+/// [`TEMPORAL_STEP`], then its bindings and entry point). The `sao` node runs
+/// the step inside the sampling pass instead ([`sample_ao_temporal`]).
+pub const TEMPORAL: &str = concat!(
+    include_str!("../shaders/temporal_step.wgsl"),
+    "\n",
+    include_str!("../shaders/temporal.wgsl")
+);
+/// Temporal accumulation's per-texel step (`accumulate`), without bindings.
+pub const TEMPORAL_STEP: &str = include_str!("../shaders/temporal_step.wgsl");
 /// Pass 4: one axis of the bilateral blur.
 pub const BILATERAL_BLUR: &str = include_str!("../shaders/bilateral_blur.wgsl");
 /// Pass 5: the joint bilateral upsample.
@@ -70,6 +78,31 @@ pub fn sample_ao_two_layers(multisampled_normals: bool) -> String {
     source.replace(
         SECOND_LAYER_STUB,
         "@group(0) @binding(5) var z2_pyramid: texture_2d<f32>;\nfn second_layer_z(t: vec2<i32>, m: i32) -> f32 {\n    return textureLoad(z2_pyramid, t, m).x;\n}",
+    )
+}
+
+/// The sampling pass's `accumulate` stub in [`SAMPLE_AO`] (with the
+/// `MOTION_VECTORS` override it declares for hosts that set it).
+const TEMPORAL_STUB: &str = "override MOTION_VECTORS: bool = false;\nfn accumulate(t: vec2<i32>, z: f32, current: f32) -> f32 {\n    return current;\n}";
+
+/// A sampling source ([`sample_ao`] or [`sample_ao_two_layers`]) with
+/// temporal accumulation fused in: compile it with `TEMPORAL = true`; each
+/// texel's smoothed obscurance goes through [`TEMPORAL_STEP`], which reads the
+/// previous history at binding 6 (`texture_2d<u32>`, Rg32Uint), writes the
+/// next at binding 7 (`texture_storage_2d<rg32uint, write>`) and, with
+/// `MOTION_VECTORS`, reads the engine's motion at binding 8
+/// (`texture_2d<f32>`). A one-layer host binds something at 5 too (the
+/// layout is positional; the shader does not read it).
+pub fn sample_ao_temporal(source: &str) -> String {
+    assert!(
+        source.contains(TEMPORAL_STUB),
+        "sample_ao.wgsl lost its accumulate stub"
+    );
+    source.replace(
+        TEMPORAL_STUB,
+        &format!(
+            "@group(0) @binding(6) var history: texture_2d<u32>;\n@group(0) @binding(7) var history_out: texture_storage_2d<rg32uint, write>;\n@group(0) @binding(8) var motion: texture_2d<f32>;\n{TEMPORAL_STEP}"
+        ),
     )
 }
 

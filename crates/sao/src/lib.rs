@@ -5,10 +5,12 @@
 //! Passes (each a module named after its WGSL file, all compute):
 //! 1. [`SaoPass::LinearDepth`]: hardware depth to camera-space z (mip 0).
 //! 2. [`SaoPass::MipPyramid`]: rotated-grid point-sampled z mips.
-//! 3. [`SaoPass::Sampling`]: spiral taps, the estimator, 2x2 smoothing.
-//!    [`SaoPass::Temporal`], only with [`SaoSettings::temporal`]: reprojected
-//!    history averaged with this frame's taps (camera from
-//!    [`SaoNode::set_world_to_view`]).
+//! 3. [`SaoPass::Sampling`]: spiral taps, the estimator, 2x2 smoothing and,
+//!    only with [`SaoSettings::temporal`], temporal accumulation fused in:
+//!    each texel's reprojected history averaged with this frame's taps
+//!    (camera from [`SaoNode::set_world_to_view`]). This node never records
+//!    [`SaoPass::Temporal`] (hosts that run the step as a pass of its own,
+//!    such as bevy_sao, do).
 //! 4. [`SaoPass::BlurHorizontal`], [`SaoPass::BlurVertical`]: bilateral reconstruction.
 //! 5. [`SaoPass::Upsample`]: joint bilateral upsample, only when sampling ran
 //!    at half or quarter [`Resolution`].
@@ -40,7 +42,6 @@ mod node;
 mod output;
 mod sample_ao;
 mod targets;
-mod temporal;
 mod timing;
 mod upsample;
 

@@ -8,13 +8,12 @@ use crate::linear_depth::LinearDepth;
 use crate::mip_pyramid::MipPyramid;
 use crate::sample_ao::SampleAo;
 use crate::targets::{AO_FORMAT, BENT_FORMAT, Resources, Shape, Targets, Z_FORMAT};
-use crate::temporal::Temporal;
 use crate::timing::Timestamps;
 use crate::upsample::Upsample;
 use crate::{
     NormalEncoding, NormalSpace, SaoCamera, SaoDescriptor, SaoError, SaoInputs, SaoOutputFormat,
     SaoPass, SaoSettings, SaoTimings, bilateral_blur, linear_depth, mip_pyramid, output, sample_ao,
-    temporal, upsample,
+    upsample,
 };
 use glam::DMat4;
 use sao_core::CameraConstants;
@@ -65,7 +64,6 @@ pub struct SaoNode {
     /// The last `prepare` failed: `encode` records nothing until one succeeds.
     stale: bool,
     lost: DeviceLossFlag,
-    temporal: Temporal,
     history: TemporalState,
 }
 
@@ -104,8 +102,8 @@ struct Bound {
     blur: bilateral_blur::Bound,
     upsample: Option<upsample::Bound>,
     compact: Option<output::Bound>,
-    temporal: Option<temporal::Bound>,
-    /// Which history the temporal pass reads this frame.
+    /// Which history the sampling pass reads this frame (temporal
+    /// accumulation, fused into it).
     parity: usize,
     estimator: crate::Estimator,
     /// The spiral's tap count (selects the pipeline with it fixed).
@@ -265,7 +263,6 @@ impl SaoNode {
             bound: None,
             stale: false,
             lost: DeviceLossFlag::default(),
-            temporal: Temporal::new(device),
             history: TemporalState::default(),
         })
     }
@@ -619,18 +616,16 @@ impl SaoNode {
         if shape.level > 0 {
             self.upsample.ensure(device, shape.bent)?;
         }
-        if settings.temporal.is_some() {
-            self.temporal.ensure(device, motion_input.is_some())?;
-        }
+        let temporal = settings.temporal.is_some();
         self.sample
-            .support(device, normals.as_ref(), second.is_some())?;
+            .support(device, normals.as_ref(), second.is_some(), temporal)?;
         self.sample.fix_samples(
             device,
             normals.as_ref(),
             second.is_some(),
-            settings.estimator,
+            temporal.then_some(motion_input.is_some()),
+            settings,
             shape.bent,
-            settings.samples,
         )?;
         let (targets, bound) = captured(device, || {
             let targets = resized.then(|| Targets::new(device, shape));
@@ -702,10 +697,9 @@ impl SaoNode {
         Bound {
             linear: self.linear.bind(&r, depth, second.as_ref()),
             mips: self.mip.bind(&r),
-            sample: self.sample.bind(&r, normals.as_ref()),
+            sample: self.sample.bind(&r, normals.as_ref(), motion.as_ref()),
             blur: self.blur.bind(&r),
             upsample: self.upsample.bind(&r),
-            temporal: self.temporal.bind(&r, motion.as_ref()),
             compact: self.compact.as_ref().and_then(|(_, pass)| pass.bind(&r)),
             parity: 0,
             depth: depth.clone(),
@@ -735,7 +729,8 @@ impl SaoNode {
             SaoPass::BlurHorizontal | SaoPass::BlurVertical => b.run_blur,
             SaoPass::LinearDepth | SaoPass::Sampling => true,
             SaoPass::Upsample => b.upsample.is_some(),
-            SaoPass::Temporal => b.temporal.is_some(),
+            // Fused into the sampling pass (bevy_sao runs it on its own).
+            SaoPass::Temporal => false,
             SaoPass::Output => b.compact.is_some(),
         }
     }
@@ -775,15 +770,11 @@ impl SaoNode {
             SaoPass::MipPyramid => self.mip.dispatch(&mut cpass, &b.mips),
             SaoPass::Sampling => {
                 self.sample
-                    .dispatch(&mut cpass, &b.sample, b.estimator, b.samples)
+                    .dispatch(&mut cpass, &b.sample, b.estimator, b.samples, b.parity)
             }
             SaoPass::BlurHorizontal => self.blur.dispatch(&mut cpass, &b.blur, 0),
             SaoPass::BlurVertical => self.blur.dispatch(&mut cpass, &b.blur, 1),
-            SaoPass::Temporal => {
-                if let Some(t) = &b.temporal {
-                    self.temporal.dispatch(&mut cpass, t, b.parity);
-                }
-            }
+            SaoPass::Temporal => {}
             SaoPass::Upsample => {
                 if let Some(u) = &b.upsample {
                     self.upsample.dispatch(&mut cpass, u);

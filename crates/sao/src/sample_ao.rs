@@ -1,16 +1,24 @@
 //! Pass 3 (`sample_ao.wgsl`). Reads the z pyramid (all levels) and, in its
 //! normal-buffer variants, the engine's normals (view or world space,
 //! single-sampled or multisampled and read at sample 0), and in its
-//! two-layer variants the second depth layer's z pyramid; writes
-//! visibility as R32Float at the working level (into the
-//! temporal pass's scratch target when temporal accumulation is on) and, in
-//! its bent-normal variants, the bent normals as Rgba16Float.
+//! two-layer variants the second depth layer's z pyramid, and in its
+//! temporal variants the previous history (Rg32Uint) and the engine's motion
+//! vectors; writes visibility as R32Float at the working level (`ao.work[0]`;
+//! with temporal accumulation the accumulated one, and the next history:
+//! the step of `temporal_step.wgsl` runs here, fused, not as a pass of its
+//! own) and, in its bent-normal variants, the bent normals as Rgba16Float.
 
 use crate::gpu::{Kernel, Slot, Variants, captured};
-use crate::targets::{AO_FORMAT, BENT_FORMAT, Resources};
+use crate::targets::{AO_FORMAT, BENT_FORMAT, HISTORY_FORMAT, Resources};
 use crate::{Estimator, SamplingPattern, SaoError};
 
-const FLAGS: [&str; 4] = ["USE_NORMAL_BUFFER", "ESTIMATOR", "BENT_NORMALS", "HORIZON"];
+const FLAGS: [&str; 5] = [
+    "USE_NORMAL_BUFFER",
+    "ESTIMATOR",
+    "BENT_NORMALS",
+    "HORIZON",
+    "MOTION_VECTORS",
+];
 
 /// Which inputs a set of variants is compiled for.
 #[derive(Clone, Copy, PartialEq, Eq, Debug)]
@@ -19,19 +27,25 @@ struct Kind {
     multisampled_normals: bool,
     /// `TWO_LAYERS`: the second layer's pyramid is read.
     two_layers: bool,
+    /// `TEMPORAL`: temporal accumulation fused in (history at bindings 6
+    /// and 7, motion at 8).
+    temporal: bool,
 }
 
 const SINGLE: Kind = Kind {
     multisampled_normals: false,
     two_layers: false,
+    temporal: false,
 };
 
 impl Kind {
-    /// The kind that reads `normals` (if any) and a second layer or not.
-    fn of(normals: Option<&wgpu::Texture>, two_layers: bool) -> Self {
+    /// The kind that reads `normals` (if any), a second layer or not, and
+    /// accumulates over frames or not.
+    fn of(normals: Option<&wgpu::Texture>, two_layers: bool, temporal: bool) -> Self {
         Self {
             multisampled_normals: normals.is_some_and(|n| n.sample_count() > 1),
             two_layers,
+            temporal,
         }
     }
 }
@@ -50,8 +64,11 @@ pub(crate) struct SampleAo {
 
 /// The pass bound to one pyramid, normal input and output chain.
 pub(crate) struct Bound {
-    group: wgpu::BindGroup,
+    /// By history parity (the same pair without temporal accumulation).
+    groups: [wgpu::BindGroup; 2],
     normals: bool,
+    /// The engine's motion vectors are read (temporal accumulation only).
+    motion: bool,
     kind: Kind,
     bent: bool,
     /// Invocations: one per 2x2 quad of the working size (deinterleaved:
@@ -93,14 +110,26 @@ fn build(kind: Kind, pattern: SamplingPattern) -> Build {
         Slot::Storage(BENT_FORMAT),
     ];
     let mut base = vec![("DEINTERLEAVED", deinterleaved)];
-    let source = if kind.two_layers {
-        slots.push(Slot::Texture);
+    let mut source = if kind.two_layers {
         base.push(("TWO_LAYERS", 1.0));
         sao_core::shaders::sample_ao_two_layers(kind.multisampled_normals)
     } else {
         // The one-layer source declares no binding 5.
         sao_core::shaders::sample_ao(kind.multisampled_normals)
     };
+    if kind.two_layers || kind.temporal {
+        // The second pyramid, or (one layer) a slot the shader never reads.
+        slots.push(Slot::Texture);
+    }
+    if kind.temporal {
+        slots.extend([
+            Slot::TextureUint,
+            Slot::Storage(HISTORY_FORMAT),
+            Slot::Texture,
+        ]);
+        base.push(("TEMPORAL", 1.0));
+        source = sao_core::shaders::sample_ao_temporal(&source);
+    }
     Build {
         label,
         source,
@@ -118,12 +147,13 @@ fn variants(device: &wgpu::Device, kind: Kind, pattern: SamplingPattern) -> Vari
 }
 
 /// The flags (in [`FLAGS`] order) of a dispatch.
-fn flags(normals: bool, estimator: Estimator, bent: bool) -> [bool; 4] {
+fn flags(normals: bool, estimator: Estimator, bent: bool, motion: bool) -> [bool; 5] {
     [
         normals,
         estimator == Estimator::Reference,
         bent,
         estimator == Estimator::Horizon,
+        motion,
     ]
 }
 
@@ -134,7 +164,7 @@ const FIXED_KEPT: usize = 4;
 /// One flag combination of one [`Kind`] compiled with `SAMPLES` fixed.
 struct Fixed {
     kind: Kind,
-    on: [bool; 4],
+    on: [bool; 5],
     samples: u32,
     kernel: Kernel,
 }
@@ -149,14 +179,16 @@ impl SampleAo {
     }
 
     /// Compiles (inside error scopes) the variants for these inputs when they
-    /// are not built yet: multisampled `normals`, a second layer.
+    /// are not built yet: multisampled `normals`, a second layer, temporal
+    /// accumulation.
     pub fn support(
         &mut self,
         device: &wgpu::Device,
         normals: Option<&wgpu::Texture>,
         two_layers: bool,
+        temporal: bool,
     ) -> Result<(), SaoError> {
-        let kind = Kind::of(normals, two_layers);
+        let kind = Kind::of(normals, two_layers, temporal);
         if !self.sets.iter().any(|(k, _)| *k == kind) {
             let set = captured(device, || variants(device, kind, self.pattern))?;
             self.sets.push((kind, set));
@@ -165,7 +197,8 @@ impl SampleAo {
     }
 
     /// Compiles (inside an error scope) the pipeline for these inputs and
-    /// settings with `samples` fixed, when it is not built yet: its tap loop
+    /// settings (estimator, bent normals, motion vectors with `temporal`) with
+    /// `settings.samples` fixed, when it is not built yet: its tap loop
     /// has a constant trip count. Call after [`Self::support`] for the same
     /// inputs.
     pub fn fix_samples(
@@ -173,12 +206,18 @@ impl SampleAo {
         device: &wgpu::Device,
         normals: Option<&wgpu::Texture>,
         two_layers: bool,
-        estimator: Estimator,
+        temporal: Option<bool>,
+        settings: &crate::SaoSettings,
         bent: bool,
-        samples: u32,
     ) -> Result<(), SaoError> {
-        let kind = Kind::of(normals, two_layers);
-        let on = flags(normals.is_some(), estimator, bent);
+        let (estimator, samples) = (settings.estimator, settings.samples);
+        let kind = Kind::of(normals, two_layers, temporal.is_some());
+        let on = flags(
+            normals.is_some(),
+            estimator,
+            bent,
+            temporal.unwrap_or(false),
+        );
         if let Some(i) = self
             .fixed
             .iter()
@@ -217,23 +256,41 @@ impl SampleAo {
     /// targets (`ao.work[0]`, or the scratch `ao.work[1]` the temporal pass
     /// reads when there is a history) and, with two layers, the second
     /// layer's pyramid.
-    pub fn bind(&self, r: &Resources<'_>, normals: Option<&wgpu::Texture>) -> Bound {
+    pub fn bind(
+        &self,
+        r: &Resources<'_>,
+        normals: Option<&wgpu::Texture>,
+        motion: Option<&wgpu::Texture>,
+    ) -> Bound {
         use wgpu::BindingResource as R;
         let t = r.targets;
         let normal_view = normals.map(|n| n.create_view(&Default::default()));
-        let kind = Kind::of(normals, t.second.is_some());
-        let raw = usize::from(t.history.is_some());
-        let mut resources = vec![
-            r.uniform(),
-            R::TextureView(&t.pyramid_view),
-            R::TextureView(normal_view.as_ref().unwrap_or(r.unused_texture)),
-            R::TextureView(&t.ao.work[raw].view),
-            r.bent_write(0),
-        ];
-        if let Some(p) = &t.second {
-            resources.push(R::TextureView(&p.view));
-        }
-        let group = self.variants(kind).bind(r.device, &resources);
+        let motion_view = motion.map(|m| m.create_view(&Default::default()));
+        let kind = Kind::of(normals, t.second.is_some(), t.history.is_some());
+        // Parity p reads history p and writes the other (one group without).
+        let groups = [0usize, 1].map(|p| {
+            let mut resources = vec![
+                r.uniform(),
+                R::TextureView(&t.pyramid_view),
+                R::TextureView(normal_view.as_ref().unwrap_or(r.unused_texture)),
+                R::TextureView(&t.ao.work[0].view),
+                r.bent_write(0),
+            ];
+            if let Some(second) = &t.second {
+                resources.push(R::TextureView(&second.view));
+            }
+            if let Some(history) = &t.history {
+                if t.second.is_none() {
+                    resources.push(R::TextureView(r.unused_texture));
+                }
+                resources.extend([
+                    R::TextureView(&history[p].view),
+                    R::TextureView(&history[1 - p].view),
+                    R::TextureView(motion_view.as_ref().unwrap_or(r.unused_texture)),
+                ]);
+            }
+            self.variants(kind).bind(r.device, &resources)
+        });
         let (w, h) = t.shape.work;
         let quads = (w.div_ceil(2), h.div_ceil(2));
         let size = match self.pattern {
@@ -242,8 +299,9 @@ impl SampleAo {
             SamplingPattern::Deinterleaved => (2 * quads.0.div_ceil(2), 2 * quads.1.div_ceil(2)),
         };
         Bound {
-            group,
+            groups,
             normals: normals.is_some(),
+            motion: motion.is_some() && kind.temporal,
             kind,
             bent: t.shape.bent,
             size,
@@ -259,8 +317,9 @@ impl SampleAo {
         b: &Bound,
         estimator: Estimator,
         samples: u32,
+        parity: usize,
     ) {
-        let on = flags(b.normals, estimator, b.bent);
+        let on = flags(b.normals, estimator, b.bent, b.motion);
         let kernel = self
             .fixed
             .iter()
@@ -271,7 +330,7 @@ impl SampleAo {
             "prepare compiles every variant encode runs"
         );
         if let Some(kernel) = kernel {
-            kernel.dispatch(pass, &b.group, b.size.0, b.size.1);
+            kernel.dispatch(pass, &b.groups[parity & 1], b.size.0, b.size.1);
         }
     }
 }

@@ -1,0 +1,71 @@
+// Temporal accumulation's per-texel step, shared by the standalone pass
+// (`temporal.wgsl`, which hosts such as bevy_sao run after sampling) and the
+// sampling pass's fused form (`sao_core::shaders::sample_ao_temporal`, the
+// `sao` node's). The including file declares `history` (texture_2d<u32>),
+// `history_out` (texture_storage_2d<rg32uint, write>), `motion`
+// (texture_2d<f32>, the engine's motion vectors) and `level()`.
+// See temporal.wgsl for what the history holds and how it is reprojected.
+
+// Read `motion` for the previous pixel instead of the camera reprojection.
+override MOTION_VECTORS: bool = false;
+
+// The low bits of a history texel's x that hold the frame count.
+const COUNT_MASK: u32 = 0x1ffu;
+// The largest mean obscurance stored (its rounding cannot reach infinity).
+const MAX_MEAN: f32 = 1.0e30;
+
+// A history texel: mean obscurance a (>= 0), frame count n in [0, 256],
+// camera-space z.
+fn pack_history(a: f32, n: f32, z: f32) -> vec4<u32> {
+    let bits = (bitcast<u32>(clamp(a, 0.0, MAX_MEAN)) + 0x100u) & ~COUNT_MASK;
+    return vec4<u32>(bits | (u32(n) & COUNT_MASK), bitcast<u32>(z), 0u, 0u);
+}
+
+// The full-resolution pixel (fractional) where camera-space point p projects.
+fn project(p: vec3<f32>) -> vec2<f32> {
+    let s = mix(1.0, -p.z, P.perspective);
+    return (p.xy / max(s, 1.0e-30) - P.proj_info.zw) / P.proj_info.xy;
+}
+
+// Working texel t (camera-space z, inside the level): blends this frame's
+// linear obscurance `current` into t's reprojected history, writes t's next
+// history texel, and returns the visibility to store.
+fn accumulate(t: vec2<i32>, z: f32, current: f32) -> f32 {
+    let size = work_size();
+    if (is_sky(z)) {
+        textureStore(history_out, t, pack_history(0.0, 0.0, z));
+        return 1.0;
+    }
+    let source = source_pixel(t, level());
+    let c = view_pos(vec2<f32>(source) + 0.5, z);
+    let prev = (P.reprojection * vec4<f32>(c, 1.0)).xyz;
+    var px = project(prev);
+    if (MOTION_VECTORS) {
+        let full = vec2<f32>(image_size());
+        let m = textureLoad(motion, clamp(source, vec2<i32>(0), image_size() - 1), 0).xy * P.motion_scale;
+        // A texel beyond +-2 uv sends the pixel off screen, where it is
+        // rejected. No output takes its value from px: even a non-finite
+        // texel only picks which (clamped) history texel is read and whether
+        // it is used.
+        let sane = all(abs(m) <= vec2<f32>(2.0));
+        let prev_uv = select(vec2<f32>(-4.0), (vec2<f32>(source) + 0.5) / full - m, sane);
+        px = prev_uv * full;
+    }
+    // The previous frame's texel at the working level (pixel >> level).
+    let scale = f32(1u << level());
+    let h_texel = vec2<i32>(floor(px / scale));
+    // Branch-free: the history texel is always read (clamped) and dropped
+    // by select where it does not describe this point.
+    let inside = all(h_texel >= vec2<i32>(0)) && all(h_texel < size) && prev.z < 0.0;
+    let h = textureLoad(history, clamp(h_texel, vec2<i32>(0), size - 1), 0).xy;
+    let h_mean = bitcast<f32>(h.x & ~COUNT_MASK);
+    let h_count = f32(h.x & COUNT_MASK);
+    let h_z = bitcast<f32>(h.y);
+    let tolerance = P.reject_rel * abs(prev.z) + P.reject_abs;
+    let same_surface = inside && P.temporal_reset < 0.5 && !is_sky(h_z)
+        && abs(h_z - prev.z) <= tolerance && h_count >= 1.0;
+    let n = select(1.0, min(h_count + 1.0, P.temporal_cap), same_surface);
+    let a = select(current, h_mean + (current - h_mean) / n, same_surface);
+    textureStore(history_out, t, pack_history(a, n, z));
+    return faded(max(0.0, 1.0 - a), disk_fade(z));
+}
