@@ -476,7 +476,7 @@ impl SaoNode {
         }
         camera.validate()?;
         settings.validate()?;
-        // Motion vectors matter only to the temporal pass.
+        // Motion vectors matter only to temporal accumulation.
         let motion_input = pending_motion.filter(|_| settings.temporal.is_some());
         if let Some((m, scale)) = &motion_input {
             check_input("motion", m)?;

@@ -253,9 +253,9 @@ impl SampleAo {
     }
 
     /// Binds the pyramid, `normals` (or the stand-in), the chain's first
-    /// targets (`ao.work[0]`, or the scratch `ao.work[1]` the temporal pass
-    /// reads when there is a history) and, with two layers, the second
-    /// layer's pyramid.
+    /// targets (`ao.work[0]`), with two layers the second layer's pyramid,
+    /// and with a history both history targets (one group per parity) and
+    /// `motion` (or the stand-in).
     pub fn bind(
         &self,
         r: &Resources<'_>,
