@@ -184,6 +184,17 @@ pub fn compare(a: &[f64], b: &[f64], tol: f64) -> (f64, usize) {
 /// An input texture the test fills itself: `width` x `height`, one level,
 /// single-sampled, `TEXTURE_BINDING | COPY_DST`.
 pub fn input_texture(format: wgpu::TextureFormat, width: u32, height: u32) -> wgpu::Texture {
+    let usage = wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST;
+    texture(format, usage, (width, height), 1)
+}
+
+/// A one-level 2D texture on the shared device (`samples` per pixel).
+pub fn texture(
+    format: wgpu::TextureFormat,
+    usage: wgpu::TextureUsages,
+    (width, height): (u32, u32),
+    samples: u32,
+) -> wgpu::Texture {
     gpu().device.create_texture(&wgpu::TextureDescriptor {
         label: Some("test input"),
         size: wgpu::Extent3d {
@@ -192,10 +203,10 @@ pub fn input_texture(format: wgpu::TextureFormat, width: u32, height: u32) -> wg
             depth_or_array_layers: 1,
         },
         mip_level_count: 1,
-        sample_count: 1,
+        sample_count: samples,
         dimension: wgpu::TextureDimension::D2,
         format,
-        usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+        usage,
         view_formats: &[],
     })
 }

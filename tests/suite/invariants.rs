@@ -5,7 +5,7 @@
 
 use crate::common;
 
-use common::{camera, gpu, plane_view, run, run_with};
+use common::{camera, gpu, plane_view, run, run_with, texture};
 use sao::{DepthConvention, SaoCamera, SaoPass, SaoSettings};
 use sao_scene::procedural;
 
@@ -250,22 +250,7 @@ fn only_the_requested_work_is_recorded() {
 fn bad_input_gives_typed_errors_and_keeps_the_last_frame() {
     use sao::{NormalEncoding, NormalInput, SaoError, SaoInputs, SaoNode};
     let g = gpu();
-    let tex = |format, usage, w, h, samples| {
-        g.device.create_texture(&wgpu::TextureDescriptor {
-            label: None,
-            size: wgpu::Extent3d {
-                width: w,
-                height: h,
-                depth_or_array_layers: 1,
-            },
-            mip_level_count: 1,
-            sample_count: samples,
-            dimension: wgpu::TextureDimension::D2,
-            format,
-            usage,
-            view_formats: &[],
-        })
-    };
+    let tex = |format, usage, w, h, samples| texture(format, usage, (w, h), samples);
     let tb = wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::RENDER_ATTACHMENT;
     let depth = tex(wgpu::TextureFormat::Depth32Float, tb, 16, 16, 1);
     let cam = SaoCamera::perspective(1.0, 0.1, 10.0, DepthConvention::Standard);
@@ -405,20 +390,8 @@ fn full_resolution_targets_stay_under_14_bytes_a_pixel() {
     let s = SaoSettings::default();
     let mut sizes = Vec::new();
     for (w, h) in [(1920, 1080), (64, 48)] {
-        let depth = g.device.create_texture(&wgpu::TextureDescriptor {
-            label: Some("depth"),
-            size: wgpu::Extent3d {
-                width: w,
-                height: h,
-                depth_or_array_layers: 1,
-            },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format: wgpu::TextureFormat::Depth32Float,
-            usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::RENDER_ATTACHMENT,
-            view_formats: &[],
-        });
+        let usage = wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::RENDER_ATTACHMENT;
+        let depth = texture(wgpu::TextureFormat::Depth32Float, usage, (w, h), 1);
         let mut node = sao::SaoNode::new(&g.device, &Default::default()).expect("node");
         let inputs = sao::SaoInputs {
             depth: &depth,

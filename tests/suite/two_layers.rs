@@ -168,22 +168,8 @@ fn a_mismatched_second_layer_is_a_typed_error_and_replaces_nothing() {
     r.render(g, &s, false).expect("render");
     let good = r.visibility(g);
     let depth = &r.targets.depth;
-    let other = |w, h, format, samples| {
-        g.device.create_texture(&wgpu::TextureDescriptor {
-            label: Some("second"),
-            size: wgpu::Extent3d {
-                width: w,
-                height: h,
-                depth_or_array_layers: 1,
-            },
-            mip_level_count: 1,
-            sample_count: samples,
-            dimension: wgpu::TextureDimension::D2,
-            format,
-            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
-            view_formats: &[],
-        })
-    };
+    let usage = wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING;
+    let other = |w, h, format, samples| common::texture(format, usage, (w, h), samples);
     let d32 = wgpu::TextureFormat::Depth32Float;
     let cases = [
         (other(32, 48, d32, 1), "size"),

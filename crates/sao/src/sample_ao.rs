@@ -64,8 +64,9 @@ pub(crate) struct SampleAo {
 
 /// The pass bound to one pyramid, normal input and output chain.
 pub(crate) struct Bound {
-    /// By history parity (the same pair without temporal accumulation).
-    groups: [wgpu::BindGroup; 2],
+    /// By history parity: parity p reads history p and writes the other;
+    /// one group without temporal accumulation.
+    groups: Vec<wgpu::BindGroup>,
     normals: bool,
     /// The engine's motion vectors are read (temporal accumulation only).
     motion: bool,
@@ -268,7 +269,8 @@ impl SampleAo {
         let motion_view = motion.map(|m| m.create_view(&Default::default()));
         let kind = Kind::of(normals, t.second.is_some(), t.history.is_some());
         // Parity p reads history p and writes the other (one group without).
-        let groups = [0usize, 1].map(|p| {
+        let parities = if t.history.is_some() { 2 } else { 1 };
+        let groups = (0..parities).map(|p| {
             let mut resources = vec![
                 r.uniform(),
                 R::TextureView(&t.pyramid_view),
@@ -291,6 +293,7 @@ impl SampleAo {
             }
             self.variants(kind).bind(r.device, &resources)
         });
+        let groups = groups.collect();
         let (w, h) = t.shape.work;
         let quads = (w.div_ceil(2), h.div_ceil(2));
         let size = match self.pattern {
@@ -330,7 +333,7 @@ impl SampleAo {
             "prepare compiles every variant encode runs"
         );
         if let Some(kernel) = kernel {
-            kernel.dispatch(pass, &b.groups[parity & 1], b.size.0, b.size.1);
+            kernel.dispatch(pass, &b.groups[parity % b.groups.len()], b.size.0, b.size.1);
         }
     }
 }
