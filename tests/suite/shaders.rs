@@ -27,13 +27,9 @@ fn every_sao_shader_validates() {
         }
         let src = std::fs::read_to_string(&path).expect("read");
         match name.as_str() {
-            // The temporal step has no bindings of its own; the pass is the
-            // step followed by temporal.wgsl (validated below).
+            // The temporal step has no bindings of its own; it is validated
+            // fused into the sampling pass (below).
             "temporal_step.wgsl" => continue,
-            "temporal.wgsl" => validate(
-                "temporal (step + pass)",
-                &format!("{common}\n{}", sao::sao_core::shaders::TEMPORAL),
-            ),
             _ => validate(&name, &format!("{common}\n{src}")),
         }
         passes += 1;
@@ -65,8 +61,8 @@ fn every_sao_shader_validates() {
         }
     }
     assert_eq!(
-        passes, 7,
-        "one WGSL file per pass: linear depth, mip pyramid, sampling, temporal, blur, upsample, output"
+        passes, 6,
+        "one WGSL file per pass: linear depth, mip pyramid, sampling, blur, upsample, output"
     );
 }
 

@@ -193,8 +193,6 @@ fn the_frames_benchmark_times_every_pass_of_every_standard_case() {
         let expected: Vec<SaoPass> = sao::SaoPass::ALL
             .into_iter()
             .filter(|p| match p {
-                // Fused into the sampling pass by the node.
-                SaoPass::Temporal => false,
                 SaoPass::Upsample => case.settings.resolution != sao::Resolution::Full,
                 SaoPass::Output => false,
                 _ => true,

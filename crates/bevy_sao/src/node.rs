@@ -2,9 +2,9 @@
 //! prepass and the main pass. Reads the view's prepass depth (and normals)
 //! and [`SaoViewResources`]; writes the z pyramid, the visibility pair and
 //! the output texture, in the order of the wgpu node: linear depth, mip
-//! pyramid, sampling (at the working level), temporal accumulation (with a
-//! history), blur H, blur V (working level), upsample (reduced levels
-//! only), output; for a viewport smaller than its target, crop first and
+//! pyramid, sampling (at the working level, with temporal accumulation
+//! fused in when the view has a history), blur H, blur V (working level),
+//! upsample (reduced levels only), output; for a viewport smaller than its target, crop first and
 //! place instead of output. While a pipeline is still compiling, the output
 //! is cleared to 1 (no occlusion) instead.
 
@@ -87,7 +87,7 @@ pub(crate) fn sao(
         clear_output(&mut ctx, output_view);
         return;
     };
-    // The optional passes: upsample (reduced level), temporal (a history).
+    // The optional pass: upsample (reduced level).
     let upsample = match d.level > 0 {
         true => match get(p.upsample) {
             Some(u) => Some(u),
@@ -98,15 +98,14 @@ pub(crate) fn sao(
         },
         false => None,
     };
-    // With temporal on, sampling hands over linear obscurance for the
-    // temporal pass to map: no history (or pipeline) yet means no frame.
+    // With temporal on, the sampling variant reads and writes the history:
+    // no history yet means no frame.
     let temporal = match (sao.temporal, history) {
         (None, _) => None,
         (Some((frames, parity)), history) => {
-            let textures = history.and_then(|h| Some((h, &h.textures.as_ref()?.1)));
-            match (get(p.temporal), textures) {
-                (Some(t), Some((h, textures))) => Some((t, frames, parity, h, textures)),
-                _ => {
+            match history.and_then(|h| Some((h, &h.textures.as_ref()?.1))) {
+                Some((h, textures)) => Some((frames, parity, h, textures)),
+                None => {
                     clear_output(&mut ctx, output_view);
                     return;
                 }
@@ -186,35 +185,35 @@ pub(crate) fn sao(
         clear_output(&mut ctx, output_view);
         return;
     }
-    // With a history, sampling writes the raw result to the scratch target
-    // the temporal pass reads; the accumulated one goes to ao[0].
-    let raw = usize::from(temporal.is_some());
-    let sample_group = device.create_bind_group(
-        "sao sampling",
-        &layout(&pipelines.sample_ao_layout[usize::from(ms_normals)]),
-        &BindGroupEntries::sequential((
-            uniform.clone(),
-            &res.pyramid.default_view,
-            sampled_normals,
-            &res.ao[raw].default_view,
-            bent_write(0),
-        )),
-    );
-    let temporal_group = temporal.map(|(_, _, parity, _, textures)| {
-        device.create_bind_group(
-            "sao temporal",
-            &layout(&pipelines.temporal_layout),
+    // Sampling writes ao[0]; with a history it also reads this frame's
+    // history texture and writes the other.
+    let sample_group = match temporal {
+        None => device.create_bind_group(
+            "sao sampling",
+            &layout(&pipelines.sample_ao_layout[usize::from(ms_normals)]),
             &BindGroupEntries::sequential((
                 uniform.clone(),
-                &res.ao[1].default_view,
                 &res.pyramid.default_view,
-                &textures[parity].1,
+                sampled_normals,
                 &res.ao[0].default_view,
-                &textures[1 - parity].1,
-                motion.unwrap_or(&pipelines.unused_bent_src),
+                bent_write(0),
             )),
-        )
-    });
+        ),
+        Some((_, parity, _, textures)) => device.create_bind_group(
+            "sao sampling (temporal)",
+            &layout(&pipelines.sample_ao_temporal_layout[usize::from(ms_normals)]),
+            &BindGroupEntries::with_indices((
+                (0, uniform.clone()),
+                (1, &res.pyramid.default_view),
+                (2, sampled_normals),
+                (3, &res.ao[0].default_view),
+                (4, bent_write(0)),
+                (6, &textures[parity].1),
+                (7, &textures[1 - parity].1),
+                (8, motion.unwrap_or(&pipelines.unused_bent_src)),
+            )),
+        ),
+    };
     let blur_group = |from: usize, to: usize| {
         device.create_bind_group(
             "sao bilateral blur",
@@ -282,9 +281,6 @@ pub(crate) fn sao(
         // One sampling invocation per 2x2 quad of the working level.
         let quads = (d.work.0.div_ceil(2), d.work.1.div_ceil(2));
         dispatch(&mut pass, sample_ao, &sample_group, quads);
-        if let (Some((pipeline, ..)), Some(group)) = (temporal, &temporal_group) {
-            dispatch(&mut pass, pipeline, group, d.work);
-        }
         if let Some([h, v]) = &blur_groups {
             dispatch(&mut pass, blur_h, h, d.work);
             dispatch(&mut pass, blur_v, v, d.work);
@@ -317,7 +313,7 @@ pub(crate) fn sao(
     encoder.pop_debug_group();
     span.end(ctx.command_encoder());
     // This frame's history is written (extraction resets it otherwise).
-    if let Some((_, frames, _, history, _)) = temporal {
+    if let Some((frames, _, history, _)) = temporal {
         history.written.store(frames, Ordering::Release);
     }
 }

@@ -41,9 +41,19 @@ pub(crate) fn estimator_code(e: Estimator) -> u8 {
     }
 }
 
+/// Temporal accumulation fused into the sampling pass: 0 off, 1 with the
+/// camera's reprojection, 2 with Bevy's motion vectors (`MOTION_VECTORS`).
+pub(crate) fn temporal_code(temporal: bool, motion_vectors: bool) -> u8 {
+    match (temporal, motion_vectors) {
+        (false, _) => 0,
+        (true, false) => 1,
+        (true, true) => 2,
+    }
+}
+
 /// The sampling pass's variant: (normal buffer, multisampled normals,
-/// estimator code, bent normals).
-type AoVariant = (bool, bool, u8, bool);
+/// estimator code, bent normals, temporal code).
+type AoVariant = (bool, bool, u8, bool, u8);
 
 /// One shader asset per pass variant.
 #[derive(Resource, Clone)]
@@ -55,8 +65,6 @@ pub(crate) struct SaoShaders {
     blur: HashMap<(u32, u32, bool), Handle<Shader>>,
     /// Without and with bent normals.
     upsample: [Handle<Shader>; 2],
-    /// Camera reprojection, and Bevy's motion vectors.
-    temporal: [Handle<Shader>; 2],
     output: Handle<Shader>,
     viewport: Handle<Shader>,
 }
@@ -87,23 +95,35 @@ impl SaoShaders {
             for ms in [false, true] {
                 for estimator in [Estimator::Paper, Estimator::Reference, Estimator::Horizon] {
                     for bent in [false, true] {
-                        let code = estimator_code(estimator);
-                        let handle = add(
-                            format!(
-                                "sample_ao_n{}_ms{}_e{code}_b{}",
-                                u8::from(normals),
-                                u8::from(ms),
-                                u8::from(bent)
-                            ),
-                            shaders::with_common(&shaders::sample_ao(ms)),
-                            &[
+                        for temporal in 0..3u8 {
+                            let code = estimator_code(estimator);
+                            let source = shaders::sample_ao(ms);
+                            let source = match temporal {
+                                0 => source,
+                                _ => shaders::sample_ao_temporal(&source),
+                            };
+                            let mut values = vec![
                                 ("USE_NORMAL_BUFFER", f64::from(u8::from(normals))),
                                 ("ESTIMATOR", f64::from(u8::from(code == 1))),
                                 ("HORIZON", f64::from(u8::from(code == 2))),
                                 ("BENT_NORMALS", f64::from(u8::from(bent))),
-                            ],
-                        );
-                        sample_ao.insert((normals, ms, code, bent), handle);
+                            ];
+                            if temporal > 0 {
+                                values.push(("TEMPORAL", 1.0));
+                                values.push(("MOTION_VECTORS", f64::from(u8::from(temporal == 2))));
+                            }
+                            let handle = add(
+                                format!(
+                                    "sample_ao_n{}_ms{}_e{code}_b{}_t{temporal}",
+                                    u8::from(normals),
+                                    u8::from(ms),
+                                    u8::from(bent)
+                                ),
+                                shaders::with_common(&source),
+                                &values,
+                            );
+                            sample_ao.insert((normals, ms, code, bent, temporal), handle);
+                        }
                     }
                 }
             }
@@ -132,13 +152,6 @@ impl SaoShaders {
                 &[("BENT_NORMALS", f64::from(u8::from(bent)))],
             )
         });
-        let temporal = [false, true].map(|motion| {
-            add(
-                format!("temporal_m{}", u8::from(motion)),
-                shaders::with_common(shaders::TEMPORAL),
-                &[("MOTION_VECTORS", f64::from(u8::from(motion)))],
-            )
-        });
         let output = add("output".into(), shaders::OUTPUT.to_string(), &[]);
         let viewport = viewport::add_shader(&mut assets);
         Self {
@@ -147,7 +160,6 @@ impl SaoShaders {
             sample_ao,
             blur,
             upsample,
-            temporal,
             output,
             viewport,
         }
@@ -160,14 +172,13 @@ pub(crate) enum Key {
     /// Multisampled depth input.
     LinearDepth(bool),
     MipPyramid,
-    /// (normal buffer, multisampled normals, estimator, bent normals).
-    SampleAo(bool, bool, u8, bool),
+    /// (normal buffer, multisampled normals, estimator, bent normals,
+    /// temporal code: [`temporal_code`]).
+    SampleAo(bool, bool, u8, bool, u8),
     /// (axis, radius, bent normals).
     Blur(u32, u32, bool),
     /// Bent normals.
     Upsample(bool),
-    /// Motion vectors.
-    Temporal(bool),
 }
 
 /// The visibility texture's format: what Bevy's SSAO texture uses on this
@@ -192,9 +203,11 @@ pub(crate) struct SaoPipelines {
     pub mip_layout: BindGroupLayoutDescriptor,
     /// Single-sampled and multisampled normals.
     pub sample_ao_layout: [BindGroupLayoutDescriptor; 2],
+    /// The same with temporal accumulation fused in: the history read
+    /// (binding 6) and written (7), Bevy's motion vectors (8).
+    pub sample_ao_temporal_layout: [BindGroupLayoutDescriptor; 2],
     pub blur_layout: BindGroupLayoutDescriptor,
     pub upsample_layout: BindGroupLayoutDescriptor,
-    pub temporal_layout: BindGroupLayoutDescriptor,
     pub output_layout: BindGroupLayoutDescriptor,
     pub output_format: TextureFormat,
     pub output_pipeline: CachedRenderPipelineId,
@@ -203,7 +216,8 @@ pub(crate) struct SaoPipelines {
     /// Bound where the sampling pass has no normal buffer.
     pub unused_normals: TextureView,
     /// Bound to the bent-normal slots of variants without bent normals and
-    /// to the temporal pass's motion slot (never read or written there).
+    /// to the motion slot of temporal variants without motion vectors (never
+    /// read or written there).
     pub unused_bent_src: TextureView,
     pub unused_bent_dst: TextureView,
     compute: HashMap<Key, CachedComputePipelineId>,
@@ -285,6 +299,25 @@ impl FromWorld for SaoPipelines {
                 ),
             )
         });
+        let sample_ao_temporal_layout =
+            [texture_2d(float), texture_2d_multisampled(float)].map(|normals| {
+                BindGroupLayoutDescriptor::new(
+                    "sao sampling (temporal)",
+                    &BindGroupLayoutEntries::with_indices(
+                        c,
+                        (
+                            (0, uniform),
+                            (1, texture_2d(float)),
+                            (2, normals),
+                            (3, write(AO_FORMAT)),
+                            (4, write(BENT_FORMAT)),
+                            (6, texture_2d(TextureSampleType::Uint)),
+                            (7, write(HISTORY_FORMAT)),
+                            (8, texture_2d(float)),
+                        ),
+                    ),
+                )
+            });
         let blur_layout = BindGroupLayoutDescriptor::new(
             "sao bilateral blur",
             &BindGroupLayoutEntries::sequential(
@@ -310,21 +343,6 @@ impl FromWorld for SaoPipelines {
                     texture_2d(float),
                     write(AO_FORMAT),
                     write(TextureFormat::Rgba16Float),
-                ),
-            ),
-        );
-        let temporal_layout = BindGroupLayoutDescriptor::new(
-            "sao temporal",
-            &BindGroupLayoutEntries::sequential(
-                c,
-                (
-                    uniform,
-                    texture_2d(float),
-                    texture_2d(float),
-                    texture_2d(TextureSampleType::Uint),
-                    write(AO_FORMAT),
-                    write(HISTORY_FORMAT),
-                    texture_2d(float),
                 ),
             ),
         );
@@ -377,9 +395,9 @@ impl FromWorld for SaoPipelines {
             linear_depth_layout,
             mip_layout,
             sample_ao_layout,
+            sample_ao_temporal_layout,
             blur_layout,
             upsample_layout,
-            temporal_layout,
             output_layout,
             output_format,
             output_pipeline,
@@ -409,10 +427,14 @@ impl SaoPipelines {
                 &self.mip_layout,
                 &self.shaders.mip_pyramid,
             ),
-            Key::SampleAo(normals, ms, estimator, bent) => (
+            Key::SampleAo(normals, ms, estimator, bent, temporal) => (
                 "sao sampling",
-                &self.sample_ao_layout[usize::from(ms)],
-                &self.shaders.sample_ao[&(normals, ms, estimator, bent)],
+                if temporal == 0 {
+                    &self.sample_ao_layout[usize::from(ms)]
+                } else {
+                    &self.sample_ao_temporal_layout[usize::from(ms)]
+                },
+                &self.shaders.sample_ao[&(normals, ms, estimator, bent, temporal)],
             ),
             Key::Blur(axis, radius, bent) => (
                 "sao bilateral blur",
@@ -423,11 +445,6 @@ impl SaoPipelines {
                 "sao upsample",
                 &self.upsample_layout,
                 &self.shaders.upsample[usize::from(bent)],
-            ),
-            Key::Temporal(motion) => (
-                "sao temporal",
-                &self.temporal_layout,
-                &self.shaders.temporal[usize::from(motion)],
             ),
         };
         let id = cache.queue_compute_pipeline(ComputePipelineDescriptor {

@@ -14,7 +14,9 @@ use bevy::render::render_resource::*;
 use bevy::render::renderer::{RenderDevice, RenderQueue};
 use bevy::render::texture::{CachedTexture, TextureCache};
 
-use crate::pipelines::{AO_FORMAT, BENT_FORMAT, HISTORY_FORMAT, Key, SaoPipelines, estimator_code};
+use crate::pipelines::{
+    AO_FORMAT, BENT_FORMAT, HISTORY_FORMAT, Key, SaoPipelines, estimator_code, temporal_code,
+};
 use crate::view::{
     CropResources, ExtractedSao, SaoHistory, SaoOutput, SaoViewResources, ViewPipelines,
     ViewportRect, Warned,
@@ -224,6 +226,7 @@ pub(crate) fn prepare_sao(
         // prepass textures (not allocated yet here); both are queued.
         let s = &sao.settings;
         let radius = s.blur_radius;
+        let temporal = temporal_code(sao.temporal.is_some(), sao.motion_vectors);
         let mut id = |key| pipelines.specialize(&cache, key);
         let view_pipelines = ViewPipelines {
             linear_depth: [false, true].map(|ms| id(Key::LinearDepth(ms))),
@@ -234,6 +237,7 @@ pub(crate) fn prepare_sao(
                     ms,
                     estimator_code(s.estimator),
                     d.bent,
+                    temporal,
                 ))
             }),
             blur: [
@@ -241,7 +245,6 @@ pub(crate) fn prepare_sao(
                 id(Key::Blur(1, radius, d.bent)),
             ],
             upsample: id(Key::Upsample(d.bent)),
-            temporal: id(Key::Temporal(sao.motion_vectors)),
             normals,
         };
         let pyramid_out = pyramid.clone();

@@ -1,11 +1,12 @@
-//! Temporal accumulation's frame planning (`temporal.wgsl` runs it): from
-//! the camera's transform this frame and the state the view keeps between
-//! frames ([`SaoHistory`]), whether the history may be used (a cut, a
-//! settings, projection or size change, or a frame whose history pass did
-//! not run resets it), which history texture is read, this frame's spiral
-//! offsets and the current-to-previous view matrix. The rules themselves
-//! (cuts, the settings the history depends on, the per-frame offsets) are
-//! `sao_core::temporal`'s, shared with the `sao` wgpu node.
+//! Temporal accumulation's frame planning (the sampling pass runs its
+//! per-texel step, `temporal_step.wgsl`): from the camera's transform this
+//! frame and the state the view keeps between frames ([`SaoHistory`]),
+//! whether the history may be used (a cut, a settings, projection or size
+//! change, or a frame whose sampling pass did not run resets it), which
+//! history texture is read, this frame's spiral offsets and the
+//! current-to-previous view matrix. The rules themselves (cuts, the settings
+//! the history depends on, the per-frame offsets) are `sao_core::temporal`'s,
+//! shared with the `sao` wgpu node.
 
 use std::sync::atomic::Ordering;
 

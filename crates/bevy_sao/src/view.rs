@@ -31,7 +31,7 @@ pub(crate) struct ExtractedSao {
     /// Temporal accumulation this frame: (frames accumulated, this one
     /// included; the history texture read), from the view's [`SaoHistory`].
     pub temporal: Option<(u32, usize)>,
-    /// The temporal pass finds each pixel's history with Bevy's motion
+    /// Temporal accumulation finds each pixel's history with Bevy's motion
     /// vectors (the camera has `MotionVectorPrepass`, temporal is on and the
     /// viewport is the whole target).
     pub motion_vectors: bool,
@@ -172,11 +172,11 @@ pub(crate) struct ViewPipelines {
     /// Single-sampled and multisampled depth.
     pub linear_depth: [CachedComputePipelineId; 2],
     pub mip: CachedComputePipelineId,
-    /// Single-sampled and multisampled normals.
+    /// Single-sampled and multisampled normals (with temporal accumulation
+    /// fused in when it is on).
     pub sample_ao: [CachedComputePipelineId; 2],
     pub blur: [CachedComputePipelineId; 2],
     pub upsample: CachedComputePipelineId,
-    pub temporal: CachedComputePipelineId,
     /// The sampling variant reads the normal prepass.
     pub normals: bool,
 }

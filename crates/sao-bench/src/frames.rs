@@ -341,8 +341,6 @@ impl Shape {
                 let history = if self.temporal { 2 * HISTORY } else { 0 };
                 (self.work + self.upper) * Z + self.work * (AO + bent + history)
             }
-            // bevy_sao's own pass: raw in, z, history in and out, result out.
-            SaoPass::Temporal => self.work * (AO + Z + HISTORY + AO + HISTORY),
             // Visibility in and out, and the working level's z for the keys.
             SaoPass::BlurHorizontal | SaoPass::BlurVertical => self.work * (2 * (AO + bent) + Z),
             // The working level's result and z, full-resolution z, the result.

@@ -1,10 +1,34 @@
-// Temporal accumulation's per-texel step, shared by the standalone pass
-// (`temporal.wgsl`, which hosts such as bevy_sao run after sampling) and the
-// sampling pass's fused form (`sao_core::shaders::sample_ao_temporal`, the
-// `sao` node's). The including file declares `history` (texture_2d<u32>),
+// Temporal accumulation (only when SaoSettings::temporal is set), fused
+// into the sampling pass (`sao_core::shaders::sample_ao_temporal`): each
+// working texel's smoothed obscurance is blended into a per-texel running
+// mean of the previous frames, reprojected with the camera's motion, before
+// it is stored. The including file declares `history` (texture_2d<u32>),
 // `history_out` (texture_storage_2d<rg32uint, write>), `motion`
 // (texture_2d<f32>, the engine's motion vectors) and `level()`.
-// See temporal.wgsl for what the history holds and how it is reprojected.
+//
+// Each texel's camera-space point is moved into the previous frame's camera
+// space (the host's current-to-previous matrix, P.reprojection) and
+// projected to the pixel it was seen at; the history texel there is used
+// only when it stored a point at the same depth (within P.reject_rel |z| +
+// P.reject_abs): a surface uncovered this frame (disocclusion), a texel
+// that left the screen or sky starts again from this frame alone. The frame
+// count n grows by one per frame up to the cap N (P.temporal_cap): a running
+// mean up to N frames, then an exponential average with weight 1 / N.
+//
+// The estimator hands over the linear obscurance o (see `finish` in
+// common.wgsl); the mean of o is accumulated and mapped to visibility here.
+// History (Rg32Uint, 8 bytes a texel): x = the mean obscurance's f32 bits,
+// rounded to 14 mantissa bits, with the frame count n in the 9 lowest bits
+// (n <= N <= 256; relative precision 2^-14, 6e-5, far below one frame's
+// contribution 1 / N), y = the f32 bits of the camera-space z of the point
+// it describes. Unsigned texels keep every bit as written (a float format
+// could flush the small values the count makes of a zero mean).
+//
+// With MOTION_VECTORS the previous pixel comes from the engine's per-pixel
+// motion instead (previous uv = uv - motion.xy * motion_scale), so moving
+// objects find their own history; the depth test still compares against the
+// camera-reprojected z, which rejects (starts again) rather than ghosts
+// where an object moved along the view direction.
 
 // Read `motion` for the previous pixel instead of the camera reprojection.
 override MOTION_VECTORS: bool = false;

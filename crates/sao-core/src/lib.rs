@@ -92,10 +92,6 @@ pub enum SaoPass {
     MipPyramid = 1,
     /// Spiral sampling and the estimator.
     Sampling = 2,
-    /// Temporal accumulation as a pass of its own (only with
-    /// [`SaoSettings::temporal`]; the `sao` node fuses it into
-    /// [`Self::Sampling`] and never records it, bevy_sao runs it).
-    Temporal = 6,
     /// Horizontal bilateral blur (skipped when blur is off).
     BlurHorizontal = 3,
     /// Vertical bilateral blur (skipped when blur is off).
@@ -105,16 +101,15 @@ pub enum SaoPass {
     Upsample = 5,
     /// Visibility copied into the compact output (only with an
     /// `sao::SaoDescriptor::output` other than R32Float); a render pass.
-    Output = 7,
+    Output = 6,
 }
 
 impl SaoPass {
     /// Every pass, in recording order.
-    pub const ALL: [SaoPass; 8] = [
+    pub const ALL: [SaoPass; 7] = [
         Self::LinearDepth,
         Self::MipPyramid,
         Self::Sampling,
-        Self::Temporal,
         Self::BlurHorizontal,
         Self::BlurVertical,
         Self::Upsample,
@@ -127,7 +122,6 @@ impl SaoPass {
             Self::LinearDepth => "sao linear depth",
             Self::MipPyramid => "sao mip pyramid",
             Self::Sampling => "sao sampling",
-            Self::Temporal => "sao temporal",
             Self::BlurHorizontal => "sao blur horizontal",
             Self::BlurVertical => "sao blur vertical",
             Self::Upsample => "sao upsample",

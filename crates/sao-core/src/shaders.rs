@@ -13,15 +13,8 @@ pub const LINEAR_DEPTH: &str = include_str!("../shaders/linear_depth.wgsl");
 pub const MIP_PYRAMID: &str = include_str!("../shaders/mip_pyramid.wgsl");
 /// Pass 3: spiral taps and the estimator.
 pub const SAMPLE_AO: &str = include_str!("../shaders/sample_ao.wgsl");
-/// Pass 3b: temporal accumulation, as a pass of its own (its step,
-/// [`TEMPORAL_STEP`], then its bindings and entry point). The `sao` node runs
-/// the step inside the sampling pass instead ([`sample_ao_temporal`]).
-pub const TEMPORAL: &str = concat!(
-    include_str!("../shaders/temporal_step.wgsl"),
-    "\n",
-    include_str!("../shaders/temporal.wgsl")
-);
-/// Temporal accumulation's per-texel step (`accumulate`), without bindings.
+/// Temporal accumulation's per-texel step (`accumulate`), without bindings:
+/// every host runs it inside the sampling pass ([`sample_ao_temporal`]).
 pub const TEMPORAL_STEP: &str = include_str!("../shaders/temporal_step.wgsl");
 /// Pass 4: one axis of the bilateral blur.
 pub const BILATERAL_BLUR: &str = include_str!("../shaders/bilateral_blur.wgsl");

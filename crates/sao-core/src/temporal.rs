@@ -1,5 +1,5 @@
 //! Temporal accumulation's frame rules, shared by every host of
-//! `temporal.wgsl` (the `sao` node, `bevy_sao`): when a camera's motion is a
+//! `temporal_step.wgsl` (the `sao` node, `bevy_sao`): when a camera's motion is a
 //! cut (the history is reset) or a standstill, which settings the history
 //! depends on, and each accumulated frame's spiral rotation and radius shift.
 

@@ -38,7 +38,6 @@ fn every_pass_source_is_shipped_and_names_its_entry_point() {
         ("linear_depth", LINEAR_DEPTH),
         ("mip_pyramid", MIP_PYRAMID),
         ("sample_ao", SAMPLE_AO),
-        ("temporal", TEMPORAL),
         ("bilateral_blur", BILATERAL_BLUR),
         ("upsample", UPSAMPLE),
     ] {
@@ -114,7 +113,8 @@ fn specialize_turns_every_override_into_the_asked_constant() {
     assert_eq!(constant(&m, "BENT_NORMALS"), Some(Bool(false)));
     assert!(ao.contains("texture_multisampled_2d<f32>"));
 
-    for source in [&with_common(TEMPORAL), &with_common(UPSAMPLE)] {
+    let fused = sample_ao_temporal(&sample_ao(false));
+    for source in [&with_common(&fused), &with_common(UPSAMPLE)] {
         let m = validated(&specialize(source, &[]).expect("defaults"));
         assert!(m.overrides.is_empty());
     }

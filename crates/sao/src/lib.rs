@@ -8,9 +8,7 @@
 //! 3. [`SaoPass::Sampling`]: spiral taps, the estimator, 2x2 smoothing and,
 //!    only with [`SaoSettings::temporal`], temporal accumulation fused in:
 //!    each texel's reprojected history averaged with this frame's taps
-//!    (camera from [`SaoNode::set_world_to_view`]). This node never records
-//!    [`SaoPass::Temporal`] (hosts that run the step as a pass of its own,
-//!    such as bevy_sao, do).
+//!    (camera from [`SaoNode::set_world_to_view`]).
 //! 4. [`SaoPass::BlurHorizontal`], [`SaoPass::BlurVertical`]: bilateral reconstruction.
 //! 5. [`SaoPass::Upsample`]: joint bilateral upsample, only when sampling ran
 //!    at half or quarter [`Resolution`].

@@ -729,8 +729,6 @@ impl SaoNode {
             SaoPass::BlurHorizontal | SaoPass::BlurVertical => b.run_blur,
             SaoPass::LinearDepth | SaoPass::Sampling => true,
             SaoPass::Upsample => b.upsample.is_some(),
-            // Fused into the sampling pass (bevy_sao runs it on its own).
-            SaoPass::Temporal => false,
             SaoPass::Output => b.compact.is_some(),
         }
     }
@@ -774,7 +772,6 @@ impl SaoNode {
             }
             SaoPass::BlurHorizontal => self.blur.dispatch(&mut cpass, &b.blur, 0),
             SaoPass::BlurVertical => self.blur.dispatch(&mut cpass, &b.blur, 1),
-            SaoPass::Temporal => {}
             SaoPass::Upsample => {
                 if let Some(u) = &b.upsample {
                     self.upsample.dispatch(&mut cpass, u);

@@ -13,7 +13,7 @@ pub(crate) const AO_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Float;
 pub(crate) const Z_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Float;
 pub(crate) const BENT_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
 /// Temporal accumulation's history: (mean obscurance with the frame count
-/// in its low bits, camera-space z), as f32 bits (`temporal.wgsl`).
+/// in its low bits, camera-space z), as f32 bits (`temporal_step.wgsl`).
 pub(crate) const HISTORY_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rg32Uint;
 
 /// What the targets are sized for; a change reallocates them.
