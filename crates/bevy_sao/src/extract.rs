@@ -177,7 +177,7 @@ pub(crate) fn extract_sao(
                     world_to_view,
                 );
                 let planned = (history.frames, history.parity);
-                if motion_prepass && crop.is_none() {
+                if motion_prepass && crop.is_none() && *msaa == Msaa::Off {
                     // Bevy's motion vectors are uv now - uv before: the
                     // shader's previous uv = uv - motion * this.
                     derived.params.motion_scale = [1.0, 1.0];
@@ -228,7 +228,12 @@ pub(crate) fn extract_sao(
                 blur: settings.blur,
                 bent: settings.bent_normals,
             },
-            motion_vectors: temporal.is_some() && motion_prepass && crop.is_none(),
+            // Bevy's motion vectors are multisampled with MSAA: such a
+            // camera reprojects with its own motion instead.
+            motion_vectors: temporal.is_some()
+                && motion_prepass
+                && crop.is_none()
+                && *msaa == Msaa::Off,
             temporal,
             params: derived.params,
             settings,

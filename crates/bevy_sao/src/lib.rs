@@ -68,8 +68,8 @@
 //!   in the wgpu node, with the same WGSL: sampling,
 //!   accumulation and blur at pyramid level 1 or 2, then the joint
 //!   bilateral upsample; each pixel's history is found through Bevy's
-//!   motion vectors when the camera has `MotionVectorPrepass` (and its
-//!   viewport is the whole target), so objects that move on their own keep
+//!   motion vectors when the camera has `MotionVectorPrepass` (its
+//!   viewport the whole target, `Msaa::Off`), so objects that move on their own keep
 //!   theirs, else through the camera's motion between frames (such objects
 //!   then leave trails until rejected by the depth test); [`SaoOutput::motion_vectors`]
 //!   says which. The history is reset on a cut
@@ -142,7 +142,7 @@ pub struct SaoPlugin;
 /// The `max_storage_textures_per_shader_stage` a device needs for
 /// [`SaoPlugin`] to load: Bevy 0.19's SSAO plugin (whose resources carry
 /// the AO texture `StandardMaterial` reads) needs 5; SAO's own passes
-/// write at most 2.
+/// write at most 3 (sampling: visibility, bent normals, temporal history).
 pub const REQUIRED_STORAGE_TEXTURES: u32 = 5;
 
 impl Plugin for SaoPlugin {
@@ -157,7 +157,7 @@ impl Plugin for SaoPlugin {
         }
         // Bevy's PBR takes AO only from its SSAO plugin's resources, which
         // that plugin builds only on devices with 5 storage textures per
-        // shader stage (our passes need 2): below that, do what Bevy's SSAO
+        // shader stage (our passes need 3): below that, do what Bevy's SSAO
         // does, warn and stay unloaded (StandardMaterial gets no AO).
         let storage = app
             .get_sub_app(RenderApp)

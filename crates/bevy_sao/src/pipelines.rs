@@ -92,7 +92,8 @@ impl SaoShaders {
         );
         let mut sample_ao = HashMap::new();
         for normals in [false, true] {
-            for ms in [false, true] {
+            // Multisampled normals only matter to variants that read them.
+            for ms in [false, true].into_iter().filter(|&ms| normals || !ms) {
                 for estimator in [Estimator::Paper, Estimator::Reference, Estimator::Horizon] {
                     for bent in [false, true] {
                         for temporal in 0..3u8 {

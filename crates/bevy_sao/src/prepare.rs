@@ -231,10 +231,11 @@ pub(crate) fn prepare_sao(
         let view_pipelines = ViewPipelines {
             linear_depth: [false, true].map(|ms| id(Key::LinearDepth(ms))),
             mip: id(Key::MipPyramid),
+            // Without the normal buffer both entries are one variant.
             sample_ao: [false, true].map(|ms| {
                 id(Key::SampleAo(
                     normals,
-                    ms,
+                    ms && normals,
                     estimator_code(s.estimator),
                     d.bent,
                     temporal,

@@ -32,8 +32,8 @@ pub(crate) struct ExtractedSao {
     /// included; the history texture read), from the view's [`SaoHistory`].
     pub temporal: Option<(u32, usize)>,
     /// Temporal accumulation finds each pixel's history with Bevy's motion
-    /// vectors (the camera has `MotionVectorPrepass`, temporal is on and the
-    /// viewport is the whole target).
+    /// vectors (the camera has `MotionVectorPrepass` and `Msaa::Off`,
+    /// temporal is on and the viewport is the whole target).
     pub motion_vectors: bool,
     /// The render target's size in pixels (the output's size).
     pub target: (u32, u32),
@@ -90,9 +90,9 @@ pub struct SaoOutput {
     /// (no texture is allocated).
     pub bent_normals: Option<CachedTexture>,
     /// The temporal history was found with Bevy's motion vectors this
-    /// frame (the camera has `MotionVectorPrepass`, temporal accumulation is
-    /// on and the viewport is the whole target); otherwise with the camera's
-    /// motion alone.
+    /// frame (the camera has `MotionVectorPrepass` and `Msaa::Off`, temporal
+    /// accumulation is on and the viewport is the whole target); otherwise
+    /// with the camera's motion alone.
     pub motion_vectors: bool,
     /// Frames of temporal accumulation in this frame's visibility (this one
     /// included; 1 right after a reset: a camera cut, a settings, projection

@@ -1231,6 +1231,59 @@ fn hdr_cameras_get_the_ao() {
 }
 
 #[test]
+fn msaa_cameras_reproject_with_their_own_motion() {
+    // With MSAA, Bevy's motion-vector prepass is multisampled, which the
+    // sampling pass cannot bind: such a camera finds its history through its
+    // own motion (and records no wgpu error, checked every update).
+    let scene = sao_scene::procedural::by_name("box_on_plane").expect("scene");
+    let settings = SaoSettings {
+        radius: scene.ao_radius,
+        temporal: Some(8),
+        blur: true,
+        ..cpu_settings()
+    };
+    let (warmup, frames) = (3u32, 4u32);
+    let run = |msaa: Msaa| {
+        bevy_run(&scene, settings, warmup + frames, |app, camera, update| {
+            let temporal = (update >= warmup).then_some(8);
+            app.world_mut().entity_mut(camera).insert((
+                Sao {
+                    quality: SaoQuality::Custom(SaoSettings {
+                        temporal,
+                        ..settings
+                    }),
+                    use_normal_prepass: false,
+                    ..default()
+                },
+                msaa,
+                bevy::core_pipeline::prepass::MotionVectorPrepass,
+            ));
+        })
+    };
+    let four = run(Msaa::Sample4);
+    let one = run(Msaa::Off);
+    assert!(
+        !four.motion_vectors,
+        "an MSAA camera read its motion vectors"
+    );
+    assert!(
+        one.motion_vectors,
+        "a single-sampled camera ignored its motion vectors"
+    );
+    assert_eq!(four.temporal_frames, frames);
+    let mean = four
+        .visibility
+        .iter()
+        .zip(&one.visibility)
+        .map(|(a, b)| (a - b).abs())
+        .sum::<f32>()
+        / one.visibility.len() as f32;
+    println!("temporal, 4x MSAA vs 1x (still camera): mean |diff| {mean:.5}");
+    assert!(one.visibility.iter().any(|&v| v < 0.9), "no occlusion");
+    assert!(mean < 2e-3, "mean |diff| {mean}");
+}
+
+#[test]
 fn temporal_with_motion_vectors_follows_an_orbiting_camera() {
     // The camera orbits the box by 4 degrees a frame (about 12 pixels) while
     // accumulating: with MotionVectorPrepass the history is found through

@@ -143,7 +143,7 @@ fn faded(base: f32, fade: f32) -> f32 {
 
 // The sampling pass's output for obscurance o (the estimator's sum, scaled:
 // A = max(0, 1 - o)^k before the small-disk fade): visibility A, or o itself
-// when temporal accumulation is on (temporal.w > 0), which averages o over
+// when temporal accumulation is on (P.temporal_cap > 0), which averages o over
 // frames and applies the same mapping after, so the average is of the
 // linear quantity (averaging A would be biased where max(0, .) clips).
 fn finish(o: f32, fade: f32) -> f32 {

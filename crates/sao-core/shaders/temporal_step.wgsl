@@ -2,9 +2,10 @@
 // into the sampling pass (`sao_core::shaders::sample_ao_temporal`): each
 // working texel's smoothed obscurance is blended into a per-texel running
 // mean of the previous frames, reprojected with the camera's motion, before
-// it is stored. The including file declares `history` (texture_2d<u32>),
-// `history_out` (texture_storage_2d<rg32uint, write>), `motion`
-// (texture_2d<f32>, the engine's motion vectors) and `level()`.
+// it is stored. `sample_ao_temporal` declares, beside it, `history`
+// (texture_2d<u32>), `history_out` (texture_storage_2d<rg32uint, write>) and
+// `motion` (texture_2d<f32>, the engine's motion vectors); `level()` is
+// sample_ao.wgsl's.
 //
 // Each texel's camera-space point is moved into the previous frame's camera
 // space (the host's current-to-previous matrix, P.reprojection) and

@@ -84,8 +84,9 @@ const TEMPORAL_STUB: &str = "override MOTION_VECTORS: bool = false;\nfn accumula
 /// previous history at binding 6 (`texture_2d<u32>`, Rg32Uint), writes the
 /// next at binding 7 (`texture_storage_2d<rg32uint, write>`) and, with
 /// `MOTION_VECTORS`, reads the engine's motion at binding 8
-/// (`texture_2d<f32>`). A one-layer host binds something at 5 too (the
-/// layout is positional; the shader does not read it).
+/// (`texture_2d<f32>`). The one-layer source declares nothing at 5: a host
+/// whose layouts are positional (the `sao` node) binds a stand-in there, one
+/// with explicit indices (bevy_sao) leaves 5 out.
 pub fn sample_ao_temporal(source: &str) -> String {
     assert!(
         source.contains(TEMPORAL_STUB),

@@ -168,8 +168,9 @@ impl SaoNode {
     }
 
     /// Limits the node needs: wgpu's downlevel defaults (compute shaders,
-    /// one storage texture per stage, 64-invocation workgroups, a 2 KB
-    /// uniform block, no workgroup memory).
+    /// four storage textures per stage, of which the sampling pass writes
+    /// at most three; 64-invocation workgroups, a 2 KB uniform block, no
+    /// workgroup memory).
     pub fn required_limits() -> wgpu::Limits {
         wgpu::Limits::downlevel_defaults()
     }
