@@ -1230,11 +1230,8 @@ fn hdr_cameras_get_the_ao() {
     contact_and_open("hdr", &with, &without, &z);
 }
 
-#[test]
-fn msaa_cameras_reproject_with_their_own_motion() {
-    // With MSAA, Bevy's motion-vector prepass is multisampled, which the
-    // sampling pass cannot bind: such a camera finds its history through its
-    // own motion (and records no wgpu error, checked every update).
+/// box_on_plane and the CPU settings with temporal accumulation (cap 8, blur on).
+fn temporal_box() -> (sao_scene::Scene, SaoSettings) {
     let scene = sao_scene::procedural::by_name("box_on_plane").expect("scene");
     let settings = SaoSettings {
         radius: scene.ao_radius,
@@ -1242,22 +1239,44 @@ fn msaa_cameras_reproject_with_their_own_motion() {
         blur: true,
         ..cpu_settings()
     };
-    let (warmup, frames) = (3u32, 4u32);
+    (scene, settings)
+}
+
+/// [`bevy_run`] with temporal accumulation switched on after `warmup`
+/// updates (Bevy draws no mesh on the first frame) for `frames` more;
+/// `each` adds to the camera every update (given the accumulated frame
+/// index, 0 during the warm-up).
+fn temporal_run(
+    scene: &sao_scene::Scene,
+    settings: SaoSettings,
+    (warmup, frames): (u32, u32),
+    each: impl Fn(&mut EntityWorldMut, u32),
+) -> BevyRun {
+    bevy_run(scene, settings, warmup + frames, |app, camera, update| {
+        let temporal = (update >= warmup).then_some(settings.temporal).flatten();
+        let mut e = app.world_mut().entity_mut(camera);
+        e.insert(Sao {
+            quality: SaoQuality::Custom(SaoSettings {
+                temporal,
+                ..settings
+            }),
+            use_normal_prepass: false,
+            ..default()
+        });
+        each(&mut e, update.saturating_sub(warmup));
+    })
+}
+
+#[test]
+fn msaa_cameras_reproject_with_their_own_motion() {
+    // With MSAA, Bevy's motion-vector prepass is multisampled, which the
+    // sampling pass cannot bind: such a camera finds its history through its
+    // own motion (and records no wgpu error, checked every update).
+    let (scene, settings) = temporal_box();
+    let frames = 4;
     let run = |msaa: Msaa| {
-        bevy_run(&scene, settings, warmup + frames, |app, camera, update| {
-            let temporal = (update >= warmup).then_some(8);
-            app.world_mut().entity_mut(camera).insert((
-                Sao {
-                    quality: SaoQuality::Custom(SaoSettings {
-                        temporal,
-                        ..settings
-                    }),
-                    use_normal_prepass: false,
-                    ..default()
-                },
-                msaa,
-                bevy::core_pipeline::prepass::MotionVectorPrepass,
-            ));
+        temporal_run(&scene, settings, (3, frames), |e, _| {
+            e.insert((msaa, bevy::core_pipeline::prepass::MotionVectorPrepass));
         })
     };
     let four = run(Msaa::Sample4);
@@ -1289,13 +1308,7 @@ fn temporal_with_motion_vectors_follows_an_orbiting_camera() {
     // accumulating: with MotionVectorPrepass the history is found through
     // Bevy's motion vectors, without it through the camera's motion; both
     // against the wgpu node given the camera's motion, frame for frame.
-    let scene = sao_scene::procedural::by_name("box_on_plane").expect("scene");
-    let settings = SaoSettings {
-        radius: scene.ao_radius,
-        temporal: Some(8),
-        blur: true,
-        ..cpu_settings()
-    };
+    let (scene, settings) = temporal_box();
     let (warmup, frames) = (3u32, 6u32);
     // sao-scene's glam and Bevy's are different crates: through arrays.
     let target = Vec3::from_array((scene.view.target - scene.origin).as_vec3().to_array());
@@ -1305,21 +1318,8 @@ fn temporal_with_motion_vectors_follows_an_orbiting_camera() {
         target + Quat::from_rotation_y(a) * (eye0 - target)
     };
     let run = |motion: bool| {
-        bevy_run(&scene, settings, warmup + frames, |app, camera, update| {
-            let temporal = (update >= warmup).then_some(8);
-            let i = update.saturating_sub(warmup);
-            let mut e = app.world_mut().entity_mut(camera);
-            e.insert((
-                Sao {
-                    quality: SaoQuality::Custom(SaoSettings {
-                        temporal,
-                        ..settings
-                    }),
-                    use_normal_prepass: false,
-                    ..default()
-                },
-                Transform::from_translation(eye(i)).looking_at(target, Vec3::Y),
-            ));
+        temporal_run(&scene, settings, (warmup, frames), |e, i| {
+            e.insert(Transform::from_translation(eye(i)).looking_at(target, Vec3::Y));
             if motion {
                 e.insert(bevy::core_pipeline::prepass::MotionVectorPrepass);
             }
