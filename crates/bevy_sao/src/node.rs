@@ -5,8 +5,8 @@
 //! pyramid, sampling (at the working level, with temporal accumulation
 //! fused in when the view has a history), blur H, blur V (working level),
 //! upsample (reduced levels only), output; for a viewport smaller than its
-//! target, crop first and place instead of output. While a pipeline is still compiling, the output
-//! is cleared to 1 (no occlusion) instead.
+//! target, crop first and place instead of output. While a pipeline is
+//! still compiling, the output is cleared to 1 (no occlusion) instead.
 
 use bevy::color::LinearRgba;
 use bevy::core_pipeline::prepass::ViewPrepassTextures;

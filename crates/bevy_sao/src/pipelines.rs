@@ -73,69 +73,70 @@ impl SaoShaders {
     /// Adds every variant to the main world's shader assets.
     pub fn add_to(world: &mut World) -> Self {
         let mut assets = world.resource_mut::<Assets<Shader>>();
-        let mut add = |name: String, source: String, values: &[(&str, f64)]| {
+        let mut add = |name: String, source: &str, values: &[(&str, f64)]| {
             let wgsl =
-                shaders::specialize(&source, values).unwrap_or_else(|e| panic!("{name}: {e}"));
+                shaders::specialize(source, values).unwrap_or_else(|e| panic!("{name}: {e}"));
             assets.add(Shader::from_wgsl(wgsl, format!("bevy_sao/{name}.wgsl")))
         };
         let linear_depth = [false, true].map(|ms| {
             add(
                 format!("linear_depth_ms{}", u8::from(ms)),
-                shaders::with_common(&shaders::linear_depth(ms)),
+                &shaders::with_common(&shaders::linear_depth(ms)),
                 &[],
             )
         });
         let mip_pyramid = add(
             "mip_pyramid".into(),
-            shaders::with_common(shaders::MIP_PYRAMID),
+            &shaders::with_common(shaders::MIP_PYRAMID),
             &[],
         );
         let mut sample_ao = HashMap::new();
-        for normals in [false, true] {
+        for ms in [false, true] {
+            // Each source once: without and with the temporal step fused in.
+            let plain = shaders::sample_ao(ms);
+            let sources = [
+                shaders::with_common(&plain),
+                shaders::with_common(&shaders::sample_ao_temporal(&plain)),
+            ];
             // Multisampled normals only matter to variants that read them.
-            for ms in [false, true].into_iter().filter(|&ms| normals || !ms) {
-                for estimator in [Estimator::Paper, Estimator::Reference, Estimator::Horizon] {
-                    for bent in [false, true] {
-                        for temporal in 0..3u8 {
-                            let code = estimator_code(estimator);
-                            let source = shaders::sample_ao(ms);
-                            let source = match temporal {
-                                0 => source,
-                                _ => shaders::sample_ao_temporal(&source),
-                            };
-                            let mut values = vec![
-                                ("USE_NORMAL_BUFFER", f64::from(u8::from(normals))),
-                                ("ESTIMATOR", f64::from(u8::from(code == 1))),
-                                ("HORIZON", f64::from(u8::from(code == 2))),
-                                ("BENT_NORMALS", f64::from(u8::from(bent))),
-                            ];
-                            if temporal > 0 {
-                                values.push(("TEMPORAL", 1.0));
-                                values.push(("MOTION_VECTORS", f64::from(u8::from(temporal == 2))));
-                            }
-                            let handle = add(
-                                format!(
-                                    "sample_ao_n{}_ms{}_e{code}_b{}_t{temporal}",
-                                    u8::from(normals),
-                                    u8::from(ms),
-                                    u8::from(bent)
-                                ),
-                                shaders::with_common(&source),
-                                &values,
-                            );
-                            sample_ao.insert((normals, ms, code, bent, temporal), handle);
-                        }
-                    }
+            let normals_read: &[bool] = if ms { &[true] } else { &[false, true] };
+            let keys = normals_read.iter().flat_map(|&normals| {
+                // The estimator codes of `estimator_code`.
+                (0..3u8).flat_map(move |code| {
+                    [false, true]
+                        .into_iter()
+                        .flat_map(move |bent| (0..3u8).map(move |t| (normals, code, bent, t)))
+                })
+            });
+            for (normals, code, bent, temporal) in keys {
+                let mut values = vec![
+                    ("USE_NORMAL_BUFFER", f64::from(u8::from(normals))),
+                    ("ESTIMATOR", f64::from(u8::from(code == 1))),
+                    ("HORIZON", f64::from(u8::from(code == 2))),
+                    ("BENT_NORMALS", f64::from(u8::from(bent))),
+                ];
+                if temporal > 0 {
+                    values.push(("TEMPORAL", 1.0));
+                    values.push(("MOTION_VECTORS", f64::from(u8::from(temporal == 2))));
                 }
+                let name = format!(
+                    "sample_ao_n{}_ms{}_e{code}_b{}_t{temporal}",
+                    u8::from(normals),
+                    u8::from(ms),
+                    u8::from(bent)
+                );
+                let handle = add(name, &sources[usize::from(temporal > 0)], &values);
+                sample_ao.insert((normals, ms, code, bent, temporal), handle);
             }
         }
         let mut blur = HashMap::new();
+        let blur_source = shaders::with_common(shaders::BILATERAL_BLUR);
         for axis in 0..2u32 {
             for radius in 1..=MAX_BLUR_RADIUS {
                 for bent in [false, true] {
                     let handle = add(
                         format!("bilateral_blur_a{axis}_r{radius}_b{}", u8::from(bent)),
-                        shaders::with_common(shaders::BILATERAL_BLUR),
+                        &blur_source,
                         &[
                             ("AXIS", f64::from(axis)),
                             ("BLUR_RADIUS", f64::from(radius)),
@@ -146,14 +147,15 @@ impl SaoShaders {
                 }
             }
         }
+        let upsample_source = shaders::with_common(shaders::UPSAMPLE);
         let upsample = [false, true].map(|bent| {
             add(
                 format!("upsample_b{}", u8::from(bent)),
-                shaders::with_common(shaders::UPSAMPLE),
+                &upsample_source,
                 &[("BENT_NORMALS", f64::from(u8::from(bent)))],
             )
         });
-        let output = add("output".into(), shaders::OUTPUT.to_string(), &[]);
+        let output = add("output".into(), shaders::OUTPUT, &[]);
         let viewport = viewport::add_shader(&mut assets);
         Self {
             linear_depth,

@@ -99,8 +99,8 @@ pub struct Copy {
     pub texel: u32,
 }
 
-/// Records a copy of mip 0 of `texture` (a one-channel float format, or
-/// Rg32Float read by its first channel) into a new mappable buffer.
+/// Records a copy of mip 0 of `texture` (R16Float or R32Float) into a new
+/// mappable buffer.
 pub fn copy_to_buffer(device: &RenderDevice, ctx: &mut RenderContext, texture: &Texture) -> Copy {
     let (width, height) = (texture.width(), texture.height());
     let texel = texture
@@ -158,8 +158,8 @@ fn texels<T>(device: &RenderDevice, copy: &Copy, mut texel: impl FnMut(&[u8]) ->
     out
 }
 
-/// The first channel of every texel of a finished copy (R16Float, R32Float
-/// or Rg32Float: the first channel), row-major.
+/// Every texel of a finished copy of an R16Float or R32Float texture, as
+/// f32, row-major.
 pub fn read(device: &RenderDevice, copy: &Copy) -> Vec<f32> {
     texels(device, copy, |b| {
         if b.len() == 2 {

@@ -17,8 +17,9 @@ pub struct SaoEffect {
 }
 
 impl SaoEffect {
-    /// Builds the SaoNode (its base pipelines; its first prepare compiles the variants it runs). `read_normals`: feed it the
-    /// prepass normals instead of reconstructing them from depth;
+    /// Builds the SaoNode (its base pipelines; its first prepare compiles
+    /// the variants it runs). `read_normals`: feed it the prepass normals
+    /// instead of reconstructing them from depth;
     /// `declare_bent`: offer `bent_normals` (computed only when read).
     pub fn new(
         device: &wgpu::Device,
